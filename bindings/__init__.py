@@ -1,0 +1,1 @@
+"""The compiled filter: the cffi build script and the thin Python wrapper."""

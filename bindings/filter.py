@@ -1,0 +1,213 @@
+"""``slipguard.SafetyFilter``: the compiled C filter as a Python object.
+
+The wrapper checks shapes and hands numpy buffers to C; it adds no arithmetic of its own.
+``step_batch`` is one C loop over the rows.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from ..status import Status, describe
+from .library import CompiledFilter, build, committed
+
+NX, NU, NTERMS = 5, 2, 5
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one filter step reports; units as in the C header."""
+
+    h: float
+    lfh: float
+    lf2h: float
+    lglfh: np.ndarray  # (2,)
+    slack: float
+    active: bool
+    status: Status
+
+    @property
+    def ok(self) -> bool:
+        """True when the step had no complaint about its inputs."""
+        return self.status == Status.OK
+
+
+def _vector(value, n: int, what: str) -> np.ndarray:
+    try:
+        arr = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be {n} numbers ({exc})") from None
+    if arr.shape != (n,):
+        raise ValueError(f"{what} must have shape ({n},), got {arr.shape}")
+    return arr
+
+
+def _matrix(value, n: int, what: str) -> np.ndarray:
+    try:
+        arr = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be an (N, {n}) array of numbers ({exc})") from None
+    if arr.ndim != 2 or arr.shape[1] != n:
+        raise ValueError(f"{what} must have shape (N, {n}), got {arr.shape}")
+    return arr
+
+
+class SafetyFilter:
+    """The compiled safety filter of one vehicle file.
+
+    ``SafetyFilter()`` is the default vehicle's committed filter; ``SafetyFilter.from_config``
+    builds (and caches) the filter of any vehicle file. State x = [r, beta, V, delta, tau]
+    [rad/s, rad, m/s, rad, N m]; request u_des = [delta_dot, tau_dot] [rad/s, N m/s].
+    """
+
+    def __init__(self, compiled: CompiledFilter | None = None):
+        self._c = compiled if compiled is not None else committed("slipguard_")
+        rec = self._c.record
+        if rec["real"] != "double":
+            raise ValueError("SafetyFilter wraps double-precision builds only")
+        p = self._c.prefix
+        ffi = self._c.ffi
+        self._ffi = ffi
+        self._step = self._c.function("filter_step")
+        self._step_batch = self._c.function("filter_step_batch")
+        self._terms = self._c.function("terms")
+        self._dynamics = self._c.function("dynamics")
+        self._info_type = f"{p}info"
+        # A numpy dtype with the C struct's layout, checked field by field against cffi.
+        self._info_dtype = np.dtype({
+            "names": ["h", "lfh", "lf2h", "lglfh", "slack", "active", "status"],
+            "formats": ["f8", "f8", "f8", ("f8", 2), "f8", "i4", "i4"],
+            "offsets": [ffi.offsetof(self._info_type, n)
+                        for n in ("h", "lfh", "lf2h", "lglfh", "slack", "active", "status")],
+            "itemsize": ffi.sizeof(self._info_type),
+        })
+        self._info = ffi.new(f"{self._info_type} *")
+        self._u_out = np.zeros(NU)
+        self._u_out_c = ffi.cast("double *", ffi.from_buffer(self._u_out))
+
+    # ---- construction -------------------------------------------------------------------
+    @classmethod
+    def from_config(cls, path: str | Path, envelope_path: str | Path | None = None,
+                    cache: str | Path | None = None) -> "SafetyFilter":
+        """Generate, compile (cached) and load the filter of a vehicle file."""
+        return cls(build(Path(path), Path(envelope_path) if envelope_path else None,
+                         Path(cache) if cache else None))
+
+    # ---- what it was generated with -----------------------------------------------------
+    @property
+    def name(self) -> str:
+        """The vehicle's name."""
+        return self._c.record["name"]
+
+    @property
+    def prefix(self) -> str:
+        """Prefix of the C symbols."""
+        return self._c.prefix
+
+    @property
+    def variant(self) -> str:
+        """Which filter variant was generated ('paper' or 'bounded')."""
+        return self._c.record["variant"]
+
+    @property
+    def vehicle(self) -> MappingProxyType:
+        """Model parameters: m, Iz, lf, lr, Cf, Cr, mu, rw, g, gamma, steering_ratio."""
+        return MappingProxyType(self._c.record["vehicle"])
+
+    @property
+    def ellipse(self) -> MappingProxyType:
+        """The barrier's ellipse: a, b, c, d (and whether it is a placeholder)."""
+        return MappingProxyType(self._c.record["ellipse"])
+
+    @property
+    def gains(self) -> MappingProxyType:
+        """alpha0, alpha1 [1/s] and the weights w_delta, w_tau, w_eps."""
+        return MappingProxyType(self._c.record["gains"])
+
+    @property
+    def envelope(self) -> MappingProxyType:
+        """beta_max [rad], v_ref [m/s], delta_max [rad]."""
+        return MappingProxyType(self._c.record["envelope"])
+
+    @property
+    def limits(self) -> MappingProxyType:
+        """The range in which states and requests are judged (see the vehicle file)."""
+        return MappingProxyType(self._c.record["limits"])
+
+    @property
+    def input_bounds(self) -> MappingProxyType | None:
+        """delta_max, tau_lo, tau_hi kept inside the QP (None for the paper's variant)."""
+        bounds = self._c.record["input_bounds"]
+        return None if bounds is None else MappingProxyType(bounds)
+
+    @property
+    def dt(self) -> float:
+        """Control period the filter was generated for [s]."""
+        return self._c.record["dt"]
+
+    @property
+    def source(self) -> Path:
+        """The generated C file."""
+        return self._c.source
+
+    # ---- computing ----------------------------------------------------------------------
+    def _ptr(self, arr: np.ndarray):
+        return self._ffi.cast("double *", self._ffi.from_buffer(arr))
+
+    def step(self, x, u_des) -> tuple[np.ndarray, StepInfo]:
+        """Filter one request. Returns (u [delta_dot, tau_dot], StepInfo).
+
+        A bad state or request never raises: its status says what happened (see
+        ``slipguard.Status``) and the output is finite. Wrong shapes raise ValueError.
+        """
+        xa = _vector(x, NX, "x")
+        ua = _vector(u_des, NU, "u_des")
+        info = self._info
+        status = self._step(self._ptr(xa), self._ptr(ua), self._u_out_c, info)
+        return self._u_out.copy(), StepInfo(
+            h=info.h, lfh=info.lfh, lf2h=info.lf2h,
+            lglfh=np.array([info.lglfh[0], info.lglfh[1]]), slack=info.slack,
+            active=bool(info.active), status=Status(status))
+
+    def step_batch(self, X, U) -> tuple[np.ndarray, np.ndarray]:
+        """Filter N requests in one C loop: X (N, 5), U (N, 2) -> (u (N, 2), info).
+
+        ``info`` is a numpy structured array with the fields of StepInfo, one row per input.
+        """
+        Xa = _matrix(X, NX, "X")
+        Ua = _matrix(U, NU, "U")
+        if Xa.shape[0] != Ua.shape[0]:
+            raise ValueError(f"X and U need the same number of rows ({Xa.shape[0]} != "
+                             f"{Ua.shape[0]})")
+        n = Xa.shape[0]
+        out = np.zeros((n, NU))
+        info = np.zeros(n, dtype=self._info_dtype)
+        info_c = self._ffi.cast(f"{self._info_type} *", self._ffi.from_buffer(info))
+        self._step_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(out), info_c)
+        return out, info
+
+    def terms(self, x) -> tuple[float, float, float, np.ndarray]:
+        """(h, L_f h, L_f^2 h, L_gL_f h (2,)) at x. Raises ValueError on a state out of range."""
+        xa = _vector(x, NX, "x")
+        out = np.zeros(NTERMS)
+        status = self._terms(self._ptr(xa), self._ptr(out))
+        if status != Status.OK:
+            raise ValueError(f"terms: state {xa.tolist()} rejected: {describe(status)}")
+        return float(out[0]), float(out[1]), float(out[2]), out[3:5].copy()
+
+    def dynamics(self, x) -> np.ndarray:
+        """f(x) (5 values) of the filter's model. Raises ValueError on a state out of range."""
+        xa = _vector(x, NX, "x")
+        out = np.zeros(NX)
+        status = self._dynamics(self._ptr(xa), self._ptr(out))
+        if status != Status.OK:
+            raise ValueError(f"dynamics: state {xa.tolist()} rejected: {describe(status)}")
+        return out
+
+    def __repr__(self) -> str:
+        e = self.ellipse
+        return (f"SafetyFilter({self.name!r}, variant={self.variant!r}, "
+                f"ellipse=(a={e['a']:.4g}, b={e['b']:.4g}, c={e['c']:.4g}, d={e['d']:.4g}))")

@@ -1,0 +1,102 @@
+"""Find a compiled filter: the committed ones in ``slipguard._generated``, others built on demand.
+
+A compiled filter is a cffi ``(ffi, lib)`` pair plus the JSON record it was generated with.
+``from_config`` builds for a vehicle file that has no committed filter: codegen into a cache
+folder (``$SLIPGUARD_CACHE``, default ``~/.cache/slipguard``), compile with cffi, import.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+CODEGEN = Path(__file__).resolve().parent.parent / "codegen"
+
+
+@dataclass(frozen=True)
+class CompiledFilter:
+    """A compiled filter: its cffi handles, its record and the prefix of its C symbols."""
+
+    ffi: Any
+    lib: Any
+    record: dict
+    source: Path  # the generated .c file
+
+    @property
+    def prefix(self) -> str:
+        """The C prefix, e.g. 'slipguard_'."""
+        return self.record["prefix"]
+
+    def function(self, name: str):
+        """The C function ``<prefix><name>``."""
+        return getattr(self.lib, self.prefix + name)
+
+
+def _record(source: Path) -> dict:
+    return json.loads(source.with_suffix(".json").read_text())
+
+
+def committed(prefix: str = "slipguard_") -> CompiledFilter:
+    """The filter with ``prefix`` committed in generated/ and built into the extension."""
+    from slipguard import _generated  # built from generated/ at install time
+
+    source = GENERATED / f"{prefix}filter.c"
+    if not source.exists():
+        raise LookupError(f"no committed filter with prefix {prefix!r} in {GENERATED}")
+    if not hasattr(_generated.lib, prefix + "filter_step"):
+        raise LookupError(f"the installed extension lacks {prefix}filter_step: reinstall "
+                          "(make install) after make codegen")
+    return CompiledFilter(_generated.ffi, _generated.lib, _record(source), source)
+
+
+def cache_dir() -> Path:
+    """Where on-demand builds go."""
+    return Path(os.environ.get("SLIPGUARD_CACHE", Path.home() / ".cache" / "slipguard"))
+
+
+def _fingerprint(*paths: Path) -> str:
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    import casadi
+
+    digest.update(casadi.__version__.encode())
+    return digest.hexdigest()[:16]
+
+
+def build(vehicle_path: Path, envelope_path: Path | None = None,
+          cache: Path | None = None) -> CompiledFilter:
+    """Generate and compile the filter of ``vehicle_path``, reusing an identical earlier build."""
+    from cffi import FFI  # noqa: F401  (fail early with a clear ImportError)
+
+    from ..codegen.generate import generate
+    from ..config import load_vehicle
+    from .build_ffi import make_ffibuilder
+
+    config = load_vehicle(vehicle_path, envelope_path)
+    inputs = [vehicle_path, config.envelope_path, *sorted(CODEGEN.rglob("*.py")),
+              *sorted((CODEGEN / "templates").glob("*.in")),
+              *sorted((CODEGEN.parent / "symbolic").glob("*.py"))]
+    key = _fingerprint(*inputs)
+    folder = (cache or cache_dir()) / f"{config.name}-{key}"
+    module_name = f"_slipguard_{config.prefix}{key}"
+    files = generate(config, folder)
+    built = list(folder.glob(f"{module_name}*.so"))
+    if not built:
+        ffibuilder = make_ffibuilder(module_name, [files.source])
+        built = [Path(ffibuilder.compile(tmpdir=str(folder)))]
+    if module_name in sys.modules:
+        module = sys.modules[module_name]
+    else:
+        spec = importlib.util.spec_from_file_location(module_name, built[0])
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        sys.modules[module_name] = module
+    return CompiledFilter(module.ffi, module.lib, _record(files.source), files.source)

@@ -1,0 +1,137 @@
+"""Turn a FilterSpec into files: the C header, the C source, the cffi cdef and a JSON record.
+
+The header and the cdef are built from the same declarations below, so they cannot drift. The
+C source is ``templates/filter.c.in`` with the emitted term functions and the spec's numbers
+filled in. Nothing here stamps a time: the same spec always gives the same bytes.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+from string import Template
+
+import casadi as ca
+
+from ..status import STATUS_CODES
+from ..symbolic.model import NU, NX
+from ..symbolic.spec import TERM_NAMES, FilterSpec
+from .emit import c_literal, emit_function
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+INFO_FIELDS = (
+    ("real", "h", "barrier value [-]"),
+    ("real", "lfh", "L_f h [1/s]"),
+    ("real", "lf2h", "L_f^2 h [1/s^2]"),
+    ("real", "lglfh[2]", "L_g L_f h: per rad/s of steer rate, per N m/s of torque rate"),
+    ("real", "slack", "QP slack eps [1/s^2]"),
+    ("int", "active", "1 if the barrier constraint is active"),
+    ("int", "status", "the status code of the step"),
+)
+
+
+def _prototypes(p: str) -> list[str]:
+    r = f"{p}real"
+    return [
+        f"int {p}filter_step(const {r} x[{NX}], const {r} u_des[{NU}], {r} u_out[{NU}], "
+        f"{p}info *info);",
+        f"long {p}filter_step_batch(long n, const {r} *x, const {r} *u_des, {r} *u_out, "
+        f"{p}info *info);",
+        f"int {p}terms(const {r} x[{NX}], {r} terms[{len(TERM_NAMES)}]);",
+        f"int {p}dynamics(const {r} x[{NX}], {r} f[{NX}]);",
+        f"const char *{p}status_name(int status);",
+    ]
+
+
+def _declarations(p: str, ctype: str, with_comments: bool) -> list[str]:
+    P = p.upper()
+    out = [f"typedef {ctype} {p}real;", ""]
+    out += [f"#define {P}NX {NX}", f"#define {P}NU {NU}", f"#define {P}NTERMS {len(TERM_NAMES)}"]
+    for name, value, meaning in STATUS_CODES:
+        out.append(f"#define {P}{name} {value}" + (f"  /* {meaning} */" if with_comments else ""))
+    out += ["", f"typedef struct {p}info {{"]
+    for kind, name, meaning in INFO_FIELDS:
+        ctype_field = f"{p}real" if kind == "real" else "int"
+        out.append(f"  {ctype_field} {name};" + (f"  /* {meaning} */" if with_comments else ""))
+    out += [f"}} {p}info;", ""]
+    return out + _prototypes(p)
+
+
+def render_header(spec: FilterSpec, banner: str, ctype: str = "double") -> str:
+    """The public header ``<prefix>filter.h``."""
+    p = spec.config.prefix
+    guard = f"{p.upper()}FILTER_H"
+    body = "\n".join(_declarations(p, ctype, with_comments=True))
+    doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
+           f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
+    return (f"/* {banner} */\n#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\n"
+            f"extern \"C\" {{\n#endif\n\n{doc}\n{body}\n\n#ifdef __cplusplus\n}}\n#endif\n\n"
+            f"#endif /* {guard} */\n")
+
+
+def render_cdef(spec: FilterSpec, ctype: str = "double") -> str:
+    """The cffi cdef text: the header's declarations without guards or comments."""
+    return "\n".join(_declarations(spec.config.prefix, ctype, with_comments=False)) + "\n"
+
+
+def _variant_defines(spec: FilterSpec, lit) -> str:
+    cfg = spec.config
+    P = cfg.prefix.upper()
+    if cfg.variant == "paper":
+        return ""
+    lines = ["/* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */",
+             f"#define {P}DELTA_MAX {lit(cfg.envelope.delta_max)}",
+             f"#define {P}TAU_LO {lit(cfg.tau_lo)}",
+             f"#define {P}TAU_HI {lit(cfg.tau_hi)}",
+             f"#define {P}DT {lit(cfg.dt)}"]
+    return "\n".join(lines) + "\n"
+
+
+def render_source(spec: FilterSpec, banner: str, header_name: str, single: bool = False) -> str:
+    """The C source ``<prefix>filter.c``."""
+    cfg = spec.config
+    p, P = cfg.prefix, cfg.prefix.upper()
+    ctype = "float" if single else "double"
+    real = f"{p}real"
+
+    def lit(v: float) -> str:
+        return c_literal(v, single)
+
+    terms = emit_function(spec.terms, f"{p}eval_terms", real, single)
+    dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single)
+    qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
+    lim, gains = cfg.limits, cfg.gains
+    sfx = "f" if single else ""
+    cases = "\n".join(f"    case {P}{name}: return \"{name}\";" for name, _, _ in STATUS_CODES)
+    return Template((TEMPLATES / "filter.c.in").read_text()).substitute(
+        banner=banner, vehicle=cfg.name, variant=cfg.variant, p=p, P=P, ctype=ctype,
+        header=header_name, m_fabs=f"fabs{sfx}", m_copysign=f"copysign{sfx}",
+        zero=lit(0.0), one=lit(1.0),
+        v_min=lit(lim.v_min), v_max=lit(lim.v_max), r_max=lit(lim.r_max),
+        beta_limit=lit(math.pi / 2), delta_abs_max=lit(lim.delta_abs_max),
+        tau_min=lit(lim.tau_min), tau_max=lit(lim.tau_max),
+        delta_rate_max=lit(lim.delta_rate_max), tau_rate_max=lit(lim.tau_rate_max),
+        p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
+        w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
+        variant_defines=_variant_defines(spec, lit),
+        term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases)
+
+
+def render_record(spec: FilterSpec, ctype: str = "double") -> str:
+    """JSON record of the numbers a filter was generated with (read by the Python wrapper)."""
+    cfg = spec.config
+    record = {
+        "prefix": cfg.prefix, "real": ctype, "variant": cfg.variant, "name": cfg.name,
+        "vehicle": {k: v for k, v in asdict(cfg.vehicle).items()},
+        "envelope": asdict(cfg.envelope), "gains": asdict(cfg.gains), "dt": cfg.dt,
+        "limits": asdict(cfg.limits),
+        "input_bounds": ({"delta_max": cfg.envelope.delta_max, "tau_lo": cfg.tau_lo,
+                          "tau_hi": cfg.tau_hi} if cfg.variant != "paper" else None),
+        "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},
+        "status_codes": {name: value for name, value, _ in STATUS_CODES},
+        "term_names": list(TERM_NAMES),
+        "casadi_version": ca.__version__,
+    }
+    return json.dumps(record, indent=2, sort_keys=True) + "\n"

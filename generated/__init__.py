@@ -1,0 +1,1 @@
+"""Generated C filters (do not edit: run make codegen)."""

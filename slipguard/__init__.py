@@ -1,0 +1,10 @@
+"""slipguard: a control-barrier-function safety filter for driving at the limit of grip.
+
+``SafetyFilter()`` is the compiled default filter; ``slipguard.reference.solve_clarabel`` solves
+the same QP with Clarabel; ``Status`` names the step status codes.
+"""
+from .bindings.filter import SafetyFilter, StepInfo
+from .status import Status
+
+__all__ = ["SafetyFilter", "StepInfo", "Status"]
+__version__ = "0.1.0"

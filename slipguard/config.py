@@ -1,0 +1,302 @@
+"""Vehicle files: load, validate and hold a vehicle's parameters, envelope, gains and limits.
+
+A vehicle file (``vehicles/*.toml``) has the sections ``[vehicle]``, ``[envelope]``,
+``[filter]``, ``[limits]`` and ``[codegen]``. Its ellipse lives in the derived-data file
+``generated/<name>.envelope.toml`` (written by ``make envelope``). Every field is checked on
+load; a bad one raises :class:`VehicleFileError` naming the file and the key.
+"""
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+VEHICLES_DIR = REPO_ROOT / "vehicles"
+GENERATED_DIR = REPO_ROOT / "generated"
+DEFAULT_VEHICLE = VEHICLES_DIR / "marty.toml"
+
+FILTER_VARIANTS = ("paper", "bounded")
+
+
+class VehicleFileError(ValueError):
+    """A vehicle or envelope file is missing a field or holds an impossible value."""
+
+
+def _positive(v: float) -> bool:
+    return v > 0.0
+
+
+def _unit_open(v: float) -> bool:
+    return 0.0 <= v < 1.0
+
+
+def _below_half_pi(v: float) -> bool:
+    return 0.0 < v < math.pi / 2
+
+
+# Each checked field maps to (check, what the check demands); units are in the vehicle files.
+_POS = (_positive, "must be > 0")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Single-track model parameters (SI units)."""
+
+    name: str
+    m: float  # mass [kg]
+    Iz: float  # yaw inertia [kg m^2]
+    lf: float  # CG to front axle [m]
+    lr: float  # CG to rear axle [m]
+    Cf: float  # front cornering stiffness [N/rad]
+    Cr: float  # rear cornering stiffness [N/rad]
+    rw: float  # wheel radius [m]
+    mu: float  # friction coefficient [-]
+    g: float  # gravity [m/s^2]
+    gamma: float  # coupled-slip factor [-]
+    steering_ratio: float  # handwheel / road wheel [-]
+
+    @property
+    def wheelbase(self) -> float:
+        """lf + lr [m]."""
+        return self.lf + self.lr
+
+    @property
+    def Fz_f(self) -> float:
+        """Static front axle load [N]."""
+        return self.m * self.g * self.lr / self.wheelbase
+
+    @property
+    def Fz_r(self) -> float:
+        """Static rear axle load [N]."""
+        return self.m * self.g * self.lf / self.wheelbase
+
+    @property
+    def tau_friction_limit(self) -> float:
+        """Rear torque at which the rear tire reaches mu Fz,r [N m]."""
+        return self.mu * self.Fz_r * self.rw
+
+
+_VEHICLE_CHECKS: dict[str, tuple[Callable[[float], bool], str]] = {
+    "m": _POS, "Iz": _POS, "lf": _POS, "lr": _POS, "Cf": _POS, "Cr": _POS, "rw": _POS,
+    "mu": _POS, "g": _POS, "gamma": (_unit_open, "must be in [0, 1)"),
+    "steering_ratio": _POS,
+}
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Settings of the safe-set construction."""
+
+    beta_max: float  # sideslip seeding the MPRE [rad]
+    v_ref: float  # envelope speed [m/s]
+    delta_max: float  # steering stop [rad]
+
+
+_ENVELOPE_CHECKS = {
+    "beta_max": (_below_half_pi, "must be in (0, pi/2)"),
+    "v_ref": _POS,
+    "delta_max": (_below_half_pi, "must be in (0, pi/2)"),
+}
+
+
+@dataclass(frozen=True)
+class Gains:
+    """ECBF poles and QP weights."""
+
+    alpha0: float  # [1/s]
+    alpha1: float  # [1/s]
+    w_delta: float
+    w_tau: float
+    w_eps: float
+
+    @property
+    def p0(self) -> float:
+        """alpha0 * alpha1 [1/s^2]."""
+        return self.alpha0 * self.alpha1
+
+    @property
+    def p1(self) -> float:
+        """alpha0 + alpha1 [1/s]."""
+        return self.alpha0 + self.alpha1
+
+
+_GAINS_CHECKS = {k: _POS for k in ("alpha0", "alpha1", "w_delta", "w_tau", "w_eps")}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The range in which the filter judges states and requests."""
+
+    v_min: float
+    v_max: float
+    r_max: float
+    delta_abs_max: float
+    tau_min: float
+    tau_max: float
+    delta_rate_max: float
+    tau_rate_max: float
+
+
+_LIMITS_CHECKS = {
+    "v_min": _POS, "v_max": _POS, "r_max": _POS, "delta_abs_max": _POS,
+    "tau_min": (math.isfinite, "must be finite"), "tau_max": (math.isfinite, "must be finite"),
+    "delta_rate_max": _POS, "tau_rate_max": _POS,
+}
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """h = d - (a beta^2 + b beta r + c r^2); beta [rad], r [rad/s]."""
+
+    a: float
+    b: float
+    c: float
+    d: float
+    placeholder: bool = False
+
+    def h(self, beta: float, r: float) -> float:
+        """Barrier value at (beta, r)."""
+        return self.d - (self.a * beta * beta + self.b * beta * r + self.c * r * r)
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Everything a vehicle file and its envelope file say."""
+
+    path: Path
+    vehicle: Vehicle
+    envelope: Envelope
+    variant: str
+    gains: Gains
+    dt: float  # control period [s]
+    limits: Limits
+    prefix: str
+    ellipse: Ellipse
+    envelope_path: Path
+    tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
+    tau_hi: float | None = None
+
+    @property
+    def name(self) -> str:
+        """The vehicle's name."""
+        return self.vehicle.name
+
+
+def _number(section: dict[str, Any], key: str, where: str) -> float:
+    if key not in section:
+        raise VehicleFileError(f"{where}: missing key '{key}'")
+    value = section[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise VehicleFileError(f"{where}: key '{key}' must be a number (got {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise VehicleFileError(f"{where}: key '{key}' must be finite (got {value!r})")
+    return value
+
+
+def _section(data: dict[str, Any], name: str, path: Path) -> dict[str, Any]:
+    section = data.get(name)
+    if not isinstance(section, dict):
+        raise VehicleFileError(f"{path}: missing section [{name}]")
+    return section
+
+
+def _checked(data: dict[str, Any], name: str, checks: dict, path: Path) -> dict[str, float]:
+    """The numbers of section [name], each checked; raises VehicleFileError on the first bad one."""
+    section = _section(data, name, path)
+    where = f"{path}: [{name}]"
+    values = {}
+    for key, (check, demand) in checks.items():
+        value = _number(section, key, where)
+        if not check(value):
+            raise VehicleFileError(f"{where} key '{key}' {demand} (got {value!r})")
+        values[key] = value
+    return values
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise VehicleFileError(f"{path}: file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise VehicleFileError(f"{path}: not valid TOML ({exc})") from None
+
+
+def envelope_path_for(name: str) -> Path:
+    """Where the derived ellipse of a vehicle file lives: generated/<name>.envelope.toml."""
+    return GENERATED_DIR / f"{name}.envelope.toml"
+
+
+def load_ellipse(path: Path) -> Ellipse:
+    """Read and validate an envelope file's ``[ellipse]`` (positive definite, d > 0)."""
+    data = _read_toml(path)
+    section = _section(data, "ellipse", path)
+    where = f"{path}: [ellipse]"
+    a, b, c, d = (_number(section, k, where) for k in "abcd")
+    if a <= 0 or c <= 0 or 4 * a * c - b * b <= 0:
+        raise VehicleFileError(
+            f"{where} keys 'a', 'b', 'c' must make a positive definite ellipse "
+            f"(a > 0, c > 0, 4ac > b^2; got a={a!r}, b={b!r}, c={c!r})")
+    if d <= 0:
+        raise VehicleFileError(f"{where} key 'd' must be > 0 (got {d!r})")
+    placeholder = bool(section.get("placeholder", False))
+    return Ellipse(a, b, c, d, placeholder)
+
+
+def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path | None = None,
+                 ellipse: Ellipse | None = None) -> VehicleConfig:
+    """Load and validate a vehicle file and its ellipse.
+
+    Parameters
+    ----------
+    path : vehicle file (``vehicles/*.toml``).
+    envelope_path : the derived ellipse file; default ``generated/<name>.envelope.toml``.
+    ellipse : use this ellipse instead of reading one (the envelope fit itself does this).
+    """
+    path = Path(path)
+    data = _read_toml(path)
+    vsec = _section(data, "vehicle", path)
+    name = vsec.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
+        raise VehicleFileError(f"{path}: [vehicle] key 'name' must be a word (got {name!r})")
+    vehicle = Vehicle(name=name, **_checked(data, "vehicle", _VEHICLE_CHECKS, path))
+    envelope = Envelope(**_checked(data, "envelope", _ENVELOPE_CHECKS, path))
+    gains = Gains(**_checked(data, "filter", _GAINS_CHECKS, path))
+    fsec = _section(data, "filter", path)
+    variant = fsec.get("variant")
+    if variant not in FILTER_VARIANTS:
+        raise VehicleFileError(
+            f"{path}: [filter] key 'variant' must be one of {FILTER_VARIANTS} (got {variant!r})")
+    dt = _number(fsec, "dt", f"{path}: [filter]")
+    if dt <= 0:
+        raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
+    tau_lo = tau_hi = None
+    if variant == "bounded":
+        where = f"{path}: [filter]"
+        tau_lo, tau_hi = _number(fsec, "tau_lo", where), _number(fsec, "tau_hi", where)
+        if tau_hi <= tau_lo:
+            raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
+    limits = Limits(**_checked(data, "limits", _LIMITS_CHECKS, path))
+    if limits.v_max <= limits.v_min:
+        raise VehicleFileError(f"{path}: [limits] key 'v_max' must be > v_min")
+    if limits.tau_max <= limits.tau_min:
+        raise VehicleFileError(f"{path}: [limits] key 'tau_max' must be > tau_min")
+    if limits.delta_abs_max < envelope.delta_max:
+        raise VehicleFileError(f"{path}: [limits] key 'delta_abs_max' must be >= delta_max")
+    prefix = _section(data, "codegen", path).get("prefix")
+    if not isinstance(prefix, str) or not re.fullmatch(r"[a-z][a-z0-9_]*_", prefix):
+        raise VehicleFileError(
+            f"{path}: [codegen] key 'prefix' must be a lower-case C identifier ending in '_' "
+            f"(got {prefix!r})")
+    env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
+    if ellipse is None:
+        ellipse = load_ellipse(env_path)
+    return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
+                         gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
+                         envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi)

@@ -1,0 +1,31 @@
+"""Status codes of a filter step: the same numbers in C (``SLIPGUARD_<NAME>``) and Python."""
+from __future__ import annotations
+
+from enum import IntEnum
+
+# (name, value, meaning and fallback). The first failing check wins.
+STATUS_CODES = (
+    ("OK", 0, "the request was filtered"),
+    ("ERR_NULL", 1, "a pointer argument was NULL; outputs zeroed where they exist"),
+    ("ERR_STATE_NONFINITE", 2, "a state entry is NaN or infinite; request passed through"),
+    ("ERR_SPEED_LOW", 3, "V below v_min; request passed through"),
+    ("ERR_SIDESLIP_RANGE", 4, "|beta| >= pi/2; request passed through"),
+    ("ERR_STATE_RANGE", 5, "V, |r|, |delta| or tau outside [limits]; request passed through"),
+    ("ERR_REQUEST_NONFINITE", 6, "a request entry is NaN or infinite; replaced by 0, filtered"),
+    ("ERR_REQUEST_RANGE", 7, "a request entry beyond its rate limit; clamped to it, filtered"),
+    ("ERR_NUMERIC", 8, "the terms came out non-finite; request passed through"),
+)
+
+Status = IntEnum("Status", [(name, value) for name, value, _ in STATUS_CODES])
+Status.__doc__ = "Status of a filter step (0 = OK); see STATUS_CODES for each fallback."
+
+# Statuses after which the output was still filtered (the request itself was repaired).
+FILTERED = frozenset({Status.OK, Status.ERR_REQUEST_NONFINITE, Status.ERR_REQUEST_RANGE})
+
+
+def describe(status: int) -> str:
+    """'NAME: meaning' for a status value."""
+    for name, value, meaning in STATUS_CODES:
+        if value == status:
+            return f"{name}: {meaning}"
+    return f"unknown status {status}"

@@ -1,0 +1,1 @@
+"""The vehicle model, the barrier and its Lie derivatives, written once in CasADi SX."""

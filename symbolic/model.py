@@ -1,0 +1,88 @@
+"""The single-track vehicle model of the paper's eq. (r), written once in CasADi SX.
+
+State x = [r, beta, V, delta, tau]: yaw rate [rad/s], sideslip [rad], speed [m/s], road-wheel
+steer [rad], rear-wheel torque [N m]. Input u = [delta_dot, tau_dot] [rad/s, N m/s].
+x_dot = f(x) + g(x) u, with the coupled-slip tire of eq. (lateral), static loads (vertical),
+rear-wheel drive (longitudinal) and atan2 slip angles (slips). Conventions: DESIGN.md.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..config import Vehicle
+
+NX = 5
+NU = 2
+STATE_NAMES = ("r", "beta", "V", "delta", "tau")
+INPUT_NAMES = ("delta_dot", "tau_dot")
+
+
+def lateral_force(alpha, Fy_max, C):
+    """Lateral tire force [N] of the paper's eq. (lateral) at slip angle alpha [rad].
+
+    Cubic in tan(alpha) below the sliding angle alpha_sl = atan(3 Fy_max / C), flat at
+    -Fy_max sgn(alpha) above it. The two branches meet with equal value and slope (C^1).
+    """
+    alpha_sl = ca.atan(3.0 * Fy_max / C)
+    t = ca.tan(alpha)
+    grip = -C * t + C**2 / (3.0 * Fy_max) * ca.fabs(t) * t - C**3 / (27.0 * Fy_max**2) * t**3
+    slide = -Fy_max * ca.sign(alpha)
+    return ca.if_else(ca.fabs(alpha) < alpha_sl, grip, slide, True)
+
+
+@dataclass
+class TireState:
+    """Intermediate tire quantities, kept for plots and tests."""
+
+    alpha_f: ca.SX
+    alpha_r: ca.SX
+    Fx_r: ca.SX
+    Fy_f: ca.SX
+    Fy_r: ca.SX
+    Fy_max_f: ca.SX
+    Fy_max_r: ca.SX
+
+
+def tire_forces(x, vehicle: Vehicle, mu=None) -> TireState:
+    """Slip angles and axle forces at state x (mu defaults to the vehicle's)."""
+    r, beta, V, delta, tau = (x[i] for i in range(NX))
+    mu = vehicle.mu if mu is None else mu
+    lf, lr = vehicle.lf, vehicle.lr
+    Fz_f, Fz_r = vehicle.Fz_f, vehicle.Fz_r
+    alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
+    alpha_r = ca.atan2(V * ca.sin(beta) - lr * r, V * ca.cos(beta))
+    # Rear drive force clamped at the friction limit: above it the wheel spins, the force
+    # stays at mu Fz,r and Fy,max stays real (gamma < 1 keeps it above ~10 % of mu Fz,r).
+    Fx_r = ca.fmin(ca.fmax(tau / vehicle.rw, -mu * Fz_r), mu * Fz_r)
+    Fy_max_f = mu * Fz_f  # Fx,f = 0
+    Fy_max_r = ca.sqrt((mu * Fz_r) ** 2 - vehicle.gamma * Fx_r**2)
+    Fy_f = lateral_force(alpha_f, Fy_max_f, vehicle.Cf)
+    Fy_r = lateral_force(alpha_r, Fy_max_r, vehicle.Cr)
+    return TireState(alpha_f, alpha_r, Fx_r, Fy_f, Fy_r, Fy_max_f, Fy_max_r)
+
+
+def drift_dynamics(x, vehicle: Vehicle, mu=None):
+    """f(x) of eq. (r) as a 5x1 SX (Fx,f = 0, so the front longitudinal terms drop)."""
+    r, beta, V, delta = x[0], x[1], x[2], x[3]
+    t = tire_forces(x, vehicle, mu)
+    m, Iz, lf, lr = vehicle.m, vehicle.Iz, vehicle.lf, vehicle.lr
+    r_dot = (lf * t.Fy_f * ca.cos(delta) - lr * t.Fy_r) / Iz
+    beta_dot = (t.Fy_f * ca.cos(delta - beta) - t.Fx_r * ca.sin(beta)
+                + t.Fy_r * ca.cos(beta)) / (m * V) - r
+    V_dot = (-t.Fy_f * ca.sin(delta - beta) + t.Fx_r * ca.cos(beta) + t.Fy_r * ca.sin(beta)) / m
+    return ca.vertcat(r_dot, beta_dot, V_dot, 0, 0)
+
+
+def input_matrix():
+    """g(x): the inputs integrate into delta and tau (5x2, constant)."""
+    g = ca.SX.zeros(NX, NU)
+    g[3, 0] = 1
+    g[4, 1] = 1
+    return g
+
+
+def state_symbol():
+    """A fresh 5x1 state symbol."""
+    return ca.SX.sym("x", NX)
