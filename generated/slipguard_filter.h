@@ -14,13 +14,13 @@ typedef double slipguard_real;
 #define SLIPGUARD_NU 2
 #define SLIPGUARD_NTERMS 5
 #define SLIPGUARD_OK 0  /* the request was filtered */
-#define SLIPGUARD_ERR_NULL 1  /* a pointer argument was NULL; nothing computed */
+#define SLIPGUARD_ERR_NULL 1  /* a pointer argument was NULL; outputs zeroed where they exist */
 #define SLIPGUARD_ERR_STATE_NONFINITE 2  /* a state entry is NaN or infinite; request passed through */
 #define SLIPGUARD_ERR_SPEED_LOW 3  /* V below v_min; request passed through */
 #define SLIPGUARD_ERR_SIDESLIP_RANGE 4  /* |beta| >= pi/2; request passed through */
-#define SLIPGUARD_ERR_STATE_RANGE 5  /* V, r, delta or tau outside [limits]; request passed through */
-#define SLIPGUARD_ERR_REQUEST_NONFINITE 6  /* a request entry is NaN or infinite; it was replaced by 0 and filtered */
-#define SLIPGUARD_ERR_REQUEST_RANGE 7  /* a request entry beyond its rate limit; it was clamped and filtered */
+#define SLIPGUARD_ERR_STATE_RANGE 5  /* V, |r|, |delta| or tau outside [limits]; request passed through */
+#define SLIPGUARD_ERR_REQUEST_NONFINITE 6  /* a request entry is NaN or infinite; replaced by 0, filtered */
+#define SLIPGUARD_ERR_REQUEST_RANGE 7  /* a request entry beyond its rate limit; clamped to it, filtered */
 #define SLIPGUARD_ERR_NUMERIC 8  /* the terms came out non-finite; request passed through */
 
 typedef struct slipguard_info {

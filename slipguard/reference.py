@@ -1,9 +1,12 @@
 """The reference: the same QP as the C closed form, solved by Clarabel (an interior-point solver).
 
-Rescaling: the weights span many decades (w_tau ~ 1e-6 against w_delta ~ 1), which would leave
-Clarabel with an ill-conditioned P. We substitute y_i = sqrt(w_i) z_i, so P = I and
-q = -sqrt(w) * z_des, and divide the barrier row by its 2-norm, so every constraint row has unit
-scale; the answer is mapped back with z_i = y_i / sqrt(w_i).
+Rescaling: the weights span ten decades (w_tau ~ 1e-6 against w_eps ~ 1e4), which would leave
+Clarabel with an ill-conditioned P; a request far outside the input box made it oscillate until
+MaxIterations; and a large constant cost (a far-clipped request) swamps its relative gap
+tolerance. So Clarabel solves for the weighted deviation from the box-clipped request c,
+y_i = sqrt(w_i) (z_i - c_i) / S: P = I, q = sqrt(w) (c - z_des) / S, the barrier row divided by
+its 2-norm, the box shifted by c, every right-hand side divided by the largest of them, S.
+The answer is mapped back with z_i = c_i + S y_i / sqrt(w_i).
 """
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
-TOLERANCE = 1e-12  # Clarabel's gap and feasibility tolerances
+TOLERANCE = 1e-13  # Clarabel gap and feasibility tolerances, tight enough for a 1e-6 comparison
 
 
 def qp_data(f, x, u_des):
@@ -35,30 +38,33 @@ def solve_clarabel(f, x, u_des) -> tuple[np.ndarray, float]:
     """Solve the filter's QP at (x, u_des) with Clarabel. Returns (u (2,), slack)."""
     A, b, w, zd, lo, hi = qp_data(f, np.asarray(x, float), np.asarray(u_des, float))
     s = np.sqrt(w)
+    c = np.append(np.clip(zd[:2], lo, hi), 0.0)  # the request, clipped into the box
     row = A / s
     norm = np.linalg.norm(row)
-    rows = [-row / norm]
-    rhs = [b / norm]
-    for i in range(2):  # box rows y_i <= s_i hi_i and -y_i <= -s_i lo_i, where finite
+    rows = [-row / norm]  # A z + b >= 0  <=>  -(A/s) y <= (A c + b)
+    rhs = [(A @ c + b) / norm]
+    for i in range(2):  # box rows y_i <= s_i (hi_i - c_i), -y_i <= -s_i (lo_i - c_i)
         unit = np.zeros(3)
         unit[i] = 1.0
         if np.isfinite(hi[i]):
             rows.append(unit)
-            rhs.append(s[i] * hi[i])
+            rhs.append(s[i] * (hi[i] - c[i]))
         if np.isfinite(lo[i]):
             rows.append(-unit)
-            rhs.append(-s[i] * lo[i])
+            rhs.append(-s[i] * (lo[i] - c[i]))
+    rhs = np.array(rhs)
+    scale = max(1e-300, float(np.abs(rhs).max()))
     P = sparse.identity(3, format="csc")
-    q = -s * zd
+    q = s * (c - zd) / scale
     Acon = sparse.csc_matrix(np.array(rows))
+    rhs = rhs / scale
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
-    settings.tol_ktratio = 1e-10
-    solver = clarabel.DefaultSolver(P, q, Acon, np.array(rhs), [clarabel.NonnegativeConeT(len(rows))],
+    solver = clarabel.DefaultSolver(P, q, Acon, rhs, [clarabel.NonnegativeConeT(len(rows))],
                                     settings)
     sol = solver.solve()
-    if str(sol.status) not in ("Solved", "AlmostSolved"):
+    if str(sol.status) != "Solved":
         raise RuntimeError(f"Clarabel: {sol.status}")
-    z = np.asarray(sol.x) / s
+    z = c + scale * np.asarray(sol.x) / s
     return z[:2].copy(), float(z[2])

@@ -77,7 +77,7 @@ def drift_dynamics(x, vehicle: Vehicle, mu=None):
 
 def input_matrix():
     """g(x): the inputs integrate into delta and tau (5x2, constant)."""
-    g = ca.SX.zeros(NX, NU)
+    g = ca.SX(NX, NU)  # structurally sparse: only the two integrator entries exist
     g[3, 0] = 1
     g[4, 1] = 1
     return g

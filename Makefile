@@ -1,0 +1,45 @@
+# slipguard: `make demo` runs the main job, `make test` passes the tests. Both set themselves up
+# on a fresh clone (Python 3.11, gcc and make are all they need).
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.slipguard-deps
+OUT    ?= out
+CC     ?= gcc
+
+.PHONY: all install codegen codegen-check envelope test demo bench clean
+
+all: install
+
+# The virtual environment with the project's pinned dependencies (once per pyproject change).
+$(STAMP): pyproject.toml setup.py
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+# (Re)build the cffi extension from the committed generated/ C (fast, no downloads).
+install: $(STAMP)
+	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+
+# Regenerate the C filters of every vehicles/*.toml into generated/ (reads, never refits, the
+# committed generated/<name>.envelope.toml).
+codegen: $(STAMP)
+	$(PY) -m slipguard.codegen
+
+# The committed generated/ must be exactly what codegen writes.
+codegen-check: codegen
+	@git diff --exit-code --stat -- generated/ || \
+	  (echo "generated/ differs from what make codegen writes: commit the regenerated files"; exit 1)
+
+test: codegen-check install
+	$(PY) -m pytest -q tests
+
+demo: install
+	$(PY) -m slipguard.demo --out $(OUT)
+
+bench: install
+	$(PY) -m slipguard.bench
+
+clean:
+	rm -rf build $(OUT) .pytest_cache slipguard/*.so slipguard/_generated.c

@@ -1,0 +1,53 @@
+"""Shared fixtures and the tolerances of the test suite, named once."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import slipguard
+from slipguard.config import VEHICLES_DIR
+
+# Closed form vs Clarabel: relative per component, plus an absolute floor per component.
+QP_RTOL = 1e-6
+# Lie derivatives vs central finite differences of the numpy model.
+FD_RTOL = 1e-5
+
+PAPER_VEHICLE = VEHICLES_DIR / "marty-paper.toml"
+
+
+@pytest.fixture(scope="session")
+def default_filter():
+    return slipguard.SafetyFilter()
+
+
+@pytest.fixture(scope="session")
+def paper_filter():
+    from slipguard.bindings.library import committed
+
+    return slipguard.SafetyFilter(committed("slipguard_paper_"))
+
+
+@pytest.fixture(scope="session", params=["default", "paper"])
+def any_filter(request, default_filter, paper_filter):
+    return default_filter if request.param == "default" else paper_filter
+
+
+def random_states(rng: np.random.Generator, n: int, f) -> np.ndarray:
+    """States over the filter's valid range: half moderate, a quarter deep in sliding, a quarter
+    with torque within 5 % of the rear friction limit."""
+    v = f.vehicle
+    L = v["lf"] + v["lr"]
+    tau_limit = v["mu"] * v["m"] * v["g"] * v["lf"] / L * v["rw"]
+    dmax = f.envelope["delta_max"]
+    X = np.empty((n, 5))
+    X[:, 0] = rng.uniform(-1.5, 1.5, n)
+    X[:, 1] = rng.uniform(-1.2, 1.2, n)
+    X[:, 2] = rng.uniform(2.0, 20.0, n)
+    X[:, 3] = rng.uniform(-dmax, dmax, n)
+    X[:, 4] = rng.uniform(-1500.0, 1500.0, n)
+    q = n // 4
+    X[:q, 0] = rng.uniform(-0.2, 0.2, q)  # mild: both tires gripping more often
+    X[:q, 1] = rng.uniform(-0.05, 0.05, q)
+    X[:q, 3] = rng.uniform(-0.05, 0.05, q)
+    X[q:2 * q, 4] = tau_limit * rng.choice([-1, 1], q) * rng.uniform(0.95, 1.05, q)
+    return X
