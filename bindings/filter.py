@@ -35,21 +35,26 @@ class StepInfo:
         return self.status == Status.OK
 
 
-def _vector(value, n: int, what: str) -> np.ndarray:
+def _numbers(value, what: str) -> np.ndarray:
+    """value as a contiguous float64 array; anything but ints and floats is refused."""
     try:
-        arr = np.ascontiguousarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be {n} numbers ({exc})") from None
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise ValueError(f"{what} must be an array of numbers ({exc})") from None
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{what} must hold numbers, got dtype {arr.dtype}")
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+def _vector(value, n: int, what: str) -> np.ndarray:
+    arr = _numbers(value, what)
     if arr.shape != (n,):
         raise ValueError(f"{what} must have shape ({n},), got {arr.shape}")
     return arr
 
 
 def _matrix(value, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.ascontiguousarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be an (N, {n}) array of numbers ({exc})") from None
+    arr = _numbers(value, what)
     if arr.ndim != 2 or arr.shape[1] != n:
         raise ValueError(f"{what} must have shape (N, {n}), got {arr.shape}")
     return arr

@@ -59,11 +59,27 @@ def _declarations(p: str, ctype: str, with_comments: bool) -> list[str]:
     return out + _prototypes(p)
 
 
+def _limit_defines(spec: FilterSpec, single: bool) -> list[str]:
+    """The validity range as macros: public, so a host can see where the filter stops judging."""
+    P = spec.config.prefix.upper()
+    lim = spec.config.limits
+    values = (("V_MIN", lim.v_min, "m/s"), ("V_MAX", lim.v_max, "m/s"), ("R_MAX", lim.r_max, "rad/s"),
+              ("BETA_LIMIT", math.pi / 2, "rad, exclusive"),
+              ("DELTA_ABS_MAX", lim.delta_abs_max, "rad"), ("TAU_MIN", lim.tau_min, "N m"),
+              ("TAU_MAX", lim.tau_max, "N m"), ("DELTA_RATE_MAX", lim.delta_rate_max, "rad/s"),
+              ("TAU_RATE_MAX", lim.tau_rate_max, "N m/s"))
+    out = ["/* The range in which states and requests are judged (vehicle file, [limits]). */"]
+    for name, value, unit in values:
+        out.append(f"#define {P}{name} {c_literal(value, single)}  /* {unit} */")
+    return out
+
+
 def render_header(spec: FilterSpec, banner: str, ctype: str = "double") -> str:
     """The public header ``<prefix>filter.h``."""
     p = spec.config.prefix
     guard = f"{p.upper()}FILTER_H"
-    body = "\n".join(_declarations(p, ctype, with_comments=True))
+    body = "\n".join(_declarations(p, ctype, with_comments=True)
+                     + [""] + _limit_defines(spec, ctype == "float"))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
     return (f"/* {banner} */\n#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\n"
@@ -102,18 +118,13 @@ def render_source(spec: FilterSpec, banner: str, header_name: str, single: bool 
     terms = emit_function(spec.terms, f"{p}eval_terms", real, single)
     dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single)
     qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
-    lim, gains = cfg.limits, cfg.gains
+    gains = cfg.gains
     sfx = "f" if single else ""
     cases = "\n".join(f"    case {P}{name}: return \"{name}\";" for name, _, _ in STATUS_CODES)
     return Template((TEMPLATES / "filter.c.in").read_text()).substitute(
         banner=banner, vehicle=cfg.name, variant=cfg.variant, p=p, P=P, ctype=ctype,
         header=header_name, m_fabs=f"fabs{sfx}", m_copysign=f"copysign{sfx}",
-        zero=lit(0.0), one=lit(1.0),
-        v_min=lit(lim.v_min), v_max=lit(lim.v_max), r_max=lit(lim.r_max),
-        beta_limit=lit(math.pi / 2), delta_abs_max=lit(lim.delta_abs_max),
-        tau_min=lit(lim.tau_min), tau_max=lit(lim.tau_max),
-        delta_rate_max=lit(lim.delta_rate_max), tau_rate_max=lit(lim.tau_rate_max),
-        p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
+        zero=lit(0.0), one=lit(1.0), p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, lit),
         term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases)

@@ -14,17 +14,6 @@
 #define SLIPGUARD_ZERO 0.0
 #define SLIPGUARD_ONE 1.0
 
-/* Validity range of states and requests (vehicle file, [limits]). */
-#define SLIPGUARD_V_MIN 1.0
-#define SLIPGUARD_V_MAX 40.0
-#define SLIPGUARD_R_MAX 4.0
-#define SLIPGUARD_BETA_LIMIT 1.5707963267948966
-#define SLIPGUARD_DELTA_ABS_MAX 0.75
-#define SLIPGUARD_TAU_MIN (-2000.0)
-#define SLIPGUARD_TAU_MAX 2000.0
-#define SLIPGUARD_DELTA_RATE_MAX 10.0
-#define SLIPGUARD_TAU_RATE_MAX 50000.0
-
 /* ECBF gains p0 = alpha0 alpha1, p1 = alpha0 + alpha1 and QP weights (vehicle file, [filter]). */
 #define SLIPGUARD_P0 8.0
 #define SLIPGUARD_P1 6.0

@@ -39,6 +39,17 @@ int slipguard_terms(const slipguard_real x[5], slipguard_real terms[5]);
 int slipguard_dynamics(const slipguard_real x[5], slipguard_real f[5]);
 const char *slipguard_status_name(int status);
 
+/* The range in which states and requests are judged (vehicle file, [limits]). */
+#define SLIPGUARD_V_MIN 1.0  /* m/s */
+#define SLIPGUARD_V_MAX 40.0  /* m/s */
+#define SLIPGUARD_R_MAX 4.0  /* rad/s */
+#define SLIPGUARD_BETA_LIMIT 1.5707963267948966  /* rad, exclusive */
+#define SLIPGUARD_DELTA_ABS_MAX 0.75  /* rad */
+#define SLIPGUARD_TAU_MIN (-2000.0)  /* N m */
+#define SLIPGUARD_TAU_MAX 2000.0  /* N m */
+#define SLIPGUARD_DELTA_RATE_MAX 10.0  /* rad/s */
+#define SLIPGUARD_TAU_RATE_MAX 50000.0  /* N m/s */
+
 #ifdef __cplusplus
 }
 #endif

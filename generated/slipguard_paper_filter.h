@@ -39,6 +39,17 @@ int slipguard_paper_terms(const slipguard_paper_real x[5], slipguard_paper_real 
 int slipguard_paper_dynamics(const slipguard_paper_real x[5], slipguard_paper_real f[5]);
 const char *slipguard_paper_status_name(int status);
 
+/* The range in which states and requests are judged (vehicle file, [limits]). */
+#define SLIPGUARD_PAPER_V_MIN 1.0  /* m/s */
+#define SLIPGUARD_PAPER_V_MAX 40.0  /* m/s */
+#define SLIPGUARD_PAPER_R_MAX 4.0  /* rad/s */
+#define SLIPGUARD_PAPER_BETA_LIMIT 1.5707963267948966  /* rad, exclusive */
+#define SLIPGUARD_PAPER_DELTA_ABS_MAX 0.75  /* rad */
+#define SLIPGUARD_PAPER_TAU_MIN (-2000.0)  /* N m */
+#define SLIPGUARD_PAPER_TAU_MAX 2000.0  /* N m */
+#define SLIPGUARD_PAPER_DELTA_RATE_MAX 10.0  /* rad/s */
+#define SLIPGUARD_PAPER_TAU_RATE_MAX 50000.0  /* N m/s */
+
 #ifdef __cplusplus
 }
 #endif

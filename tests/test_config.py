@@ -1,0 +1,78 @@
+"""Vehicle-file validation: every bad field fails with the key and the file named."""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from slipguard.config import DEFAULT_VEHICLE, VehicleFileError, load_ellipse, load_vehicle
+
+BASE = DEFAULT_VEHICLE.read_text()
+
+
+def _write(tmp_path, text, name="v.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _replace(key, value):
+    return re.sub(rf"(?m)^{key} = .*$", f"{key} = {value}", BASE, count=1)
+
+
+def test_default_vehicle_loads():
+    cfg = load_vehicle()
+    assert cfg.vehicle.lf == 1.608 and cfg.vehicle.lr == 0.792 and cfg.vehicle.mu == 0.3
+    assert cfg.envelope.delta_max == 0.71 and cfg.envelope.v_ref == 7.0
+    assert abs(cfg.vehicle.tau_friction_limit - 858.0) < 1.0  # the paper's 856 N m
+
+
+@pytest.mark.parametrize("key,value,message", [
+    ("m", "-1450.0", "'m' must be > 0"),
+    ("lf", "0.0", "'lf' must be > 0"),
+    ("lr", "-0.5", "'lr' must be > 0"),
+    ("mu", "0.0", "'mu' must be > 0"),
+    ("mu", '"dry"', "'mu' must be a number"),
+    ("Iz", "nan", "'Iz' must be finite"),
+    ("Cf", "inf", "'Cf' must be finite"),
+    ("gamma", "1.5", "'gamma' must be in"),
+    ("beta_max", "2.0", "'beta_max' must be in"),
+    ("alpha0", "-1.0", "'alpha0' must be > 0"),
+    ("v_ref", "true", "'v_ref' must be a number"),
+    ("dt", "0.0", "'dt' must be > 0"),
+    ("variant", '"magic"', "'variant' must be one of"),
+    ("prefix", '"Bad-Prefix"', "'prefix' must be"),
+])
+def test_bad_field_names_key_and_file(tmp_path, key, value, message):
+    path = _write(tmp_path, _replace(key, value))
+    with pytest.raises(VehicleFileError, match=re.escape(message)) as err:
+        load_vehicle(path, envelope_path=DEFAULT_VEHICLE.parent.parent / "generated"
+                     / "marty.envelope.toml")
+    assert str(path) in str(err.value)
+
+
+def test_missing_key_and_section(tmp_path):
+    path = _write(tmp_path, re.sub(r"(?m)^Cr = .*\n", "", BASE))
+    with pytest.raises(VehicleFileError, match="missing key 'Cr'"):
+        load_vehicle(path)
+    path = _write(tmp_path, BASE.replace("[limits]", "[limitz]"))
+    with pytest.raises(VehicleFileError, match=r"missing section \[limits\]"):
+        load_vehicle(path)
+    with pytest.raises(VehicleFileError, match="file not found"):
+        load_vehicle(tmp_path / "nope.toml")
+    path = _write(tmp_path, "this is = = not toml")
+    with pytest.raises(VehicleFileError, match="not valid TOML"):
+        load_vehicle(path)
+
+
+@pytest.mark.parametrize("abcd,message", [
+    ((1.0, 3.0, 1.0, 1.0), "positive definite"),
+    ((-1.0, 0.0, 1.0, 1.0), "positive definite"),
+    ((1.0, 0.0, 1.0, 0.0), "'d' must be > 0"),
+])
+def test_ellipse_must_be_positive_definite(tmp_path, abcd, message):
+    a, b, c, d = abcd
+    path = _write(tmp_path, f"[ellipse]\na = {a}\nb = {b}\nc = {c}\nd = {d}\n", "e.toml")
+    with pytest.raises(VehicleFileError, match=message) as err:
+        load_ellipse(path)
+    assert str(path) in str(err.value)
