@@ -5,7 +5,6 @@ The wrapper checks shapes and hands numpy buffers to C; it adds no arithmetic of
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
@@ -17,22 +16,38 @@ from .library import CompiledFilter, build, committed
 NX, NU, NTERMS = 5, 2, 5
 
 
-@dataclass(frozen=True)
 class StepInfo:
-    """What one filter step reports; units as in the C header."""
+    """What one filter step reports; units as in the C header.
 
-    h: float
-    lfh: float
-    lf2h: float
-    lglfh: np.ndarray  # (2,)
-    slack: float
-    active: bool
-    status: Status
+    h [-], lfh [1/s], lf2h [1/s^2], lglfh (2,) [per rad/s, per N m/s], slack [1/s^2],
+    active (the barrier constraint bound the answer), status (a ``slipguard.Status``).
+    """
+
+    __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "status")
+
+    def __init__(self, h, lfh, lf2h, lglfh, slack, active, status):
+        self.h, self.lfh, self.lf2h, self._lglfh = h, lfh, lf2h, lglfh
+        self.slack, self.active, self.status = slack, active, status
+
+    @property
+    def lglfh(self) -> np.ndarray:
+        """L_g L_f h, (2,)."""
+        return np.array(self._lglfh)
 
     @property
     def ok(self) -> bool:
         """True when the step had no complaint about its inputs."""
         return self.status == Status.OK
+
+    def __repr__(self) -> str:
+        return (f"StepInfo(h={self.h!r}, lfh={self.lfh!r}, lf2h={self.lf2h!r}, "
+                f"lglfh={list(self._lglfh)!r}, slack={self.slack!r}, active={self.active!r}, "
+                f"status={self.status!r})")
+
+
+_STATUS = {int(s): s for s in Status}
+_F8 = np.dtype(np.float64)
+_SHAPE_X, _SHAPE_U = (NX,), (NU,)
 
 
 def _numbers(value, what: str) -> np.ndarray:
@@ -89,9 +104,11 @@ class SafetyFilter:
                         for n in ("h", "lfh", "lf2h", "lglfh", "slack", "active", "status")],
             "itemsize": ffi.sizeof(self._info_type),
         })
-        self._info = ffi.new(f"{self._info_type} *")
-        self._u_out = np.zeros(NU)
-        self._u_out_c = ffi.cast("double *", ffi.from_buffer(self._u_out))
+        # Persistent output buffers for step(), each with a cffi view made once.
+        self._out_buf = np.zeros(NU)
+        self._info_buf = np.zeros(1, dtype=self._info_dtype)
+        self._out_c = ffi.from_buffer("double[]", self._out_buf)
+        self._info_c = ffi.from_buffer(f"{self._info_type}[]", self._info_buf)
 
     # ---- construction -------------------------------------------------------------------
     @classmethod
@@ -159,6 +176,16 @@ class SafetyFilter:
         return self._c.source
 
     # ---- computing ----------------------------------------------------------------------
+    def _c_view(self, value, n: int, what: str):
+        """A ``double[]`` view of value: zero-copy for a contiguous float64 (n,) array (the
+        fast path, ~0.5 us), else after full checking and conversion."""
+        if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
+            try:
+                return self._ffi.from_buffer("double[]", value)
+            except (TypeError, ValueError, BufferError):  # a strided view: copy it below
+                pass
+        return self._ffi.from_buffer("double[]", _vector(value, n, what))
+
     def _ptr(self, arr: np.ndarray):
         return self._ffi.cast("double *", self._ffi.from_buffer(arr))
 
@@ -167,15 +194,29 @@ class SafetyFilter:
 
         A bad state or request never raises: its status says what happened (see
         ``slipguard.Status``) and the output is finite. Wrong shapes raise ValueError.
+        Not thread-safe on one instance (it reuses its buffers); use one filter per thread.
         """
-        xa = _vector(x, NX, "x")
-        ua = _vector(u_des, NU, "u_des")
-        info = self._info
-        status = self._step(self._ptr(xa), self._ptr(ua), self._u_out_c, info)
-        return self._u_out.copy(), StepInfo(
-            h=info.h, lfh=info.lfh, lf2h=info.lf2h,
-            lglfh=np.array([info.lglfh[0], info.lglfh[1]]), slack=info.slack,
-            active=bool(info.active), status=Status(status))
+        fb = self._ffi.from_buffer
+        # Inline fast path (a method call here costs as much as the C step): zero-copy views
+        # of float64 (n,) arrays; anything else goes through the full checks of _c_view.
+        if type(x) is np.ndarray and x.dtype == _F8 and x.shape == _SHAPE_X:
+            try:
+                xc = fb("double[]", x)
+            except (TypeError, ValueError, BufferError):
+                xc = self._c_view(x, NX, "x")
+        else:
+            xc = self._c_view(x, NX, "x")
+        if type(u_des) is np.ndarray and u_des.dtype == _F8 and u_des.shape == _SHAPE_U:
+            try:
+                uc = fb("double[]", u_des)
+            except (TypeError, ValueError, BufferError):
+                uc = self._c_view(u_des, NU, "u_des")
+        else:
+            uc = self._c_view(u_des, NU, "u_des")
+        self._step(xc, uc, self._out_c, self._info_c)
+        h, lfh, lf2h, lglfh, slack, active, status = self._info_buf.item()
+        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
+                                              _STATUS[status])
 
     def step_batch(self, X, U) -> tuple[np.ndarray, np.ndarray]:
         """Filter N requests in one C loop: X (N, 5), U (N, 2) -> (u (N, 2), info).

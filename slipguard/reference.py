@@ -34,8 +34,9 @@ def qp_data(f, x, u_des):
     return A, b, w, zd, lo, hi
 
 
-def solve_clarabel(f, x, u_des) -> tuple[np.ndarray, float]:
-    """Solve the filter's QP at (x, u_des) with Clarabel. Returns (u (2,), slack)."""
+def clarabel_problem(f, x, u_des):
+    """The rescaled QP at (x, u_des) as Clarabel's (P, q, A, b, cones, settings), and the map
+    ``back(y) -> (u, slack)`` of its solution to the filter's units."""
     A, b, w, zd, lo, hi = qp_data(f, np.asarray(x, float), np.asarray(u_des, float))
     s = np.sqrt(w)
     c = np.append(np.clip(zd[:2], lo, hi), 0.0)  # the request, clipped into the box
@@ -61,10 +62,19 @@ def solve_clarabel(f, x, u_des) -> tuple[np.ndarray, float]:
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
-    solver = clarabel.DefaultSolver(P, q, Acon, rhs, [clarabel.NonnegativeConeT(len(rows))],
-                                    settings)
-    sol = solver.solve()
+    cones = [clarabel.NonnegativeConeT(len(rows))]
+
+    def back(y):
+        z = c + scale * np.asarray(y) / s
+        return z[:2].copy(), float(z[2])
+
+    return (P, q, Acon, rhs, cones, settings), back
+
+
+def solve_clarabel(f, x, u_des) -> tuple[np.ndarray, float]:
+    """Solve the filter's QP at (x, u_des) with Clarabel. Returns (u (2,), slack)."""
+    problem, back = clarabel_problem(f, x, u_des)
+    sol = clarabel.DefaultSolver(*problem).solve()
     if str(sol.status) != "Solved":
         raise RuntimeError(f"Clarabel: {sol.status}")
-    z = c + scale * np.asarray(sol.x) / s
-    return z[:2].copy(), float(z[2])
+    return back(sol.x)
