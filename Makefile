@@ -15,6 +15,7 @@ all: install
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q 'setuptools>=69' wheel 'cffi==2.0.0'  # for the no-isolation rebuilds
 	$(PY) -m pip install -q -e '.[test]'
 	touch $(STAMP)
 
