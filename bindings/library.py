@@ -87,7 +87,7 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     key = _fingerprint(*inputs)
     folder = (cache or cache_dir()) / f"{config.name}-{key}"
     module_name = f"_slipguard_{config.prefix}{key}"
-    files = generate(config, folder)
+    files = generate(config, folder)[0]  # the double build; a float build is for C hosts
     built = list(folder.glob(f"{module_name}*.so"))
     if not built:
         ffibuilder = make_ffibuilder(module_name, [files.source])

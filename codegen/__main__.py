@@ -15,8 +15,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=GENERATED_DIR, help="output folder")
     args = parser.parse_args(argv)
     for path in args.vehicles or sorted(VEHICLES_DIR.glob("*.toml")):
-        files = generate_file(path, args.out)
-        print(f"codegen: {path.name} -> {files.source.name}, {files.header.name}")
+        for files in generate_file(path, args.out):
+            print(f"codegen: {path.name} -> {files.source.name}, {files.header.name}")
 
 
 if __name__ == "__main__":

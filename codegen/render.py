@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from string import Template
 
@@ -20,6 +20,23 @@ from ..symbolic.spec import TERM_NAMES, FilterSpec
 from .emit import c_literal, emit_function
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+
+@dataclass(frozen=True)
+class Build:
+    """One C build of a spec: its symbol prefix and precision."""
+
+    prefix: str
+    single: bool = False
+
+    @property
+    def ctype(self) -> str:
+        """The C type of ``<prefix>real``."""
+        return "float" if self.single else "double"
+
+    def lit(self, value: float) -> str:
+        """An exact literal of this precision."""
+        return c_literal(value, self.single)
 
 INFO_FIELDS = (
     ("real", "h", "barrier value [-]"),
@@ -59,9 +76,9 @@ def _declarations(p: str, ctype: str, with_comments: bool) -> list[str]:
     return out + _prototypes(p)
 
 
-def _limit_defines(spec: FilterSpec, single: bool) -> list[str]:
+def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
     """The validity range as macros: public, so a host can see where the filter stops judging."""
-    P = spec.config.prefix.upper()
+    P = build.prefix.upper()
     lim = spec.config.limits
     values = (("V_MIN", lim.v_min, "m/s"), ("V_MAX", lim.v_max, "m/s"), ("R_MAX", lim.r_max, "rad/s"),
               ("BETA_LIMIT", math.pi / 2, "rad, exclusive"),
@@ -70,16 +87,16 @@ def _limit_defines(spec: FilterSpec, single: bool) -> list[str]:
               ("TAU_RATE_MAX", lim.tau_rate_max, "N m/s"))
     out = ["/* The range in which states and requests are judged (vehicle file, [limits]). */"]
     for name, value, unit in values:
-        out.append(f"#define {P}{name} {c_literal(value, single)}  /* {unit} */")
+        out.append(f"#define {P}{name} {build.lit(value)}  /* {unit} */")
     return out
 
 
-def render_header(spec: FilterSpec, banner: str, ctype: str = "double") -> str:
+def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
     """The public header ``<prefix>filter.h``."""
-    p = spec.config.prefix
+    p = build.prefix
     guard = f"{p.upper()}FILTER_H"
-    body = "\n".join(_declarations(p, ctype, with_comments=True)
-                     + [""] + _limit_defines(spec, ctype == "float"))
+    body = "\n".join(_declarations(p, build.ctype, with_comments=True)
+                     + [""] + _limit_defines(spec, build))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
     return (f"/* {banner} */\n#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\n"
@@ -87,14 +104,15 @@ def render_header(spec: FilterSpec, banner: str, ctype: str = "double") -> str:
             f"#endif /* {guard} */\n")
 
 
-def render_cdef(spec: FilterSpec, ctype: str = "double") -> str:
+def render_cdef(build: Build) -> str:
     """The cffi cdef text: the header's declarations without guards or comments."""
-    return "\n".join(_declarations(spec.config.prefix, ctype, with_comments=False)) + "\n"
+    return "\n".join(_declarations(build.prefix, build.ctype, with_comments=False)) + "\n"
 
 
-def _variant_defines(spec: FilterSpec, lit) -> str:
+def _variant_defines(spec: FilterSpec, build: Build) -> str:
     cfg = spec.config
-    P = cfg.prefix.upper()
+    P = build.prefix.upper()
+    lit = build.lit
     if cfg.variant == "paper":
         return ""
     lines = ["/* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */",
@@ -105,15 +123,12 @@ def _variant_defines(spec: FilterSpec, lit) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render_source(spec: FilterSpec, banner: str, header_name: str, single: bool = False) -> str:
+def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str) -> str:
     """The C source ``<prefix>filter.c``."""
     cfg = spec.config
-    p, P = cfg.prefix, cfg.prefix.upper()
-    ctype = "float" if single else "double"
+    p, P, single, lit = build.prefix, build.prefix.upper(), build.single, build.lit
+    ctype = build.ctype
     real = f"{p}real"
-
-    def lit(v: float) -> str:
-        return c_literal(v, single)
 
     terms = emit_function(spec.terms, f"{p}eval_terms", real, single)
     dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single)
@@ -126,15 +141,15 @@ def render_source(spec: FilterSpec, banner: str, header_name: str, single: bool 
         header=header_name, m_fabs=f"fabs{sfx}", m_copysign=f"copysign{sfx}",
         zero=lit(0.0), one=lit(1.0), p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
-        variant_defines=_variant_defines(spec, lit),
+        variant_defines=_variant_defines(spec, build),
         term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases)
 
 
-def render_record(spec: FilterSpec, ctype: str = "double") -> str:
+def render_record(spec: FilterSpec, build: Build) -> str:
     """JSON record of the numbers a filter was generated with (read by the Python wrapper)."""
     cfg = spec.config
     record = {
-        "prefix": cfg.prefix, "real": ctype, "variant": cfg.variant, "name": cfg.name,
+        "prefix": build.prefix, "real": build.ctype, "variant": cfg.variant, "name": cfg.name,
         "vehicle": {k: v for k, v in asdict(cfg.vehicle).items()},
         "envelope": asdict(cfg.envelope), "gains": asdict(cfg.gains), "dt": cfg.dt,
         "limits": asdict(cfg.limits),

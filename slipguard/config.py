@@ -179,6 +179,7 @@ class VehicleConfig:
     envelope_path: Path
     tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
     tau_hi: float | None = None
+    single_precision: bool = False  # also generate a float build under '<prefix>f32_'
 
     @property
     def name(self) -> str:
@@ -294,9 +295,13 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
         raise VehicleFileError(
             f"{path}: [codegen] key 'prefix' must be a lower-case C identifier ending in '_' "
             f"(got {prefix!r})")
+    single = _section(data, "codegen", path).get("single_precision", False)
+    if not isinstance(single, bool):
+        raise VehicleFileError(f"{path}: [codegen] key 'single_precision' must be true or false")
     env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
     if ellipse is None:
         ellipse = load_ellipse(env_path)
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
-                         envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi)
+                         envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
+                         single_precision=single)

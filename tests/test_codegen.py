@@ -16,9 +16,9 @@ C_HARNESS = GENERATED_DIR.parent / "tests" / "c"
 @pytest.mark.parametrize("vehicle", VEHICLE_FILES, ids=lambda p: p.stem)
 def test_codegen_is_deterministic_and_committed(vehicle, tmp_path):
     config = load_vehicle(vehicle)
-    first = generate(config, tmp_path / "a")
-    second = generate(config, tmp_path / "b")
-    for a, b in zip(vars(first).values(), vars(second).values()):
+    first = [p for files in generate(config, tmp_path / "a") for p in vars(files).values()]
+    second = [p for files in generate(config, tmp_path / "b") for p in vars(files).values()]
+    for a, b in zip(first, second):
         assert a.read_bytes() == b.read_bytes(), f"{a.name} differs between two runs"
         committed = GENERATED_DIR / a.name
         assert committed.read_bytes() == a.read_bytes(), (
