@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope test demo bench clean
+.PHONY: all install codegen codegen-check envelope test demo bench clean tools ctest fuzz
 
 all: install
 
@@ -33,7 +33,29 @@ codegen-check: codegen
 	@git diff --exit-code --stat -- generated/ || \
 	  (echo "generated/ differs from what make codegen writes: commit the regenerated files"; exit 1)
 
-test: codegen-check install
+# clang and valgrind for the C checks: installed with apt-get when missing and we are root
+# (as in CI); otherwise said and skipped.
+tools:
+	@for tool in clang valgrind; do \
+	  if ! command -v $$tool >/dev/null; then \
+	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	      echo "tools: $$tool missing, installing it with apt-get"; \
+	      (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$tool \
+	        >/dev/null) || echo "tools: apt-get could not install $$tool"; \
+	    else echo "tools: $$tool missing and not root: its checks are skipped"; fi; \
+	  fi; \
+	done
+
+# The C-only harness (no Python): strict builds with gcc and clang, bad input, two filters in
+# one program, fuzzing under ASan+UBSan. FUZZ_N inputs (make fuzz: the full 10^6).
+FUZZ_N ?= 100000
+ctest: tools
+	FUZZ_N=$(FUZZ_N) bash tests/c/run_ctest.sh
+
+fuzz:
+	$(MAKE) ctest FUZZ_N=1000000
+
+test: tools codegen-check install ctest
 	$(PY) -m pytest -q tests
 
 demo: install

@@ -565,8 +565,9 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
     if (A[i] != SLIPGUARD_ZERO) {
       const slipguard_real to_lo = (lo[i] - zd[i]) * w[i] / A[i];
       const slipguard_real to_hi = (hi[i] - zd[i]) * w[i] / A[i];
-      if (to_lo > SLIPGUARD_ZERO) kinks[n_kinks++] = to_lo;
-      if (to_hi > SLIPGUARD_ZERO) kinks[n_kinks++] = to_hi;
+      /* A kink beyond every finite multiplier (A_i tiny, e.g. subnormal) is never reached. */
+      if (to_lo > SLIPGUARD_ZERO && isfinite(to_lo)) kinks[n_kinks++] = to_lo;
+      if (to_hi > SLIPGUARD_ZERO && isfinite(to_hi)) kinks[n_kinks++] = to_hi;
     }
   }
   for (i = 1; i < n_kinks; ++i) { /* insertion sort of at most four values */
@@ -650,6 +651,12 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
     }
   }
   slipguard_solve_qp(t, x, u_req, u_out, &slack, &active);
+  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
+    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
+    u_out[1] = u_req[1];
+    slipguard_clear_info(info, SLIPGUARD_ERR_NUMERIC);
+    return SLIPGUARD_ERR_NUMERIC;
+  }
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];

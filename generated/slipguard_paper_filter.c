@@ -596,6 +596,12 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
     }
   }
   slipguard_paper_solve_qp(t, x, u_req, u_out, &slack, &active);
+  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
+    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
+    u_out[1] = u_req[1];
+    slipguard_paper_clear_info(info, SLIPGUARD_PAPER_ERR_NUMERIC);
+    return SLIPGUARD_PAPER_ERR_NUMERIC;
+  }
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];
