@@ -32,17 +32,28 @@ def test_banner_and_no_timestamp():
         assert "CasADi 3.8.2" in text.splitlines()[0]
 
 
-@pytest.mark.parametrize("vehicle", VEHICLE_FILES, ids=lambda p: p.stem)
-def test_strict_c99_libm_only_prefixed(vehicle, tmp_path):
-    prefix = load_vehicle(vehicle).prefix
-    source = GENERATED_DIR / f"{prefix}filter.c"
+GENERATED_SOURCES = sorted(GENERATED_DIR.glob("*filter.c"))
+
+
+@pytest.mark.parametrize("source", GENERATED_SOURCES, ids=lambda p: p.stem)
+def test_strict_c99_libm_only_prefixed(source, tmp_path):
+    """No heap, stdio, exit or threads (libm only); no writable or thread-local static data,
+    so calls from several tasks are safe; every external symbol carries the prefix."""
+    prefix = source.name.removesuffix("filter.c")
     obj = compile_c([source], tmp_path / "filter.o", [GENERATED_DIR], link=False)
     undefined, external, everything = symbols(obj)
     assert undefined <= LIBM, f"calls outside libm: {sorted(undefined - LIBM)}"
     assert all(name.startswith(prefix) for name in external), sorted(external)
-    # no writable static data: nothing in .data (D/d) or .bss (B/b), and no common symbols
-    writable = [(k, n) for k, n in everything if k in "DdBbC"]
+    # .data (D/d), .bss (B/b), common (C) and .tbss/.tdata would all show here
+    writable = [(k, n) for k, n in everything if k in "DdBbCV"]
     assert not writable, writable
+    sections = subprocess.run(["objdump", "-h", str(obj)], capture_output=True, text=True,
+                              check=True).stdout
+    for section in (".data", ".bss", ".tbss", ".tdata"):
+        for line in sections.splitlines():
+            parts = line.split()
+            if len(parts) > 2 and parts[1] == section:
+                assert int(parts[2], 16) == 0, f"{section} is not empty:\n{line}"
 
 
 def test_c_only_program_links_no_heap_or_stdio(tmp_path):
@@ -57,7 +68,8 @@ def test_c_only_program_links_no_heap_or_stdio(tmp_path):
                     [GENERATED_DIR])
     undefined, _, _ = symbols(exe)
     names = {n.split("@")[0] for n in undefined}
-    for banned in ("malloc", "calloc", "realloc", "free", "printf", "fprintf", "puts", "exit"):
+    for banned in ("malloc", "calloc", "realloc", "free", "printf", "fprintf", "puts", "exit",
+                   "abort", "__tls_get_addr", "pthread_create"):
         assert banned not in names, f"{banned} is linked"
     assert subprocess.run([str(exe)]).returncode == 0
 
