@@ -16,6 +16,7 @@ from pathlib import Path
 import clarabel
 import numpy as np
 
+from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .config import GENERATED_DIR, REPO_ROOT
@@ -84,7 +85,8 @@ def time_clarabel(f: SafetyFilter, X, U) -> list[float]:
     return out
 
 
-def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31) -> dict[str, float]:
+def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31,
+        cost_states: int = 400) -> dict[str, float]:
     """Time everything once; returns the medians in ns."""
     f = SafetyFilter()
     X, U = bench_states(f, n)
@@ -107,7 +109,27 @@ def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31) -> dict[str, flo
         print(f"{name:<24}{shown:>12}{ratio:>16}")
     print(f"(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
           f"step_batch <= 400 ns per row)")
+    print_costs(f, X[:cost_states], U[:cost_states])
     return medians
+
+
+def print_costs(f: SafetyFilter, X, U) -> None:
+    """Instructions per step (callgrind) and stack per call of each generated build."""
+    prefixes = sorted(p.name.removesuffix("filter.c") for p in GENERATED_DIR.glob("*filter.c"))
+    _, info = f.step_batch(X, U)
+    print(f"\ndeterministic cost per step on {len(X)} of those states "
+          f"({100 * info['active'].mean():.0f} % active), valgrind callgrind, libm included; "
+          f"stack from gcc -fstack-usage:")
+    print(f"{'build':<20}{'median instr':>14}{'worst':>8}{'worst/median':>14}{'stack bytes':>13}")
+    for prefix in prefixes:
+        counts = costs.instructions_per_step(prefix, X, U)
+        stack, _ = costs.step_stack_bound(prefix)
+        if counts is None:
+            print(f"{prefix:<20}{'(no valgrind)':>14}{'':>8}{'':>14}{stack:>13}")
+            continue
+        med = float(np.median(counts))
+        print(f"{prefix:<20}{med:>14.0f}{counts.max():>8}{counts.max() / med:>14.2f}{stack:>13}")
+    print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
 
 
 def main(argv: list[str] | None = None) -> None:
