@@ -33,8 +33,8 @@ def make_ffibuilder(module_name: str, sources: list[Path]) -> FFI:
 
 
 def committed_sources() -> list[Path]:
-    """The double-precision filters committed in generated/ (one per vehicle file)."""
-    return sorted(p for p in GENERATED.glob("*filter.c") if p.with_suffix(".cdef").exists())
+    """Every build committed in generated/ (each filter, its float twin, the simulated car)."""
+    return sorted(p for p in GENERATED.glob("*.c") if p.with_suffix(".cdef").exists())
 
 
 ffibuilder = make_ffibuilder("slipguard._generated", committed_sources())

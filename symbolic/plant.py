@@ -1,0 +1,107 @@
+"""The simulated car (plant), in CasADi SX: the filter's model plus what the filter does not know.
+
+The plant keeps the single-track model and the coupled-slip tire of ``model.py`` (every vehicle
+number an input, so one generated plant serves any vehicle file) and adds, per ``PlantParams``:
+a friction and masses that may differ from the filter's, longitudinal load transfer (CG height
+h_cg), and first-order actuator lags. One call of the CasADi Function built
+here integrates one control period with fixed-step RK4 sub-steps (1 kHz by default).
+"""
+from __future__ import annotations
+
+from dataclasses import astuple, dataclass
+
+import casadi as ca
+
+from ..config import Vehicle
+from .model import lateral_force
+
+# Order of the plant parameter vector p: the vehicle's numbers first, then the plant's own.
+VEHICLE_PARAMS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "g", "gamma")
+PARAM_NAMES = VEHICLE_PARAMS + ("mu", "mass_scale", "Iz_scale", "Cf_scale", "Cr_scale", "h_cg",
+                                "T_delta", "T_tau", "delta_max", "tau_min", "tau_max")
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """What the simulated car is, beyond the vehicle file (SI units).
+
+    mu: friction [-]; *_scale: multipliers on m, Iz, Cf, Cr [-]; h_cg: CG height for
+    longitudinal load transfer [m] (0 = static loads, the filter's model); T_delta, T_tau:
+    first-order actuator time constants [s] (0 = ideal: the commanded rate is held over the
+    period, the filter's model); delta_max [rad], tau_min, tau_max [N m]: actuator ranges.
+    """
+
+    mu: float
+    mass_scale: float = 1.0
+    Iz_scale: float = 1.0
+    Cf_scale: float = 1.0
+    Cr_scale: float = 1.0
+    h_cg: float = 0.0
+    T_delta: float = 0.0
+    T_tau: float = 0.0
+    delta_max: float = 0.71
+    tau_min: float = 0.0
+    tau_max: float = 858.0
+
+    def vector(self, vehicle: Vehicle) -> list[float]:
+        """The parameter vector p (order of PARAM_NAMES) for a car built on ``vehicle``."""
+        return [float(getattr(vehicle, k)) for k in VEHICLE_PARAMS] + list(astuple(self))
+
+
+def plant_rhs(x, rate, cmd, p):
+    """x_dot of the plant. x = [r, beta, V, delta, tau]; rate = the held command rates (ideal
+    actuators); cmd = [delta_cmd, tau_cmd] (lagged actuators track it)."""
+    P = dict(zip(PARAM_NAMES, (p[i] for i in range(len(PARAM_NAMES)))))
+    r, beta, V, delta, tau = (x[i] for i in range(5))
+    m, Iz = P["m"] * P["mass_scale"], P["Iz"] * P["Iz_scale"]
+    lf, lr, g, mu, h = P["lf"], P["lr"], P["g"], P["mu"], P["h_cg"]
+    L = lf + lr
+    # Drive force at the rear tire, limited by friction on the load-transferred rear axle:
+    # Fz,r = (m g lf + h Fx,r)/L (a_x ~ Fx,r/m), so the limits solve Fx = +-mu Fz,r(Fx).
+    fx_hi = mu * m * g * lf / (L - mu * h)
+    fx_lo = -mu * m * g * lf / (L + mu * h)
+    Fx_r = ca.fmin(ca.fmax(tau / P["rw"], fx_lo), fx_hi)
+    Fz_r = (m * g * lf + h * Fx_r) / L
+    Fz_f = (m * g * lr - h * Fx_r) / L
+    alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
+    alpha_r = ca.atan2(V * ca.sin(beta) - lr * r, V * ca.cos(beta))
+    Fy_max_r = ca.sqrt(ca.fmax((mu * Fz_r) ** 2 - P["gamma"] * Fx_r**2, 1e-6))
+    Fy_f = lateral_force(alpha_f, mu * Fz_f, P["Cf"] * P["Cf_scale"])
+    Fy_r = lateral_force(alpha_r, Fy_max_r, P["Cr"] * P["Cr_scale"])
+    r_dot = (lf * Fy_f * ca.cos(delta) - lr * Fy_r) / Iz
+    beta_dot = (Fy_f * ca.cos(delta - beta) - Fx_r * ca.sin(beta) + Fy_r * ca.cos(beta)) / (
+        m * V) - r
+    V_dot = (-Fy_f * ca.sin(delta - beta) + Fx_r * ca.cos(beta) + Fy_r * ca.sin(beta)) / m
+    lag_d, lag_t = P["T_delta"], P["T_tau"]
+    delta_dot = ca.if_else(lag_d > 0, (cmd[0] - delta) / ca.fmax(lag_d, 1e-9), rate[0], True)
+    tau_dot = ca.if_else(lag_t > 0, (cmd[1] - tau) / ca.fmax(lag_t, 1e-9), rate[1], True)
+    return ca.vertcat(r_dot, beta_dot, V_dot, delta_dot, tau_dot)
+
+
+def plant_period_function(dt: float, substeps: int) -> ca.Function:
+    """``step(x, cmd, p) -> x_next``: one control period dt of the plant, ``substeps`` RK4 steps.
+
+    cmd = [delta_cmd, tau_cmd], clipped to the actuator ranges in p. With ideal actuators the
+    angle and torque move linearly to cmd over the period (rate = (cmd - x)/dt, held); with
+    lags they track cmd. The angle and torque are kept inside their ranges after each sub-step.
+    """
+    x = ca.SX.sym("x", 5)
+    cmd_in = ca.SX.sym("cmd", 2)
+    p = ca.SX.sym("p", len(PARAM_NAMES))
+    P = dict(zip(PARAM_NAMES, (p[i] for i in range(len(PARAM_NAMES)))))
+    cmd = ca.vertcat(ca.fmin(ca.fmax(cmd_in[0], -P["delta_max"]), P["delta_max"]),
+                     ca.fmin(ca.fmax(cmd_in[1], P["tau_min"]), P["tau_max"]))
+    rate = ca.vertcat((cmd[0] - x[3]) / dt, (cmd[1] - x[4]) / dt)
+    h = dt / substeps
+    state = x
+    for _ in range(substeps):
+        k1 = plant_rhs(state, rate, cmd, p)
+        k2 = plant_rhs(state + h / 2 * k1, rate, cmd, p)
+        k3 = plant_rhs(state + h / 2 * k2, rate, cmd, p)
+        k4 = plant_rhs(state + h * k3, rate, cmd, p)
+        state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        state = ca.vertcat(state[0], state[1], state[2],
+                           ca.fmin(ca.fmax(state[3], -P["delta_max"]), P["delta_max"]),
+                           ca.fmin(ca.fmax(state[4], P["tau_min"]), P["tau_max"]))
+    return ca.Function("plant_period", [x, cmd_in, p], [state], ["x", "cmd", "p"], ["x_next"],
+                       {"cse": True})
