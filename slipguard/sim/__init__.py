@@ -1,0 +1,1 @@
+"""Closed-loop simulation: the simulated car, driver models, the loop, scenarios, metrics."""

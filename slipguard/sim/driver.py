@@ -1,0 +1,43 @@
+"""Driver models: what the driver asks for (handwheel angle, torque) and the rates it becomes.
+
+A driver *asks* for a handwheel angle [rad] and a rear torque [N m] over time (a script). The
+stated driver model turns the ask into the requested rates the filter sees, by first-order
+tracking of the ask from the measured steering and torque:
+    delta_dot_d = (handwheel / ratio - delta) / T_steer,   tau_dot_d = (torque - tau) / T_torque.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+Ask = Callable[[float, np.ndarray], tuple[float, float]]  # (t, measured x) -> (handwheel, torque)
+
+
+@dataclass(frozen=True)
+class TrackingDriver:
+    """First-order tracking of the ask with time constants T_steer, T_torque [s]."""
+
+    steering_ratio: float = 15.0
+    T_steer: float = 0.1
+    T_torque: float = 0.1
+
+    def rates(self, handwheel: float, torque: float, x_meas) -> np.ndarray:
+        """Requested [delta_dot rad/s, tau_dot N m/s] for the ask at the measured state."""
+        return np.array([(handwheel / self.steering_ratio - x_meas[3]) / self.T_steer,
+                         (torque - x_meas[4]) / self.T_torque])
+
+
+def constant_ask(handwheel: float, torque: float) -> Ask:
+    """The paper's scenario drivers: one handwheel angle and one torque, held."""
+    return lambda t, x: (handwheel, torque)
+
+
+def replayed_ask(times: np.ndarray, handwheel: np.ndarray, torque: np.ndarray) -> Ask:
+    """Replay logged asks (zero-order hold on the log's time base)."""
+    def ask(t, x):
+        k = min(int(np.searchsorted(times, t + 1e-9, side="right")) - 1, len(times) - 1)
+        k = max(k, 0)
+        return float(handwheel[k]), float(torque[k])
+    return ask

@@ -1,0 +1,87 @@
+"""The closed loop: car at 1 kHz (RK4), filter at 200 Hz with zero-order hold, driver in front.
+
+Each 5 ms tick: the sensors read the car (plus optional noise); the driver model turns its ask
+into requested rates; the filter (if any) bends them; the command is the rate integrated over
+one period from the measured angle and torque (delta_cmd = delta + delta_dot dt, the paper's
+finite differences); the car's actuators take it (ideal, or with lags) for one period.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .driver import Ask, TrackingDriver
+from .plant import PLANT_DT, Plant
+
+SPIN_BETA = 1.2  # rad (69 deg): a car past this sideslip has spun out
+STOP_BETA = 1.5  # rad: integration stops here (the model means nothing near 90 deg)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Gaussian noise added to each measured state at 200 Hz: std of r [rad/s], beta [rad],
+    V [m/s], delta [rad], tau [N m]."""
+
+    std: tuple[float, float, float, float, float] = (0.01, 0.005, 0.05, 0.002, 5.0)
+
+
+@dataclass
+class Log:
+    """One run at the control rate (arrays of length n)."""
+
+    t: np.ndarray  # s, start of each tick
+    x: np.ndarray  # (n, 5) true state at the start of each tick
+    x_meas: np.ndarray  # (n, 5) what the sensors read
+    ask: np.ndarray  # (n, 2) the driver's ask: handwheel [rad], torque [N m]
+    u_des: np.ndarray  # (n, 2) requested rates
+    u: np.ndarray  # (n, 2) rates after the filter (= u_des without one)
+    cmd_des: np.ndarray  # (n, 2) the command the request alone would give
+    cmd: np.ndarray  # (n, 2) the command sent
+    h: np.ndarray  # filter's h (NaN without a filter)
+    active: np.ndarray  # barrier constraint active
+    slack: np.ndarray
+    status: np.ndarray
+    step_ns: np.ndarray  # wall time of each filter call from Python [ns]
+    stopped: bool = False  # integration stopped at |beta| >= STOP_BETA
+    meta: dict = field(default_factory=dict)
+
+
+def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, duration=10.0,
+             noise: SensorNoise | None = None, seed: int = 0) -> Log:
+    """Run one closed loop from x0 for ``duration`` seconds; ``filt=None`` runs unfiltered."""
+    dt = PLANT_DT
+    n = int(round(duration / dt))
+    rng = np.random.default_rng(seed)
+    rows = {k: np.full((n, 5), np.nan) for k in ("x", "x_meas")}
+    rows.update({k: np.full((n, 2), np.nan) for k in ("ask", "u_des", "u", "cmd_des", "cmd")})
+    h, slack, step_ns = np.full(n, np.nan), np.zeros(n), np.zeros(n)
+    active, status = np.zeros(n, bool), np.zeros(n, int)
+    x = np.array(x0, float)
+    stopped, last = False, n
+    for k in range(n):
+        t = k * dt
+        xm = x + rng.normal(0.0, noise.std) if noise is not None else x.copy()
+        hw, tq = ask(t, xm)
+        u_des = driver.rates(hw, tq, xm)
+        if filt is not None:
+            t0 = time.perf_counter_ns()
+            u, info = filt.step(xm, u_des)
+            step_ns[k] = time.perf_counter_ns() - t0
+            h[k], slack[k], active[k], status[k] = info.h, info.slack, info.active, info.status
+        else:
+            u = u_des
+        cmd_des = xm[3:5] + u_des * dt
+        cmd = xm[3:5] + u * dt
+        for key, value in (("x", x), ("x_meas", xm), ("ask", (hw, tq)), ("u_des", u_des),
+                           ("u", u), ("cmd_des", cmd_des), ("cmd", cmd)):
+            rows[key][k] = value
+        x = plant.step(x, cmd)
+        if abs(x[1]) >= STOP_BETA or not np.all(np.isfinite(x)):
+            stopped, last = True, k + 1
+            break
+    cut = slice(0, last)
+    return Log(t=np.arange(n)[cut] * dt, **{k: v[cut] for k, v in rows.items()}, h=h[cut],
+               active=active[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],
+               stopped=stopped)

@@ -1,0 +1,55 @@
+"""Summaries of a run: the paper's intervention figures, safety and drift measures."""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .loop import SPIN_BETA, Log
+
+DRIFT_BETA = 0.3  # rad: |beta| at or above this counts as drifting
+H_TOLERANCE = 0.02  # min h >= -H_TOLERANCE counts as staying in the set (see README)
+
+
+def longest_run(mask: np.ndarray, dt: float) -> float:
+    """Longest stretch of consecutive True, in seconds."""
+    best = run = 0
+    for m in mask:
+        run = run + 1 if m else 0
+        best = max(best, run)
+    return best * dt
+
+
+def summarize(log: Log, h_of: Callable[[np.ndarray], float], steering_ratio: float = 15.0,
+              dt: float = 0.005) -> dict:
+    """Per-run figures. h_of(x) is the reference barrier evaluated on the true state."""
+    x = log.x
+    h = np.array([h_of(xi) for xi in x])
+    beta = x[:, 1]
+    d_steer = (log.cmd[:, 0] - log.cmd_des[:, 0]) * steering_ratio  # handwheel rad
+    d_torque = log.cmd[:, 1] - log.cmd_des[:, 1]  # N m, filter - driver
+    k_tau = int(np.argmin(d_torque))
+    k_steer = int(np.argmax(np.abs(d_steer)))
+    spun = bool(log.stopped or np.max(np.abs(beta)) >= SPIN_BETA)
+    filtered = np.any(np.isfinite(log.h))
+    return {
+        "duration_s": round(float(len(x) * dt), 3),
+        "min_h": float(h.min()),
+        "h0": float(h[0]),
+        "max_abs_beta": float(np.max(np.abs(beta))),
+        "spun_out": spun,
+        "left_set": bool(h.min() < -H_TOLERANCE),
+        "max_V": float(x[:, 2].max()),
+        "final_state": [float(v) for v in x[-1]],
+        "drift_held_s": longest_run(np.abs(beta) >= DRIFT_BETA, dt),
+        "max_torque_reduction_Nm": float(max(0.0, -d_torque[k_tau])),
+        "torque_reduction_at_beta": float(beta[k_tau]),
+        "max_steer_augmentation_hw_rad": float(d_steer[k_steer]),
+        "steer_augmentation_at_beta": float(beta[k_steer]),
+        "mean_abs_steer_diff_hw_rad": float(np.mean(np.abs(d_steer))),
+        "mean_abs_torque_diff_Nm": float(np.mean(np.abs(d_torque))),
+        "max_abs_torque_diff_Nm": float(np.max(np.abs(d_torque))),
+        "active_fraction": float(np.mean(log.active)) if filtered else 0.0,
+        "mean_step_us": float(np.mean(log.step_ns) / 1e3) if filtered else float("nan"),
+        "max_step_us": float(np.max(log.step_ns) / 1e3) if filtered else float("nan"),
+    }

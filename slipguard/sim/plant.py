@@ -1,0 +1,35 @@
+"""The simulated car as a Python object over its generated C step (generated/slipguard_plant.c)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import Vehicle
+from ..symbolic.plant import PlantParams
+
+PLANT_DT = 0.005  # s: the period the C plant was generated for (codegen/plant.py)
+
+
+class Plant:
+    """One simulated car: ``step(x, cmd)`` advances one 5 ms control period (RK4 at 1 kHz).
+
+    x = [r, beta, V, delta, tau]; cmd = [delta_cmd rad, tau_cmd N m], clipped by the plant to
+    its actuator ranges (``params.delta_max``, ``params.tau_min``..``params.tau_max``).
+    """
+
+    def __init__(self, vehicle: Vehicle, params: PlantParams):
+        from .. import _generated
+
+        self.vehicle, self.params = vehicle, params
+        self._ffi, self._step = _generated.ffi, _generated.lib.slipguard_plant_step
+        self._p = np.array(params.vector(vehicle))
+        self._x, self._cmd, self._out = np.zeros(5), np.zeros(2), np.zeros(5)
+        fb = self._ffi.from_buffer
+        self._views = (fb("double[]", self._x), fb("double[]", self._cmd), fb("double[]", self._p),
+                       fb("double[]", self._out))
+
+    def step(self, x, cmd) -> np.ndarray:
+        """The state one period later."""
+        self._x[:] = x
+        self._cmd[:] = cmd
+        self._step(*self._views)
+        return self._out.copy()

@@ -1,0 +1,69 @@
+"""The paper's three simulated scenarios (section V-B), counterclockwise and mirrored clockwise.
+
+Each starts at 7 m/s with delta = tau = 0 unless stated and holds one driver ask:
+- initiation: near the origin, ask 1.5 rad handwheel and 856 N m;
+- equilibrium: at the model's drift equilibrium at (beta, r) = (-0.44, 0.44), with the speed,
+  steering and torque it needs (solved from the filter's model), ask -1.5 rad and 700 N m;
+- transition: at (beta, r) = (-0.98, 0.15), ask 1.5 rad and 800 N m.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import fsolve
+
+from ..config import Vehicle
+from ..symbolic.model import drift_dynamics, state_symbol
+
+SCENARIO_NAMES = ("initiation", "equilibrium", "transition")
+MIRROR = np.array([-1.0, -1.0, 1.0, -1.0, 1.0])  # clockwise: r, beta, delta change sign
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Start state, the held ask, the run length."""
+
+    name: str
+    x0: np.ndarray  # [r, beta, V, delta, tau]
+    handwheel: float  # rad
+    torque: float  # N m
+    duration: float  # s
+    clockwise: bool = False
+
+    @property
+    def label(self) -> str:
+        """e.g. 'initiation-ccw'."""
+        return f"{self.name}-{'cw' if self.clockwise else 'ccw'}"
+
+
+def drift_equilibrium(vehicle: Vehicle, beta: float, r: float) -> np.ndarray:
+    """(V, delta, tau) with r_dot = beta_dot = V_dot = 0 at (beta, r), from the model."""
+    x = state_symbol()
+    f = ca.Function("f", [x], [drift_dynamics(x, vehicle)])
+
+    def residual(z):
+        return np.asarray(f([r, beta, z[0], z[1], z[2]])).ravel()[:3]
+
+    z, _, ok, msg = fsolve(residual, [7.0, -0.3 * np.sign(r), 400.0], full_output=True)
+    if ok != 1 or np.max(np.abs(residual(z))) > 1e-8:
+        raise RuntimeError(f"no drift equilibrium at beta={beta}, r={r}: {msg}")
+    return z
+
+
+def scenario(name: str, vehicle: Vehicle, clockwise: bool = False, duration: float = 10.0,
+             v0: float = 7.0) -> Scenario:
+    """One of the paper's scenarios for ``vehicle``."""
+    if name == "initiation":
+        x0, hw, tq = np.array([0.0, 0.0, v0, 0.0, 0.0]), 1.5, 856.0
+    elif name == "equilibrium":
+        V, delta, tau = drift_equilibrium(vehicle, -0.44, 0.44)
+        x0, hw, tq = np.array([0.44, -0.44, V, delta, tau]), -1.5, 700.0
+    elif name == "transition":
+        x0, hw, tq = np.array([0.15, -0.98, v0, 0.0, 0.0]), 1.5, 800.0
+    else:
+        raise ValueError(f"unknown scenario {name!r}; one of {SCENARIO_NAMES}")
+    if clockwise:
+        x0, hw = x0 * MIRROR, -hw
+    return Scenario(name, x0, hw, tq, duration, clockwise)
