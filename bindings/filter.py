@@ -171,6 +171,13 @@ class SafetyFilter:
         return self._c.record["dt"]
 
     @property
+    def vehicle_file(self) -> Path:
+        """The vehicle file this filter was generated from."""
+        from ..config import REPO_ROOT
+
+        return REPO_ROOT / self._c.record["vehicle_file"]
+
+    @property
     def source(self) -> Path:
         """The generated C file."""
         return self._c.source

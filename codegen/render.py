@@ -145,11 +145,19 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases)
 
 
+def _vehicle_file(path: Path) -> str:
+    """The vehicle file as recorded: relative to the repository when inside it (deterministic)."""
+    from ..config import REPO_ROOT
+
+    path = path.resolve()
+    return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
+
+
 def render_record(spec: FilterSpec, build: Build) -> str:
     """JSON record of the numbers a filter was generated with (read by the Python wrapper)."""
     cfg = spec.config
     record = {
-        "prefix": build.prefix, "real": build.ctype, "variant": cfg.variant, "name": cfg.name,
+        "prefix": build.prefix, "real": build.ctype, "vehicle_file": _vehicle_file(cfg.path), "variant": cfg.variant, "name": cfg.name,
         "vehicle": {k: v for k, v in asdict(cfg.vehicle).items()},
         "envelope": asdict(cfg.envelope), "gains": asdict(cfg.gains), "dt": cfg.dt,
         "limits": asdict(cfg.limits),

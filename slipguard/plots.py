@@ -1,0 +1,90 @@
+"""Figures of the paper's kinds, as PNG: phase planes coloured by the intervention (Fig. 6/7),
+time traces filter vs driver (Fig. 8), filtered vs unfiltered trajectories (Fig. 9)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .sim.loop import Log  # noqa: E402
+
+
+def ellipse_points(a: float, b: float, c: float, d: float, n: int = 400):
+    """(beta, r) on a beta^2 + b beta r + c r^2 = d."""
+    theta = np.linspace(0, 2 * np.pi, n)
+    u, v = np.cos(theta), np.sin(theta)
+    scale = np.sqrt(d / (a * u * u + b * u * v + c * v * v))
+    return u * scale, v * scale
+
+
+def _draw_ellipse(ax, ellipse, **kw):
+    beta, r = ellipse_points(ellipse["a"], ellipse["b"], ellipse["c"], ellipse["d"])
+    ax.plot(beta, r, color="tab:red", lw=1.5, label="MPREl (h = 0)", **kw)
+
+
+def phase_intervention(log: Log, ellipse, steering_ratio: float, title: str, path: Path):
+    """Two panels: (beta, r) coloured by the steering and by the torque difference."""
+    d_steer = (log.cmd[:, 0] - log.cmd_des[:, 0]) * steering_ratio
+    d_torque = log.cmd[:, 1] - log.cmd_des[:, 1]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
+    for ax, values, label in ((axes[0], d_steer, "steering: filter - driver [rad, handwheel]"),
+                              (axes[1], d_torque, "torque: filter - driver [N m]")):
+        lim = max(1e-9, float(np.max(np.abs(values))))
+        sc = ax.scatter(log.x[:, 1], log.x[:, 0], c=values, cmap="coolwarm", vmin=-lim,
+                        vmax=lim, s=6)
+        _draw_ellipse(ax, ellipse)
+        ax.plot(log.x[0, 1], log.x[0, 0], "k^", label="start")
+        ax.set_xlabel("sideslip beta [rad]")
+        ax.set_ylabel("yaw rate r [rad/s]")
+        ax.grid(alpha=0.3)
+        fig.colorbar(sc, ax=ax, label=label)
+        ax.legend(loc="lower left", fontsize=8)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def time_traces(log: Log, steering_ratio: float, title: str, path: Path,
+                unfiltered: Log | None = None):
+    """beta, handwheel steering and torque over time: filter (blue) vs driver (green)."""
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True, constrained_layout=True)
+    axes[0].plot(log.t, log.x[:, 1], color="tab:blue", label="filtered car")
+    if unfiltered is not None:
+        axes[0].plot(unfiltered.t, unfiltered.x[:, 1], color="tab:green",
+                     label="driver's inputs, no filter")
+    axes[0].set_ylabel("beta [rad]")
+    axes[1].plot(log.t, log.cmd[:, 0] * steering_ratio, color="tab:blue", label="filter")
+    axes[1].plot(log.t, log.cmd_des[:, 0] * steering_ratio, color="tab:green", label="driver")
+    axes[1].set_ylabel("steering [rad, handwheel]")
+    axes[2].plot(log.t, log.cmd[:, 1], color="tab:blue", label="filter")
+    axes[2].plot(log.t, log.cmd_des[:, 1], color="tab:green", label="driver")
+    axes[2].set_ylabel("torque [N m]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Path):
+    """Filtered (blue) and unfiltered (green) trajectories in the phase plane."""
+    fig, ax = plt.subplots(figsize=(6.5, 5), constrained_layout=True)
+    ax.plot(unfiltered.x[:, 1], unfiltered.x[:, 0], color="tab:green", lw=1,
+            label="driver's inputs, no filter")
+    ax.plot(filtered.x[:, 1], filtered.x[:, 0], color="tab:blue", lw=1, label="with slipguard")
+    if unfiltered.stopped:
+        ax.plot(unfiltered.x[-1, 1], unfiltered.x[-1, 0], "gx", ms=10, label="spun out")
+    _draw_ellipse(ax, ellipse)
+    ax.set_xlabel("sideslip beta [rad]")
+    ax.set_ylabel("yaw rate r [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

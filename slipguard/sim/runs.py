@@ -1,0 +1,68 @@
+"""Run the paper's scenarios with and without a filter, and write their figures and table."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..config import load_vehicle
+from ..symbolic.plant import PlantParams
+from .driver import TrackingDriver, constant_ask
+from .loop import Log, simulate
+from .metrics import summarize
+from .plant import Plant
+from .scenarios import SCENARIO_NAMES, scenario
+
+# The scenarios' car is the filter's own model (the paper's simulations): same friction, static
+# loads, ideal actuators. Torque: a rear motor that drives up to 1000 N m and can cut to zero,
+# no braking (braking the rear axle eats its lateral grip like drive torque does).
+PLANT_TAU_RANGE = (0.0, 1000.0)
+SCENARIO_DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+
+
+def nominal_plant(f) -> Plant:
+    """The car of the paper's simulations for filter f."""
+    vehicle = load_vehicle(f.vehicle_file).vehicle
+    return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"],
+                                      tau_min=PLANT_TAU_RANGE[0], tau_max=PLANT_TAU_RANGE[1]))
+
+
+def reference_h(f):
+    """h of the filter's ellipse on a true state (speed-scheduled ellipses read V)."""
+    def h_of(x):
+        e = f.ellipse_at(x[2]) if hasattr(f, "ellipse_at") else f.ellipse
+        return e["d"] - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
+    return h_of
+
+
+def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
+                 driver: TrackingDriver = SCENARIO_DRIVER) -> tuple[Log, dict]:
+    """One scenario run; returns its log and summary."""
+    vehicle = load_vehicle(f.vehicle_file).vehicle
+    s = scenario(name, vehicle, clockwise)
+    log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f),
+                   f if filtered else None, s.duration)
+    summary = summarize(log, reference_h(f), vehicle.steering_ratio)
+    summary.update(run=s.label, filter=f.variant if filtered else "none")
+    return log, summary
+
+
+def run_scenarios(f, out: Path | None = None, names=SCENARIO_NAMES) -> list[dict]:
+    """Every scenario, both directions, with and without f; figures into out if given."""
+    from .. import plots
+
+    results = []
+    for name in names:
+        for clockwise in (False, True):
+            log_f, sum_f = run_scenario(f, name, clockwise, True)
+            log_u, sum_u = run_scenario(f, name, clockwise, False)
+            results += [sum_f, sum_u]
+            if out is not None:
+                out.mkdir(parents=True, exist_ok=True)
+                ratio = f.vehicle["steering_ratio"]
+                label = sum_f["run"]
+                plots.phase_intervention(log_f, f.ellipse, ratio,
+                                         f"{label}: filter - driver", out / f"{label}-phase.png")
+                plots.time_traces(log_f, ratio, f"{label}: filter vs driver",
+                                  out / f"{label}-traces.png", unfiltered=log_u)
+                plots.phase_compare(log_f, log_u, f.ellipse, f"{label}: with and without",
+                                    out / f"{label}-compare.png")
+    return results
