@@ -88,3 +88,30 @@ def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Pat
     ax.set_title(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
+    """A replayed log: phase plane coloured by h, and logged vs filtered commands over time."""
+    t, r, beta = data[:, 0], data[:, 1], data[:, 2]
+    dt = f.dt
+    ratio = f.vehicle["steering_ratio"]
+    delta_des = data[:, 4] + data[:, 6] * dt
+    tau_des = data[:, 5] + data[:, 7] * dt
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), constrained_layout=True)
+    sc = axes[0].scatter(beta, r, c=commands[:, 6], cmap="viridis", s=5)
+    _draw_ellipse(axes[0], f.ellipse)
+    axes[0].set_xlabel("sideslip beta [rad]")
+    axes[0].set_ylabel("yaw rate r [rad/s]")
+    fig.colorbar(sc, ax=axes[0], label="h")
+    axes[1].plot(t, delta_des * ratio, color="tab:green", label="logged request (handwheel rad)")
+    axes[1].plot(t, commands[:, 3] * ratio, color="tab:blue", label="slipguard (handwheel rad)")
+    ax2 = axes[1].twinx()
+    ax2.plot(t, tau_des, color="tab:olive", lw=0.8, label="logged torque request [N m]")
+    ax2.plot(t, commands[:, 4], color="tab:purple", lw=0.8, label="slipguard torque [N m]")
+    axes[1].set_xlabel("time [s]")
+    axes[1].legend(loc="upper left", fontsize=7)
+    ax2.legend(loc="upper right", fontsize=7)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

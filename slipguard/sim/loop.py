@@ -49,8 +49,11 @@ class Log:
 
 
 def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, duration=10.0,
-             noise: SensorNoise | None = None, seed: int = 0) -> Log:
-    """Run one closed loop from x0 for ``duration`` seconds; ``filt=None`` runs unfiltered."""
+             noise: SensorNoise | None = None, seed: int = 0, progress: str | None = None) -> Log:
+    """Run one closed loop from x0 for ``duration`` seconds; ``filt=None`` runs unfiltered.
+
+    ``progress``: a label to show a progress bar (tqdm, in simulated seconds) under.
+    """
     dt = PLANT_DT
     n = int(round(duration / dt))
     rng = np.random.default_rng(seed)
@@ -60,7 +63,14 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     active, status = np.zeros(n, bool), np.zeros(n, int)
     x = np.array(x0, float)
     stopped, last = False, n
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(duration), desc=progress, unit="sim s", leave=False)
     for k in range(n):
+        if bar is not None and k % 200 == 0 and k:
+            bar.update(1)
         t = k * dt
         xm = x + rng.normal(0.0, noise.std) if noise is not None else x.copy()
         hw, tq = ask(t, xm)
@@ -81,6 +91,8 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
         if abs(x[1]) >= STOP_BETA or not np.all(np.isfinite(x)):
             stopped, last = True, k + 1
             break
+    if bar is not None:
+        bar.close()
     cut = slice(0, last)
     return Log(t=np.arange(n)[cut] * dt, **{k: v[cut] for k, v in rows.items()}, h=h[cut],
                active=active[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],

@@ -45,24 +45,27 @@ def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
     return log, summary
 
 
-def run_scenarios(f, out: Path | None = None, names=SCENARIO_NAMES) -> list[dict]:
+def run_scenarios(f, out: Path | None = None, names=SCENARIO_NAMES,
+                  progress: bool = False) -> list[dict]:
     """Every scenario, both directions, with and without f; figures into out if given."""
+    from tqdm import tqdm
+
     from .. import plots
 
     results = []
-    for name in names:
-        for clockwise in (False, True):
-            log_f, sum_f = run_scenario(f, name, clockwise, True)
-            log_u, sum_u = run_scenario(f, name, clockwise, False)
-            results += [sum_f, sum_u]
-            if out is not None:
-                out.mkdir(parents=True, exist_ok=True)
-                ratio = f.vehicle["steering_ratio"]
-                label = sum_f["run"]
-                plots.phase_intervention(log_f, f.ellipse, ratio,
-                                         f"{label}: filter - driver", out / f"{label}-phase.png")
-                plots.time_traces(log_f, ratio, f"{label}: filter vs driver",
-                                  out / f"{label}-traces.png", unfiltered=log_u)
-                plots.phase_compare(log_f, log_u, f.ellipse, f"{label}: with and without",
-                                    out / f"{label}-compare.png")
+    runs = [(name, cw) for name in names for cw in (False, True)]
+    for name, clockwise in tqdm(runs, desc="scenarios", disable=not progress, leave=False):
+        log_f, sum_f = run_scenario(f, name, clockwise, True)
+        log_u, sum_u = run_scenario(f, name, clockwise, False)
+        results += [sum_f, sum_u]
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            ratio = f.vehicle["steering_ratio"]
+            label = sum_f["run"]
+            plots.phase_intervention(log_f, f.ellipse, ratio,
+                                     f"{label}: filter - driver", out / f"{label}-phase.png")
+            plots.time_traces(log_f, ratio, f"{label}: filter vs driver",
+                              out / f"{label}-traces.png", unfiltered=log_u)
+            plots.phase_compare(log_f, log_u, f.ellipse, f"{label}: with and without",
+                                out / f"{label}-compare.png")
     return results

@@ -1,0 +1,69 @@
+"""Filter a logged drive: what slipguard would have commanded at each logged tick.
+
+Input CSV columns (header row required, SI units, one row per control tick):
+    t [s], r [rad/s], beta [rad], V [m/s], delta [rad], tau [N m],
+    delta_dot_des [rad/s], tau_dot_des [N m/s]
+Output CSV columns (the same as examples/ecu's loop program writes):
+    t, delta_dot, tau_dot, delta_cmd [rad], tau_cmd [N m], status, h, active
+delta_cmd = delta + delta_dot dt; on a status after which the filter had no basis to judge the
+command holds the logged angle and torque. The log is open loop: the states are what happened,
+the commands are what the filter would have sent.
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .status import FILTERED
+
+INPUT_COLUMNS = ("t", "r", "beta", "V", "delta", "tau", "delta_dot_des", "tau_dot_des")
+OUTPUT_COLUMNS = ("t", "delta_dot", "tau_dot", "delta_cmd", "tau_cmd", "status", "h", "active")
+
+
+def read_log(path: Path) -> np.ndarray:
+    """The log as an (n, 8) array in INPUT_COLUMNS order; a clear error on a bad file."""
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = [c.strip() for c in next(reader, [])]
+        missing = [c for c in INPUT_COLUMNS if c not in header]
+        if missing:
+            raise ValueError(f"{path}: missing columns {missing} (need {list(INPUT_COLUMNS)})")
+        idx = [header.index(c) for c in INPUT_COLUMNS]
+        rows = []
+        for line_no, row in enumerate(reader, start=2):
+            try:
+                rows.append([float(row[i]) for i in idx])
+            except (ValueError, IndexError):
+                raise ValueError(f"{path}:{line_no}: not a row of numbers: {row}") from None
+    return np.array(rows).reshape(-1, len(INPUT_COLUMNS))
+
+
+def filter_log(f, data: np.ndarray) -> np.ndarray:
+    """(n, 8) commands in OUTPUT_COLUMNS order for a log in INPUT_COLUMNS order."""
+    X, U = data[:, 1:6], data[:, 6:8]
+    u, info = f.step_batch(X, U)
+    judged = np.isin(info["status"], [int(s) for s in FILTERED])
+    dt = f.dt
+    delta_cmd = np.where(judged, X[:, 3] + u[:, 0] * dt, X[:, 3])
+    tau_cmd = np.where(judged, X[:, 4] + u[:, 1] * dt, X[:, 4])
+    return np.column_stack([data[:, 0], u, delta_cmd, tau_cmd, info["status"], info["h"],
+                            info["active"]])
+
+
+def write_commands(path: Path, commands: np.ndarray) -> None:
+    """Write the commands CSV (floats in round-trip precision)."""
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(OUTPUT_COLUMNS) + "\n")
+        for row in commands:
+            t, dd, td, dc, tc, status, h, active = row
+            fh.write(f"{t!r},{dd!r},{td!r},{dc!r},{tc!r},{int(status)},{h!r},{int(active)}\n")
+
+
+def write_log(path: Path, log) -> None:
+    """Write a simulation Log in the replay input format (measured states, requested rates)."""
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(INPUT_COLUMNS) + "\n")
+        for t, x, u in zip(log.t, log.x_meas, log.u_des):
+            fh.write(",".join(repr(float(v)) for v in (t, *x, *u)) + "\n")
