@@ -145,6 +145,11 @@ class SafetyFilter:
         return MappingProxyType(self._c.record["ellipse"])
 
     @property
+    def d_margin(self) -> float:
+        """The filter keeps h = (d - d_margin) - (...) >= 0: a margin inside the ellipse."""
+        return self._c.record["d_margin"]
+
+    @property
     def gains(self) -> MappingProxyType:
         """alpha0, alpha1 [1/s] and the weights w_delta, w_tau, w_eps."""
         return MappingProxyType(self._c.record["gains"])

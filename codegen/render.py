@@ -164,6 +164,7 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "input_bounds": ({"delta_max": cfg.envelope.delta_max, "tau_lo": cfg.tau_lo,
                           "tau_hi": cfg.tau_hi} if cfg.variant != "paper" else None),
         "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},
+        "d_margin": cfg.d_margin,
         "status_codes": {name: value for name, value, _ in STATUS_CODES},
         "term_names": list(TERM_NAMES),
         "casadi_version": ca.__version__,

@@ -180,6 +180,7 @@ class VehicleConfig:
     tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
     tau_hi: float | None = None
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
+    d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
 
     @property
     def name(self) -> str:
@@ -275,6 +276,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
         raise VehicleFileError(
             f"{path}: [filter] key 'variant' must be one of {FILTER_VARIANTS} (got {variant!r})")
     dt = _number(fsec, "dt", f"{path}: [filter]")
+    d_margin = _number(fsec, "d_margin", f"{path}: [filter]") if "d_margin" in fsec else 0.0
     if dt <= 0:
         raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
     tau_lo = tau_hi = None
@@ -301,7 +303,10 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
     if ellipse is None:
         ellipse = load_ellipse(env_path)
+    if not 0.0 <= d_margin < ellipse.d:
+        raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "
+                               f"{d_margin!r}, d = {ellipse.d!r})")
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
-                         single_precision=single)
+                         single_precision=single, d_margin=d_margin)

@@ -13,10 +13,15 @@ import casadi as ca
 from ..config import Ellipse
 
 
-def ellipse_barrier(x, ellipse: Ellipse):
-    """h(x) for the ellipse (a, b, c, d); x = [r, beta, ...]."""
+def ellipse_barrier(x, ellipse: Ellipse, d_margin: float = 0.0):
+    """h(x) for the ellipse (a, b, c, d), tightened by d_margin; x = [r, beta, ...].
+
+    h = (d - d_margin) - (a beta^2 + b beta r + c r^2): the filter keeps the state inside the
+    ellipse scaled by sqrt(1 - d_margin / d), a margin for what its model does not know.
+    """
     r, beta = x[0], x[1]
-    return ellipse.d - (ellipse.a * beta**2 + ellipse.b * beta * r + ellipse.c * r**2)
+    return (ellipse.d - d_margin) - (ellipse.a * beta**2 + ellipse.b * beta * r
+                                     + ellipse.c * r**2)
 
 
 @dataclass

@@ -39,7 +39,7 @@ def build_spec(config: VehicleConfig) -> FilterSpec:
     x = state_symbol()
     f = drift_dynamics(x, config.vehicle)
     g = input_matrix()
-    lie = lie_terms(ellipse_barrier(x, config.ellipse), x, f, g)
+    lie = lie_terms(ellipse_barrier(x, config.ellipse, config.d_margin), x, f, g)
     out = ca.densify(ca.vertcat(lie.h, lie.lfh, lie.lf2h, lie.lglfh.T))
     opts = {"cse": True}
     terms = ca.Function("terms", [x], [out], ["x"], ["terms"], opts)

@@ -11,9 +11,10 @@ import numpy as np
 class NumpyModel:
     """f(x) and the ellipse barrier for a vehicle given as a mapping of parameters."""
 
-    def __init__(self, vehicle, ellipse):
+    def __init__(self, vehicle, ellipse, d_margin=0.0):
         self.v = dict(vehicle)
         self.e = dict(ellipse)
+        self.d_margin = d_margin
         L = self.v["lf"] + self.v["lr"]
         self.Fz_f = self.v["m"] * self.v["g"] * self.v["lr"] / L
         self.Fz_r = self.v["m"] * self.v["g"] * self.v["lf"] / L
@@ -59,7 +60,7 @@ class NumpyModel:
 
     def h(self, x):
         e = self.e
-        return e["d"] - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
+        return e["d"] - self.d_margin - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
 
     def grad_h(self, x):
         e = self.e

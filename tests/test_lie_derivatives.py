@@ -12,7 +12,7 @@ KINK_CLEARANCE = 1e-4  # skip states this close [rad] to a tire kink: FD would s
 
 
 def _fd_checks(f, n=1500, seed=1):
-    model = NumpyModel(f.vehicle, f.ellipse)
+    model = NumpyModel(f.vehicle, f.ellipse, f.d_margin)
     rng = np.random.default_rng(seed)
     X = random_states(rng, n, f)
     tau_limit = model.v["mu"] * model.Fz_r * model.v["rw"]
@@ -53,7 +53,7 @@ def test_lie_derivatives_match_finite_differences(any_filter):
 
 
 def test_dynamics_match_numpy_model(any_filter):
-    model = NumpyModel(any_filter.vehicle, any_filter.ellipse)
+    model = NumpyModel(any_filter.vehicle, any_filter.ellipse, any_filter.d_margin)
     X = random_states(np.random.default_rng(2), 1000, any_filter)
     for x in X:
         np.testing.assert_allclose(any_filter.dynamics(x), model.f(x), rtol=1e-10, atol=1e-9)

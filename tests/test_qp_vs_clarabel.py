@@ -30,7 +30,7 @@ def comparison(request, default_filter, paper_filter):
 
 def test_samples_cover_the_cases(comparison):
     f, X, U, u_c, info, ref = comparison
-    model = NumpyModel(f.vehicle, f.ellipse)
+    model = NumpyModel(f.vehicle, f.ellipse, f.d_margin)
     tau_limit = model.v["mu"] * model.Fz_r * model.v["rw"]
     branches = np.array([model.branch(x)[:2] for x in X])
     assert np.all(info["status"] == Status.OK)
