@@ -28,6 +28,11 @@ install: $(STAMP)
 codegen: $(STAMP)
 	$(PY) -m slipguard.codegen
 
+# Refit the MPREl of every vehicles/*.toml into generated/<name>.envelope.toml (seconds; then
+# run make codegen so the C filters use it).
+envelope: $(STAMP)
+	$(PY) -m slipguard.envelope
+
 # The committed generated/ must be exactly what codegen writes.
 codegen-check: codegen
 	@git diff --exit-code --stat -- generated/ || \

@@ -86,6 +86,8 @@ def nullcline_check(phase: ca.Function, vehicle: Vehicle, envelope: Envelope,
     The root is bracketed on a 1 mrad/s scan of r over [-3 r_f, 3 r_f] and refined by Brent's
     method; of several roots, the one nearest the formula's r_f wins.
     """
+    if seed not in ("nullcline", "formula"):
+        raise ValueError(f"seed must be 'nullcline' or 'formula' (got {seed!r})")
     beta, delta = -envelope.beta_max, -envelope.delta_max
     r_f = formula_yaw_rate(vehicle, envelope, mu)
 
@@ -100,8 +102,6 @@ def nullcline_check(phase: ca.Function, vehicle: Vehicle, envelope: Envelope,
         raise ValueError(f"no beta-nullcline point at beta = {beta} within |r| <= {span:.3g}")
     roots = [brentq(beta_dot, rs[i], rs[i + 1], xtol=1e-14) for i in flips]
     r_n = min(roots, key=lambda r: abs(r - r_f))
-    if seed not in ("nullcline", "formula"):
-        raise ValueError(f"seed must be 'nullcline' or 'formula' (got {seed!r})")
     return NullclineCheck(beta=beta, r_formula=r_f, beta_dot_formula=beta_dot(r_f),
                           r_nullcline=r_n, beta_dot_nullcline=beta_dot(r_n),
                           r_seed=r_n if seed == "nullcline" else r_f)
@@ -135,6 +135,11 @@ class MPRE:
         lines = [np.column_stack([np.full_like(r_line, s * self.beta_max), r_line])
                  for s in (-1, 1)]
         return [*self.curves.values(), *lines]
+
+    def wall_names(self) -> list[str]:
+        """Names of ``walls()`` in order, e.g. 'delta<0 forward', 'beta=+beta_max'."""
+        return [f"delta{'<' if s < 0 else '>'}0 {d}" for s, d in self.curves] + [
+            "beta=-beta_max", "beta=+beta_max"]
 
 
 def _cut(points: np.ndarray, beta_max: float, r_box: float) -> np.ndarray:

@@ -5,8 +5,9 @@ plane. The region is the connected part of the plane around the origin that the 
 MPRE curves and the lines beta = +-beta_max, as polylines) enclose. The ellipse is convex and
 holds the origin, so it lies inside the region exactly when no wall point is strictly inside it:
 the fit constrains q = a beta^2 + b beta r + c r^2 >= 1 at every wall node. That is linear in
-(a, b, c), while the area pi / sqrt(ac - b^2/4) is not concave, so IPOPT is started from the best
-shape of each orientation sector of a coarse search. The certificate then checks (1) h <= tol at
+(a, b, c), but the area pi / sqrt(ac - b^2/4) is maximised at a vertex of that polyhedron and
+has a local maximum at many of them, so a coarse search over orientation and axis ratio (scale
+exact) seeds a Nelder-Mead search from the best shape of each orientation sector. The certificate then checks (1) h <= tol at
 every node and, exactly, on every polyline segment between nodes, and (2) independently, on a
 raster: flood-fill the region from the origin and find no ellipse grid point outside it.
 """
@@ -15,9 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 from scipy import ndimage
+from scipy.optimize import minimize
 
 # Largest h allowed on the walls after the fit is scaled onto them [-] (d = 1): float rounding.
 H_TOL = 1e-12
@@ -27,7 +28,7 @@ H_TOL = 1e-12
 class FitSettings:
     """How the ellipse is fitted and certified."""
 
-    n_starts: int = 12  # orientation sectors, one IPOPT start each
+    n_starts: int = 12  # orientation sectors, one local search from each
     search_theta: int = 180  # coarse search: orientations over [0, pi)
     search_aspect: int = 60  # coarse search: minor/major axis ratios, log-spaced
     min_aspect: float = 0.02  # smallest minor/major ratio searched [-]
@@ -146,16 +147,20 @@ def brute_force(points: np.ndarray, n_theta: int = 720, n_aspect: int = 400,
     return FittedEllipse(*shape_to_abc(theta[i], aspect[j], scale[i, j]))
 
 
-def _ipopt(points: np.ndarray) -> ca.Function:
-    """max area s.t. q(p_i) >= 1, as IPOPT: minimise log(4ac - b^2) over (a, b, c)."""
-    x = ca.SX.sym("abc", 3)
-    G = ca.DM(np.column_stack([points[:, 0] ** 2, points[:, 0] * points[:, 1],
-                               points[:, 1] ** 2]))
-    det4 = 4 * x[0] * x[2] - x[1] ** 2
-    nlp = {"x": x, "f": ca.log(det4), "g": ca.vertcat(ca.mtimes(G, x), det4)}
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 500}
-    return ca.nlpsol("mprel", "ipopt", nlp, opts)
+def touching(walls: list[np.ndarray], abc, rel_tol: float = 1e-6) -> list[int]:
+    """Indices of the walls the ellipse touches: exact segment minimum of q within rel_tol of
+    the overall minimum."""
+    mins = [segment_min_q([w], abc) for w in walls]
+    return [i for i, m in enumerate(mins) if m <= min(mins) * (1 + rel_tol)]
+
+
+def _area(params: np.ndarray, points: np.ndarray) -> float:
+    """Area of the largest ellipse of orientation theta and axis ratio exp(log_k) [rad^2/s]."""
+    theta, log_k = params
+    k = math.exp(min(log_k, 0.0))  # the major axis is along theta: k <= 1
+    along = (points @ np.array([math.cos(theta), math.sin(theta)])) ** 2
+    across = (points @ np.array([-math.sin(theta), math.cos(theta)])) ** 2
+    return math.pi * k * float(np.min(along + across / (k * k)))
 
 
 @dataclass(frozen=True)
@@ -164,7 +169,7 @@ class FitResult:
 
     ellipse: FittedEllipse
     start_areas: tuple[float, ...]  # area reached from each start [rad^2/s], after scaling
-    n_nodes: int
+    n_points: int  # wall nodes on the region's edge, the fit's constraints
     scale_loss: float  # relative area given up to put the exact segment minimum at q = 1
 
 
@@ -178,26 +183,45 @@ def _scaled_onto(walls: list[np.ndarray], abc) -> FittedEllipse:
     return e
 
 
-def fit_ellipse(walls: list[np.ndarray], settings: FitSettings = FitSettings()) -> FitResult:
-    """The largest-area origin-centred ellipse with no wall point inside, d = 1."""
-    points = nodes(walls)
-    area, theta, aspect, scale = coarse_search(points, settings.search_theta,
-                                               settings.search_aspect, settings.min_aspect)
-    solver = _ipopt(points)
-    n_g = points.shape[0] + 1
-    sectors = np.array_split(np.arange(len(theta)), settings.n_starts)
+def edge_nodes(walls: list[np.ndarray], beta_max: float, spacing: float) -> np.ndarray:
+    """The wall nodes next to the region (within one raster cell of it).
+
+    Nodes hidden behind another wall (curve pieces past an intersection, line pieces beyond the
+    curves) can never be the first thing an ellipse grown from the origin touches, so the fit
+    leaves them out; the certificate still checks every node and segment.
+    """
+    b_mid, r_mid, _, region, _ = region_raster(walls, spacing, beta_max)
+    near = ndimage.binary_dilation(region, structure=np.ones((3, 3), bool), iterations=2)
+    pts = nodes(walls)
+    ib = np.clip(np.round((pts[:, 0] - b_mid[0]) / spacing).astype(int), 0, len(b_mid) - 1)
+    ir = np.clip(np.round((pts[:, 1] - r_mid[0]) / spacing).astype(int), 0, len(r_mid) - 1)
+    return pts[near[ib, ir]]
+
+
+def fit_ellipse(walls: list[np.ndarray], beta_max: float,
+                settings: FitSettings = FitSettings()) -> FitResult:
+    """The largest-area origin-centred ellipse with no wall point inside, d = 1.
+
+    A coarse (theta, aspect) search, then Nelder-Mead on (theta, log aspect) from the best
+    shape of each of ``n_starts`` orientation sectors (the area has many local maxima: every
+    choice of touching nodes is one); the scale is exact throughout.
+    """
+    points = edge_nodes(walls, beta_max, settings.grid_spacing)
+    area, theta, aspect, _ = coarse_search(points, settings.search_theta,
+                                           settings.search_aspect, settings.min_aspect)
     results = []
-    for sector in sectors:
+    for sector in np.array_split(np.arange(len(theta)), settings.n_starts):
         i, j = np.unravel_index(np.argmax(area[sector]), area[sector].shape)
-        x0 = shape_to_abc(theta[sector][i], aspect[j], scale[sector][i, j])
-        sol = solver(x0=x0, lbg=np.r_[np.ones(n_g - 1), 1e-12], ubg=np.inf)
-        abc = tuple(float(v) for v in np.array(sol["x"]).ravel())
-        if 4 * abc[0] * abc[2] - abc[1] ** 2 <= 0:  # a failed start: keep its feasible x0
-            abc = x0
-        results.append((_scaled_onto(walls, abc), abc))
+        x0 = np.array([theta[sector][i], math.log(aspect[j])])
+        sol = minimize(lambda p: -_area(p, points), x0, method="Nelder-Mead",
+                       options={"xatol": 1e-12, "fatol": 1e-15, "maxiter": 4000})
+        th, log_k = sol.x
+        k = math.exp(min(log_k, 0.0))
+        s = 1.0 / (_area(sol.x, points) / (math.pi * k))
+        raw = shape_to_abc(th, k, s)
+        results.append((_scaled_onto(walls, raw), raw))
     best, raw = max(results, key=lambda er: er[0].area)
-    raw_min = float(np.min(quad(points, raw)))
-    loss = 1.0 - best.area / FittedEllipse(*(v / raw_min for v in raw)).area
+    loss = 1.0 - best.area / FittedEllipse(*raw).area
     return FitResult(best, tuple(e.area for e, _ in results), len(points), loss)
 
 
