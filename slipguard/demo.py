@@ -1,21 +1,29 @@
 """``python -m slipguard.demo`` (``make demo``): the main job with the default vehicle.
 
-Prints the filter's answer on a handful of named states, then the benchmark table.
+1. the safe set: the MPRE phase portraits and the MPREl (the paper's Fig. 3);
+2. the filter's answer on a handful of named states;
+3. the paper's three scenarios, both directions, with and without the filter, and the
+   figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
+   (printed, CSV, JSON) and the drive log;
+4. the benchmark against Clarabel and the deterministic costs.
+Everything goes under one output folder.
 """
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from . import bench
 from .bindings.filter import SafetyFilter
+from .config import DEFAULT_VEHICLE
 
 # (name, x = [r rad/s, beta rad, V m/s, delta rad, tau N m], request [delta_dot, tau_dot])
 NAMED_STATES = (
     ("straight, gentle request", [0.0, 0.0, 7.0, 0.0, 100.0], [0.2, 500.0]),
-    ("drift equilibrium (paper)", [0.44, -0.44, 7.0, -0.30, 364.0], [0.5, 3000.0]),
+    ("drift equilibrium (paper)", [0.44, -0.44, 6.48, -0.297, 415.0], [0.5, 3000.0]),
     ("deep drift, more torque asked", [0.60, -0.70, 7.0, -0.20, 700.0], [1.0, 20000.0]),
     ("transition start (paper)", [0.15, -0.98, 7.0, 0.10, 800.0], [2.0, 10000.0]),
     ("bad sensor: NaN yaw rate", [float("nan"), 0.0, 7.0, 0.0, 0.0], [0.1, 0.0]),
@@ -36,12 +44,23 @@ def show_named_states(f: SafetyFilter) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m slipguard.demo", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m slipguard.demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    show_named_states(SafetyFilter())
-    print()
+    from .envelope import cli_envelope
+    from .sim.report import full_report
+
+    print("== 1. the safe set")
+    cli_envelope(SimpleNamespace(vehicle=DEFAULT_VEHICLE, out=args.out / "envelope"))
+    f = SafetyFilter()
+    print("\n== 2. the filter on named states")
+    show_named_states(f)
+    print("\n== 3. closed loop: the paper's scenarios and the figure-8 emulation")
+    full_report(f, args.out, progress=True)
+    print(f"(figures, results.csv/json and the drive log under {args.out}/)")
+    print("\n== 4. benchmark")
     bench.run()
 
 
