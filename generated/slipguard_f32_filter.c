@@ -15,10 +15,10 @@
 #define SLIPGUARD_F32_ONE 1.0f
 
 /* ECBF gains p0 = alpha0 alpha1, p1 = alpha0 + alpha1 and QP weights (vehicle file, [filter]). */
-#define SLIPGUARD_F32_P0 8.0f
-#define SLIPGUARD_F32_P1 6.0f
+#define SLIPGUARD_F32_P0 4.0f
+#define SLIPGUARD_F32_P1 8.5f
 #define SLIPGUARD_F32_W_DELTA 1.0f
-#define SLIPGUARD_F32_W_TAU 9.999999974752427e-07f
+#define SLIPGUARD_F32_W_TAU 4.999999987376214e-07f
 #define SLIPGUARD_F32_W_EPS 10000.0f
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_F32_DELTA_MAX 0.7099999785423279f
@@ -29,7 +29,7 @@
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f32_real *out0) {
   slipguard_f32_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68;
-  w0 = 1.0f;
+  w0 = 0.6499999761581421f;
   w1 = 2.007418155670166f;
   w2 = in0[1];
   w3 = w2*w2;

@@ -15,10 +15,10 @@
 #define SLIPGUARD_ONE 1.0
 
 /* ECBF gains p0 = alpha0 alpha1, p1 = alpha0 + alpha1 and QP weights (vehicle file, [filter]). */
-#define SLIPGUARD_P0 8.0
-#define SLIPGUARD_P1 6.0
+#define SLIPGUARD_P0 4.0
+#define SLIPGUARD_P1 8.5
 #define SLIPGUARD_W_DELTA 1.0
-#define SLIPGUARD_W_TAU 1e-06
+#define SLIPGUARD_W_TAU 5e-07
 #define SLIPGUARD_W_EPS 10000.0
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_DELTA_MAX 0.71
@@ -29,7 +29,7 @@
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0) {
   slipguard_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68;
-  w0 = 1.0;
+  w0 = 0.65;
   w1 = 2.0074180963872856;
   w2 = in0[1];
   w3 = w2*w2;

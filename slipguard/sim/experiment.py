@@ -4,7 +4,9 @@ A scripted driver drifts counterclockwise and clockwise and transitions between 
 much torque and too little countersteer, on a car that is *not* the filter's model: the same
 single-track model and coupled-slip tire, but longitudinal load transfer (CG height 0.45 m),
 friction 10 % below the filter's (0.27 against 0.3), first-order actuator lags (50 ms steering,
-30 ms torque) and Gaussian sensor noise at 200 Hz (``loop.SensorNoise``). Then the paper's
+30 ms torque) and Gaussian sensor noise at 200 Hz (``loop.SensorNoise``). Because the actuators lag, the driver model, the filter and the
+command integrator read the held commands as delta and tau (``simulate(actuator_state=
+"command")``); r, beta and V are measured. Then the paper's
 post-hoc run (its Figs. 8/9): the same driver asks, replayed on the same car without the filter.
 """
 from __future__ import annotations
@@ -19,18 +21,24 @@ from .driver import Ask, TrackingDriver, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
 
-# (seconds, handwheel rad, torque N m): turn in, hold a drift with too little countersteer and
-# too much torque, lift and flick into the other direction, hold that drift, and again.
-FIGURE8_PHASES = (
-    (1.0, 0.0, 250.0),
-    (2.0, 1.5, 856.0),  # initiate counterclockwise
-    (7.0, -1.5, 700.0),  # hold: the drift needs ~ -4.5 rad and ~400 N m
-    (1.0, -2.5, 150.0),  # lift, flick right
-    (2.0, -1.5, 856.0),  # initiate clockwise
-    (7.0, 1.5, 700.0),  # hold clockwise
-    (1.0, 2.5, 150.0),  # lift, flick left
-)
-REPEATS = 3  # 3 x 21 s = 63 s
+# (seconds, handwheel rad, torque N m). 2 s straight, then six 10 s phases alternating
+# counterclockwise and clockwise: a transition (no torque, 8 rad of handwheel into the new
+# direction, 2 s; none before the first), a kick (1.5 rad at 800 N m, 856 N m the first time,
+# 2.5 s), then a hold with too little countersteer and too much torque (-1.5 rad and 700 N m,
+# where the drift needs about -4.5 rad and 415 N m; mirrored for clockwise), 5.5 s.
+# Softer or shorter lifts did not transition the car (measured while tuning the script).
+def _figure8_schedule(n_phases: int = 6) -> list[tuple[float, float, float]]:
+    schedule = [(2.0, 0.0, 150.0)]
+    for k in range(n_phases):
+        s = 1.0 if k % 2 == 0 else -1.0  # +1: counterclockwise
+        if k > 0:
+            schedule.append((2.0, 8.0 * s, 0.0))
+        schedule.append((2.5, 1.5 * s, 856.0 if k == 0 else 800.0))
+        schedule.append((5.5, -1.5 * s, 700.0))
+    return schedule
+
+
+FIGURE8_SCHEDULE = tuple(_figure8_schedule())
 
 
 @dataclass(frozen=True)
@@ -52,9 +60,8 @@ class MismatchedCar:
                                           tau_max=self.tau_range[1]))
 
 
-def figure8_ask(phases=FIGURE8_PHASES, repeats: int = REPEATS) -> tuple[Ask, float]:
+def figure8_ask(schedule=FIGURE8_SCHEDULE) -> tuple[Ask, float]:
     """The scripted driver's asks over time, and the script's length [s]."""
-    schedule = [p for _ in range(repeats) for p in phases]
     ends = np.cumsum([p[0] for p in schedule])
 
     def ask(t, x):
@@ -72,8 +79,9 @@ def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
     ask, duration = figure8_ask()
     x0 = np.array([0.0, 0.0, v0, 0.0, 0.0])
     filtered = simulate(x0, ask, driver, plant, f, duration, car.noise, seed,
-                        "figure 8, filtered" if progress else None)
+                        "figure 8, filtered" if progress else None, actuator_state="command")
     replay = replayed_ask(filtered.t, filtered.ask[:, 0], filtered.ask[:, 1])
     unfiltered = simulate(x0, replay, driver, plant, None, duration, car.noise, seed,
-                          "figure 8, replayed without filter" if progress else None)
+                          "figure 8, replayed without filter" if progress else None,
+                          actuator_state="command")
     return filtered, unfiltered

@@ -49,11 +49,19 @@ class Log:
 
 
 def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, duration=10.0,
-             noise: SensorNoise | None = None, seed: int = 0, progress: str | None = None) -> Log:
+             noise: SensorNoise | None = None, seed: int = 0, progress: str | None = None,
+             actuator_state: str = "measured") -> Log:
     """Run one closed loop from x0 for ``duration`` seconds; ``filt=None`` runs unfiltered.
 
+    ``actuator_state`` says what the driver model, the filter and the command integrator take
+    as the current steering angle and torque: "measured" (the sensors; the paper's
+    delta_cmd = delta + delta_dot dt) or "command" (the previous command, which the host holds:
+    with lagging actuators the measured angle trails the command, and integrating from it would
+    leave driver and filter with ~dt/T_lag of their authority).
     ``progress``: a label to show a progress bar (tqdm, in simulated seconds) under.
     """
+    if actuator_state not in ("measured", "command"):
+        raise ValueError(f"actuator_state must be 'measured' or 'command', not {actuator_state!r}")
     dt = PLANT_DT
     n = int(round(duration / dt))
     rng = np.random.default_rng(seed)
@@ -62,6 +70,9 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     h, slack, step_ns = np.full(n, np.nan), np.zeros(n), np.zeros(n)
     active, status = np.zeros(n, bool), np.zeros(n, int)
     x = np.array(x0, float)
+    held = x[3:5].copy()  # the commands the host holds (used with actuator_state="command")
+    lo = np.array([-plant.params.delta_max, plant.params.tau_min])
+    hi = np.array([plant.params.delta_max, plant.params.tau_max])
     stopped, last = False, n
     bar = None
     if progress:
@@ -73,6 +84,8 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
             bar.update(1)
         t = k * dt
         xm = x + rng.normal(0.0, noise.std) if noise is not None else x.copy()
+        if actuator_state == "command":
+            xm[3:5] = held
         hw, tq = ask(t, xm)
         u_des = driver.rates(hw, tq, xm)
         if filt is not None:
@@ -84,6 +97,7 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
             u = u_des
         cmd_des = xm[3:5] + u_des * dt
         cmd = xm[3:5] + u * dt
+        held = np.clip(cmd, lo, hi)  # what the actuators are asked for, within their ranges
         for key, value in (("x", x), ("x_meas", xm), ("ask", (hw, tq)), ("u_des", u_des),
                            ("u", u), ("cmd_des", cmd_des), ("cmd", cmd)):
             rows[key][k] = value
