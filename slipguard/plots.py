@@ -28,8 +28,8 @@ def _draw_ellipse(ax, ellipse, **kw):
 
 def phase_intervention(log: Log, ellipse, steering_ratio: float, title: str, path: Path):
     """Two panels: (beta, r) coloured by the steering and by the torque difference."""
-    d_steer = log.cmd[:, 0] * steering_ratio - log.ask[:, 0]  # vs the driver's ask
-    d_torque = log.cmd[:, 1] - log.ask[:, 1]
+    d_steer = (log.cmd[:, 0] - log.driver_cmd[:, 0]) * steering_ratio
+    d_torque = log.cmd[:, 1] - log.driver_cmd[:, 1]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     for ax, values, label in ((axes[0], d_steer, "steering: filter - driver [rad, handwheel]"),
                               (axes[1], d_torque, "torque: filter - driver [N m]")):
@@ -58,10 +58,13 @@ def time_traces(log: Log, steering_ratio: float, title: str, path: Path,
                      label="driver's inputs, no filter")
     axes[0].set_ylabel("beta [rad]")
     axes[1].plot(log.t, log.cmd[:, 0] * steering_ratio, color="tab:blue", label="filter")
-    axes[1].plot(log.t, log.ask[:, 0], color="tab:green", label="driver (handwheel ask)")
+    axes[1].plot(log.t, log.driver_cmd[:, 0] * steering_ratio, color="tab:green",
+                 label="driver")
+    axes[1].plot(log.t, log.ask[:, 0], color="tab:green", lw=0.6, ls=":", label="driver's ask")
     axes[1].set_ylabel("steering [rad, handwheel]")
     axes[2].plot(log.t, log.cmd[:, 1], color="tab:blue", label="filter")
-    axes[2].plot(log.t, log.ask[:, 1], color="tab:green", label="driver (torque ask)")
+    axes[2].plot(log.t, log.driver_cmd[:, 1], color="tab:green", label="driver")
+    axes[2].plot(log.t, log.ask[:, 1], color="tab:green", lw=0.6, ls=":", label="driver's ask")
     axes[2].set_ylabel("torque [N m]")
     axes[2].set_xlabel("time [s]")
     for ax in axes:

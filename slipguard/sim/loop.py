@@ -35,6 +35,8 @@ class Log:
     x: np.ndarray  # (n, 5) true state at the start of each tick
     x_meas: np.ndarray  # (n, 5) what the sensors read
     ask: np.ndarray  # (n, 2) the driver's ask: handwheel [rad], torque [N m]
+    driver_cmd: np.ndarray  # (n, 2) the driver's own command [rad road wheel, N m]: its model
+    #                        integrated on itself from the start, whatever the filter did
     u_des: np.ndarray  # (n, 2) requested rates
     u: np.ndarray  # (n, 2) rates after the filter (= u_des without one)
     cmd_des: np.ndarray  # (n, 2) the command the request alone would give
@@ -66,11 +68,13 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     n = int(round(duration / dt))
     rng = np.random.default_rng(seed)
     rows = {k: np.full((n, 5), np.nan) for k in ("x", "x_meas")}
-    rows.update({k: np.full((n, 2), np.nan) for k in ("ask", "u_des", "u", "cmd_des", "cmd")})
+    rows.update({k: np.full((n, 2), np.nan)
+                 for k in ("ask", "driver_cmd", "u_des", "u", "cmd_des", "cmd")})
     h, slack, step_ns = np.full(n, np.nan), np.zeros(n), np.zeros(n)
     active, status = np.zeros(n, bool), np.zeros(n, int)
     x = np.array(x0, float)
     held = x[3:5].copy()  # the commands the host holds (used with actuator_state="command")
+    own = x.copy()  # the driver's own command, as if nothing stood between driver and car
     lo = np.array([-plant.params.delta_max, plant.params.tau_min])
     hi = np.array([plant.params.delta_max, plant.params.tau_max])
     stopped, last = False, n
@@ -88,6 +92,8 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
             xm[3:5] = held
         hw, tq = ask(t, xm)
         u_des = driver.rates(hw, tq, xm)
+        driver_cmd = np.clip(own[3:5] + driver.rates(hw, tq, own) * dt, lo, hi)
+        own[3:5] = driver_cmd
         if filt is not None:
             t0 = time.perf_counter_ns()
             u, info = filt.step(xm, u_des)
@@ -98,7 +104,8 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
         cmd_des = xm[3:5] + u_des * dt
         cmd = xm[3:5] + u * dt
         held = np.clip(cmd, lo, hi)  # what the actuators are asked for, within their ranges
-        for key, value in (("x", x), ("x_meas", xm), ("ask", (hw, tq)), ("u_des", u_des),
+        for key, value in (("x", x), ("x_meas", xm), ("ask", (hw, tq)),
+                           ("driver_cmd", driver_cmd), ("u_des", u_des),
                            ("u", u), ("cmd_des", cmd_des), ("cmd", cmd)):
             rows[key][k] = value
         x = plant.step(x, cmd)

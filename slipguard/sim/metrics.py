@@ -26,15 +26,15 @@ def summarize(log: Log, h_of: Callable[[np.ndarray], float], steering_ratio: flo
     x = log.x
     h = np.array([h_of(xi) for xi in x])
     beta = x[:, 1]
-    # The driver's command is its ask (handwheel angle, torque), as in the paper's figures:
-    # filter - driver compares what the car was commanded with what the driver asked for.
-    d_steer = log.cmd[:, 0] * steering_ratio - log.ask[:, 0]  # handwheel rad
-    d_torque = log.cmd[:, 1] - log.ask[:, 1]  # N m
+    # filter - driver, as in the paper's figures: what the car was commanded against what the
+    # driver commanded (its model run on itself, so its own lag is not counted as the filter's).
+    d_steer = (log.cmd[:, 0] - log.driver_cmd[:, 0]) * steering_ratio  # handwheel rad
+    d_torque = log.cmd[:, 1] - log.driver_cmd[:, 1]  # N m
     k_tau = int(np.argmin(d_torque))
     k_steer = int(np.argmax(np.abs(d_steer)))
     spun = bool(log.stopped or np.max(np.abs(beta)) >= SPIN_BETA)
     filtered = bool(np.any(np.isfinite(log.h)))
-    if not filtered:  # no filter, no intervention (cmd - ask is then the driver model's lag)
+    if not filtered:  # no filter, no intervention (what differs is sensor noise)
         d_steer, d_torque = np.zeros_like(d_steer), np.zeros_like(d_torque)
         k_tau = k_steer = 0
     return {
