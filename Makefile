@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope test demo bench clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test demo bench clean tools ctest fuzz
 
 all: install
 
@@ -32,6 +32,11 @@ codegen: $(STAMP)
 # run make codegen so the C filters use it).
 envelope: $(STAMP)
 	$(PY) -m slipguard.envelope
+
+# Refit the safe set over speed and friction into generated/marty.schedule.toml (about 2 min
+# on 2 cores; the scheduled filter reads it).
+schedule: $(STAMP)
+	$(PY) -m slipguard.schedule
 
 # The committed generated/ must be exactly what codegen writes.
 codegen-check: codegen

@@ -1,0 +1,172 @@
+"""The MPREl scheduled on speed and friction: the committed grid, its smooth fit, certificates."""
+from __future__ import annotations
+
+import functools
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from slipguard.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
+from slipguard.schedule import (CERTIFIED, DEGENERATE, STATUS_MU_HELD, STATUS_OK,
+                                STATUS_OUT_OF_RANGE, grid_point, load_schedule, mu_hi,
+                                recover_point, render_schedule, schedule_status,
+                                scheduled_ellipse, scheduled_ellipse_sx, scheduled_function,
+                                settings_from, wall_scale)
+
+DEFAULT = VEHICLES_DIR / "marty.toml"
+SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
+
+# Tolerances, named once.
+RECOMPUTE_RTOL = 1e-6  # a recomputed grid fit against the committed one
+FIXED_COEF_RTOL = 0.08  # scheduled (a, b, c)/d at (v_ref, mu) against the fixed fit
+FIXED_AREA_RTOL = 0.06  # and its area (the scheduled one is smaller: shrink d + fit error)
+SX_ATOL = 1e-12  # CasADi expressions against the numpy twin
+FD_RTOL = 1e-5  # CasADi's d/dV, d/dmu against central differences
+
+# The only CasADi operations the scheduled expressions may contain (smooth, no branches).
+SMOOTH_OPS = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_ASSIGN, ca.OP_ADD, ca.OP_SUB,
+              ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_SQRT, ca.OP_EXP,
+              ca.OP_TANH, ca.OP_INV}
+
+
+@functools.cache
+def data() -> dict:
+    return load_schedule(SCHEDULE)
+
+
+def _task(V, mu):
+    _, curves, fit = settings_from(data())
+    return (str(DEFAULT), V, mu, asdict(curves), asdict(fit))
+
+
+def test_committed_file_records_its_source_and_covers_the_range():
+    d = data()
+    config = load_vehicle(DEFAULT)
+    src = d["source"]
+    assert src["casadi"] == ca.__version__ == "3.8.2"
+    assert src["vehicle_file"] == "vehicles/marty.toml"
+    for key in ("beta_max", "delta_max", "v_ref"):
+        assert src[key] == getattr(config.envelope, key), key
+    assert src["mu"] == config.vehicle.mu
+    speeds = sorted({p["V"] for p in d["point"]})
+    mus = sorted({p["mu"] for p in d["point"]})
+    assert speeds[0] <= 4.0 and speeds[-1] >= 14.0 and len(speeds) >= 6
+    assert mus[0] <= 0.2 and mus[-1] >= 1.0 and len(mus) >= 6
+    assert len(d["point"]) == len(speeds) * len(mus)
+    rng = d["range"]
+    assert (rng["v_lo"], rng["v_hi"], rng["mu_lo"], rng["mu_hi"]) == (4.0, 14.0, 0.2, 1.0)
+    assert rng["delta_max"] == config.envelope.delta_max
+    assert rng["wheelbase"] == config.vehicle.wheelbase and rng["g"] == config.vehicle.g
+    assert 0 < d["fit"]["d"] <= 1.0
+    assert render_schedule(d) == SCHEDULE.read_text()  # the file is what the writer writes
+
+
+@pytest.mark.parametrize("V, mu", [(7.0, 0.3), (12.0, 0.8), (7.0, 0.8)])
+def test_recompute_grid_points(V, mu):
+    committed = next(p for p in data()["point"] if p["V"] == V and p["mu"] == mu)
+    got = grid_point(_task(V, mu))
+    assert got["status"] == committed["status"]
+    assert got["forward_exits"] == committed["forward_exits"]
+    if committed["status"] == CERTIFIED:
+        np.testing.assert_allclose([got[k] for k in "abc"], [committed[k] for k in "abc"],
+                                   rtol=RECOMPUTE_RTOL)
+    else:  # (7, 0.8): the forward curve is captured and the raw MPREl is a sliver
+        assert got["area"] < 0.5 * committed["fit_area"]
+
+
+def test_scheduled_matches_the_fixed_fit_at_the_vehicle_files_point():
+    config = load_vehicle(DEFAULT)
+    V, mu = config.envelope.v_ref, config.vehicle.mu
+    fixed = config.ellipse
+    a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, data()))
+    assert int(schedule_status(V, mu, data())) == STATUS_OK
+    np.testing.assert_allclose([a / d, b / d, c / d],
+                               [fixed.a / fixed.d, fixed.b / fixed.d, fixed.c / fixed.d],
+                               rtol=FIXED_COEF_RTOL)
+    area = math.pi * d / math.sqrt(a * c - b * b / 4)
+    area_fixed = math.pi * fixed.d / math.sqrt(fixed.a * fixed.c - fixed.b**2 / 4)
+    assert area_fixed * (1 - FIXED_AREA_RTOL) <= area <= area_fixed
+
+
+def test_certified_at_every_grid_point():
+    """Recompute the MPRE curves of every grid point: at each certified one no curve node or
+    segment lies inside the scheduled ellipse (min q >= d, exact on segments); each degenerate
+    one really has its forward curve captured, and recovered in the committed simulation."""
+    d = data()
+    points = d["point"]
+    tasks = [(*_task(p["V"], p["mu"]), (p["fit_a"], p["fit_b"], p["fit_c"])) for p in points]
+    with ProcessPoolExecutor(2) as ex:
+        scales = list(ex.map(wall_scale, tasks))
+    for p, sc in zip(points, scales):
+        a, b, c, dd = (float(v) for v in scheduled_ellipse(p["V"], p["mu"], d))
+        assert (a, b, c) == (p["fit_a"], p["fit_b"], p["fit_c"])  # the file's own numbers
+        if p["status"] == CERTIFIED:
+            assert sc["forward_exits"]
+            assert sc["scale"] >= dd, f"MPRE sample inside at V={p['V']}, mu={p['mu']}"
+            assert sc["scale"] == pytest.approx(p["scale"], rel=1e-9)
+            assert p["certificate"]["ok"] and p["certificate"]["grid_points_outside"] == 0
+        else:
+            assert p["status"] == DEGENERATE and not sc["forward_exits"]
+            assert p["status_code"] == STATUS_MU_HELD
+            assert p["recovery"]["recovered"] == 1.0 and p["recovery"]["starts"] > 100
+    assert d["accuracy"]["certificates_ok"]
+    assert all(r["scale"] >= d["fit"]["d"] for r in d["check"] if r["forward_exits"])
+
+
+def test_held_ellipse_recovers_at_a_degenerate_point():
+    """(7 m/s, mu 0.9): the construction fails; the ellipse held at mu_hi(7) recovers there."""
+    V, mu = 7.0, 0.9
+    abcd = tuple(float(v) for v in scheduled_ellipse(V, mu, data()))
+    rep = recover_point((str(DEFAULT), V, mu, abcd, 0.2, 4.0))
+    assert rep["starts"] > 30 and rep["recovered"] == 1.0
+
+
+def test_positive_definite_over_and_beyond_the_range():
+    V, mu = np.meshgrid(np.linspace(0.5, 40.0, 160), np.linspace(0.0, 2.0, 101))
+    a, b, c, d = scheduled_ellipse(V, mu, data())
+    assert np.all(np.isfinite([a, b, c])) and np.all(a > 0) and np.all(c > 0)
+    assert np.all(4 * a * c - b * b > 0) and np.all(d > 0)
+
+
+def test_sx_twin_matches_numpy_is_smooth_and_differentiates():
+    d = data()
+    f = scheduled_function(d)
+    for k in range(f.n_instructions()):
+        assert f.instruction_id(k) in SMOOTH_OPS, f"non-smooth operation {f.instruction_id(k)}"
+    V, mu = ca.SX.sym("V"), ca.SX.sym("mu")
+    out = ca.vertcat(*scheduled_ellipse_sx(V, mu, d))
+    jac = ca.Function("jac_ellipse", [V, mu], [ca.jacobian(out, ca.vertcat(V, mu))])
+    ev = ca.Function("ev_ellipse", [V, mu], [out])
+    rng = np.random.default_rng(6)
+    # random points, plus the edges of the holds where a kink would show
+    pts = [(rng.uniform(3.0, 16.0), rng.uniform(0.1, 1.2)) for _ in range(30)]
+    pts += [(4.0, 0.2), (14.0, 1.0), (7.0, float(mu_hi(7.0, d))), (8.5, float(mu_hi(8.5, d)))]
+    for v, m in pts:
+        np.testing.assert_allclose(np.array(ev(v, m)).ravel(),
+                                   np.array(scheduled_ellipse(v, m, d), float), atol=SX_ATOL)
+        J = np.array(jac(v, m))
+        hv, hm = 1e-6, 1e-7
+        fd = np.column_stack([
+            (np.array(ev(v + hv, m)) - np.array(ev(v - hv, m))).ravel() / (2 * hv),
+            (np.array(ev(v, m + hm)) - np.array(ev(v, m - hm))).ravel() / (2 * hm)])
+        np.testing.assert_allclose(J, fd, rtol=FD_RTOL, atol=1e-6)
+
+
+def test_status_codes():
+    d = data()
+    assert int(schedule_status(7.0, 0.3, d)) == STATUS_OK
+    assert int(schedule_status(12.0, 1.0, d)) == STATUS_OK
+    assert int(schedule_status(7.0, 0.9, d)) == STATUS_MU_HELD
+    assert int(schedule_status(4.0, 0.3, d)) == STATUS_MU_HELD
+    for V, mu in [(3.0, 0.3), (15.0, 0.3), (7.0, 0.1), (10.0, 1.1)]:
+        assert int(schedule_status(V, mu, d)) == STATUS_OUT_OF_RANGE
+    # mu is held where the construction fails: mu_hi grows with V^2 and reaches the range top
+    assert 0.55 < float(mu_hi(7.0, d)) < 0.609  # the measured capture threshold at 7 m/s
+    assert float(mu_hi(10.0, d)) == 1.0
+    # above mu_hi the ellipse no longer changes with mu
+    e1, e2 = scheduled_ellipse(7.0, 0.8, d), scheduled_ellipse(7.0, 1.0, d)
+    np.testing.assert_allclose(np.array(e1, float), np.array(e2, float), rtol=1e-3)
