@@ -28,6 +28,7 @@ class Build:
 
     prefix: str
     single: bool = False
+    scheduled: bool = False  # the speed- and friction-scheduled filter (extra mu argument)
 
     @property
     def ctype(self) -> str:
@@ -49,20 +50,22 @@ INFO_FIELDS = (
 )
 
 
-def _prototypes(p: str) -> list[str]:
+def _prototypes(p: str, scheduled: bool) -> list[str]:
     r = f"{p}real"
+    mu = f", {r} mu" if scheduled else ""
+    mus = f", const {r} *mu" if scheduled else ""
     return [
-        f"int {p}filter_step(const {r} x[{NX}], const {r} u_des[{NU}], {r} u_out[{NU}], "
+        f"int {p}filter_step(const {r} x[{NX}], const {r} u_des[{NU}]{mu}, {r} u_out[{NU}], "
         f"{p}info *info);",
-        f"long {p}filter_step_batch(long n, const {r} *x, const {r} *u_des, {r} *u_out, "
+        f"long {p}filter_step_batch(long n, const {r} *x, const {r} *u_des{mus}, {r} *u_out, "
         f"{p}info *info);",
-        f"int {p}terms(const {r} x[{NX}], {r} terms[{len(TERM_NAMES)}]);",
-        f"int {p}dynamics(const {r} x[{NX}], {r} f[{NX}]);",
+        f"int {p}terms(const {r} x[{NX}]{mu}, {r} terms[{len(TERM_NAMES)}]);",
+        f"int {p}dynamics(const {r} x[{NX}]{mu}, {r} f[{NX}]);",
         f"const char *{p}status_name(int status);",
     ]
 
 
-def _declarations(p: str, ctype: str, with_comments: bool) -> list[str]:
+def _declarations(p: str, ctype: str, with_comments: bool, scheduled: bool = False) -> list[str]:
     P = p.upper()
     out = [f"typedef {ctype} {p}real;", ""]
     out += [f"#define {P}NX {NX}", f"#define {P}NU {NU}", f"#define {P}NTERMS {len(TERM_NAMES)}"]
@@ -73,7 +76,7 @@ def _declarations(p: str, ctype: str, with_comments: bool) -> list[str]:
         ctype_field = f"{p}real" if kind == "real" else "int"
         out.append(f"  {ctype_field} {name};" + (f"  /* {meaning} */" if with_comments else ""))
     out += [f"}} {p}info;", ""]
-    return out + _prototypes(p)
+    return out + _prototypes(p, scheduled)
 
 
 def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
@@ -85,6 +88,12 @@ def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
               ("DELTA_ABS_MAX", lim.delta_abs_max, "rad"), ("TAU_MIN", lim.tau_min, "N m"),
               ("TAU_MAX", lim.tau_max, "N m"), ("DELTA_RATE_MAX", lim.delta_rate_max, "rad/s"),
               ("TAU_RATE_MAX", lim.tau_rate_max, "N m/s"))
+    if build.scheduled:
+        rng = spec.schedule["range"]
+        values += (("SCHED_V_LO", rng["v_lo"], "m/s, the schedule's fitted speeds"),
+                   ("SCHED_V_HI", rng["v_hi"], "m/s"),
+                   ("SCHED_MU_LO", rng["mu_lo"], "-, the schedule's fitted frictions"),
+                   ("SCHED_MU_HI", rng["mu_hi"], "-"))
     out = ["/* The range in which states and requests are judged (vehicle file, [limits]). */"]
     for name, value, unit in values:
         out.append(f"#define {P}{name} {build.lit(value)}  /* {unit} */")
@@ -95,7 +104,7 @@ def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
     """The public header ``<prefix>filter.h``."""
     p = build.prefix
     guard = f"{p.upper()}FILTER_H"
-    body = "\n".join(_declarations(p, build.ctype, with_comments=True)
+    body = "\n".join(_declarations(p, build.ctype, with_comments=True, scheduled=build.scheduled)
                      + [""] + _limit_defines(spec, build))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
@@ -106,7 +115,49 @@ def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
 
 def render_cdef(build: Build) -> str:
     """The cffi cdef text: the header's declarations without guards or comments."""
-    return "\n".join(_declarations(build.prefix, build.ctype, with_comments=False)) + "\n"
+    return "\n".join(_declarations(build.prefix, build.ctype, with_comments=False,
+                                   scheduled=build.scheduled)) + "\n"
+
+
+_MU_CHECK = """/* The schedule's fitted range: V in [SCHED_V_LO, SCHED_V_HI], mu in [SCHED_MU_LO,
+ * SCHED_MU_HI] (header). Outside it the ellipse and the model use mu held at the range's edge
+ * (inside, the schedule itself holds mu below the construction's breakdown, smoothly); a
+ * non-finite estimate is replaced by the lowest fitted mu, the most cautious. */
+static int {p}check_mu(const {p}real x[{P}NX], {p}real mu, {p}real mu_used[1]) {{
+  int status = {P}OK;
+  if (!isfinite(mu)) {{
+    mu_used[0] = {P}SCHED_MU_LO;
+    return {P}ERR_SCHEDULE_RANGE;
+  }}
+  mu_used[0] = mu;
+  if (mu < {P}SCHED_MU_LO) {{
+    mu_used[0] = {P}SCHED_MU_LO;
+    status = {P}ERR_SCHEDULE_RANGE;
+  }} else if (mu > {P}SCHED_MU_HI) {{
+    mu_used[0] = {P}SCHED_MU_HI;
+    status = {P}ERR_SCHEDULE_RANGE;
+  }}
+  if (x[2] < {P}SCHED_V_LO || x[2] > {P}SCHED_V_HI) status = {P}ERR_SCHEDULE_RANGE;
+  return status;
+}}
+
+"""
+
+
+def _mu_fields(build: Build) -> dict[str, str]:
+    """Template pieces for the extra mu argument of a scheduled build (empty otherwise)."""
+    p, P = build.prefix, build.prefix.upper()
+    if not build.scheduled:
+        return dict(mu_param="", mu_decl="", mu_prepare="", mu_args="", mu_result=f"{P}OK",
+                    mu_merge="", mu_batch_param="", mu_batch_null="", mu_batch_arg="",
+                    mu_check="")
+    return dict(
+        mu_param=f", {p}real mu", mu_decl=f"\n  {p}real mu_used[1];\n  int mu_status;",
+        mu_prepare=f"\n  mu_status = {p}check_mu(x, mu, mu_used);", mu_args=", mu_used",
+        mu_result="mu_status",
+        mu_merge=f"\n  if (mu_status != {P}OK) request_status = mu_status;",
+        mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == 0",
+        mu_batch_arg=", mu[i]", mu_check=_MU_CHECK.format(p=p, P=P))
 
 
 def _variant_defines(spec: FilterSpec, build: Build) -> str:
@@ -142,7 +193,8 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         zero=lit(0.0), one=lit(1.0), p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, build),
-        term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases)
+        term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases,
+        **_mu_fields(build))
 
 
 def _vehicle_file(path: Path) -> str:
@@ -165,6 +217,8 @@ def render_record(spec: FilterSpec, build: Build) -> str:
                           "tau_hi": cfg.tau_hi} if cfg.variant != "paper" else None),
         "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},
         "d_margin": cfg.d_margin,
+        "scheduled": build.scheduled,
+        "schedule_range": spec.schedule["range"] if build.scheduled else None,
         "status_codes": {name: value for name, value, _ in STATUS_CODES},
         "term_names": list(TERM_NAMES),
         "casadi_version": ca.__version__,

@@ -685,7 +685,8 @@ long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const 
   long i, failed = 0;
   if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0) return -1;
   for (i = 0; i < n; ++i) {
-    if (slipguard_f32_filter_step(x + SLIPGUARD_F32_NX * i, u_des + SLIPGUARD_F32_NU * i, u_out + SLIPGUARD_F32_NU * i, info + i) != SLIPGUARD_F32_OK) {
+    if (slipguard_f32_filter_step(x + SLIPGUARD_F32_NX * i, u_des + SLIPGUARD_F32_NU * i, u_out + SLIPGUARD_F32_NU * i,
+                        info + i) != SLIPGUARD_F32_OK) {
       ++failed;
     }
   }
@@ -703,6 +704,7 @@ const char *slipguard_f32_status_name(int status) {
     case SLIPGUARD_F32_ERR_REQUEST_NONFINITE: return "ERR_REQUEST_NONFINITE";
     case SLIPGUARD_F32_ERR_REQUEST_RANGE: return "ERR_REQUEST_RANGE";
     case SLIPGUARD_F32_ERR_NUMERIC: return "ERR_NUMERIC";
+    case SLIPGUARD_F32_ERR_SCHEDULE_RANGE: return "ERR_SCHEDULE_RANGE";
     default: return "unknown";
   }
 }

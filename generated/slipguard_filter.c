@@ -685,7 +685,8 @@ long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguar
   long i, failed = 0;
   if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0) return -1;
   for (i = 0; i < n; ++i) {
-    if (slipguard_filter_step(x + SLIPGUARD_NX * i, u_des + SLIPGUARD_NU * i, u_out + SLIPGUARD_NU * i, info + i) != SLIPGUARD_OK) {
+    if (slipguard_filter_step(x + SLIPGUARD_NX * i, u_des + SLIPGUARD_NU * i, u_out + SLIPGUARD_NU * i,
+                        info + i) != SLIPGUARD_OK) {
       ++failed;
     }
   }
@@ -703,6 +704,7 @@ const char *slipguard_status_name(int status) {
     case SLIPGUARD_ERR_REQUEST_NONFINITE: return "ERR_REQUEST_NONFINITE";
     case SLIPGUARD_ERR_REQUEST_RANGE: return "ERR_REQUEST_RANGE";
     case SLIPGUARD_ERR_NUMERIC: return "ERR_NUMERIC";
+    case SLIPGUARD_ERR_SCHEDULE_RANGE: return "ERR_SCHEDULE_RANGE";
     default: return "unknown";
   }
 }

@@ -22,6 +22,7 @@ typedef double slipguard_real;
 #define SLIPGUARD_ERR_REQUEST_NONFINITE 6  /* a request entry is NaN or infinite; replaced by 0, filtered */
 #define SLIPGUARD_ERR_REQUEST_RANGE 7  /* a request entry beyond its rate limit; clamped to it, filtered */
 #define SLIPGUARD_ERR_NUMERIC 8  /* the terms came out non-finite; request passed through */
+#define SLIPGUARD_ERR_SCHEDULE_RANGE 9  /* scheduled filter: V or mu outside the fitted range (or mu non-finite); filtered with mu held at the range's edge (the lowest if non-finite) */
 
 typedef struct slipguard_info {
   slipguard_real h;  /* barrier value [-] */

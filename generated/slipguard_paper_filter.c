@@ -630,7 +630,8 @@ long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, co
   long i, failed = 0;
   if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0) return -1;
   for (i = 0; i < n; ++i) {
-    if (slipguard_paper_filter_step(x + SLIPGUARD_PAPER_NX * i, u_des + SLIPGUARD_PAPER_NU * i, u_out + SLIPGUARD_PAPER_NU * i, info + i) != SLIPGUARD_PAPER_OK) {
+    if (slipguard_paper_filter_step(x + SLIPGUARD_PAPER_NX * i, u_des + SLIPGUARD_PAPER_NU * i, u_out + SLIPGUARD_PAPER_NU * i,
+                        info + i) != SLIPGUARD_PAPER_OK) {
       ++failed;
     }
   }
@@ -648,6 +649,7 @@ const char *slipguard_paper_status_name(int status) {
     case SLIPGUARD_PAPER_ERR_REQUEST_NONFINITE: return "ERR_REQUEST_NONFINITE";
     case SLIPGUARD_PAPER_ERR_REQUEST_RANGE: return "ERR_REQUEST_RANGE";
     case SLIPGUARD_PAPER_ERR_NUMERIC: return "ERR_NUMERIC";
+    case SLIPGUARD_PAPER_ERR_SCHEDULE_RANGE: return "ERR_SCHEDULE_RANGE";
     default: return "unknown";
   }
 }

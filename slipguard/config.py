@@ -181,6 +181,12 @@ class VehicleConfig:
     tau_hi: float | None = None
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
     d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
+    scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
+
+    @property
+    def schedule_path(self) -> Path:
+        """The committed schedule data: generated/<name>.schedule.toml."""
+        return GENERATED_DIR / f"{self.name}.schedule.toml"
 
     @property
     def name(self) -> str:
@@ -297,9 +303,11 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
         raise VehicleFileError(
             f"{path}: [codegen] key 'prefix' must be a lower-case C identifier ending in '_' "
             f"(got {prefix!r})")
-    single = _section(data, "codegen", path).get("single_precision", False)
-    if not isinstance(single, bool):
-        raise VehicleFileError(f"{path}: [codegen] key 'single_precision' must be true or false")
+    flags = {}
+    for key in ("single_precision", "scheduled"):
+        flags[key] = _section(data, "codegen", path).get(key, False)
+        if not isinstance(flags[key], bool):
+            raise VehicleFileError(f"{path}: [codegen] key '{key}' must be true or false")
     env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
     if ellipse is None:
         ellipse = load_ellipse(env_path)
@@ -309,4 +317,5 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
-                         single_precision=single, d_margin=d_margin)
+                         single_precision=flags["single_precision"],
+                         scheduled=flags["scheduled"], d_margin=d_margin)

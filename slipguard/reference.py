@@ -17,9 +17,10 @@ from scipy import sparse
 TOLERANCE = 1e-13  # Clarabel gap and feasibility tolerances, tight enough for a 1e-6 comparison
 
 
-def qp_data(f, x, u_des):
-    """(A (3,), b, weights (3,), z_des (3,), lo (2,), hi (2,)) of the filter's QP at x."""
-    h, lfh, lf2h, lglfh = f.terms(x)
+def qp_data(f, x, u_des, mu=None):
+    """(A (3,), b, weights (3,), z_des (3,), lo (2,), hi (2,)) of the filter's QP at x (and at
+    the friction estimate mu, for a scheduled filter)."""
+    h, lfh, lf2h, lglfh = f.terms(x) if mu is None else f.terms(x, mu)
     g = f.gains
     A = np.array([lglfh[0], lglfh[1], 1.0])
     b = lf2h + g["alpha0"] * g["alpha1"] * h + (g["alpha0"] + g["alpha1"]) * lfh
@@ -34,10 +35,10 @@ def qp_data(f, x, u_des):
     return A, b, w, zd, lo, hi
 
 
-def clarabel_problem(f, x, u_des):
+def clarabel_problem(f, x, u_des, mu=None):
     """The rescaled QP at (x, u_des) as Clarabel's (P, q, A, b, cones, settings), and the map
     ``back(y) -> (u, slack)`` of its solution to the filter's units."""
-    A, b, w, zd, lo, hi = qp_data(f, np.asarray(x, float), np.asarray(u_des, float))
+    A, b, w, zd, lo, hi = qp_data(f, np.asarray(x, float), np.asarray(u_des, float), mu)
     s = np.sqrt(w)
     c = np.append(np.clip(zd[:2], lo, hi), 0.0)  # the request, clipped into the box
     row = A / s
@@ -71,9 +72,10 @@ def clarabel_problem(f, x, u_des):
     return (P, q, Acon, rhs, cones, settings), back
 
 
-def solve_clarabel(f, x, u_des) -> tuple[np.ndarray, float]:
-    """Solve the filter's QP at (x, u_des) with Clarabel. Returns (u (2,), slack)."""
-    problem, back = clarabel_problem(f, x, u_des)
+def solve_clarabel(f, x, u_des, mu=None) -> tuple[np.ndarray, float]:
+    """Solve the filter's QP at (x, u_des) with Clarabel (mu: a scheduled filter's friction
+    estimate). Returns (u (2,), slack)."""
+    problem, back = clarabel_problem(f, x, u_des, mu)
     sol = clarabel.DefaultSolver(*problem).solve()
     if str(sol.status) != "Solved":
         raise RuntimeError(f"Clarabel: {sol.status}")

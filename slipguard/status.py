@@ -14,13 +14,16 @@ STATUS_CODES = (
     ("ERR_REQUEST_NONFINITE", 6, "a request entry is NaN or infinite; replaced by 0, filtered"),
     ("ERR_REQUEST_RANGE", 7, "a request entry beyond its rate limit; clamped to it, filtered"),
     ("ERR_NUMERIC", 8, "the terms came out non-finite; request passed through"),
+    ("ERR_SCHEDULE_RANGE", 9, "scheduled filter: V or mu outside the fitted range (or mu "
+     "non-finite); filtered with mu held at the range's edge (the lowest if non-finite)"),
 )
 
 Status = IntEnum("Status", [(name, value) for name, value, _ in STATUS_CODES])
 Status.__doc__ = "Status of a filter step (0 = OK); see STATUS_CODES for each fallback."
 
 # Statuses after which the output was still filtered (the request itself was repaired).
-FILTERED = frozenset({Status.OK, Status.ERR_REQUEST_NONFINITE, Status.ERR_REQUEST_RANGE})
+FILTERED = frozenset({Status.OK, Status.ERR_REQUEST_NONFINITE, Status.ERR_REQUEST_RANGE,
+                      Status.ERR_SCHEDULE_RANGE})
 
 
 def describe(status: int) -> str:

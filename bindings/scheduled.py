@@ -1,0 +1,90 @@
+"""``slipguard.ScheduledFilter``: the filter scheduled on speed and friction, mu an input.
+
+Same as ``SafetyFilter`` but every call takes the host's friction estimate mu, which enters
+both the model and the ellipse (a, b, c, d)(V, mu); the ellipse depends on V, so the barrier's
+Lie derivatives carry dh/dV * V_dot. Outside the schedule's fitted range the status is
+``ERR_SCHEDULE_RANGE`` and mu is held at the range's edge.
+"""
+from __future__ import annotations
+
+from types import MappingProxyType
+
+import numpy as np
+
+from ..status import Status, describe
+from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
+from .library import committed
+
+
+class ScheduledFilter(SafetyFilter):
+    """The compiled scheduled filter of the default vehicle (prefix slipguard_sched_)."""
+
+    def __init__(self, compiled=None):
+        super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
+        if not self._c.record.get("scheduled"):
+            raise ValueError(f"{self.prefix}: not a scheduled build")
+        from ..schedule import load_schedule
+
+        self._schedule = load_schedule(self.vehicle_file.parent.parent / "generated"
+                                       / f"{self.name}.schedule.toml")
+
+    @property
+    def schedule_range(self) -> MappingProxyType:
+        """The fitted range: v_lo, v_hi [m/s], mu_lo, mu_hi [-] and the hold's constants."""
+        return MappingProxyType(self._c.record["schedule_range"])
+
+    def ellipse_at(self, V: float, mu: float | None = None) -> dict:
+        """(a, b, c, d) of the scheduled ellipse at speed V [m/s], friction mu (default: the
+        vehicle file's), as the C code evaluates it (before d_margin)."""
+        from ..schedule import scheduled_ellipse
+
+        mu = self.vehicle["mu"] if mu is None else mu
+        a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, self._schedule))
+        return {"a": a, "b": b, "c": c, "d": d}
+
+    @property
+    def ellipse(self) -> MappingProxyType:
+        """The scheduled ellipse at (v_ref, the vehicle file's mu)."""
+        return MappingProxyType(self.ellipse_at(self.envelope["v_ref"]))
+
+    def step(self, x, u_des, mu: float) -> tuple[np.ndarray, StepInfo]:
+        """Filter one request at friction estimate mu [-]; see SafetyFilter.step."""
+        xa, ua = _vector(x, NX, "x"), _vector(u_des, NU, "u_des")
+        fb = self._ffi.from_buffer
+        self._step(fb("double[]", xa), fb("double[]", ua), float(mu), self._out_c, self._info_c)
+        h, lfh, lf2h, lglfh, slack, active, status = self._info_buf.item()
+        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
+                                              _STATUS[status])
+
+    def step_batch(self, X, U, mu) -> tuple[np.ndarray, np.ndarray]:
+        """N requests in one C loop; mu a scalar or (N,) estimates."""
+        Xa, Ua = _matrix(X, NX, "X"), _matrix(U, NU, "U")
+        if Xa.shape[0] != Ua.shape[0]:
+            raise ValueError(f"X and U need the same number of rows ({Xa.shape[0]} != "
+                             f"{Ua.shape[0]})")
+        n = Xa.shape[0]
+        mus = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, float), (n,)))
+        out = np.zeros((n, NU))
+        info = np.zeros(n, dtype=self._info_dtype)
+        ffi = self._ffi
+        self._step_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(mus), self._ptr(out),
+                         ffi.cast(f"{self._info_type} *", ffi.from_buffer(info)))
+        return out, info
+
+    def terms(self, x, mu: float):
+        """(h, L_f h, L_f^2 h, L_gL_f h) at x and mu; ValueError on a state out of range."""
+        xa = _vector(x, NX, "x")
+        out = np.zeros(NTERMS)
+        status = self._terms(self._ptr(xa), float(mu), self._ptr(out))
+        if status not in (Status.OK, Status.ERR_SCHEDULE_RANGE):
+            raise ValueError(f"terms: state {xa.tolist()} rejected: {describe(status)}")
+        return float(out[0]), float(out[1]), float(out[2]), out[3:5].copy()
+
+    def dynamics(self, x, mu: float) -> np.ndarray:
+        """f(x) at friction mu; ValueError on a state out of range."""
+        xa = _vector(x, NX, "x")
+        out = np.zeros(NX)
+        status = self._dynamics(self._ptr(xa), float(mu), self._ptr(out))
+        if status not in (Status.OK, Status.ERR_SCHEDULE_RANGE):
+            raise ValueError(f"dynamics: state {xa.tolist()} rejected: {describe(status)}")
+        return out
