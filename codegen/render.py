@@ -144,20 +144,22 @@ static int {p}check_mu(const {p}real x[{P}NX], {p}real mu, {p}real mu_used[1]) {
 """
 
 
-def _mu_fields(build: Build) -> dict[str, str]:
+def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
     """Template pieces for the extra mu argument of a scheduled build (empty otherwise)."""
     p, P = build.prefix, build.prefix.upper()
     if not build.scheduled:
         return dict(mu_param="", mu_decl="", mu_prepare="", mu_args="", mu_result=f"{P}OK",
                     mu_merge="", mu_batch_param="", mu_batch_null="", mu_batch_arg="",
-                    mu_check="")
+                    mu_check="", tau_hi_expr=f"{P}TAU_HI" if has_box else f"{P}ZERO")
     return dict(
         mu_param=f", {p}real mu", mu_decl=f"\n  {p}real mu_used[1];\n  int mu_status;",
         mu_prepare=f"\n  mu_status = {p}check_mu(x, mu, mu_used);", mu_args=", mu_used",
         mu_result="mu_status",
         mu_merge=f"\n  if (mu_status != {P}OK) request_status = mu_status;",
         mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == 0",
-        mu_batch_arg=", mu[i]", mu_check=_MU_CHECK.format(p=p, P=P))
+        mu_batch_arg=", mu[i]", mu_check=_MU_CHECK.format(p=p, P=P),
+        # the torque that saturates the rear tire moves with the friction estimate
+        tau_hi_expr=f"mu_used[0] * {P}TAU_PER_MU")
 
 
 def _variant_defines(spec: FilterSpec, build: Build) -> str:
@@ -170,8 +172,12 @@ def _variant_defines(spec: FilterSpec, build: Build) -> str:
              f"#define {P}DELTA_MAX {lit(cfg.envelope.delta_max)}",
              f"#define {P}TAU_LO {lit(cfg.tau_lo)}",
              f"#define {P}TAU_HI {lit(cfg.tau_hi)}",
+             f"/* Scheduled filter: tau_hi = mu Fz,r r_w, the friction limit at the estimate. */"
+             if build.scheduled else "",
+             f"#define {P}TAU_PER_MU {lit(cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
+             if build.scheduled else "",
              f"#define {P}DT {lit(cfg.dt)}"]
-    return "\n".join(lines) + "\n"
+    return "\n".join(line for line in lines if line) + "\n"
 
 
 def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str) -> str:
@@ -194,7 +200,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, build),
         term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases,
-        **_mu_fields(build))
+        **_mu_fields(build, cfg.variant != "paper"))
 
 
 def _vehicle_file(path: Path) -> str:
@@ -214,7 +220,10 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "envelope": asdict(cfg.envelope), "gains": asdict(cfg.gains), "dt": cfg.dt,
         "limits": asdict(cfg.limits),
         "input_bounds": ({"delta_max": cfg.envelope.delta_max, "tau_lo": cfg.tau_lo,
-                          "tau_hi": cfg.tau_hi} if cfg.variant != "paper" else None),
+                          "tau_hi": cfg.tau_hi,
+                          "tau_per_mu": (cfg.vehicle.Fz_r * cfg.vehicle.rw
+                                         if build.scheduled else None)}
+                         if cfg.variant != "paper" else None),
         "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},
         "d_margin": cfg.d_margin,
         "scheduled": build.scheduled,

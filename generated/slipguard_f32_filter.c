@@ -532,7 +532,8 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
  * zd = [request, 0], A = [LgLf h, 1], b = Lf^2 h + p0 h + p1 Lf h. The box keeps the commanded
  * angle and torque after one control period inside their ranges:
  *     (-delta_max - delta)/dt <= delta_dot <= (delta_max - delta)/dt,
- *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt.
+ *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt,
+ * tau_hi the vehicle file's, or mu Fz,r r_w at the estimate mu for the scheduled filter.
  * It is never empty (lo < hi for any finite state), so a measured angle or torque beyond its
  * range gives a box that pulls it back in.
  * KKT (diagonal H, separable box): z_i(lam) = clip(zd_i + lam A_i / w_i, lo_i, hi_i),
@@ -555,8 +556,8 @@ static slipguard_f32_real slipguard_f32_qp_phi(slipguard_f32_real lam, const sli
 }
 
 static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
-                         const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real z[SLIPGUARD_F32_NU], slipguard_f32_real *slack,
-                         int *active) {
+                         const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
+                         slipguard_f32_real *slack, int *active) {
   const slipguard_f32_real A[SLIPGUARD_F32_NU] = {t[3], t[4]};
   const slipguard_f32_real w[SLIPGUARD_F32_NU] = {SLIPGUARD_F32_W_DELTA, SLIPGUARD_F32_W_TAU};
   const slipguard_f32_real b = t[2] + SLIPGUARD_F32_P0 * t[0] + SLIPGUARD_F32_P1 * t[1];
@@ -565,7 +566,7 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
   lo[0] = (-SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
   hi[0] = (SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
   lo[1] = (SLIPGUARD_F32_TAU_LO - x[4]) / SLIPGUARD_F32_DT;
-  hi[1] = (SLIPGUARD_F32_TAU_HI - x[4]) / SLIPGUARD_F32_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_F32_DT;
   phi_prev = slipguard_f32_qp_phi(SLIPGUARD_F32_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_F32_ZERO) {
     for (i = 0; i < SLIPGUARD_F32_NU; ++i) z[i] = slipguard_f32_clip(zd[i], lo[i], hi[i]);
@@ -662,7 +663,7 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
       return SLIPGUARD_F32_ERR_NUMERIC;
     }
   }
-  slipguard_f32_solve_qp(t, x, u_req, u_out, &slack, &active);
+  slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active);
   if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
     u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
     u_out[1] = u_req[1];

@@ -532,7 +532,8 @@ static void slipguard_clear_info(slipguard_info *info, int status) {
  * zd = [request, 0], A = [LgLf h, 1], b = Lf^2 h + p0 h + p1 Lf h. The box keeps the commanded
  * angle and torque after one control period inside their ranges:
  *     (-delta_max - delta)/dt <= delta_dot <= (delta_max - delta)/dt,
- *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt.
+ *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt,
+ * tau_hi the vehicle file's, or mu Fz,r r_w at the estimate mu for the scheduled filter.
  * It is never empty (lo < hi for any finite state), so a measured angle or torque beyond its
  * range gives a box that pulls it back in.
  * KKT (diagonal H, separable box): z_i(lam) = clip(zd_i + lam A_i / w_i, lo_i, hi_i),
@@ -555,8 +556,8 @@ static slipguard_real slipguard_qp_phi(slipguard_real lam, const slipguard_real 
 }
 
 static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const slipguard_real x[SLIPGUARD_NX],
-                         const slipguard_real zd[SLIPGUARD_NU], slipguard_real z[SLIPGUARD_NU], slipguard_real *slack,
-                         int *active) {
+                         const slipguard_real zd[SLIPGUARD_NU], slipguard_real tau_hi, slipguard_real z[SLIPGUARD_NU],
+                         slipguard_real *slack, int *active) {
   const slipguard_real A[SLIPGUARD_NU] = {t[3], t[4]};
   const slipguard_real w[SLIPGUARD_NU] = {SLIPGUARD_W_DELTA, SLIPGUARD_W_TAU};
   const slipguard_real b = t[2] + SLIPGUARD_P0 * t[0] + SLIPGUARD_P1 * t[1];
@@ -565,7 +566,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   lo[0] = (-SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
   hi[0] = (SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
   lo[1] = (SLIPGUARD_TAU_LO - x[4]) / SLIPGUARD_DT;
-  hi[1] = (SLIPGUARD_TAU_HI - x[4]) / SLIPGUARD_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_DT;
   phi_prev = slipguard_qp_phi(SLIPGUARD_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_ZERO) {
     for (i = 0; i < SLIPGUARD_NU; ++i) z[i] = slipguard_clip(zd[i], lo[i], hi[i]);
@@ -662,7 +663,7 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
       return SLIPGUARD_ERR_NUMERIC;
     }
   }
-  slipguard_solve_qp(t, x, u_req, u_out, &slack, &active);
+  slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, u_out, &slack, &active);
   if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
     u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
     u_out[1] = u_req[1];

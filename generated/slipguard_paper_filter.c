@@ -532,12 +532,13 @@ static void slipguard_paper_clear_info(slipguard_paper_info *info, int status) {
  * A W^-1 A' >= 1/w_eps > 0: the slack keeps the QP feasible for every state.
  */
 static void slipguard_paper_solve_qp(const slipguard_paper_real t[SLIPGUARD_PAPER_NTERMS], const slipguard_paper_real x[SLIPGUARD_PAPER_NX],
-                         const slipguard_paper_real zd[SLIPGUARD_PAPER_NU], slipguard_paper_real z[SLIPGUARD_PAPER_NU], slipguard_paper_real *slack,
-                         int *active) {
+                         const slipguard_paper_real zd[SLIPGUARD_PAPER_NU], slipguard_paper_real tau_hi, slipguard_paper_real z[SLIPGUARD_PAPER_NU],
+                         slipguard_paper_real *slack, int *active) {
   const slipguard_paper_real b = t[2] + SLIPGUARD_PAPER_P0 * t[0] + SLIPGUARD_PAPER_P1 * t[1];
   const slipguard_paper_real residual = t[3] * zd[0] + t[4] * zd[1] + b;
   slipguard_paper_real lam;
-  (void)x; /* the paper's filter has no state-dependent input bounds */
+  (void)x; /* the paper's filter has no input bounds */
+  (void)tau_hi;
   if (residual >= SLIPGUARD_PAPER_ZERO) {
     z[0] = zd[0];
     z[1] = zd[1];
@@ -607,7 +608,7 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
       return SLIPGUARD_PAPER_ERR_NUMERIC;
     }
   }
-  slipguard_paper_solve_qp(t, x, u_req, u_out, &slack, &active);
+  slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active);
   if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
     u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
     u_out[1] = u_req[1];

@@ -24,6 +24,8 @@
 #define SLIPGUARD_SCHED_DELTA_MAX 0.71
 #define SLIPGUARD_SCHED_TAU_LO 0.0
 #define SLIPGUARD_SCHED_TAU_HI 858.0
+/* Scheduled filter: tau_hi = mu Fz,r r_w, the friction limit at the estimate. */
+#define SLIPGUARD_SCHED_TAU_PER_MU 2859.1244999999994
 #define SLIPGUARD_SCHED_DT 0.005
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
@@ -1560,7 +1562,8 @@ static int slipguard_sched_check_mu(const slipguard_sched_real x[SLIPGUARD_SCHED
  * zd = [request, 0], A = [LgLf h, 1], b = Lf^2 h + p0 h + p1 Lf h. The box keeps the commanded
  * angle and torque after one control period inside their ranges:
  *     (-delta_max - delta)/dt <= delta_dot <= (delta_max - delta)/dt,
- *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt.
+ *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt,
+ * tau_hi the vehicle file's, or mu Fz,r r_w at the estimate mu for the scheduled filter.
  * It is never empty (lo < hi for any finite state), so a measured angle or torque beyond its
  * range gives a box that pulls it back in.
  * KKT (diagonal H, separable box): z_i(lam) = clip(zd_i + lam A_i / w_i, lo_i, hi_i),
@@ -1583,8 +1586,8 @@ static slipguard_sched_real slipguard_sched_qp_phi(slipguard_sched_real lam, con
 }
 
 static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS], const slipguard_sched_real x[SLIPGUARD_SCHED_NX],
-                         const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real z[SLIPGUARD_SCHED_NU], slipguard_sched_real *slack,
-                         int *active) {
+                         const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real tau_hi, slipguard_sched_real z[SLIPGUARD_SCHED_NU],
+                         slipguard_sched_real *slack, int *active) {
   const slipguard_sched_real A[SLIPGUARD_SCHED_NU] = {t[3], t[4]};
   const slipguard_sched_real w[SLIPGUARD_SCHED_NU] = {SLIPGUARD_SCHED_W_DELTA, SLIPGUARD_SCHED_W_TAU};
   const slipguard_sched_real b = t[2] + SLIPGUARD_SCHED_P0 * t[0] + SLIPGUARD_SCHED_P1 * t[1];
@@ -1593,7 +1596,7 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
   lo[0] = (-SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
   hi[0] = (SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
   lo[1] = (SLIPGUARD_SCHED_TAU_LO - x[4]) / SLIPGUARD_SCHED_DT;
-  hi[1] = (SLIPGUARD_SCHED_TAU_HI - x[4]) / SLIPGUARD_SCHED_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_SCHED_DT;
   phi_prev = slipguard_sched_qp_phi(SLIPGUARD_SCHED_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_SCHED_ZERO) {
     for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) z[i] = slipguard_sched_clip(zd[i], lo[i], hi[i]);
@@ -1700,7 +1703,7 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
       return SLIPGUARD_SCHED_ERR_NUMERIC;
     }
   }
-  slipguard_sched_solve_qp(t, x, u_req, u_out, &slack, &active);
+  slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, u_out, &slack, &active);
   if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
     u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
     u_out[1] = u_req[1];

@@ -118,3 +118,21 @@ def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
         ax.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def phase_overlay(logs: dict, ellipse, title: str, path: Path):
+    """Several runs (name -> Log) in one phase plane, with the reference ellipse."""
+    fig, ax = plt.subplots(figsize=(6.5, 5), constrained_layout=True)
+    for (name, log), color in zip(logs.items(), ("tab:blue", "tab:orange", "tab:green",
+                                                 "tab:purple")):
+        ax.plot(log.x[:, 1], log.x[:, 0], color=color, lw=1, label=name)
+        if log.stopped:
+            ax.plot(log.x[-1, 1], log.x[-1, 0], "x", color=color, ms=10)
+    _draw_ellipse(ax, ellipse)
+    ax.set_xlabel("sideslip beta [rad]")
+    ax.set_ylabel("yaw rate r [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

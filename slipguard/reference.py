@@ -30,8 +30,13 @@ def qp_data(f, x, u_des, mu=None):
     bounds = f.input_bounds
     if bounds is not None:
         delta, tau, dt = x[3], x[4], f.dt
+        tau_hi = bounds["tau_hi"]
+        if bounds.get("tau_per_mu") is not None:  # scheduled: the friction limit at mu
+            rng = f.schedule_range
+            tau_hi = bounds["tau_per_mu"] * (rng["mu_lo"] if not np.isfinite(mu)
+                                             else np.clip(mu, rng["mu_lo"], rng["mu_hi"]))
         lo = np.array([(-bounds["delta_max"] - delta) / dt, (bounds["tau_lo"] - tau) / dt])
-        hi = np.array([(bounds["delta_max"] - delta) / dt, (bounds["tau_hi"] - tau) / dt])
+        hi = np.array([(bounds["delta_max"] - delta) / dt, (tau_hi - tau) / dt])
     return A, b, w, zd, lo, hi
 
 

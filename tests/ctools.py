@@ -11,7 +11,7 @@ STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconve
                 "-Wshadow", "-Wdouble-promotion", "-O2", "-ffp-contract=off"]
 # What the generated filter may call: libm only (sincos is gcc's fusion of sin and cos).
 LIBM = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "fabs", "fmin", "fmax",
-        "copysign", "sincos", "exp", "log", "pow", "hypot", "floor", "ceil",
+        "copysign", "sincos", "exp", "log", "pow", "hypot", "floor", "ceil", "tanh",
         "sinf", "cosf", "tanf", "atanf", "atan2f", "sqrtf", "fabsf", "fminf", "fmaxf",
         "copysignf", "sincosf", "expf", "logf", "powf"}
 

@@ -52,7 +52,7 @@ class Log:
 
 def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, duration=10.0,
              noise: SensorNoise | None = None, seed: int = 0, progress: str | None = None,
-             actuator_state: str = "measured") -> Log:
+             actuator_state: str = "measured", mu_estimate=None) -> Log:
     """Run one closed loop from x0 for ``duration`` seconds; ``filt=None`` runs unfiltered.
 
     ``actuator_state`` says what the driver model, the filter and the command integrator take
@@ -61,7 +61,11 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     with lagging actuators the measured angle trails the command, and integrating from it would
     leave driver and filter with ~dt/T_lag of their authority).
     ``progress``: a label to show a progress bar (tqdm, in simulated seconds) under.
+    ``plant`` may also be a function of time returning the car (a road whose grip changes);
+    ``mu_estimate(t)`` gives a scheduled filter the host's friction estimate at each tick.
     """
+    plant_at = plant if callable(plant) and not isinstance(plant, Plant) else (lambda t: plant)
+    plant = plant_at(0.0)
     if actuator_state not in ("measured", "command"):
         raise ValueError(f"actuator_state must be 'measured' or 'command', not {actuator_state!r}")
     dt = PLANT_DT
@@ -96,7 +100,10 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
         own[3:5] = driver_cmd
         if filt is not None:
             t0 = time.perf_counter_ns()
-            u, info = filt.step(xm, u_des)
+            if mu_estimate is None:
+                u, info = filt.step(xm, u_des)
+            else:
+                u, info = filt.step(xm, u_des, mu=mu_estimate(t))
             step_ns[k] = time.perf_counter_ns() - t0
             h[k], slack[k], active[k], status[k] = info.h, info.slack, info.active, info.status
         else:
@@ -108,7 +115,7 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
                            ("driver_cmd", driver_cmd), ("u_des", u_des),
                            ("u", u), ("cmd_des", cmd_des), ("cmd", cmd)):
             rows[key][k] = value
-        x = plant.step(x, cmd)
+        x = plant_at(t).step(x, cmd)
         if abs(x[1]) >= STOP_BETA or not np.all(np.isfinite(x)):
             stopped, last = True, k + 1
             break

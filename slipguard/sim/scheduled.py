@@ -1,0 +1,168 @@
+"""Scenarios beyond the paper, for the filter scheduled on speed and friction (issue 6).
+
+- accelerate: a drift at 5 m/s; the driver keeps its countersteer ask and ramps the torque ask
+  to accelerate the drift towards 12 m/s.
+- mu-drop: the model's steady drift at beta = -0.44, 8 m/s on mu = 0.6 (869 N m, beyond the
+  wet friction limit); at t = 3 s the road drops to mu = 0.3 (a snow patch) and the driver
+  keeps asking for the dry drift. The host's mu estimate follows the road with a pure
+  delay of MU_ESTIMATE_DELAY. Compared: the scheduled filter (fed the estimate), a fixed filter
+  generated for mu = 0.6 (what a filter tuned for the dry part would be), and no filter.
+The reference set of every run is the scheduled ellipse at the true speed and friction.
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import fsolve
+
+from ..config import DEFAULT_VEHICLE, Vehicle, load_vehicle
+from ..symbolic.model import drift_dynamics, state_symbol
+from ..symbolic.plant import PlantParams
+from .driver import TrackingDriver
+from .loop import Log, simulate
+from .metrics import summarize
+from .plant import Plant
+
+MU_DRY, MU_WET, T_DROP = 0.6, 0.3, 3.0
+MU_ESTIMATE_DELAY = 0.1  # s: the host's friction estimate lags the road by this much (measured
+#                          on this scenario: 0.1 s still recovers, 0.15 s spins; README)
+DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+
+
+def equilibrium_at(vehicle: Vehicle, beta: float, V: float, mu: float) -> np.ndarray:
+    """(r, delta, tau) of the model's steady drift at sideslip beta and speed V on friction mu."""
+    x = state_symbol()
+    f = ca.Function("f", [x], [drift_dynamics(x, vehicle, mu=mu)])
+
+    def residual(z):
+        return np.asarray(f([z[0], beta, V, z[1], z[2]])).ravel()[:3]
+
+    z, _, ok, msg = fsolve(residual, [mu * 9.81 / V, -0.3 * np.sign(-beta), 400.0],
+                           full_output=True)
+    if ok != 1 or np.max(np.abs(residual(z))) > 1e-7:
+        raise RuntimeError(f"no drift equilibrium at beta={beta}, V={V}, mu={mu}: {msg}")
+    return z
+
+
+def _plant(vehicle: Vehicle, mu: float, delta_max: float) -> Plant:
+    return Plant(vehicle, PlantParams(mu=mu, delta_max=delta_max, tau_min=0.0, tau_max=1000.0))
+
+
+def fixed_filter_for_mu(mu: float, cache: Path | None = None):
+    """A fixed filter generated for friction mu: the default vehicle file with mu replaced, its
+    own MPREl fitted at v_ref, compiled on demand (cached)."""
+    from ..bindings.filter import SafetyFilter
+    from ..envelope import compute_envelope, write_envelope
+
+    cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
+    cache.mkdir(parents=True, exist_ok=True)
+    text = DEFAULT_VEHICLE.read_text()
+    text = text.replace('name = "marty"', f'name = "marty-mu{int(round(mu * 100))}"', 1)
+    text = text.replace("mu = 0.3 ", f"mu = {mu!r} ", 1)
+    text = text.replace('prefix = "slipguard_"', f'prefix = "slipguard_mu{int(mu * 100)}_"', 1)
+    vehicle = load_vehicle().vehicle
+    # its torque range is the dry friction limit, as the scheduled filter's is at mu
+    text = text.replace("tau_hi = 858.0 ", f"tau_hi = {mu * vehicle.Fz_r * vehicle.rw:.1f} ", 1)
+    text = text.replace("single_precision = true", "single_precision = false")
+    text = text.replace("scheduled = true", "scheduled = false")
+    path = cache / f"marty-mu{int(round(mu * 100))}.toml"
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    envelope = cache / f"marty-mu{int(round(mu * 100))}.envelope.toml"
+    if not envelope.exists():
+        from ..config import load_vehicle as load
+
+        result = compute_envelope(load(path, ellipse=load_vehicle().ellipse))
+        written = write_envelope(result, cache)
+        written.rename(envelope) if written != envelope else None
+    return SafetyFilter.from_config(path, envelope_path=envelope, cache=cache / "build")
+
+
+def scheduled_reference(g, mu_of_t):
+    """h on the true state with the scheduled ellipse at the true (V, mu(t))."""
+    def h_at(t, x):
+        e = g.ellipse_at(x[2], mu_of_t(t))
+        return e["d"] - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
+    return h_at
+
+
+def _summary(log: Log, h_at, label: str, name: str) -> dict:
+    hs = {tuple(x): h_at(t, x) for t, x in zip(log.t, log.x)}
+    s = summarize(log, lambda x: hs[tuple(x)])
+    s.update(run=label, filter=name)
+    return s
+
+
+def run_accelerate(f, g, duration: float = 15.0) -> tuple[dict, list[dict]]:
+    """A drift at 5 m/s; the driver asks 650 N m (the drift needs ~435 at 5 m/s, ~393 at 12)
+    and winds the countersteer from -3.4 to -4.5 rad over 12 s (12 m/s needs -5.5)."""
+    vehicle = load_vehicle().vehicle
+    r, delta, tau = equilibrium_at(vehicle, -0.44, 5.0, vehicle.mu)
+    x0 = np.array([r, -0.44, 5.0, delta, tau])
+    hw0 = delta * vehicle.steering_ratio
+
+    def ask(t, x):
+        return hw0 + (-4.5 - hw0) * min(1.0, t / 12.0), 650.0
+
+    plant = _plant(vehicle, vehicle.mu, f.envelope["delta_max"])
+    h_at = scheduled_reference(g, lambda t: vehicle.mu)
+    logs, rows = {}, []
+    for name, filt, mu_est in (("scheduled", g, lambda t: vehicle.mu), (f.variant, f, None),
+                               ("none", None, None)):
+        log = simulate(x0, ask, DRIVER, plant, filt, duration, mu_estimate=mu_est)
+        logs[name] = log
+        rows.append(_summary(log, h_at, "accelerate-5-to-12", name))
+    return logs, rows
+
+
+def run_mu_drop(g, fixed_dry, duration: float = 10.0) -> tuple[dict, list[dict]]:
+    """Drift on mu 0.6, road to 0.3 at t = 3 s, estimate delayed by MU_ESTIMATE_DELAY."""
+    vehicle = load_vehicle().vehicle
+    r, delta, tau = equilibrium_at(vehicle, -0.44, 8.0, MU_DRY)
+    x0 = np.array([r, -0.44, 8.0, delta, tau])
+    hw = delta * vehicle.steering_ratio
+
+    def ask(t, x):
+        return hw, tau
+
+    dmax = g.envelope["delta_max"]
+    dry, wet = _plant(vehicle, MU_DRY, dmax), _plant(vehicle, MU_WET, dmax)
+
+    def road(t):
+        return MU_DRY if t < T_DROP else MU_WET
+
+    def estimate(t):
+        return road(max(0.0, t - MU_ESTIMATE_DELAY))
+
+    h_at = scheduled_reference(g, road)
+    logs, rows = {}, []
+    for name, filt, mu_est in (("scheduled", g, estimate), ("fixed-mu0.6", fixed_dry, None),
+                               ("none", None, None)):
+        log = simulate(x0, (lambda t, x: ask(t, x)), DRIVER,
+                       lambda t: dry if t < T_DROP else wet, filt, duration,
+                       mu_estimate=mu_est)
+        logs[name] = log
+        rows.append(_summary(log, h_at, "mu-drop-0.6-to-0.3", name))
+    return logs, rows
+
+
+def scheduled_report(f, g, out: Path | None = None) -> list[dict]:
+    """Both scenarios, side by side: table rows, and figures into out if given."""
+    from .. import plots
+
+    rows = []
+    for label, (logs, part) in (("accelerate", run_accelerate(f, g)),
+                                ("mu-drop", run_mu_drop(g, fixed_filter_for_mu(MU_DRY)))):
+        rows += part
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            plots.phase_overlay(logs, g.ellipse, f"{label}: the runs side by side",
+                                out / f"{label}-compare.png")
+            first = next(iter(logs))
+            plots.time_traces(logs[first], g.vehicle["steering_ratio"],
+                              f"{label}: {first} filter vs driver", out / f"{label}-traces.png",
+                              unfiltered=logs["none"])
+    return rows
