@@ -32,10 +32,31 @@ _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects d
 def _filter(vehicle_file: str | None):
     if vehicle_file not in _FILTERS:
         from .bindings.filter import SafetyFilter
+        from .config import envelope_path_for
 
         _FILTERS[vehicle_file] = (SafetyFilter() if vehicle_file is None
-                                  else SafetyFilter.from_config(vehicle_file))
+                                  else SafetyFilter.from_config(
+                                      vehicle_file, envelope_path=envelope_path_for("marty")))
     return _FILTERS[vehicle_file]
+
+
+def margin_variant(d_margin: float, folder: Path) -> str:
+    """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
+    margins; returns its path. Build it once (``_filter``) before starting workers."""
+    import re
+
+    from .config import DEFAULT_VEHICLE
+
+    tag = f"m{int(round(d_margin * 100)):03d}"
+    text = DEFAULT_VEHICLE.read_text()
+    text = re.sub(r"(?m)^d_margin = .*$", f"d_margin = {d_margin!r}", text)
+    text = text.replace('prefix = "slipguard_"', f'prefix = "slipguard_{tag}_"', 1)
+    text = text.replace("single_precision = true", "single_precision = false")
+    text = text.replace("scheduled = true", "scheduled = false")
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"marty-{tag}.toml"
+    path.write_text(text)
+    return str(path)
 
 
 @dataclass(frozen=True)
@@ -93,7 +114,8 @@ def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
     out = {"index": index, "mu": ep.plant.mu, "T_delta": ep.plant.T_delta}
     for tag, filt in (("filtered", f), ("unfiltered", None)):
         log = simulate(np.array(ep.x0), _phase_ask(ep.phases), DRIVER, plant, filt,
-                       EPISODE_SECONDS, ep.noise, seed=seed * 1_000_003 + index)
+                       EPISODE_SECONDS, ep.noise, seed=seed * 1_000_003 + index,
+                       actuator_state="command")
         s = summarize(log, reference_h(f), vehicle.steering_ratio)
         out[f"{tag}_spun"] = s["spun_out"]
         out[f"{tag}_min_h"] = s["min_h"]

@@ -1,9 +1,11 @@
-"""``slipguard``: the command line. Subcommands: simulate, experiment, replay, envelope.
+"""``slipguard``: the command line. Subcommands: simulate, experiment, replay, envelope,
+campaign.
 
     slipguard simulate --scenario NAME [--clockwise] [--no-filter] [--out DIR] [--vehicle FILE]
     slipguard experiment [--out DIR] [--vehicle FILE]
     slipguard replay LOG.csv [--out DIR] [--vehicle FILE]
     slipguard envelope --out DIR [--vehicle FILE]
+    slipguard campaign [--episodes N] [--seed S] [--workers W] [--dask ADDRESS] [--out DIR]
 """
 from __future__ import annotations
 
@@ -66,6 +68,26 @@ def cmd_replay(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    import json
+
+    from .campaign import _filter, margin_variant, run_campaign, write_report
+
+    executor = args.dask or ("process" if args.workers > 1 else "serial")
+    tables = {}
+    for margin in args.margins:
+        vehicle = None if margin is None else margin_variant(margin, args.out / "vehicles")
+        f = _filter(vehicle)  # build (and cache) before the workers start
+        label = f"campaign-d_margin-{f.d_margin:g}"
+        print(f"{label}: {args.episodes} episodes, seed {args.seed}, on {executor}")
+        results = run_campaign(args.episodes, args.seed, vehicle, executor, args.workers,
+                               progress=True)
+        tables[label] = write_report(results, args.out, label)
+        print(json.dumps(tables[label], indent=1))
+    (args.out / "campaign-summary.json").write_text(json.dumps(tables, indent=1) + "\n")
+    return 0
+
+
 def cmd_envelope(args) -> int:
     from .envelope import cli_envelope
 
@@ -89,6 +111,17 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("log", type=Path)
     rep.add_argument("--out", type=Path)
     rep.set_defaults(run=cmd_replay)
+    camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
+    camp.add_argument("--episodes", type=int, default=1000)
+    camp.add_argument("--seed", type=int, default=0)
+    camp.add_argument("--workers", type=int, default=2, help="processes (1: serial)")
+    camp.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
+    camp.add_argument("--margins", type=lambda s: [None if v == "default" else float(v)
+                                                   for v in s.split(",")],
+                      default=[0.0, None, 0.5],
+                      help="d_margin values to compare ('default' = the vehicle file's)")
+    camp.add_argument("--out", type=Path, default=Path("out/campaign"))
+    camp.set_defaults(run=cmd_campaign, vehicle=None)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")
     env.add_argument("--out", type=Path, default=Path("out/envelope"))
     env.set_defaults(run=cmd_envelope)

@@ -1,0 +1,128 @@
+"""The filter scheduled on speed and friction (issue 6): terms, QP, status, scenarios, campaign."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import slipguard
+from conftest import QP_RTOL
+from numpy_model import NumpyModel
+from slipguard import Status
+from slipguard.reference import solve_clarabel
+from slipguard.schedule import scheduled_ellipse
+
+
+@pytest.fixture(scope="module")
+def sched():
+    return slipguard.ScheduledFilter()
+
+
+def _states(rng, n):
+    return np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
+                            rng.uniform(4.5, 13.5, n), rng.uniform(-0.7, 0.7, n),
+                            rng.uniform(0.0, 1500.0, n)])
+
+
+def _h_numpy(g, x, mu):
+    """The scheduled barrier from the numpy twin of the schedule (not the C, not CasADi)."""
+    a, b, c, d = (float(v) for v in scheduled_ellipse(x[2], mu, g._schedule))
+    return d - g.d_margin - (a * x[1] ** 2 + b * x[1] * x[0] + c * x[0] ** 2)
+
+
+def _lfh_numpy(g, model, x, mu):
+    grad = np.zeros(5)
+    for i, step in ((0, 1e-6), (1, 1e-6), (2, 1e-5)):  # h depends on r, beta and V
+        e = np.zeros(5)
+        e[i] = step
+        grad[i] = (_h_numpy(g, x + e, mu) - _h_numpy(g, x - e, mu)) / (2 * step)
+    return float(grad @ model.f(x))
+
+
+def test_scheduled_lie_derivatives_with_V_varying(sched):
+    rng = np.random.default_rng(21)
+    checked = 0
+    for x in _states(rng, 600):
+        mu = rng.uniform(0.25, 0.95)
+        vehicle = dict(sched.vehicle, mu=mu)
+        model = NumpyModel(vehicle, sched.ellipse)
+        if model.branch(x)[2] < 1e-3 or abs(abs(x[4]) - mu * model.Fz_r * 0.3) < 5:
+            continue  # too close to a tire kink for finite differences
+        h, lfh, lf2h, lglfh = sched.terms(x, mu)
+        assert h == pytest.approx(_h_numpy(sched, x, mu), rel=1e-9, abs=1e-9)
+        assert lfh == pytest.approx(_lfh_numpy(sched, model, x, mu), rel=1e-4, abs=1e-5)
+        fx = model.f(x)
+        eps = 1e-5 / max(1.0, np.linalg.norm(fx))
+        fd = (_lfh_numpy(sched, model, x + eps * fx, mu)
+              - _lfh_numpy(sched, model, x - eps * fx, mu)) / (2 * eps)
+        assert lf2h == pytest.approx(fd, rel=2e-3, abs=2e-3 * max(1.0, abs(fd)))
+        for j, step in ((3, 1e-6), (4, 1e-2)):
+            e = np.zeros(5)
+            e[j] = step
+            fd = (_lfh_numpy(sched, model, x + e, mu)
+                  - _lfh_numpy(sched, model, x - e, mu)) / (2 * step)
+            assert lglfh[j - 3] == pytest.approx(fd, rel=2e-3, abs=1e-6 + 2e-3 * abs(fd))
+        checked += 1
+    assert checked >= 300
+
+
+def test_scheduled_closed_form_matches_clarabel(sched):
+    rng = np.random.default_rng(22)
+    w = np.array([sched.gains["w_delta"], sched.gains["w_tau"], sched.gains["w_eps"]])
+    floor = QP_RTOL * np.sqrt(w[0]) / np.sqrt(w)
+    active = 0
+    for x in _states(rng, 1500):
+        mu = rng.uniform(0.2, 1.0)
+        u_des = np.array([rng.uniform(-8, 8), rng.uniform(-4e4, 4e4)])
+        u, info = sched.step(x, u_des, mu)
+        ref_u, ref_slack = solve_clarabel(sched, x, u_des, mu)
+        got, ref = np.append(u, info.slack), np.append(ref_u, ref_slack)
+        assert np.all(np.abs(got - ref) <= QP_RTOL * np.abs(ref) + floor), (x, mu, got, ref)
+        active += info.active
+    assert 100 < active < 1400
+
+
+def test_scheduled_matches_fixed_at_the_vehicle_point(sched, default_filter):
+    """At (v_ref, mu of the vehicle file) the schedule's ellipse is the fixed fit, within the
+    schedule's stated tolerance (8 % per coefficient, docs/schedule.md)."""
+    e_s = sched.ellipse_at(7.0, 0.3)
+    e_f = default_filter.ellipse
+    for k in "abc":
+        assert e_s[k] / e_s["d"] == pytest.approx(e_f[k] / e_f["d"], rel=0.08)
+
+
+def test_scheduled_mu_status(sched):
+    x, u = np.array([0.2, -0.2, 7.0, 0.0, 300.0]), np.array([0.5, 1000.0])
+    assert sched.step(x, u, 0.3)[1].status == Status.OK
+    for mu in (math.nan, math.inf, -1.0, 0.1, 1.5):
+        out, info = sched.step(x, u, mu)
+        assert info.status == Status.ERR_SCHEDULE_RANGE and np.all(np.isfinite(out))
+    out_nan, _ = sched.step(x, u, math.nan)
+    out_lo, _ = sched.step(x, u, 0.2)  # a non-finite estimate is taken as the lowest mu
+    np.testing.assert_array_equal(out_nan, out_lo)
+    assert sched.step([0.2, -0.2, 20.0, 0.0, 300.0], u, 0.3)[1].status == Status.ERR_SCHEDULE_RANGE
+    assert sched.step([math.nan] * 5, u, 0.3)[1].status == Status.ERR_STATE_NONFINITE
+    U, info = sched.step_batch(np.tile(x, (3, 1)), np.tile(u, (3, 1)), [0.3, math.nan, 0.6])
+    assert list(info["status"]) == [Status.OK, Status.ERR_SCHEDULE_RANGE, Status.OK]
+
+
+@pytest.fixture(scope="module")
+def scenario_rows(default_filter, sched):
+    from slipguard.sim.scheduled import scheduled_report
+
+    return {(r["run"], r["filter"]): r for r in scheduled_report(default_filter, sched)}
+
+
+def test_accelerating_drift_stays_safe(scenario_rows):
+    r = scenario_rows[("accelerate-5-to-12", "scheduled")]
+    assert not r["spun_out"] and r["min_h"] >= -0.02 and r["drift_held_s"] >= 2.0
+    assert scenario_rows[("accelerate-5-to-12", "none")]["spun_out"]
+
+
+def test_mu_drop_scheduled_saves_where_the_dry_filter_spins(scenario_rows):
+    sched_row = scenario_rows[("mu-drop-0.6-to-0.3", "scheduled")]
+    fixed_row = scenario_rows[("mu-drop-0.6-to-0.3", "fixed-mu0.6")]
+    assert not sched_row["spun_out"] and sched_row["min_h"] >= -0.02
+    assert fixed_row["spun_out"] and fixed_row["min_h"] < sched_row["min_h"]
+    assert scenario_rows[("mu-drop-0.6-to-0.3", "none")]["spun_out"]
