@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope schedule test demo bench clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test demo bench campaign clean tools ctest fuzz
 
 all: install
 
@@ -73,6 +73,10 @@ demo: install
 
 bench: install
 	$(PY) -m slipguard.bench
+
+# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 10 min).
+campaign: install
+	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
 
 clean:
 	rm -rf build $(OUT) .pytest_cache slipguard/*.so slipguard/_generated.c

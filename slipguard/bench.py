@@ -38,13 +38,16 @@ def bench_states(f: SafetyFilter, n: int, seed: int = 7) -> tuple[np.ndarray, np
     return X, U
 
 
-def time_c_loop(X: np.ndarray, U: np.ndarray, rounds: int) -> list[float]:
-    """ns per call of the C step, one figure per round over all states."""
+def time_c_loop(X: np.ndarray, U: np.ndarray, rounds: int,
+                prefix: str = "slipguard_") -> list[float]:
+    """ns per call of the C step of ``prefix``, one figure per round over all states."""
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "bench_step"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(BENCH_C),
-                        str(GENERATED_DIR / "slipguard_filter.c"), "-lm", "-o", str(exe)],
-                       check=True)
+        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}",
+                        f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
+                        *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
+                        str(BENCH_C), str(GENERATED_DIR / f"{prefix}filter.c"), "-lm", "-o",
+                        str(exe)], check=True)
         data = Path(tmp) / "states.bin"
         np.column_stack([X, U]).astype(np.float64).tofile(data)
         out = subprocess.run([str(exe), str(data), str(rounds)], check=True,
@@ -93,6 +96,7 @@ def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31,
     _, info = f.step_batch(X, U)
     medians = {
         "C step (C loop)": statistics.median(time_c_loop(X, U, rounds)),
+        "scheduled C step": statistics.median(time_c_loop(X, U, rounds, "slipguard_sched_")),
         "f.step (Python)": statistics.median(time_python_step(f, X, U, max(3, rounds // 6))),
         "f.step_batch per row": statistics.median(time_batch(f, X, U, rounds)),
         "Clarabel setup+solve": statistics.median(time_clarabel(f, X[:n_clarabel],
@@ -107,6 +111,8 @@ def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31,
         shown = f"{ns:.0f} ns" if ns < 1e4 else f"{ns / 1e3:.1f} us"
         ratio = "" if name.startswith("Clarabel") else f"{clarabel / ns:.0f}x"
         print(f"{name:<24}{shown:>12}{ratio:>16}")
+    print(f"scheduled / fixed C step: "
+          f"{medians['scheduled C step'] / medians['C step (C loop)']:.2f} (target <= 1.5)")
     print(f"(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
           f"step_batch <= 400 ns per row)")
     print_costs(f, X[:cost_states], U[:cost_states])

@@ -34,6 +34,7 @@ def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray) -> np.ndarr
         exe = tmp / "count_step"
         subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}",
                         f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
+                        *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
                         str(COUNT_C), str(source), "-lm", "-o", str(exe)], check=True)
         data = tmp / "states.bin"
         np.column_stack([X, U]).astype(np.float64).tofile(data)

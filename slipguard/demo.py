@@ -4,7 +4,8 @@
 2. the filter's answer on a handful of named states;
 3. the paper's three scenarios, both directions, with and without the filter, and the
    figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
-   (printed, CSV, JSON) and the drive log;
+   (printed, CSV, JSON) and the drive log; then the scheduled filter's two scenarios (an
+   accelerating drift, a friction drop) beside the fixed filters;
 4. the benchmark against Clarabel and the deterministic costs.
 Everything goes under one output folder.
 """
@@ -58,8 +59,16 @@ def main(argv: list[str] | None = None) -> None:
     print("\n== 2. the filter on named states")
     show_named_states(f)
     print("\n== 3. closed loop: the paper's scenarios and the figure-8 emulation")
-    full_report(f, args.out, progress=True)
+    rows = full_report(f, args.out, progress=True)
     print(f"(figures, results.csv/json and the drive log under {args.out}/)")
+    print("\n== 3b. beyond the paper: the filter scheduled on speed and friction")
+    from . import results
+    from .bindings.scheduled import ScheduledFilter
+    from .sim.scheduled import scheduled_report
+
+    extra = scheduled_report(f, ScheduledFilter(), args.out / "scheduled")
+    results.print_table(extra)
+    results.write(rows + extra, args.out, stem="results")
     print("\n== 4. benchmark")
     bench.run()
 

@@ -1,12 +1,27 @@
-/* Times slipguard_filter_step in a C loop over states read from a binary file.
+/* Times one filter's step in a C loop over states read from a binary file.
  * Usage: bench_step FILE N_ROUNDS. FILE holds n rows of 7 doubles (x[5], u_des[2]).
- * Prints one line per round: the mean ns per call over all n states of that round. */
+ * Prints one line per round: the mean ns per call over all n states of that round.
+ * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (default slipguard_), and
+ * -DSG_SCHEDULED for a scheduled filter (called at mu = 0.3). */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
-#include "slipguard_filter.h"
+#ifndef SG_HEADER
+#define SG_HEADER "slipguard_filter.h"
+#define SG_PREFIX slipguard_
+#endif
+#include SG_HEADER
+
+#define SG_CAT2(a, b) a##b
+#define SG_CAT(a, b) SG_CAT2(a, b)
+#define SG(name) SG_CAT(SG_PREFIX, name)
+#ifdef SG_SCHEDULED
+#define SG_MU_ARG , 0.3
+#else
+#define SG_MU_ARG
+#endif
 
 static double now_ns(void) {
   struct timespec ts;
@@ -32,8 +47,8 @@ int main(int argc, char **argv) {
     double t0 = now_ns(), t1;
     for (i = 0; i < n; ++i) {
       double u[2];
-      slipguard_info info;
-      slipguard_filter_step(rows + 7 * i, rows + 7 * i + 5, u, &info);
+      SG(info) info;
+      SG(filter_step)(rows + 7 * i, rows + 7 * i + 5 SG_MU_ARG, u, &info);
       sink += u[0];
     }
     t1 = now_ns();

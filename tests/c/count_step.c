@@ -1,6 +1,7 @@
 /* Calls one filter's step once per row of a binary file of doubles (x[5], u_des[2]), for
  * valgrind's callgrind to count instructions per call (--dump-after=<prefix>filter_step).
- * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix>. */
+ * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (and -DSG_SCHEDULED for a
+ * scheduled filter, called at mu = 0.3). */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -9,6 +10,11 @@
 #define SG_CAT2(a, b) a##b
 #define SG_CAT(a, b) SG_CAT2(a, b)
 #define SG(name) SG_CAT(SG_PREFIX, name)
+#ifdef SG_SCHEDULED
+#define SG_MU_ARG , (SG(real))0.3
+#else
+#define SG_MU_ARG
+#endif
 
 int main(int argc, char **argv) {
   FILE *fh;
@@ -21,7 +27,7 @@ int main(int argc, char **argv) {
     int i;
     for (i = 0; i < 5; ++i) x[i] = (SG(real))row[i];
     for (i = 0; i < 2; ++i) u[i] = (SG(real))row[5 + i];
-    SG(filter_step)(x, u, out, &info);
+    SG(filter_step)(x, u SG_MU_ARG, out, &info);
     ++calls;
   }
   fclose(fh);
