@@ -76,21 +76,9 @@ def time_traces(log: Log, steering_ratio: float, title: str, path: Path,
 
 
 def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Path):
-    """Filtered (blue) and unfiltered (green) trajectories in the phase plane."""
-    fig, ax = plt.subplots(figsize=(6.5, 5), constrained_layout=True)
-    ax.plot(unfiltered.x[:, 1], unfiltered.x[:, 0], color="tab:green", lw=1,
-            label="driver's inputs, no filter")
-    ax.plot(filtered.x[:, 1], filtered.x[:, 0], color="tab:blue", lw=1, label="with slipguard")
-    if unfiltered.stopped:
-        ax.plot(unfiltered.x[-1, 1], unfiltered.x[-1, 0], "gx", ms=10, label="spun out")
-    _draw_ellipse(ax, ellipse)
-    ax.set_xlabel("sideslip beta [rad]")
-    ax.set_ylabel("yaw rate r [rad/s]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    """Filtered (blue) and unfiltered (green) trajectories in the phase plane (Fig. 9)."""
+    phase_overlay({"with slipguard": filtered, "driver's inputs, no filter": unfiltered},
+                  ellipse, title, path, colors=("tab:blue", "tab:green"))
 
 
 def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
@@ -120,14 +108,16 @@ def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
     plt.close(fig)
 
 
-def phase_overlay(logs: dict, ellipse, title: str, path: Path):
-    """Several runs (name -> Log) in one phase plane, with the reference ellipse."""
+def phase_overlay(logs: dict, ellipse, title: str, path: Path,
+                  colors=("tab:blue", "tab:orange", "tab:green", "tab:purple")):
+    """Several runs (name -> Log) in one phase plane, with the reference ellipse; a cross
+    marks where a run spun out."""
     fig, ax = plt.subplots(figsize=(6.5, 5), constrained_layout=True)
-    for (name, log), color in zip(logs.items(), ("tab:blue", "tab:orange", "tab:green",
-                                                 "tab:purple")):
+    for (name, log), color in zip(logs.items(), colors):
         ax.plot(log.x[:, 1], log.x[:, 0], color=color, lw=1, label=name)
         if log.stopped:
-            ax.plot(log.x[-1, 1], log.x[-1, 0], "x", color=color, ms=10)
+            ax.plot(log.x[-1, 1], log.x[-1, 0], "x", color=color, ms=10,
+                    label=f"{name}: spun out")
     _draw_ellipse(ax, ellipse)
     ax.set_xlabel("sideslip beta [rad]")
     ax.set_ylabel("yaw rate r [rad/s]")
