@@ -71,21 +71,49 @@ def _fingerprint(*paths: Path) -> str:
     return digest.hexdigest()[:16]
 
 
+def _vehicle_name(vehicle_path: Path) -> str:
+    import tomllib
+
+    with open(vehicle_path, "rb") as fh:
+        return str(tomllib.load(fh).get("vehicle", {}).get("name", ""))
+
+
+def _fit_envelope(vehicle_path: Path, cache: Path) -> Path:
+    """A new vehicle file without a committed envelope: fit its MPREl into the cache (keyed
+    by the file's bytes) and return the envelope file."""
+    from ..config import Ellipse, load_vehicle
+    from ..envelope import compute_envelope, write_envelope
+
+    folder = cache / f"envelope-{_fingerprint(vehicle_path)}"
+    found = sorted(folder.glob("*.envelope.toml"))
+    if found:
+        return found[0]
+    placeholder = Ellipse(1.0, 0.0, 1.0, 1.0, placeholder=True)  # replaced by the fit
+    result = compute_envelope(load_vehicle(vehicle_path, ellipse=placeholder))
+    return write_envelope(result, folder)
+
+
 def build(vehicle_path: Path, envelope_path: Path | None = None,
           cache: Path | None = None) -> CompiledFilter:
-    """Generate and compile the filter of ``vehicle_path``, reusing an identical earlier build."""
+    """Fit (if it has no committed envelope), generate and compile the filter of
+    ``vehicle_path``, reusing an identical earlier build."""
     from cffi import FFI  # noqa: F401  (fail early with a clear ImportError)
 
     from ..codegen.generate import generate
     from ..config import load_vehicle
     from .build_ffi import make_ffibuilder
 
+    from ..config import envelope_path_for
+
+    folder_root = cache or cache_dir()
+    if envelope_path is None and not envelope_path_for(_vehicle_name(vehicle_path)).exists():
+        envelope_path = _fit_envelope(vehicle_path, folder_root)
     config = load_vehicle(vehicle_path, envelope_path)
     inputs = [vehicle_path, config.envelope_path, *sorted(CODEGEN.rglob("*.py")),
               *sorted((CODEGEN / "templates").glob("*.in")),
               *sorted((CODEGEN.parent / "symbolic").glob("*.py"))]
     key = _fingerprint(*inputs)
-    folder = (cache or cache_dir()) / f"{config.name}-{key}"
+    folder = folder_root / f"{config.name}-{key}"
     module_name = f"_slipguard_{config.prefix}{key}"
     files = generate(config, folder)[0]  # the double build; a float build is for C hosts
     built = list(folder.glob(f"{module_name}*.so"))

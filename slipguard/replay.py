@@ -57,7 +57,7 @@ def write_commands(path: Path, commands: np.ndarray) -> None:
     with open(path, "w", newline="") as fh:
         fh.write(",".join(OUTPUT_COLUMNS) + "\n")
         for row in commands:
-            t, dd, td, dc, tc, status, h, active = row
+            t, dd, td, dc, tc, status, h, active = (float(v) for v in row)
             fh.write(f"{t!r},{dd!r},{td!r},{dc!r},{tc!r},{int(status)},{h!r},{int(active)}\n")
 
 
