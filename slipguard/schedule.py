@@ -204,14 +204,18 @@ def _held(V, mu, data: dict, lib):
 
 
 def _poly(coefs, exps, x, y):
-    total = 0.0
+    """sum_k coefs[k] x^i_k y^j_k, evaluated by Horner's rule in y, then in x: the same
+    polynomial with the fewest products, which matters once CasADi differentiates it twice."""
+    by_power = {}
     for k, (i, j) in zip(coefs, exps):
-        term = k
-        for _ in range(i):
-            term = term * x
-        for _ in range(j):
-            term = term * y
-        total = total + term
+        by_power.setdefault(i, {})[j] = k
+    total = 0.0
+    for i in range(max(by_power), -1, -1):
+        inner = 0.0
+        row = by_power.get(i, {})
+        for j in range(max(row, default=0), -1, -1):
+            inner = inner * y + row.get(j, 0.0)
+        total = total * x + inner
     return total
 
 
