@@ -25,11 +25,13 @@ def lateral_force(alpha, Fy_max, C):
     Cubic in tan(alpha) below the sliding angle alpha_sl = atan(3 Fy_max / C), flat at
     -Fy_max sgn(alpha) above it. The two branches meet with equal value and slope (C^1).
     """
-    alpha_sl = ca.atan(3.0 * Fy_max / C)
     t = ca.tan(alpha)
     grip = -C * t + C**2 / (3.0 * Fy_max) * ca.fabs(t) * t - C**3 / (27.0 * Fy_max**2) * t**3
     slide = -Fy_max * ca.sign(alpha)
-    return ca.if_else(ca.fabs(alpha) < alpha_sl, grip, slide, True)
+    # |alpha| < alpha_sl = atan(3 Fy_max / C), tested as |tan alpha| < 3 Fy_max / C on
+    # |alpha| < pi/2 (where tan is monotonic): the same branch without an atan per call.
+    in_grip = ca.logic_and(ca.fabs(alpha) < ca.pi / 2, ca.fabs(t) < 3.0 * Fy_max / C)
+    return ca.if_else(in_grip, grip, slide, True)
 
 
 @dataclass
