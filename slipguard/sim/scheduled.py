@@ -149,11 +149,45 @@ def run_mu_drop(g, fixed_dry, duration: float = 10.0) -> tuple[dict, list[dict]]
     return logs, rows
 
 
+class WithFixedEstimate:
+    """A scheduled filter fed one constant friction estimate, usable wherever a fixed filter
+    is (the paper's scenarios, the figure-8 emulation)."""
+
+    def __init__(self, g, mu: float):
+        self.g, self.mu = g, mu
+        self.variant = f"scheduled(mu={mu:g})"
+
+    def __getattr__(self, name):
+        return getattr(self.g, name)
+
+    def step(self, x, u_des):
+        return self.g.step(x, u_des, self.mu)
+
+    def ellipse_at(self, V):
+        return self.g.ellipse_at(V, self.mu)
+
+
+def paper_runs_with_schedule(g) -> list[dict]:
+    """The paper's scenarios (counterclockwise) and the figure-8 emulation with the scheduled
+    filter, told mu = 0.3 (the figure-8 car has 0.27, as the fixed filter is not told)."""
+    from .experiment import run_experiment
+    from .runs import reference_h, run_scenario
+    from .scenarios import SCENARIO_NAMES
+
+    s = WithFixedEstimate(g, 0.3)
+    rows = [run_scenario(s, name)[1] for name in SCENARIO_NAMES]
+    filtered, _ = run_experiment(s)
+    summary = summarize(filtered, reference_h(s), g.vehicle["steering_ratio"])
+    summary.update(run="figure8", filter=s.variant)
+    return rows + [summary]
+
+
 def scheduled_report(f, g, out: Path | None = None) -> list[dict]:
-    """Both scenarios, side by side: table rows, and figures into out if given."""
+    """Both scenarios, side by side, and the paper's runs with the scheduled filter: table
+    rows, and figures into out if given."""
     from .. import plots
 
-    rows = []
+    rows = paper_runs_with_schedule(g)
     for label, (logs, part) in (("accelerate", run_accelerate(f, g)),
                                 ("mu-drop", run_mu_drop(g, fixed_filter_for_mu(MU_DRY)))):
         rows += part
