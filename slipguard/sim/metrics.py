@@ -20,11 +20,12 @@ def longest_run(mask: np.ndarray, dt: float) -> float:
     return best * dt
 
 
-def summarize(log: Log, h_of: Callable[[np.ndarray], float], steering_ratio: float = 15.0,
-              dt: float = 0.005) -> dict:
-    """Per-run figures. h_of(x) is the reference barrier evaluated on the true state."""
+def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None, steering_ratio: float = 15.0,
+              dt: float = 0.005, h_values: np.ndarray | None = None) -> dict:
+    """Per-run figures. h_of(x) is the reference barrier evaluated on the true state (or give
+    its values along the run, h_values, when the reference changes with time)."""
     x = log.x
-    h = np.array([h_of(xi) for xi in x])
+    h = np.asarray(h_values) if h_values is not None else np.array([h_of(xi) for xi in x])
     beta = x[:, 1]
     # filter - driver, as in the paper's figures: what the car was commanded against what the
     # driver commanded (its model run on itself, so its own lag is not counted as the filter's).

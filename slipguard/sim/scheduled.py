@@ -72,12 +72,9 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
     envelope = cache / f"marty-mu{int(round(mu * 100))}.envelope.toml"
-    if not envelope.exists():
-        from ..config import load_vehicle as load
-
-        result = compute_envelope(load(path, ellipse=load_vehicle().ellipse))
-        written = write_envelope(result, cache)
-        written.rename(envelope) if written != envelope else None
+    if not envelope.exists():  # write_envelope names it <vehicle name>.envelope.toml: this path
+        write_envelope(compute_envelope(load_vehicle(path, ellipse=load_vehicle().ellipse)),
+                       cache)
     return SafetyFilter.from_config(path, envelope_path=envelope, cache=cache / "build")
 
 
@@ -90,8 +87,7 @@ def scheduled_reference(g, mu_of_t):
 
 
 def _summary(log: Log, h_at, label: str, name: str) -> dict:
-    hs = {tuple(x): h_at(t, x) for t, x in zip(log.t, log.x)}
-    s = summarize(log, lambda x: hs[tuple(x)])
+    s = summarize(log, None, h_values=[h_at(t, x) for t, x in zip(log.t, log.x)])
     s.update(run=label, filter=name)
     return s
 
