@@ -601,7 +601,8 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
   for (i = 0; i < n_kinks; ++i) {
     phi = slipguard_f32_qp_phi(kinks[i], A, b, zd, w, lo, hi);
     if (phi >= SLIPGUARD_F32_ZERO) {
-      lam = lam_prev + (kinks[i] - lam_prev) * (-phi_prev) / (phi - phi_prev);
+      /* the fraction first: it lies in (0, 1], so a kink near DBL_MAX cannot overflow */
+      lam = lam_prev + (kinks[i] - lam_prev) * ((-phi_prev) / (phi - phi_prev));
       break;
     }
     lam_prev = kinks[i];

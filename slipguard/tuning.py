@@ -58,7 +58,7 @@ class TunedFilter:
         for k in kinks:
             phi_k = phi(k)
             if phi_k >= 0:
-                lam = lam_prev + (k - lam_prev) * (-phi_prev) / (phi_k - phi_prev)
+                lam = lam_prev + (k - lam_prev) * ((-phi_prev) / (phi_k - phi_prev))
                 break
             lam_prev, phi_prev = k, phi_k
         if lam is None:
