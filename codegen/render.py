@@ -121,8 +121,9 @@ def render_cdef(build: Build) -> str:
 
 _MU_CHECK = """/* The schedule's fitted range: V in [SCHED_V_LO, SCHED_V_HI], mu in [SCHED_MU_LO,
  * SCHED_MU_HI] (header). Outside it the ellipse and the model use mu held at the range's edge
- * (inside, the schedule itself holds mu below the construction's breakdown, smoothly); a
- * non-finite estimate is replaced by the lowest fitted mu, the most cautious. */
+ * (inside, the schedule itself holds the speed up where the construction breaks down, at low
+ * speed on high grip, smoothly); a non-finite estimate is replaced by the lowest fitted mu,
+ * the most cautious. */
 static int {p}check_mu(const {p}real x[{P}NX], {p}real mu, {p}real mu_used[1]) {{
   int status = {P}OK;
   if (!isfinite(mu)) {{

@@ -6,26 +6,27 @@ V = v_ref and mu replaced), fits a smooth representation, certifies it and write
 ``generated/<name>.schedule.toml``: the grid, the fit coefficients, the settings and the CasADi
 version. Nothing in codegen reads it yet. docs/schedule.md has the method and the numbers.
 
-**Fit form** (C-infinity everywhere, positive definite for every (V, mu) by construction)::
+**Fit form** (positive definite for every (V, mu) by construction; C-infinity in V)::
 
-    V_e  = smax(v_lo, smin(V, v_hi); eps_v)            # speed held to the fitted range
-    mu_e = smax(mu_lo, smin(mu, mu_hi(V_e); eps_mu))    # friction held to where the MPRE works
-    mu_hi(V) = smin(V^2 delta_max / (rho_star L g), mu_top; eps_mu)
+    mu_e = min(max(mu, mu_lo), mu_hi)                   # a parameter: clipped
+    V_e  = smax(V, max(v_lo, v_lo_of(mu_e)); eps_v) + smin(V, v_hi; eps_v) - V
+    v_lo_of(mu) = sqrt(mu rho_star L g / delta_max)     # below it the MPRE degenerates
     x = (V_e - v_mid) / v_half,  y = (mu_e - mu_mid) / mu_half
     a = exp(P_a(x, y)),  c = exp(P_c(x, y)),  b = 2 sqrt(a c) tanh(P_b(x, y)),  d = const
 
 with P_* polynomials of total degree ``degree`` and smin(x, m; e) = (x + m - sqrt((x - m)^2 +
-e^2)) / 2, smax likewise (algebraic, never overflows, no branches). Only +, -, *, /, sqrt, exp
-and tanh appear, so CasADi differentiates h w.r.t. V (and mu) with no kinks.
+e^2)) / 2, smax likewise (algebraic, never overflows, no branches). In V only +, -, *, /,
+sqrt, exp and tanh appear, so CasADi differentiates h w.r.t. V with no kinks; mu, never a
+differentiation variable, also passes through min/max.
 
 **Degenerate corner.** Where the kinematic lateral acceleration at full lock V^2 delta_max / L
 is below about 2.4 mu g, the full-countersteer forward curve is captured by the delta = -+
 delta_max cornering equilibrium instead of leaving the strip |beta| <= beta_max: it is no
 longer a boundary of the recoverable set, and the construction's region is cut by it (or not
 closed). Such grid points are recorded with status "degenerate", left out of the fit, and the
-schedule holds mu at mu_hi(V) there (rho_star above every measured threshold); the held
-ellipse is checked there by simulating the recovery policy (slipguard.recoverability) at the
-point's own (V, mu).
+schedule holds the speed up at v_lo_of(mu) there (rho_star above every measured threshold);
+the held ellipse is checked there by simulating the recovery policy
+(slipguard.recoverability) at the point's own (V, mu).
 """
 from __future__ import annotations
 
@@ -48,10 +49,11 @@ from .symbolic.mprel import FitSettings, FittedEllipse, certify, fit_ellipse, se
 
 # Grid point / evaluation statuses.
 CERTIFIED = "certified"  # MPRE valid; the scheduled ellipse has no MPRE sample inside
-DEGENERATE = "degenerate"  # forward curve captured: mu held at mu_hi(V); recovery simulated
+DEGENERATE = "degenerate"  # forward curve captured: V held at v_lo_of(mu); recovery simulated
 # Codes of schedule_status() for the host (the filter maps them onto its own status).
 STATUS_OK = 0  # inside the fitted range, MPRE valid there
-STATUS_MU_HELD = 1  # mu above mu_hi(V): the ellipse of mu_hi(V) is used (conservative, simulated)
+STATUS_SPEED_HELD = 1  # V below v_lo_of(mu) (mu above mu_hi(V)): the ellipse of v_lo_of(mu)
+#                        at the same mu is used (recovery simulated at the degenerate points)
 STATUS_OUT_OF_RANGE = 2  # V or mu outside the fitted box: the ellipse of the nearest edge
 
 
@@ -179,27 +181,48 @@ def _map(fn, tasks, workers: int):
 
 class _NP:
     exp, tanh, sqrt = staticmethod(np.exp), staticmethod(np.tanh), staticmethod(np.sqrt)
+    fmin, fmax = staticmethod(np.minimum), staticmethod(np.maximum)
 
 
 class _CA:
     exp, tanh, sqrt = staticmethod(ca.exp), staticmethod(ca.tanh), staticmethod(ca.sqrt)
+    fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
 
 
 def _smin(x, m, eps, lib):
+    """Smooth min(x, m) (C-infinity, at most min(x, m), within eps / 2 of it)."""
     return (x + m - lib.sqrt((x - m) * (x - m) + eps * eps)) / 2
 
 
 def _smax(x, m, eps, lib):
+    """Smooth max(x, m) (C-infinity, at least max(x, m), within eps / 2 of it)."""
     return (x + m + lib.sqrt((x - m) * (x - m) + eps * eps)) / 2
 
 
-def _held(V, mu, data: dict, lib):
-    """(V_e, mu_e): speed and friction held smoothly to where the fit is valid."""
+def v_lo_of(mu, data: dict, lib=None):
+    """Lowest speed at which the MPRE construction works at friction mu [m/s]: where the
+    kinematic lateral acceleration at full lock V^2 delta_max / L reaches rho_star mu g."""
     rng = data["range"]
-    V_e = _smax(_smin(V, rng["v_hi"], rng["eps_v"], lib), rng["v_lo"], rng["eps_v"], lib)
-    mu_cap = V_e * V_e * rng["delta_max"] / (rng["rho_star"] * rng["wheelbase"] * rng["g"])
-    mu_hi = _smin(mu_cap, rng["mu_hi"], rng["eps_mu"], lib)
-    mu_e = _smax(_smin(mu, mu_hi, rng["eps_mu"], lib), rng["mu_lo"], rng["eps_mu"], lib)
+    k = rng["rho_star"] * rng["wheelbase"] * rng["g"] / rng["delta_max"]
+    return (lib or _NP).sqrt(mu * k)
+
+
+def _held(V, mu, data: dict, lib):
+    """(V_e, mu_e): speed and friction held to where the fit is valid.
+
+    mu is the host's estimate, a parameter: h is never differentiated in it, so it is clipped
+    to [mu_lo, mu_hi] (continuous, no smoothing needed). V is a state: its hold must be smooth
+    (C2 at least, for L_f^2 h), so it uses smax/smin. The speed floor is the larger of v_lo and
+    v_lo_of(mu): below it the construction degenerates and the ellipse of the floor speed (same
+    mu) is used. The two speed holds are summed rather than nested,
+    V_e = smax(V, floor) + smin(V, v_hi) - V, so their square roots run side by side; with
+    floor + eps_v << v_hi each correction is below eps_v^2 / (4 (v_hi - floor)) where the other
+    acts, and V_e stays in [floor, v_hi]."""
+    rng = data["range"]
+    mu_e = lib.fmax(lib.fmin(mu, rng["mu_hi"]), rng["mu_lo"])
+    v_floor = lib.fmax(v_lo_of(mu_e, data, lib), rng["v_lo"])
+    eps = rng["eps_v"]
+    V_e = _smax(V, v_floor, eps, lib) + _smin(V, rng["v_hi"], eps, lib) - V
     return V_e, mu_e
 
 
@@ -227,8 +250,10 @@ def _abcd(V, mu, data: dict, lib):
     exps = [tuple(e) for e in fit["monomials"]]
     pa, pc = _poly(fit["log_a"], exps, x, y), _poly(fit["log_c"], exps, x, y)
     pb = _poly(fit["atanh_rho"], exps, x, y)
-    a, c = lib.exp(pa), lib.exp(pc)
-    b = 2 * lib.exp((pa + pc) / 2) * lib.tanh(pb)
+    # a = exp(P_a), c = exp(P_c), b = 2 sqrt(a c) tanh(P_b), with two exponentials, not three
+    root_a, root_c = lib.exp(pa / 2), lib.exp(pc / 2)
+    a, c = root_a * root_a, root_c * root_c
+    b = 2 * (root_a * root_c) * lib.tanh(pb)
     return a, b, c, fit["d"] + 0 * a
 
 
@@ -246,8 +271,9 @@ def scheduled_ellipse_sx(V, mu, data: dict):
 
 
 def mu_hi(V, data: dict):
-    """Largest friction at which the schedule's MPRE is valid at speed V (the hard cap, before
-    smoothing) [-]: min(V^2 delta_max / (rho_star L g), mu_hi of the range)."""
+    """Largest friction at which the schedule's MPRE is valid at speed V [-]:
+    min(V^2 delta_max / (rho_star L g), mu_hi of the range), the inverse of :func:`v_lo_of`.
+    Above it the speed is held up at v_lo_of(mu) (status STATUS_SPEED_HELD)."""
     rng = data["range"]
     V = np.asarray(V, float)
     return np.minimum(V * V * rng["delta_max"] / (rng["rho_star"] * rng["wheelbase"] * rng["g"]),
@@ -255,12 +281,12 @@ def mu_hi(V, data: dict):
 
 
 def schedule_status(V, mu, data: dict):
-    """STATUS_OK, STATUS_MU_HELD or STATUS_OUT_OF_RANGE for (V, mu) (numpy, broadcasts)."""
+    """STATUS_OK, STATUS_SPEED_HELD or STATUS_OUT_OF_RANGE for (V, mu) (numpy, broadcasts)."""
     rng = data["range"]
     V, mu = np.asarray(V, float), np.asarray(mu, float)
     out = (V < rng["v_lo"]) | (V > rng["v_hi"]) | (mu < rng["mu_lo"]) | (mu > rng["mu_hi"])
     held = mu > mu_hi(np.clip(V, rng["v_lo"], rng["v_hi"]), data)
-    return np.where(out, STATUS_OUT_OF_RANGE, np.where(held, STATUS_MU_HELD, STATUS_OK))
+    return np.where(out, STATUS_OUT_OF_RANGE, np.where(held, STATUS_SPEED_HELD, STATUS_OK))
 
 
 def scheduled_function(data: dict, name: str = "scheduled_ellipse") -> ca.Function:
@@ -490,8 +516,8 @@ def summary(data: dict) -> str:
     acc, rng = data["accuracy"], data["range"]
     pts = data["point"]
     lines = [f"{data['source']['vehicle_file']}: V {rng['v_lo']}..{rng['v_hi']} m/s, "
-             f"mu {rng['mu_lo']}..{rng['mu_hi']}, mu held below V^2 delta_max/"
-             f"({rng['rho_star']} L g); degree {data['fit']['degree']}, d = {data['fit']['d']:.6g}",
+             f"mu {rng['mu_lo']}..{rng['mu_hi']}, V held above sqrt(mu {rng['rho_star']} L g/"
+             f"delta_max); degree {data['fit']['degree']}, d = {data['fit']['d']:.6g}",
              f"  {acc['certified_points']} certified grid points "
              f"(certificates {'ok' if acc['certificates_ok'] else 'FAILED'}), "
              f"{acc['degenerate_points']} degenerate (recovered >= "

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..config import VehicleConfig
-from .barrier import ellipse_barrier, lie_terms
+from .barrier import LieTerms, ellipse_barrier, lie_terms
 from .model import drift_dynamics, input_matrix, state_symbol
 
 TERM_NAMES = ("h", "lfh", "lf2h", "lglfh_delta", "lglfh_tau")
@@ -49,19 +49,59 @@ def build_spec(config: VehicleConfig) -> FilterSpec:
     return FilterSpec(config=config, terms=terms, dynamics=dynamics, lgh=lgh)
 
 
+def scheduled_barrier(x, mu, config: VehicleConfig, schedule: dict):
+    """h(x, mu) of the scheduled filter written directly: the ellipse (a, b, c, d)(V, mu) of
+    ``slipguard.schedule`` at the state's own speed V = x[2], tightened by d_margin."""
+    from ..schedule import scheduled_ellipse_sx
+
+    a, b, c, d = scheduled_ellipse_sx(x[2], mu, schedule)
+    r, beta = x[0], x[1]
+    return (d - config.d_margin) - (a * beta**2 + b * beta * r + c * r**2)
+
+
+def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict) -> LieTerms:
+    """The Lie derivatives of :func:`scheduled_barrier`, by CasADi, in fewer operations.
+
+    h depends on V only through k(V) = (a, b, c)(V, mu). Differentiating h along f twice
+    directly makes CasADi expand the schedule's chain (holds, cubics, exp, tanh) once per
+    direction. Instead CasADi differentiates k twice in V on its own (k, k', k''), and the
+    Lie derivatives are taken of the quadratic Taylor model
+        h_T(x) = (d - d_margin) - k_T(V) . (beta^2, beta r, r^2),
+        k_T(V) = k0 + k1 (V - V0) + k2 (V - V0)^2 / 2,
+    with V0, k0, k1, k2 free symbols, which are then replaced by V, k(V), k'(V), k''(V).
+    At V = V0 the model agrees with h in value, first and second derivatives in every state,
+    and h, L_f h, L_f^2 h and L_gL_f h use no higher derivatives, so the result is the same
+    function (tests/test_scheduled_terms.py checks it against the direct differentiation)."""
+    from ..schedule import scheduled_ellipse_sx
+
+    V0 = ca.SX.sym("V0")
+    k0, k1, k2 = ca.SX.sym("k0", 3), ca.SX.sym("k1", 3), ca.SX.sym("k2", 3)
+    dv = x[2] - V0
+    k_taylor = k0 + k1 * dv + k2 * (dv * dv / 2)
+    d = schedule["fit"]["d"]
+    r, beta = x[0], x[1]
+    h_taylor = (d - config.d_margin) - (k_taylor[0] * beta**2 + k_taylor[1] * beta * r
+                                        + k_taylor[2] * r**2)
+    lie = lie_terms(h_taylor, x, f, g)
+    V = ca.SX.sym("V")
+    a, b, c, _ = scheduled_ellipse_sx(V, mu, schedule)
+    k = ca.vertcat(a, b, c)
+    dk = ca.jacobian(k, V)
+    d2k = ca.jacobian(dk, V)
+    kv = ca.substitute([k, dk, d2k], [V], [x[2]])
+    exprs = ca.substitute([lie.h, lie.lfh, lie.lf2h, lie.lglfh, lie.lgh],
+                          [V0, k0, k1, k2], [x[2], *kv])
+    return LieTerms(*exprs)
+
+
 def build_scheduled_spec(config: VehicleConfig, schedule: dict) -> FilterSpec:
     """The filter scheduled on speed and friction: mu is a second input (the host's estimate),
     entering both the model f(x, mu) and the ellipse (a, b, c, d)(V, mu); h depends on V, so
-    L_f h carries dh/dV * V_dot, all by CasADi's differentiation."""
-    from ..schedule import scheduled_ellipse_sx
-
+    L_f h carries dh/dV * V_dot, all by CasADi's differentiation (:func:`scheduled_lie_terms`)."""
     x = state_symbol()
     mu = ca.SX.sym("mu")
     f = drift_dynamics(x, config.vehicle, mu=mu)
-    a, b, c, d = scheduled_ellipse_sx(x[2], mu, schedule)
-    r, beta = x[0], x[1]
-    h = (d - config.d_margin) - (a * beta**2 + b * beta * r + c * r**2)
-    lie = lie_terms(h, x, f, input_matrix())
+    lie = scheduled_lie_terms(x, mu, f, input_matrix(), config, schedule)
     out = ca.densify(ca.vertcat(lie.h, lie.lfh, lie.lf2h, lie.lglfh.T))
     opts = {"cse": True}
     terms = ca.Function("terms", [x, mu], [out], ["x", "mu"], ["terms"], opts)

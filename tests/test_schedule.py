@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from slipguard.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
-from slipguard.schedule import (CERTIFIED, DEGENERATE, STATUS_MU_HELD, STATUS_OK,
+from slipguard.schedule import (CERTIFIED, DEGENERATE, STATUS_SPEED_HELD, STATUS_OK,
                                 STATUS_OUT_OF_RANGE, grid_point, load_schedule, mu_hi,
                                 recover_point, render_schedule, schedule_status,
                                 scheduled_ellipse, scheduled_ellipse_sx, scheduled_function,
-                                settings_from, wall_scale)
+                                settings_from, v_lo_of, wall_scale)
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
 SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
@@ -27,10 +27,12 @@ FIXED_AREA_RTOL = 0.06  # and its area (the scheduled one is smaller: shrink d +
 SX_ATOL = 1e-12  # CasADi expressions against the numpy twin
 FD_RTOL = 1e-5  # CasADi's d/dV, d/dmu against central differences
 
-# The only CasADi operations the scheduled expressions may contain (smooth, no branches).
+# The only CasADi operations the scheduled expressions may contain on the way from V (smooth,
+# no branches); mu, a parameter never differentiated, is also clipped with fmin/fmax.
 SMOOTH_OPS = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_ASSIGN, ca.OP_ADD, ca.OP_SUB,
               ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_SQRT, ca.OP_EXP,
               ca.OP_TANH, ca.OP_INV}
+MU_CLIP_OPS = {ca.OP_FMIN, ca.OP_FMAX}
 
 
 @functools.cache
@@ -111,15 +113,17 @@ def test_certified_at_every_grid_point():
             assert p["certificate"]["ok"] and p["certificate"]["grid_points_outside"] == 0
         else:
             assert p["status"] == DEGENERATE and not sc["forward_exits"]
-            assert p["status_code"] == STATUS_MU_HELD
+            assert p["status_code"] == STATUS_SPEED_HELD
             assert p["recovery"]["recovered"] == 1.0 and p["recovery"]["starts"] > 100
     assert d["accuracy"]["certificates_ok"]
     assert all(r["scale"] >= d["fit"]["d"] for r in d["check"] if r["forward_exits"])
 
 
 def test_held_ellipse_recovers_at_a_degenerate_point():
-    """(7 m/s, mu 0.9): the construction fails; the ellipse held at mu_hi(7) recovers there."""
+    """(7 m/s, mu 0.9): the construction fails; the ellipse of the held speed v_lo_of(0.9)
+    recovers there."""
     V, mu = 7.0, 0.9
+    assert v_lo_of(mu, data()) > 8.0  # the speed really is held up
     abcd = tuple(float(v) for v in scheduled_ellipse(V, mu, data()))
     rep = recover_point((str(DEFAULT), V, mu, abcd, 0.2, 4.0))
     assert rep["starts"] > 30 and rep["recovered"] == 1.0
@@ -132,19 +136,40 @@ def test_positive_definite_over_and_beyond_the_range():
     assert np.all(4 * a * c - b * b > 0) and np.all(d > 0)
 
 
-def test_sx_twin_matches_numpy_is_smooth_and_differentiates():
+def _ops_on_the_path_from(fn: ca.Function, name: str) -> set[int]:
+    """CasADi operations of ``fn`` that depend (transitively) on its input ``name``."""
+    tainted, ops = set(), set()
+    for k in range(fn.n_instructions()):
+        op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        if op == ca.OP_INPUT:
+            if fn.name_in(ins[0]) == name:
+                tainted.add(outs[0])
+            continue
+        if op in (ca.OP_CONST, ca.OP_OUTPUT):
+            continue
+        if any(i in tainted for i in ins):
+            tainted.update(outs)
+            ops.add(op)
+    return ops
+
+
+def test_sx_twin_matches_numpy_is_smooth_in_V_and_differentiates():
     d = data()
     f = scheduled_function(d)
-    for k in range(f.n_instructions()):
-        assert f.instruction_id(k) in SMOOTH_OPS, f"non-smooth operation {f.instruction_id(k)}"
+    used = {f.instruction_id(k) for k in range(f.n_instructions())}
+    assert used <= SMOOTH_OPS | MU_CLIP_OPS, used - SMOOTH_OPS - MU_CLIP_OPS
+    assert _ops_on_the_path_from(f, "V") <= SMOOTH_OPS  # no kink anywhere in V
     V, mu = ca.SX.sym("V"), ca.SX.sym("mu")
     out = ca.vertcat(*scheduled_ellipse_sx(V, mu, d))
     jac = ca.Function("jac_ellipse", [V, mu], [ca.jacobian(out, ca.vertcat(V, mu))])
+    hess = ca.Function("d2_ellipse", [V, mu], [ca.jacobian(ca.jacobian(out, V), V)])
     ev = ca.Function("ev_ellipse", [V, mu], [out])
     rng = np.random.default_rng(6)
-    # random points, plus the edges of the holds where a kink would show
-    pts = [(rng.uniform(3.0, 16.0), rng.uniform(0.1, 1.2)) for _ in range(30)]
-    pts += [(4.0, 0.2), (14.0, 1.0), (7.0, float(mu_hi(7.0, d))), (8.5, float(mu_hi(8.5, d)))]
+    # random points, plus the edges of the speed holds where a kink would show: the range's
+    # ends and the speed floor v_lo_of(mu) at friction where it is above v_lo
+    pts = [(rng.uniform(3.0, 16.0), rng.uniform(0.21, 0.99)) for _ in range(30)]
+    pts += [(4.0, 0.21), (14.0, 0.99), (float(v_lo_of(0.6, d)), 0.6),
+            (float(v_lo_of(0.9, d)), 0.9), (float(v_lo_of(0.45, d)), 0.45)]
     for v, m in pts:
         np.testing.assert_allclose(np.array(ev(v, m)).ravel(),
                                    np.array(scheduled_ellipse(v, m, d), float), atol=SX_ATOL)
@@ -154,19 +179,27 @@ def test_sx_twin_matches_numpy_is_smooth_and_differentiates():
             (np.array(ev(v + hv, m)) - np.array(ev(v - hv, m))).ravel() / (2 * hv),
             (np.array(ev(v, m + hm)) - np.array(ev(v, m - hm))).ravel() / (2 * hm)])
         np.testing.assert_allclose(J, fd, rtol=FD_RTOL, atol=1e-6)
+        # second derivative in V (L_f^2 h needs it), against differences of the first
+        fd2 = (np.array(jac(v + hv, m))[:, 0] - np.array(jac(v - hv, m))[:, 0]) / (2 * hv)
+        np.testing.assert_allclose(np.array(hess(v, m)).ravel(), fd2, rtol=1e-4, atol=1e-4)
 
 
 def test_status_codes():
     d = data()
     assert int(schedule_status(7.0, 0.3, d)) == STATUS_OK
     assert int(schedule_status(12.0, 1.0, d)) == STATUS_OK
-    assert int(schedule_status(7.0, 0.9, d)) == STATUS_MU_HELD
-    assert int(schedule_status(4.0, 0.3, d)) == STATUS_MU_HELD
+    assert int(schedule_status(7.0, 0.9, d)) == STATUS_SPEED_HELD
+    assert int(schedule_status(4.0, 0.3, d)) == STATUS_SPEED_HELD
     for V, mu in [(3.0, 0.3), (15.0, 0.3), (7.0, 0.1), (10.0, 1.1)]:
         assert int(schedule_status(V, mu, d)) == STATUS_OUT_OF_RANGE
-    # mu is held where the construction fails: mu_hi grows with V^2 and reaches the range top
+    # the speed is held where the construction fails: mu_hi grows with V^2 and reaches the
+    # range top; v_lo_of is its inverse
     assert 0.55 < float(mu_hi(7.0, d)) < 0.609  # the measured capture threshold at 7 m/s
     assert float(mu_hi(10.0, d)) == 1.0
-    # above mu_hi the ellipse no longer changes with mu
-    e1, e2 = scheduled_ellipse(7.0, 0.8, d), scheduled_ellipse(7.0, 1.0, d)
+    assert float(v_lo_of(float(mu_hi(7.0, d)), d)) == pytest.approx(7.0, rel=1e-12)
+    # below the floor the ellipse no longer changes with V; mu outside the range is clipped
+    floor = float(v_lo_of(0.8, d))
+    e1, e2 = scheduled_ellipse(floor - 2.0, 0.8, d), scheduled_ellipse(floor - 1.0, 0.8, d)
     np.testing.assert_allclose(np.array(e1, float), np.array(e2, float), rtol=1e-3)
+    np.testing.assert_array_equal(np.array(scheduled_ellipse(10.0, 1.3, d), float),
+                                  np.array(scheduled_ellipse(10.0, 1.0, d), float))

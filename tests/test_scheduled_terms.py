@@ -1,0 +1,78 @@
+"""The scheduled filter's Lie derivatives through the Taylor model equal CasADi's direct
+differentiation of h(x, mu), and the generated C equals both: over random states, frictions,
+all four tire-branch combinations, the speed holds' edges and speeds outside the range."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import slipguard
+from numpy_model import NumpyModel
+from slipguard.config import load_vehicle
+from slipguard.schedule import load_schedule, v_lo_of
+from slipguard.symbolic.barrier import lie_terms
+from slipguard.symbolic.model import drift_dynamics, input_matrix, state_symbol
+from slipguard.symbolic.spec import build_scheduled_spec, scheduled_barrier
+
+TAYLOR_RTOL = 1e-9  # Taylor model against direct differentiation (both double, same math)
+C_RTOL = 1e-9  # generated C against CasADi
+
+
+@pytest.fixture(scope="module")
+def functions():
+    config = load_vehicle()
+    schedule = load_schedule(config.schedule_path)
+    x, mu = state_symbol(), ca.SX.sym("mu")
+    f = drift_dynamics(x, config.vehicle, mu=mu)
+    lie = lie_terms(scheduled_barrier(x, mu, config, schedule), x, f, input_matrix())
+    direct = ca.Function("direct", [x, mu], [ca.densify(ca.vertcat(
+        lie.h, lie.lfh, lie.lf2h, lie.lglfh.T))])
+    return direct, build_scheduled_spec(config, schedule).terms, schedule
+
+
+def _cases(rng, schedule, n):
+    """(x, mu) rows: random over and beyond the range, and on the speed floor's edge."""
+    rows = []
+    for k in range(n):
+        mu = rng.uniform(0.15, 1.1)
+        if k % 4 == 0:  # within a few smoothing widths of the speed floor
+            V = float(v_lo_of(np.clip(mu, 0.2, 1.0), schedule)) + rng.uniform(-0.2, 0.2)
+            V = max(V, 4.0 + rng.uniform(-0.2, 0.2))
+        elif k % 4 == 1:  # around the top of the range
+            V = 14.0 + rng.uniform(-0.3, 0.3)
+        else:
+            V = rng.uniform(1.5, 25.0)
+        rows.append((np.array([rng.uniform(-1.5, 1.5), rng.uniform(-1.2, 1.2), V,
+                               rng.uniform(-0.7, 0.7), rng.uniform(-1500.0, 1500.0)]), mu))
+    return rows
+
+
+def test_taylor_model_equals_direct_differentiation(functions):
+    direct, taylor, schedule = functions
+    fixed = slipguard.SafetyFilter()
+    rng = np.random.default_rng(31)
+    branches = set()
+    for x, mu in _cases(rng, schedule, 4000):
+        want = np.array(direct(x, mu)).ravel()
+        got = np.array(taylor(x, mu)).ravel()
+        scale = np.maximum(np.abs(want), 1e-6 * max(1.0, np.abs(want).max()))
+        assert np.all(np.abs(got - want) <= TAYLOR_RTOL * scale), (x, mu, got, want)
+        if len(branches) < 4:
+            model = NumpyModel(dict(fixed.vehicle, mu=mu), fixed.ellipse)
+            branches.add(tuple(bool(b) for b in model.branch(x)[:2]))
+    assert len(branches) == 4  # grip/slide on both axles were all exercised
+
+
+def test_generated_c_equals_casadi(functions):
+    direct, _, schedule = functions
+    sched = slipguard.ScheduledFilter()
+    rng = np.random.default_rng(32)
+    for x, mu in _cases(rng, schedule, 2000):
+        if not (1.0 <= x[2] <= 40.0):
+            continue
+        mu_used = min(max(mu, 0.2), 1.0)  # the C clips an out-of-range estimate (status 9)
+        want = np.array(direct(x, mu_used)).ravel()
+        got = np.concatenate([np.atleast_1d(v) for v in sched.terms(x, mu)])
+        scale = np.maximum(np.abs(want), 1e-6 * max(1.0, np.abs(want).max()))
+        assert np.all(np.abs(got - want) <= C_RTOL * scale), (x, mu, got, want)
