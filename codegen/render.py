@@ -14,6 +14,7 @@ from string import Template
 
 import casadi as ca
 
+from ..config import TAU_BELOW_SLIP
 from ..status import STATUS_CODES
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
@@ -173,9 +174,11 @@ def _variant_defines(spec: FilterSpec, build: Build) -> str:
              f"#define {P}DELTA_MAX {lit(cfg.envelope.delta_max)}",
              f"#define {P}TAU_LO {lit(cfg.tau_lo)}",
              f"#define {P}TAU_HI {lit(cfg.tau_hi)}",
-             f"/* Scheduled filter: tau_hi = mu Fz,r r_w, the friction limit at the estimate. */"
+             f"/* Scheduled filter: tau_hi = mu TAU_PER_MU, {TAU_BELOW_SLIP} of the friction "
+             f"limit mu Fz,r r_w at the\n * estimate (at the limit the model's torque "
+             f"derivative vanishes: the filter could not cut torque). */"
              if build.scheduled else "",
-             f"#define {P}TAU_PER_MU {lit(cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
+             f"#define {P}TAU_PER_MU {lit(TAU_BELOW_SLIP * cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
              if build.scheduled else "",
              f"#define {P}DT {lit(cfg.dt)}"]
     return "\n".join(line for line in lines if line) + "\n"
@@ -222,7 +225,7 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "limits": asdict(cfg.limits),
         "input_bounds": ({"delta_max": cfg.envelope.delta_max, "tau_lo": cfg.tau_lo,
                           "tau_hi": cfg.tau_hi,
-                          "tau_per_mu": (cfg.vehicle.Fz_r * cfg.vehicle.rw
+                          "tau_per_mu": (TAU_BELOW_SLIP * cfg.vehicle.Fz_r * cfg.vehicle.rw
                                          if build.scheduled else None)}
                          if cfg.variant != "paper" else None),
         "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},

@@ -23,9 +23,10 @@
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_SCHED_DELTA_MAX 0.71
 #define SLIPGUARD_SCHED_TAU_LO 0.0
-#define SLIPGUARD_SCHED_TAU_HI 858.0
-/* Scheduled filter: tau_hi = mu Fz,r r_w, the friction limit at the estimate. */
-#define SLIPGUARD_SCHED_TAU_PER_MU 2859.1244999999994
+#define SLIPGUARD_SCHED_TAU_HI 856.8
+/* Scheduled filter: tau_hi = mu TAU_PER_MU, 0.999 of the friction limit mu Fz,r r_w at the
+ * estimate (at the limit the model's torque derivative vanishes: the filter could not cut torque). */
+#define SLIPGUARD_SCHED_TAU_PER_MU 2856.2653754999997
 #define SLIPGUARD_SCHED_DT 0.005
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */

@@ -75,9 +75,21 @@ class Vehicle:
         return self.m * self.g * self.lf / self.wheelbase
 
     @property
+    def tau_filter_max(self) -> float:
+        """Highest torque a filter may command [N m]: TAU_BELOW_SLIP of the friction limit.
+        At and above the limit the model's rear force is clamped (the wheel spins), so the
+        derivative of f in tau is zero there and the filter would see no torque authority:
+        a box top at the limit is a trap where the filter cannot take torque away."""
+        return TAU_BELOW_SLIP * self.tau_friction_limit
+
+    @property
     def tau_friction_limit(self) -> float:
         """Rear torque at which the rear tire reaches mu Fz,r [N m]."""
         return self.mu * self.Fz_r * self.rw
+
+
+# The torque box ends this fraction below the rear friction limit (Vehicle.tau_filter_max).
+TAU_BELOW_SLIP = 0.999
 
 
 _VEHICLE_CHECKS: dict[str, tuple[Callable[[float], bool], str]] = {
@@ -291,6 +303,13 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
         tau_lo, tau_hi = _number(fsec, "tau_lo", where), _number(fsec, "tau_hi", where)
         if tau_hi <= tau_lo:
             raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
+        if tau_hi > vehicle.tau_filter_max:
+            raise VehicleFileError(
+                f"{where} key 'tau_hi' must be <= {vehicle.tau_filter_max:.6g} N m, "
+                f"{TAU_BELOW_SLIP} of the rear friction limit mu Fz,r r_w = "
+                f"{vehicle.tau_friction_limit:.6g} (got {tau_hi!r}): at the limit the rear "
+                f"wheel spins, the model's force stops growing with torque and the filter "
+                f"could not take torque away")
     limits = Limits(**_checked(data, "limits", _LIMITS_CHECKS, path))
     if limits.v_max <= limits.v_min:
         raise VehicleFileError(f"{path}: [limits] key 'v_max' must be > v_min")

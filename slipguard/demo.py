@@ -68,6 +68,11 @@ def main(argv: list[str] | None = None) -> None:
 
     extra = scheduled_report(f, ScheduledFilter(), args.out / "scheduled")
     results.print_table(extra)
+    for row in extra:
+        if "time_to_12_s" in row:
+            print(f"{row['run']:<22}{row['filter']:<13}reaches 12 m/s at t = "
+                  f"{row['time_to_12_s']:.2f} s" if row["time_to_12_s"] == row["time_to_12_s"]
+                  else f"{row['run']:<22}{row['filter']:<13}does not reach 12 m/s")
     results.write(rows + extra, args.out, stem="results")
     print("\n== 4. benchmark")
     bench.run()

@@ -25,6 +25,7 @@ def test_default_vehicle_loads():
     assert cfg.vehicle.lf == 1.608 and cfg.vehicle.lr == 0.792 and cfg.vehicle.mu == 0.3
     assert cfg.envelope.delta_max == 0.71 and cfg.envelope.v_ref == 7.0
     assert abs(cfg.vehicle.tau_friction_limit - 858.0) < 1.0  # the paper's 856 N m
+    assert cfg.tau_hi <= cfg.vehicle.tau_filter_max < cfg.vehicle.tau_friction_limit
 
 
 @pytest.mark.parametrize("key,value,message", [
@@ -42,6 +43,8 @@ def test_default_vehicle_loads():
     ("dt", "0.0", "'dt' must be > 0"),
     ("variant", '"magic"', "'variant' must be one of"),
     ("prefix", '"Bad-Prefix"', "'prefix' must be"),
+    # a torque box reaching the friction limit: the model's torque derivative vanishes there
+    ("tau_hi", "858.0", "'tau_hi' must be <= 856.88"),
 ])
 def test_bad_field_names_key_and_file(tmp_path, key, value, message):
     path = _write(tmp_path, _replace(key, value))

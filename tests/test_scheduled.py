@@ -115,9 +115,16 @@ def scenario_rows(default_filter, sched):
 
 
 def test_accelerating_drift_stays_safe(scenario_rows):
-    r = scenario_rows[("accelerate-5-to-12", "scheduled")]
-    assert not r["spun_out"] and r["min_h"] >= -0.02 and r["drift_held_s"] >= 2.0
-    assert scenario_rows[("accelerate-5-to-12", "none")]["spun_out"]
+    """The drift driver accelerates 5 -> 12 m/s in the drift: both filters let it (it stays
+    recoverable, so they pass it through) and it stays in the set; the scripted greedy ask
+    spins the car without a filter and neither filter lets it."""
+    for name in ("scheduled", "bounded"):
+        r = scenario_rows[("accelerate-5-to-12", name)]
+        assert not r["spun_out"] and r["min_h"] >= -0.02 and r["drift_held_s"] >= 14.0
+        assert r["time_to_12_s"] < 12.0 and r["mean_abs_torque_diff_Nm"] < 5.0, name
+        greedy = scenario_rows[("accelerate-scripted", name)]
+        assert not greedy["spun_out"] and greedy["min_h"] >= -0.02, name
+    assert scenario_rows[("accelerate-scripted", "none")]["spun_out"]
 
 
 def test_mu_drop_scheduled_saves_where_the_dry_filter_spins(scenario_rows):

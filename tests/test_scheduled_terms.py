@@ -76,3 +76,21 @@ def test_generated_c_equals_casadi(functions):
         got = np.concatenate([np.atleast_1d(v) for v in sched.terms(x, mu)])
         scale = np.maximum(np.abs(want), 1e-6 * max(1.0, np.abs(want).max()))
         assert np.all(np.abs(got - want) <= C_RTOL * scale), (x, mu, got, want)
+
+
+def test_torque_keeps_its_authority_at_the_top_of_the_box():
+    """At the friction limit the rear force is clamped and L_gL_f h has no torque entry (the
+    filter could not take torque away there); the box of both filters ends just below it."""
+    fixed, sched = slipguard.SafetyFilter(), slipguard.ScheduledFilter()
+    v = fixed.vehicle
+    x = np.array([0.341, -0.562, 5.76, -0.448, 0.0])  # deep in a drift, torque set below
+    for mu in (0.3, 0.6):
+        limit = mu * v["m"] * v["g"] * v["lf"] / (v["lf"] + v["lr"]) * v["rw"]
+        top = sched.input_bounds["tau_per_mu"] * mu
+        assert top < limit
+        x[4] = top
+        assert abs(sched.terms(x, mu)[3][1]) > 1e-4, mu
+        x[4] = limit
+        assert sched.terms(x, mu)[3][1] == 0.0, mu
+    x[4] = fixed.input_bounds["tau_hi"]
+    assert abs(fixed.terms(x)[3][1]) > 1e-4

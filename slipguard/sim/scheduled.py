@@ -1,7 +1,8 @@
 """Scenarios beyond the paper, for the filter scheduled on speed and friction (issue 6).
 
-- accelerate: a drift at 5 m/s; the driver keeps its countersteer ask and ramps the torque ask
-  to accelerate the drift towards 12 m/s.
+- accelerate: a drift at 5 m/s, beta = -0.44 on mu = 0.3, accelerated to 12 m/s by a drift
+  driver (gain-scheduled LQR on the model's accelerating drifts, ``drift_driver``); and the
+  same start with a scripted greedy ask (650 N m, countersteer wound too little, no feedback).
 - mu-drop: the model's steady drift at beta = -0.44, 8 m/s on mu = 0.6 (869 N m, beyond the
   wet friction limit); at t = 3 s the road drops to mu = 0.3 (a snow patch) and the driver
   keeps asking for the dry drift. The host's mu estimate follows the road with a pure
@@ -11,6 +12,7 @@ The reference set of every run is the scheduled ellipse at the true speed and fr
 """
 from __future__ import annotations
 
+import math
 import tempfile
 from pathlib import Path
 
@@ -18,9 +20,10 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import fsolve
 
-from ..config import DEFAULT_VEHICLE, Vehicle, load_vehicle
+from ..config import DEFAULT_VEHICLE, TAU_BELOW_SLIP, Vehicle, load_vehicle
 from ..symbolic.model import drift_dynamics, state_symbol
 from ..symbolic.plant import PlantParams
+from .drift_driver import DriftDriver
 from .driver import TrackingDriver
 from .loop import Log, simulate
 from .metrics import summarize
@@ -65,7 +68,8 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     text = text.replace('prefix = "slipguard_"', f'prefix = "slipguard_mu{int(mu * 100)}_"', 1)
     vehicle = load_vehicle().vehicle
     # its torque range is the dry friction limit, as the scheduled filter's is at mu
-    text = text.replace("tau_hi = 858.0 ", f"tau_hi = {mu * vehicle.Fz_r * vehicle.rw:.1f} ", 1)
+    tau_hi = math.floor(TAU_BELOW_SLIP * mu * vehicle.Fz_r * vehicle.rw * 10) / 10
+    text = text.replace("tau_hi = 856.8 ", f"tau_hi = {tau_hi:.1f} ", 1)
     text = text.replace("single_precision = true", "single_precision = false")
     text = text.replace("scheduled = true", "scheduled = false")
     path = cache / f"marty-mu{int(round(mu * 100))}.toml"
@@ -92,17 +96,13 @@ def _summary(log: Log, h_at, label: str, name: str) -> dict:
     return s
 
 
-def run_accelerate(f, g, duration: float = 15.0) -> tuple[dict, list[dict]]:
-    """A drift at 5 m/s; the driver asks 650 N m (the drift needs ~435 at 5 m/s, ~393 at 12)
-    and winds the countersteer from -3.4 to -4.5 rad over 12 s (12 m/s needs -5.5)."""
+ACCEL_BETA = -0.44  # rad: the drift angle held while accelerating (the paper's drift)
+ACCEL = 0.7  # m/s^2: the drift driver's plan, 5 -> 12 m/s in 10 s
+ACCEL_V = (5.0, 12.0)  # m/s
+
+
+def _accelerate_runs(f, g, label, x0, ask, duration):
     vehicle = load_vehicle().vehicle
-    r, delta, tau = equilibrium_at(vehicle, -0.44, 5.0, vehicle.mu)
-    x0 = np.array([r, -0.44, 5.0, delta, tau])
-    hw0 = delta * vehicle.steering_ratio
-
-    def ask(t, x):
-        return hw0 + (-4.5 - hw0) * min(1.0, t / 12.0), 650.0
-
     plant = _plant(vehicle, vehicle.mu, f.envelope["delta_max"])
     h_at = scheduled_reference(g, lambda t: vehicle.mu)
     logs, rows = {}, []
@@ -110,8 +110,35 @@ def run_accelerate(f, g, duration: float = 15.0) -> tuple[dict, list[dict]]:
                                ("none", None, None)):
         log = simulate(x0, ask, DRIVER, plant, filt, duration, mu_estimate=mu_est)
         logs[name] = log
-        rows.append(_summary(log, h_at, "accelerate-5-to-12", name))
+        row = _summary(log, h_at, label, name)
+        reached = np.flatnonzero(log.x[:, 2] >= ACCEL_V[1] - 0.05)
+        row["time_to_12_s"] = float(log.t[reached[0]]) if len(reached) else math.nan
+        rows.append(row)
     return logs, rows
+
+
+def run_accelerate(f, g, duration: float = 15.0) -> tuple[dict, list[dict]]:
+    """The drift driver of ``drift_driver`` holds beta = -0.44 on mu = 0.3 while its plan
+    accelerates at 0.7 m/s^2 from the steady drift at 5 m/s to 12 m/s, then holds 12 m/s."""
+    vehicle = load_vehicle().vehicle
+    driver = DriftDriver(vehicle, vehicle.mu, ACCEL_BETA, ACCEL, ACCEL_V[1])
+    return _accelerate_runs(f, g, "accelerate-5-to-12", driver.steady(ACCEL_V[0]), driver.ask,
+                            duration)
+
+
+def run_accelerate_scripted(f, g, duration: float = 15.0) -> tuple[dict, list[dict]]:
+    """A scripted ask from the same 5 m/s drift: 650 N m (the drift needs ~435 at 5 m/s) and
+    the countersteer wound from -3.4 to -4.5 rad over 12 s (a 12 m/s drift needs -5.5): more
+    torque than the drift can take and no feedback, the greedy case."""
+    vehicle = load_vehicle().vehicle
+    r, delta, tau = equilibrium_at(vehicle, ACCEL_BETA, ACCEL_V[0], vehicle.mu)
+    x0 = np.array([r, ACCEL_BETA, ACCEL_V[0], delta, tau])
+    hw0 = delta * vehicle.steering_ratio
+
+    def ask(t, x):
+        return hw0 + (-4.5 - hw0) * min(1.0, t / 12.0), 650.0
+
+    return _accelerate_runs(f, g, "accelerate-scripted", x0, ask, duration)
 
 
 def run_mu_drop(g, fixed_dry, duration: float = 10.0) -> tuple[dict, list[dict]]:
@@ -185,6 +212,7 @@ def scheduled_report(f, g, out: Path | None = None) -> list[dict]:
 
     rows = paper_runs_with_schedule(g)
     for label, (logs, part) in (("accelerate", run_accelerate(f, g)),
+                                ("accelerate-scripted", run_accelerate_scripted(f, g)),
                                 ("mu-drop", run_mu_drop(g, fixed_filter_for_mu(MU_DRY)))):
         rows += part
         if out is not None:
