@@ -133,3 +133,29 @@ def test_mu_drop_scheduled_saves_where_the_dry_filter_spins(scenario_rows):
     assert not sched_row["spun_out"] and sched_row["min_h"] >= -0.02
     assert fixed_row["spun_out"] and fixed_row["min_h"] < sched_row["min_h"]
     assert scenario_rows[("mu-drop-0.6-to-0.3", "none")]["spun_out"]
+
+
+def test_drift_driver_plans_the_models_accelerating_drift():
+    """The drift driver's plan at each grid speed is a state of the model with r_dot = 0,
+    beta_dot = 0 and V_dot = the planned acceleration, and its LQR stabilises the drift."""
+    import casadi as ca
+
+    from slipguard.config import load_vehicle
+    from slipguard.sim.drift_driver import DriftDriver
+    from slipguard.symbolic.model import drift_dynamics, state_symbol
+
+    vehicle = load_vehicle().vehicle
+    driver = DriftDriver(vehicle, 0.3, -0.44, 0.7, 12.0)
+    x = state_symbol()
+    f3 = drift_dynamics(x, vehicle, mu=0.3)[:3]
+    f = ca.Function("f", [x], [f3])
+    jac = ca.Function("drift_jac", [x], [ca.jacobian(f3, x)])
+    for V in (5.0, 8.0, 11.5):
+        (r, delta, tau), K = driver.plan(V, accelerating=True)
+        state = [r, -0.44, V, delta, tau]
+        np.testing.assert_allclose(np.asarray(f(state)).ravel(), [0.0, 0.0, 0.7], atol=1e-6)
+        J = np.asarray(jac(state))
+        closed = J[:2, :2] - J[:2, 3:5] @ K
+        assert np.all(np.linalg.eigvals(closed).real < 0)
+    x0 = driver.steady(5.0)
+    np.testing.assert_allclose(np.asarray(f(x0)).ravel(), 0.0, atol=1e-7)

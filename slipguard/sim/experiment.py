@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import load_vehicle
 from ..symbolic.plant import PlantParams
 from .driver import Ask, TrackingDriver, replayed_ask
 from .loop import Log, SensorNoise, simulate
@@ -74,7 +73,9 @@ def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
                    driver: TrackingDriver = TrackingDriver(T_steer=0.1, T_torque=0.1),
                    v0: float = 7.0, progress: bool = False) -> tuple[Log, Log]:
     """(filtered run, post-hoc unfiltered replay of the same asks) on the mismatched car."""
-    vehicle = load_vehicle(f.vehicle_file).vehicle
+    from .runs import vehicle_of
+
+    vehicle = vehicle_of(f)
     plant = car.plant(vehicle, f.envelope["delta_max"])
     ask, duration = figure8_ask()
     x0 = np.array([0.0, 0.0, v0, 0.0, 0.0])

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import load_vehicle
+from ..config import Vehicle
 from ..symbolic.plant import PlantParams
 from .driver import TrackingDriver, constant_ask
 from .loop import Log, simulate
@@ -18,9 +18,15 @@ PLANT_TAU_RANGE = (0.0, 1000.0)
 SCENARIO_DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
 
 
+def vehicle_of(f) -> Vehicle:
+    """The model parameters filter f was generated with (from its record, so a filter built
+    from any vehicle file works without reading the file or its envelope again)."""
+    return Vehicle(**dict(f.vehicle))
+
+
 def nominal_plant(f) -> Plant:
     """The car of the paper's simulations for filter f."""
-    vehicle = load_vehicle(f.vehicle_file).vehicle
+    vehicle = vehicle_of(f)
     return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"],
                                       tau_min=PLANT_TAU_RANGE[0], tau_max=PLANT_TAU_RANGE[1]))
 
@@ -36,7 +42,7 @@ def reference_h(f):
 def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
                  driver: TrackingDriver = SCENARIO_DRIVER) -> tuple[Log, dict]:
     """One scenario run; returns its log and summary."""
-    vehicle = load_vehicle(f.vehicle_file).vehicle
+    vehicle = vehicle_of(f)
     s = scenario(name, vehicle, clockwise)
     log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f),
                    f if filtered else None, s.duration)
