@@ -74,7 +74,7 @@ demo: install
 bench: install
 	$(PY) -m slipguard.bench
 
-# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 10 min).
+# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 13 min).
 campaign: install
 	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
 

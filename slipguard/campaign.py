@@ -152,6 +152,10 @@ def run_campaign(n: int, seed: int = 0, vehicle_file: str | None = None,
     return sorted(results, key=lambda r: r["index"])
 
 
+# the car's mu against the filter's 0.3 (cars are drawn in 0.24..0.36): label, [lo, hi)
+CAR_MU_BINS = (("below 0.27", 0.0, 0.27), ("0.27-0.30", 0.27, 0.30), ("0.30 and up", 0.30, 10.0))
+
+
 def summary_table(results: list[dict]) -> dict:
     """Spin-out rates, the distribution of min h, and how the slack was used."""
     n = len(results)
@@ -168,6 +172,12 @@ def summary_table(results: list[dict]) -> dict:
         "episodes_using_slack": int(np.sum(slack_frac > 0)),
         "mean_slack_step_fraction": float(slack_frac.mean()),
         "max_slack": float(max(r["max_slack"] for r in results)),
+        "median_max_slack": float(np.median([r["max_slack"] for r in results])),
+        # spin-outs by how much grip the car has against the filter's model (mu = 0.3)
+        "spun_filtered_by_car_mu": {
+            label: [int(sum(r["filtered_spun"] for r in sel)), len(sel)]
+            for label, lo, hi in CAR_MU_BINS
+            for sel in [[r for r in results if lo <= r["mu"] < hi]]},
     }
 
 

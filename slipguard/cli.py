@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     camp.add_argument("--margins", type=lambda s: [None if v == "default" else float(v)
                                                    for v in s.split(",")],
-                      default=[0.0, None, 0.5],
+                      default=[0.0, None, 0.5, 0.65],
                       help="d_margin values to compare ('default' = the vehicle file's)")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.set_defaults(run=cmd_campaign, vehicle=None)

@@ -73,6 +73,11 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{row['run']:<22}{row['filter']:<13}reaches 12 m/s at t = "
                   f"{row['time_to_12_s']:.2f} s" if row["time_to_12_s"] == row["time_to_12_s"]
                   else f"{row['run']:<22}{row['filter']:<13}does not reach 12 m/s")
+    from .sim.scheduled import mu_drop_delay_sweep
+
+    for row in mu_drop_delay_sweep(ScheduledFilter()):
+        print(f"{row['run']:<34}scheduled: spun {'yes' if row['spun_out'] else 'no'}, "
+              f"min h {row['min_h']:.3f}")
     results.write(rows + extra, args.out, stem="results")
     print("\n== 4. benchmark")
     bench.run()

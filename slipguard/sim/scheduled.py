@@ -30,8 +30,8 @@ from .metrics import summarize
 from .plant import Plant
 
 MU_DRY, MU_WET, T_DROP = 0.6, 0.3, 3.0
-MU_ESTIMATE_DELAY = 0.1  # s: the host's friction estimate lags the road by this much (measured
-#                          on this scenario: 0.1 s still recovers, 0.15 s spins; README)
+MU_ESTIMATE_DELAY = 0.1  # s: the host's friction estimate lags the road by this much (how much
+#                          later still recovers: mu_drop_delay_sweep, printed by make demo)
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
 
 
@@ -141,8 +141,10 @@ def run_accelerate_scripted(f, g, duration: float = 15.0) -> tuple[dict, list[di
     return _accelerate_runs(f, g, "accelerate-scripted", x0, ask, duration)
 
 
-def run_mu_drop(g, fixed_dry, duration: float = 10.0) -> tuple[dict, list[dict]]:
-    """Drift on mu 0.6, road to 0.3 at t = 3 s, estimate delayed by MU_ESTIMATE_DELAY."""
+def run_mu_drop(g, fixed_dry, duration: float = 10.0,
+                estimate_delay: float = MU_ESTIMATE_DELAY) -> tuple[dict, list[dict]]:
+    """Drift on mu 0.6, road to 0.3 at t = 3 s, estimate delayed by ``estimate_delay`` [s];
+    ``fixed_dry`` None runs the scheduled filter alone (and the car without a filter)."""
     vehicle = load_vehicle().vehicle
     r, delta, tau = equilibrium_at(vehicle, -0.44, 8.0, MU_DRY)
     x0 = np.array([r, -0.44, 8.0, delta, tau])
@@ -158,18 +160,28 @@ def run_mu_drop(g, fixed_dry, duration: float = 10.0) -> tuple[dict, list[dict]]
         return MU_DRY if t < T_DROP else MU_WET
 
     def estimate(t):
-        return road(max(0.0, t - MU_ESTIMATE_DELAY))
+        return road(max(0.0, t - estimate_delay))
 
     h_at = scheduled_reference(g, road)
     logs, rows = {}, []
-    for name, filt, mu_est in (("scheduled", g, estimate), ("fixed-mu0.6", fixed_dry, None),
-                               ("none", None, None)):
+    runs = [("scheduled", g, estimate), ("fixed-mu0.6", fixed_dry, None), ("none", None, None)]
+    for name, filt, mu_est in [r for r in runs if r[0] != "fixed-mu0.6" or fixed_dry]:
         log = simulate(x0, (lambda t, x: ask(t, x)), DRIVER,
                        lambda t: dry if t < T_DROP else wet, filt, duration,
                        mu_estimate=mu_est)
         logs[name] = log
         rows.append(_summary(log, h_at, "mu-drop-0.6-to-0.3", name))
     return logs, rows
+
+
+def mu_drop_delay_sweep(g, delays=(0.05, 0.1, 0.15, 0.2)) -> list[dict]:
+    """The mu-drop scenario with the scheduled filter at each estimate delay [s]."""
+    rows = []
+    for delay in delays:
+        row = run_mu_drop(g, None, estimate_delay=delay)[1][0]
+        row.update(run=f"mu-drop, estimate {delay:g} s late")
+        rows.append(row)
+    return rows
 
 
 class WithFixedEstimate:
