@@ -84,4 +84,32 @@ def solve_clarabel(f, x, u_des, mu=None) -> tuple[np.ndarray, float]:
     sol = clarabel.DefaultSolver(*problem).solve()
     if str(sol.status) != "Solved":
         raise RuntimeError(f"Clarabel: {sol.status}")
-    return back(sol.x)
+    return back(polish(problem, np.asarray(sol.x), np.asarray(sol.z)))
+
+
+def polish(problem, y: np.ndarray, dual: np.ndarray) -> np.ndarray:
+    """Clarabel's answer made exact on its own active set (as OSQP's polish does).
+
+    An interior-point solver stops at a complementarity gap; where an active row's multiplier
+    is tiny (a box edge with almost no cost pulling on it) the primal point then sits visibly
+    inside the box (seen: 0.02 N m/s of torque rate, 1.8e-6 relative). The rows whose
+    multiplier exceeds their slack are taken as active and the equality-constrained QP
+    min 1/2 |y|^2 + q.y, A_act y = b_act is solved by its KKT system; the result is kept only if
+    it is feasible and its multipliers are non-negative, else Clarabel's answer stands."""
+    P, q, A, b, _, _ = problem
+    A = A.toarray()
+    slack = b - A @ y
+    active = dual > np.maximum(slack, 0.0)
+    if not active.any():
+        polished, multipliers = -q, np.zeros(0)
+    else:
+        Aa = A[active]
+        try:
+            nu = np.linalg.solve(Aa @ Aa.T, b[active] + Aa @ q)
+        except np.linalg.LinAlgError:
+            return y
+        polished, multipliers = -q + Aa.T @ nu, -nu  # y + q + Aa^T lambda = 0: lambda = -nu
+    tol = 1e-12 * max(1.0, float(np.abs(b).max()))
+    if np.all(A @ polished <= b + tol) and np.all(multipliers >= -tol):
+        return polished
+    return y

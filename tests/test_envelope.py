@@ -132,7 +132,9 @@ def test_changing_mu_changes_the_ellipse(tmp_path):
     rows = []
     for mu in (0.2, 0.3, 0.5):
         path = tmp_path / f"mu{mu}.toml"
-        path.write_text(text.replace("mu = 0.3 ", f"mu = {mu} ", 1))
+        # the torque box follows the friction limit (a box above it is rejected)
+        path.write_text(text.replace("mu = 0.3 ", f"mu = {mu} ", 1)
+                        .replace("tau_hi = 856.8 ", f"tau_hi = {856.8 * mu / 0.3:.1f} ", 1))
         assert load_config(path).vehicle.mu == mu
         e = envelope(path).ellipse
         rows.append((e.area, e.beta_extent, e.r_extent, e.a, e.b, e.c))

@@ -76,3 +76,25 @@ def test_mirror_symmetry(any_filter):
     np.testing.assert_allclose(um, u * [-1.0, 1.0], rtol=1e-9, atol=1e-12 * scale.max())
     np.testing.assert_allclose(infom["h"], info["h"], rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(infom["active"], info["active"])
+
+
+def test_polish_makes_a_weakly_held_box_edge_exact():
+    """A box edge with almost no cost pulling on it: Clarabel's interior point stops inside
+    it; the polish on Clarabel's active set lands on it exactly, and an inactive row stays
+    inactive."""
+    import clarabel
+    from scipy import sparse
+
+    from slipguard.reference import polish
+
+    q = np.array([-1e-9, 0.3])  # unconstrained optimum y = (1e-9, -0.3)
+    A = sparse.csc_matrix(np.array([[1.0, 0.0], [0.0, 1.0]]))  # y0 <= 0, y1 <= 1
+    b = np.array([0.0, 1.0])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    problem = (sparse.identity(2, format="csc"), q, A, b,
+               [clarabel.NonnegativeConeT(2)], settings)
+    sol = clarabel.DefaultSolver(*problem).solve()
+    y = polish(problem, np.asarray(sol.x), np.asarray(sol.z))
+    assert y[0] == 0.0 and y[1] == -0.3
+    assert abs(sol.x[0]) > 0.0  # what the polish fixed
