@@ -10,18 +10,18 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import casadi as ca
 
-from .config import (DEFAULT_VEHICLE, GENERATED_DIR, REPO_ROOT, VEHICLES_DIR, Ellipse,
+from .config import (DEFAULT_VEHICLE, GENERATED_DIR, VEHICLES_DIR, Ellipse,
                      VehicleConfig, envelope_path_for, load_vehicle)
 from .symbolic.mpre import MPRE, CurveSettings, mpre_curves
 from .symbolic.mprel import (Certificate, FitResult, FitSettings, FittedEllipse, certify,
                              fit_ellipse, touching)
+from .tomlfile import repo_relative, toml_table
 
 # The paper's scenario states (beta [rad], r [rad/s]), section IV-B: start points of its three
 # simulations, and where its drift initiation settles.
@@ -93,37 +93,18 @@ def with_mu(config: VehicleConfig, mu: float) -> VehicleConfig:
     return dataclasses.replace(config, vehicle=dataclasses.replace(config.vehicle, mu=mu))
 
 
-def _display(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return f'"{v}"'
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return str(v)
-
-
 def _table(name: str, values: dict) -> list[str]:
-    return [f"[{name}]", *(f"{k} = {_toml_value(v)}" for k, v in values.items()), ""]
+    return toml_table(f"[{name}]", values)
 
 
 def render_envelope(res: EnvelopeResult) -> str:
     """The envelope file's text: deterministic, floats as repr."""
     e, cert, env = res.ellipse, res.certificate, res.config.envelope
-    head = [f"# MPREl of {_display(res.config.path)}, written by `make envelope` "
+    head = [f"# MPREl of {repo_relative(res.config.path)}, written by `make envelope` "
             f"(python -m slipguard.envelope) with CasADi {ca.__version__}.",
             "# Do not edit: `make codegen` reads [ellipse]; the rest records how it was made.", ""]
     return "\n".join(head + _table("ellipse", {"a": e.a, "b": e.b, "c": e.c, "d": e.d})
-                     + _table("source", {"vehicle_file": _display(res.config.path),
+                     + _table("source", {"vehicle_file": repo_relative(res.config.path),
                                          "casadi": ca.__version__, "mu": res.mu,
                                          "beta_max": res.beta_max, "v_ref": env.v_ref,
                                          "delta_max": env.delta_max})
@@ -277,7 +258,7 @@ def main(argv: list[str] | None = None) -> None:
         res = compute_envelope(load_config(path))
         written = write_envelope(res, args.out)
         print(summary(res))
-        print(f"  wrote {_display(written)}")
+        print(f"  wrote {repo_relative(written)}")
 
 
 if __name__ == "__main__":

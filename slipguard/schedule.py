@@ -42,10 +42,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .config import DEFAULT_VEHICLE, GENERATED_DIR, REPO_ROOT, Ellipse, VehicleConfig
+from .config import DEFAULT_VEHICLE, GENERATED_DIR, Ellipse, VehicleConfig
 from .envelope import load_config, with_mu
 from .symbolic.mpre import CurveSettings, mpre_curves
 from .symbolic.mprel import FitSettings, FittedEllipse, certify, fit_ellipse, segment_min_q
+from .tomlfile import repo_relative, toml_table
 
 # Grid point / evaluation statuses.
 CERTIFIED = "certified"  # MPRE valid; the scheduled ellipse has no MPRE sample inside
@@ -419,7 +420,7 @@ def compute_schedule(path: Path = DEFAULT_VEHICLE, settings: ScheduleSettings = 
         "degenerate_points": len(bad),
         "degenerate_min_recovered": float(min(q["recovery"]["recovered"] for q in bad))
         if bad else 1.0}
-    data["source"] = {"vehicle_file": _display(path), "casadi": ca.__version__,
+    data["source"] = {"vehicle_file": repo_relative(path), "casadi": ca.__version__,
                       "beta_max": config.envelope.beta_max,
                       "delta_max": config.envelope.delta_max, "v_ref": config.envelope.v_ref,
                       "mu": config.vehicle.mu}
@@ -444,32 +445,6 @@ def settings_from(data: dict) -> tuple[ScheduleSettings, CurveSettings, FitSetti
 # The data file
 
 
-def _display(path: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
-
-
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else
-                                                 ("inf" if v > 0 else "-inf"))
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
-    return str(v)
-
-
-def _table(header: str, values: dict) -> list[str]:
-    return [header, *(f"{k} = {_value(v)}" for k, v in values.items()), ""]
-
-
 def render_schedule(data: dict) -> str:
     """The schedule file's text: deterministic, floats as repr."""
     src = data["source"]
@@ -479,14 +454,14 @@ def render_schedule(data: dict) -> str:
              " docs/schedule.md);",
              "# [[point]] is the grid of MPREl fits, [[check]] the off-grid points the shrink d"
              " covers.", ""]
-    lines += _table("[range]", data["range"]) + _table("[fit]", data["fit"])
-    lines += _table("[accuracy]", data["accuracy"]) + _table("[source]", data["source"])
+    lines += toml_table("[range]", data["range"]) + toml_table("[fit]", data["fit"])
+    lines += toml_table("[accuracy]", data["accuracy"]) + toml_table("[source]", data["source"])
     for k in ("grid", "curves", "fit"):
-        lines += _table(f"[settings.{k}]", data["settings"][k])
+        lines += toml_table(f"[settings.{k}]", data["settings"][k])
     for q in data["point"]:
-        lines += _table("[[point]]", q)
+        lines += toml_table("[[point]]", q)
     for q in data["check"]:
-        lines += _table("[[check]]", q)
+        lines += toml_table("[[check]]", q)
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -548,7 +523,7 @@ def main(argv: list[str] | None = None) -> None:
     data = compute_schedule(args.vehicle, workers=args.workers)
     path = write_schedule(data, args.out)
     print(summary(data))
-    print(f"  wrote {_display(path)}")
+    print(f"  wrote {repo_relative(path)}")
 
 
 if __name__ == "__main__":
