@@ -43,19 +43,11 @@ def _filter(vehicle_file: str | None):
 def margin_variant(d_margin: float, folder: Path) -> str:
     """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
     margins; returns its path. Build it once (``_filter``) before starting workers."""
-    import re
-
-    from .config import DEFAULT_VEHICLE
+    from .config import write_vehicle_variant
 
     tag = f"m{int(round(d_margin * 100)):03d}"
-    text = DEFAULT_VEHICLE.read_text()
-    text = re.sub(r"(?m)^d_margin = .*$", f"d_margin = {d_margin!r}", text)
-    text = text.replace('prefix = "slipguard_"', f'prefix = "slipguard_{tag}_"', 1)
-    text = text.replace("single_precision = true", "single_precision = false")
-    text = text.replace("scheduled = true", "scheduled = false")
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"marty-{tag}.toml"
-    path.write_text(text)
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 d_margin=d_margin)
     return str(path)
 
 

@@ -248,6 +248,36 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise VehicleFileError(f"{path}: not valid TOML ({exc})") from None
 
 
+def _toml_scalar(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(float(value))
+
+
+def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
+                          source: Path = DEFAULT_VEHICLE, **keys) -> Path:
+    """A copy of the vehicle file ``source`` for one extra filter: its own C prefix (and
+    vehicle name, which picks the envelope file, if given), the double build only (no float or
+    scheduled twin), and the given keys set (``mu=0.6, tau_hi=1712.9``...). Each key must
+    appear once at the start of a line; its value is replaced and the line's comment kept.
+    Written only when the text changes (an identical file keeps its cached build)."""
+    text = source.read_text()
+    keys = {"prefix": prefix, **({"name": name} if name else {}), "single_precision": False,
+            "scheduled": False, **keys}
+    for key, value in keys.items():
+        text, found = re.subn(rf"(?m)^{key} = \S+", f"{key} = {_toml_scalar(value)}", text,
+                              count=1)
+        if not found:
+            raise VehicleFileError(f"{source}: no key {key!r} to replace")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    return path
+
+
 def envelope_path_for(name: str) -> Path:
     """Where the derived ellipse of a vehicle file lives: generated/<name>.envelope.toml."""
     return GENERATED_DIR / f"{name}.envelope.toml"

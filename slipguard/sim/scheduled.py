@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import fsolve
 
-from ..config import DEFAULT_VEHICLE, TAU_BELOW_SLIP, Vehicle, load_vehicle
+from ..config import TAU_BELOW_SLIP, Vehicle, load_vehicle, write_vehicle_variant
 from ..symbolic.model import drift_dynamics, state_symbol
 from ..symbolic.plant import PlantParams
 from .drift_driver import DriftDriver
@@ -61,21 +61,13 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     from ..envelope import compute_envelope, write_envelope
 
     cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
-    cache.mkdir(parents=True, exist_ok=True)
-    text = DEFAULT_VEHICLE.read_text()
-    text = text.replace('name = "marty"', f'name = "marty-mu{int(round(mu * 100))}"', 1)
-    text = text.replace("mu = 0.3 ", f"mu = {mu!r} ", 1)
-    text = text.replace('prefix = "slipguard_"', f'prefix = "slipguard_mu{int(mu * 100)}_"', 1)
+    tag = f"mu{int(round(mu * 100))}"
     vehicle = load_vehicle().vehicle
     # its torque range is the dry friction limit, as the scheduled filter's is at mu
     tau_hi = math.floor(TAU_BELOW_SLIP * mu * vehicle.Fz_r * vehicle.rw * 10) / 10
-    text = text.replace("tau_hi = 856.8 ", f"tau_hi = {tau_hi:.1f} ", 1)
-    text = text.replace("single_precision = true", "single_precision = false")
-    text = text.replace("scheduled = true", "scheduled = false")
-    path = cache / f"marty-mu{int(round(mu * 100))}.toml"
-    if not path.exists() or path.read_text() != text:
-        path.write_text(text)
-    envelope = cache / f"marty-mu{int(round(mu * 100))}.envelope.toml"
+    path = write_vehicle_variant(cache / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 name=f"marty-{tag}", mu=mu, tau_hi=tau_hi)
+    envelope = cache / f"marty-{tag}.envelope.toml"
     if not envelope.exists():  # write_envelope names it <vehicle name>.envelope.toml: this path
         write_envelope(compute_envelope(load_vehicle(path, ellipse=load_vehicle().ellipse)),
                        cache)

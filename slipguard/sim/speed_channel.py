@@ -29,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle
+from ..config import GENERATED_DIR, load_vehicle, write_vehicle_variant
 
 STATES = ((0.15, -0.98, 7.0, 0.0, 0.0), (0.649, -0.971, 6.275, -0.625, 664.0))
 SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
@@ -95,12 +95,8 @@ def fixed_with_scheduled_ellipse(folder: Path, V: float = 7.0, mu: float = 0.3):
     from ..schedule import load_schedule, scheduled_ellipse
 
     a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, load_schedule()))
-    text = DEFAULT_VEHICLE.read_text().replace('name = "marty"', 'name = "martyfrozen"', 1)
-    text = text.replace('prefix = "slipguard_"', 'prefix = "slipguard_frozen_"', 1)
-    text = text.replace("single_precision = true", "single_precision = false")
-    text = text.replace("scheduled = true", "scheduled = false")
-    vehicle = folder / "martyfrozen.toml"
-    vehicle.write_text(text)
+    vehicle = write_vehicle_variant(folder / "martyfrozen.toml", "slipguard_frozen_",
+                                    name="martyfrozen")
     env = (GENERATED_DIR / "marty.envelope.toml").read_text()
     env = re.sub(r"\[ellipse\]\na = .*\nb = .*\nc = .*\nd = .*\n",
                  f"[ellipse]\na = {a!r}\nb = {b!r}\nc = {c!r}\nd = {d!r}\n", env)
