@@ -16,14 +16,11 @@ import math
 import tempfile
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
-from scipy.optimize import fsolve
 
 from ..config import TAU_BELOW_SLIP, Vehicle, load_vehicle, write_vehicle_variant
-from ..symbolic.model import drift_dynamics, state_symbol
 from ..symbolic.plant import PlantParams
-from .drift_driver import DriftDriver
+from .drift_driver import DriftDriver, accelerating_drift
 from .driver import TrackingDriver
 from .loop import Log, simulate
 from .metrics import summarize
@@ -37,17 +34,8 @@ DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
 
 def equilibrium_at(vehicle: Vehicle, beta: float, V: float, mu: float) -> np.ndarray:
     """(r, delta, tau) of the model's steady drift at sideslip beta and speed V on friction mu."""
-    x = state_symbol()
-    f = ca.Function("f", [x], [drift_dynamics(x, vehicle, mu=mu)])
-
-    def residual(z):
-        return np.asarray(f([z[0], beta, V, z[1], z[2]])).ravel()[:3]
-
-    z, _, ok, msg = fsolve(residual, [mu * 9.81 / V, -0.3 * np.sign(-beta), 400.0],
-                           full_output=True)
-    if ok != 1 or np.max(np.abs(residual(z))) > 1e-7:
-        raise RuntimeError(f"no drift equilibrium at beta={beta}, V={V}, mu={mu}: {msg}")
-    return z
+    return accelerating_drift(vehicle, mu, beta, V, 0.0,
+                              [mu * 9.81 / V, -0.3 * np.sign(-beta), 400.0])
 
 
 def _plant(vehicle: Vehicle, mu: float, delta_max: float) -> Plant:
