@@ -100,10 +100,7 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     from cffi import FFI  # noqa: F401  (fail early with a clear ImportError)
 
     from ..codegen.generate import generate
-    from ..config import load_vehicle
-    from .build_ffi import make_ffibuilder
-
-    from ..config import envelope_path_for
+    from ..config import envelope_path_for, load_vehicle
 
     folder_root = cache or cache_dir()
     if envelope_path is None and not envelope_path_for(_vehicle_name(vehicle_path)).exists():
@@ -116,9 +113,19 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     folder = folder_root / f"{config.name}-{key}"
     module_name = f"_slipguard_{config.prefix}{key}"
     files = generate(config, folder)[0]  # the double build; a float build is for C hosts
+    return compile_generated(files.source, module_name)
+
+
+def compile_generated(source: Path, module_name: str) -> CompiledFilter:
+    """Compile a generated ``<prefix>filter.c`` (with its .h, .cdef and .json beside it) into
+    the cffi extension ``module_name`` in its folder, reusing an earlier build of that name,
+    and load it."""
+    from .build_ffi import make_ffibuilder
+
+    folder = source.parent
     built = list(folder.glob(f"{module_name}*.so"))
     if not built:
-        ffibuilder = make_ffibuilder(module_name, [files.source])
+        ffibuilder = make_ffibuilder(module_name, [source])
         built = [Path(ffibuilder.compile(tmpdir=str(folder)))]
     if module_name in sys.modules:
         module = sys.modules[module_name]
@@ -127,4 +134,4 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         sys.modules[module_name] = module
-    return CompiledFilter(module.ffi, module.lib, _record(files.source), files.source)
+    return CompiledFilter(module.ffi, module.lib, _record(source), source)

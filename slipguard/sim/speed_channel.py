@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.util
-import json
 import re
 import tempfile
 from pathlib import Path
@@ -36,23 +34,10 @@ SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
         {"alpha0": 0.5, "alpha1": 12.0}, {"alpha0": 1.0, "alpha1": 4.0}, {"d_margin": 0.5})
 
 
-def _load(folder: Path, files, module_name: str):
-    from ..bindings.build_ffi import make_ffibuilder
-    from ..bindings.library import CompiledFilter
-
-    built = list(folder.glob(f"{module_name}*.so"))
-    if not built:
-        built = [Path(make_ffibuilder(module_name, [files.source]).compile(tmpdir=str(folder)))]
-    spec = importlib.util.spec_from_file_location(module_name, built[0])
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return CompiledFilter(module.ffi, module.lib, json.loads(files.record.read_text()),
-                          files.source)
-
-
 def scheduled_variant(folder: Path, tag: str, without_speed_channel: bool = False, **changes):
     """A scheduled filter of the default vehicle with gains/d_margin changed, and optionally
     with the speed channel left out of L_gL_f h, compiled into ``folder``."""
+    from ..bindings.library import compile_generated
     from ..bindings.scheduled import ScheduledFilter
     from ..codegen import generate as gen
     from ..symbolic import spec as spec_module
@@ -85,7 +70,7 @@ def scheduled_variant(folder: Path, tag: str, without_speed_channel: bool = Fals
         files = next(f for f in gen.generate(config, folder) if "sched" in f.source.name)
     finally:
         spec_module.scheduled_lie_terms = exact
-    return ScheduledFilter(_load(folder, files, f"_slipguard_diag_{tag}"))
+    return ScheduledFilter(compile_generated(files.source, f"_slipguard_diag_{tag}"))
 
 
 def fixed_with_scheduled_ellipse(folder: Path, V: float = 7.0, mu: float = 0.3):
