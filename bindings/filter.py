@@ -20,14 +20,20 @@ class StepInfo:
     """What one filter step reports; units as in the C header.
 
     h [-], lfh [1/s], lf2h [1/s^2], lglfh (2,) [per rad/s, per N m/s], slack [1/s^2],
-    active (the barrier constraint bound the answer), status (a ``slipguard.Status``).
+    active (the barrier constraint bound the answer), clipped (the barrier was inactive and the
+    actuator box changed the request; always False for the paper's variant), status (a
+    ``slipguard.Status``), schedule_status (scheduled filter only: the schedule check on its
+    own, ``Status.OK`` or ``Status.ERR_SCHEDULE_RANGE``; None for a fixed filter).
     """
 
-    __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "status")
+    __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "clipped", "status",
+                 "schedule_status")
 
-    def __init__(self, h, lfh, lf2h, lglfh, slack, active, status):
+    def __init__(self, h, lfh, lf2h, lglfh, slack, active, clipped, status,
+                 schedule_status=None):
         self.h, self.lfh, self.lf2h, self._lglfh = h, lfh, lf2h, lglfh
-        self.slack, self.active, self.status = slack, active, status
+        self.slack, self.active, self.clipped, self.status = slack, active, clipped, status
+        self.schedule_status = schedule_status
 
     @property
     def lglfh(self) -> np.ndarray:
@@ -40,9 +46,35 @@ class StepInfo:
         return self.status == Status.OK
 
     def __repr__(self) -> str:
+        sched = ("" if self.schedule_status is None
+                 else f", schedule_status={self.schedule_status!r}")
         return (f"StepInfo(h={self.h!r}, lfh={self.lfh!r}, lf2h={self.lf2h!r}, "
                 f"lglfh={list(self._lglfh)!r}, slack={self.slack!r}, active={self.active!r}, "
-                f"status={self.status!r})")
+                f"clipped={self.clipped!r}, status={self.status!r}{sched})")
+
+
+class FilterCallError(RuntimeError):
+    """The C filter refused a call as a whole (bad pointer or count): a bug in the caller."""
+
+
+def info_dtype(ffi, info_type: str) -> np.dtype:
+    """A numpy dtype with the layout of the C struct ``info_type``, field by field from cffi
+    (names, offsets and size as the compiler laid them out)."""
+    names, formats, offsets = [], [], []
+    for name, field in ffi.typeof(info_type).fields:
+        ctype = field.type
+        item = ctype.item if ctype.kind == "array" else ctype
+        fmt = f"{_SCALAR[item.cname]}{ffi.sizeof(item)}"
+        if ctype.kind == "array":
+            fmt = (fmt, ctype.length)
+        names.append(name)
+        formats.append(fmt)
+        offsets.append(field.offset)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                     "itemsize": ffi.sizeof(info_type)})
+
+
+_SCALAR = {"double": "f", "float": "f", "int": "i"}  # numpy kind of each C field type
 
 
 _STATUS = {int(s): s for s in Status}
@@ -96,14 +128,8 @@ class SafetyFilter:
         self._terms = self._c.function("terms")
         self._dynamics = self._c.function("dynamics")
         self._info_type = f"{p}info"
-        # A numpy dtype with the C struct's layout, checked field by field against cffi.
-        self._info_dtype = np.dtype({
-            "names": ["h", "lfh", "lf2h", "lglfh", "slack", "active", "status"],
-            "formats": ["f8", "f8", "f8", ("f8", 2), "f8", "i4", "i4"],
-            "offsets": [ffi.offsetof(self._info_type, n)
-                        for n in ("h", "lfh", "lf2h", "lglfh", "slack", "active", "status")],
-            "itemsize": ffi.sizeof(self._info_type),
-        })
+        # A numpy dtype with the C struct's layout, taken field by field from cffi.
+        self._info_dtype = info_dtype(ffi, self._info_type)
         # Persistent output buffers for step(), each with a cffi view made once.
         self._out_buf = np.zeros(NU)
         self._info_buf = np.zeros(1, dtype=self._info_dtype)
@@ -226,14 +252,16 @@ class SafetyFilter:
         else:
             uc = self._c_view(u_des, NU, "u_des")
         self._step(xc, uc, self._out_c, self._info_c)
-        h, lfh, lf2h, lglfh, slack, active, status = self._info_buf.item()
+        h, lfh, lf2h, lglfh, slack, active, clipped, status = self._info_buf.item()
         return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
-                                              _STATUS[status])
+                                              clipped == 1, _STATUS[status])
 
     def step_batch(self, X, U) -> tuple[np.ndarray, np.ndarray]:
         """Filter N requests in one C loop: X (N, 5), U (N, 2) -> (u (N, 2), info).
 
-        ``info`` is a numpy structured array with the fields of StepInfo, one row per input.
+        ``info`` is a numpy structured array with the fields of the C struct (those of StepInfo:
+        h, lfh, lf2h, lglfh, slack, active, clipped, status), one row per input. Raises
+        FilterCallError if the C loop refuses the call as a whole (it returns -1).
         """
         Xa = _matrix(X, NX, "X")
         Ua = _matrix(U, NU, "U")
@@ -243,9 +271,21 @@ class SafetyFilter:
         n = Xa.shape[0]
         out = np.zeros((n, NU))
         info = np.zeros(n, dtype=self._info_dtype)
-        info_c = self._ffi.cast(f"{self._info_type} *", self._ffi.from_buffer(info))
-        self._step_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(out), info_c)
+        self._run_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(out), self._info_ptr(info))
         return out, info
+
+    def _info_ptr(self, info: np.ndarray):
+        return self._ffi.cast(f"{self._info_type} *", self._ffi.from_buffer(info))
+
+    def _run_batch(self, n: int, *pointers) -> int:
+        """Call ``<prefix>filter_step_batch(n, *pointers)``; returns its count of rows whose
+        status is not OK and raises FilterCallError when it refuses the call (-1: a NULL
+        pointer or n < 0), instead of handing back untouched zeros that read as OK."""
+        failed = self._step_batch(n, *pointers)
+        if failed < 0:
+            raise FilterCallError(f"{self.prefix}filter_step_batch refused the call (returned "
+                                  f"{failed}: a NULL pointer or n < 0, here n = {n})")
+        return failed
 
     def terms(self, x) -> tuple[float, float, float, np.ndarray]:
         """(h, L_f h, L_f^2 h, L_gL_f h (2,)) at x. Raises ValueError on a state out of range."""

@@ -2,8 +2,11 @@
 
 Same as ``SafetyFilter`` but every call takes the host's friction estimate mu, which enters
 both the model and the ellipse (a, b, c, d)(V, mu); the ellipse depends on V, so the barrier's
-Lie derivatives carry dh/dV * V_dot. Outside the schedule's fitted range the status is
-``ERR_SCHEDULE_RANGE`` and mu is held at the range's edge.
+Lie derivatives carry dh/dV * V_dot. Outside the schedule's fitted range mu is held at the
+range's edge and the output is still filtered; ``info.schedule_status`` is then
+``ERR_SCHEDULE_RANGE`` on every call, and ``info.status`` is ``ERR_SCHEDULE_RANGE`` too unless
+another check (a bad state or request) owns it: the two are reported side by side, so neither
+hides the other.
 """
 from __future__ import annotations
 
@@ -52,12 +55,13 @@ class ScheduledFilter(SafetyFilter):
         xa, ua = _vector(x, NX, "x"), _vector(u_des, NU, "u_des")
         fb = self._ffi.from_buffer
         self._step(fb("double[]", xa), fb("double[]", ua), float(mu), self._out_c, self._info_c)
-        h, lfh, lf2h, lglfh, slack, active, status = self._info_buf.item()
+        h, lfh, lf2h, lglfh, slack, active, clipped, status, sched = self._info_buf.item()
         return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
-                                              _STATUS[status])
+                                              clipped == 1, _STATUS[status], _STATUS[sched])
 
     def step_batch(self, X, U, mu) -> tuple[np.ndarray, np.ndarray]:
-        """N requests in one C loop; mu a scalar or (N,) estimates."""
+        """N requests in one C loop; mu a scalar or (N,) estimates. ``info`` has the fields of
+        SafetyFilter.step_batch plus schedule_status."""
         Xa, Ua = _matrix(X, NX, "X"), _matrix(U, NU, "U")
         if Xa.shape[0] != Ua.shape[0]:
             raise ValueError(f"X and U need the same number of rows ({Xa.shape[0]} != "
@@ -66,9 +70,8 @@ class ScheduledFilter(SafetyFilter):
         mus = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, float), (n,)))
         out = np.zeros((n, NU))
         info = np.zeros(n, dtype=self._info_dtype)
-        ffi = self._ffi
-        self._step_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(mus), self._ptr(out),
-                         ffi.cast(f"{self._info_type} *", ffi.from_buffer(info)))
+        self._run_batch(n, self._ptr(Xa), self._ptr(Ua), self._ptr(mus), self._ptr(out),
+                        self._info_ptr(info))
         return out, info
 
     def terms(self, x, mu: float):

@@ -47,8 +47,33 @@ INFO_FIELDS = (
     ("real", "lglfh[2]", "L_g L_f h: per rad/s of steer rate, per N m/s of torque rate"),
     ("real", "slack", "QP slack eps [1/s^2]"),
     ("int", "active", "1 if the barrier constraint is active"),
-    ("int", "status", "the status code of the step"),
+    ("int", "clipped", "1 if the barrier is inactive and the actuator box changed the request"),
+    ("int", "status", "the status code of the step (also returned)"),
 )
+# The scheduled build's info has one more field: the schedule check on its own.
+SCHEDULE_FIELD = ("int", "schedule_status", "the schedule check alone: OK or ERR_SCHEDULE_RANGE")
+
+
+def info_fields(scheduled: bool) -> tuple[tuple[str, str, str], ...]:
+    """The fields of ``<prefix>info``, in order (the header and the cdef both use this)."""
+    return INFO_FIELDS + ((SCHEDULE_FIELD,) if scheduled else ())
+
+
+_INFO_DOC = """/* What one step reports (filled on every call, even on ERR_NULL when info != NULL).
+ * status: the first failing check wins, as in the table of STATUS codes above: a bad state
+ *   (2..5), then non-finite terms (8), then a bad request (6, 7; the request was repaired and
+ *   filtered), else OK.
+ * clipped: 1 when the output differs from the (sanitised) request because the actuator box of
+ *   the QP (|delta + delta_dot dt| <= delta_max, tau_lo <= tau + tau_dot dt <= tau_hi) clipped
+ *   it while the barrier was inactive (active = 0). 0 otherwise: when active = 1 (the box may
+ *   also bind then), when nothing was changed, when the request was passed through on a bad
+ *   state, and always for the paper's variant (no box).%s */"""
+_SCHED_DOC = """
+ * Scheduled build: schedule_status is the schedule check alone (ERR_SCHEDULE_RANGE when V or
+ *   mu is outside the fitted range or mu is non-finite, else OK; ERR_NULL on a NULL pointer),
+ *   made on every call, so it is never hidden by another status. status (and the return value)
+ *   is ERR_SCHEDULE_RANGE only when every other check passed: a bad state or request keeps its
+ *   own code in status and the schedule's problem is in schedule_status."""
 
 
 def _prototypes(p: str, scheduled: bool) -> list[str]:
@@ -72,8 +97,11 @@ def _declarations(p: str, ctype: str, with_comments: bool, scheduled: bool = Fal
     out += [f"#define {P}NX {NX}", f"#define {P}NU {NU}", f"#define {P}NTERMS {len(TERM_NAMES)}"]
     for name, value, meaning in STATUS_CODES:
         out.append(f"#define {P}{name} {value}" + (f"  /* {meaning} */" if with_comments else ""))
-    out += ["", f"typedef struct {p}info {{"]
-    for kind, name, meaning in INFO_FIELDS:
+    out.append("")
+    if with_comments:
+        out += (_INFO_DOC % (_SCHED_DOC if scheduled else "")).splitlines()
+    out.append(f"typedef struct {p}info {{")
+    for kind, name, meaning in info_fields(scheduled):
         ctype_field = f"{p}real" if kind == "real" else "int"
         out.append(f"  {ctype_field} {name};" + (f"  /* {meaning} */" if with_comments else ""))
     out += [f"}} {p}info;", ""]
@@ -151,13 +179,18 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
     p, P = build.prefix, build.prefix.upper()
     if not build.scheduled:
         return dict(mu_param="", mu_decl="", mu_prepare="", mu_args="", mu_result=f"{P}OK",
-                    mu_merge="", mu_batch_param="", mu_batch_null="", mu_batch_arg="",
-                    mu_check="", tau_hi_expr=f"{P}TAU_HI" if has_box else f"{P}ZERO")
+                    mu_merge="", mu_store="", mu_store_in="", mu_null="", mu_batch_param="", mu_batch_null="",
+                    mu_batch_arg="", mu_check="",
+                    tau_hi_expr=f"{P}TAU_HI" if has_box else f"{P}ZERO")
     return dict(
         mu_param=f", {p}real mu", mu_decl=f"\n  {p}real mu_used[1];\n  int mu_status;",
         mu_prepare=f"\n  mu_status = {p}check_mu(x, mu, mu_used);", mu_args=", mu_used",
         mu_result="mu_status",
-        mu_merge=f"\n  if (mu_status != {P}OK) request_status = mu_status;",
+        # the schedule's status only where no other check failed; always in its own field
+        mu_merge=f"\n  if (status == {P}OK) status = mu_status;",
+        mu_store="\n  info->schedule_status = mu_status;",
+        mu_store_in="\n    info->schedule_status = mu_status;",
+        mu_null=f"\n    info->schedule_status = {P}ERR_NULL;",
         mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == 0",
         mu_batch_arg=", mu[i]", mu_check=_MU_CHECK.format(p=p, P=P),
         # the torque that saturates the rear tire moves with the friction estimate

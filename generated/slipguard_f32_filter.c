@@ -530,6 +530,7 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
   info->lglfh[1] = SLIPGUARD_F32_ZERO;
   info->slack = SLIPGUARD_F32_ZERO;
   info->active = 0;
+  info->clipped = 0;
   info->status = status;
 }
 
@@ -549,6 +550,7 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
  * phi is piecewise linear and increasing (slope >= 1/w_eps), with at most four kinks where a
  * component meets a bound. If phi(0) >= 0 the clipped request is the answer; otherwise walk the
  * kinks in order until phi changes sign and interpolate on that linear piece: exact.
+ * clipped: 1 when phi(0) >= 0 (barrier inactive) and the box changed the request.
  */
 static slipguard_f32_real slipguard_f32_clip(slipguard_f32_real v, slipguard_f32_real lo, slipguard_f32_real hi) {
   return v < lo ? lo : (v > hi ? hi : v);
@@ -565,7 +567,7 @@ static slipguard_f32_real slipguard_f32_qp_phi(slipguard_f32_real lam, const sli
 
 static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
                          const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
-                         slipguard_f32_real *slack, int *active) {
+                         slipguard_f32_real *slack, int *active, int *clipped) {
   const slipguard_f32_real A[SLIPGUARD_F32_NU] = {t[3], t[4]};
   const slipguard_f32_real w[SLIPGUARD_F32_NU] = {SLIPGUARD_F32_W_DELTA, SLIPGUARD_F32_W_TAU};
   const slipguard_f32_real b = t[2] + SLIPGUARD_F32_P0 * t[0] + SLIPGUARD_F32_P1 * t[1];
@@ -580,6 +582,7 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
     for (i = 0; i < SLIPGUARD_F32_NU; ++i) z[i] = slipguard_f32_clip(zd[i], lo[i], hi[i]);
     *slack = SLIPGUARD_F32_ZERO;
     *active = 0;
+    *clipped = z[0] != zd[0] || z[1] != zd[1];
     return;
   }
   for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
@@ -615,6 +618,7 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
   for (i = 0; i < SLIPGUARD_F32_NU; ++i) z[i] = slipguard_f32_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
   *slack = lam / SLIPGUARD_F32_W_EPS;
   *active = 1;
+  *clipped = 0;
 }
 
 /* ---- Public API (see slipguard_f32_filter.h). ---- */
@@ -646,8 +650,8 @@ int slipguard_f32_dynamics(const slipguard_f32_real x[SLIPGUARD_F32_NX], slipgua
 int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], const slipguard_f32_real u_des[SLIPGUARD_F32_NU],
                     slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
   slipguard_f32_info scratch;
-  slipguard_f32_real u_req[SLIPGUARD_F32_NU], t[SLIPGUARD_F32_NTERMS], slack;
-  int state_status, request_status, active, i;
+  slipguard_f32_real u_req[SLIPGUARD_F32_NU], t[SLIPGUARD_F32_NTERMS], slack = SLIPGUARD_F32_ZERO;
+  int status, request_status, active = 0, clipped = 0, i;
   if (info == 0) info = &scratch;
   if (x == 0 || u_des == 0 || u_out == 0) {
     if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_F32_ZERO;
@@ -655,30 +659,26 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
     return SLIPGUARD_F32_ERR_NULL;
   }
   request_status = slipguard_f32_sanitize_request(u_des, u_req);
-  state_status = slipguard_f32_check_state(x);
-  if (state_status != SLIPGUARD_F32_OK) {
+  status = slipguard_f32_check_state(x);
+  if (status == SLIPGUARD_F32_OK) {
+    slipguard_f32_eval_terms(x, t);
+    for (i = 0; i < SLIPGUARD_F32_NTERMS; ++i) {
+      if (!isfinite(t[i])) status = SLIPGUARD_F32_ERR_NUMERIC;
+    }
+  }
+  if (status == SLIPGUARD_F32_OK) {
+    slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active, &clipped);
+    /* defence in depth: never hand a non-finite command on */
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_F32_ERR_NUMERIC;
+  }
+  if (status != SLIPGUARD_F32_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_f32_clear_info(info, state_status);
-    return state_status;
+    slipguard_f32_clear_info(info, status);
+    return status;
   }
-  slipguard_f32_eval_terms(x, t);
-  for (i = 0; i < SLIPGUARD_F32_NTERMS; ++i) {
-    if (!isfinite(t[i])) {
-      u_out[0] = u_req[0];
-      u_out[1] = u_req[1];
-      slipguard_f32_clear_info(info, SLIPGUARD_F32_ERR_NUMERIC);
-      return SLIPGUARD_F32_ERR_NUMERIC;
-    }
-  }
-  slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active);
-  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
-    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
-    u_out[1] = u_req[1];
-    slipguard_f32_clear_info(info, SLIPGUARD_F32_ERR_NUMERIC);
-    return SLIPGUARD_F32_ERR_NUMERIC;
-  }
+  status = request_status;
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];
@@ -686,8 +686,9 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
   info->lglfh[1] = t[4];
   info->slack = slack;
   info->active = active;
-  info->status = request_status;
-  return request_status;
+  info->clipped = clipped;
+  info->status = status;
+  return status;
 }
 
 long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const slipguard_f32_real *u_des,

@@ -24,6 +24,15 @@ typedef float slipguard_f32_real;
 #define SLIPGUARD_F32_ERR_NUMERIC 8  /* the terms came out non-finite; request passed through */
 #define SLIPGUARD_F32_ERR_SCHEDULE_RANGE 9  /* scheduled filter: V or mu outside the fitted range (or mu non-finite); filtered with mu held at the range's edge (the lowest if non-finite) */
 
+/* What one step reports (filled on every call, even on ERR_NULL when info != NULL).
+ * status: the first failing check wins, as in the table of STATUS codes above: a bad state
+ *   (2..5), then non-finite terms (8), then a bad request (6, 7; the request was repaired and
+ *   filtered), else OK.
+ * clipped: 1 when the output differs from the (sanitised) request because the actuator box of
+ *   the QP (|delta + delta_dot dt| <= delta_max, tau_lo <= tau + tau_dot dt <= tau_hi) clipped
+ *   it while the barrier was inactive (active = 0). 0 otherwise: when active = 1 (the box may
+ *   also bind then), when nothing was changed, when the request was passed through on a bad
+ *   state, and always for the paper's variant (no box). */
 typedef struct slipguard_f32_info {
   slipguard_f32_real h;  /* barrier value [-] */
   slipguard_f32_real lfh;  /* L_f h [1/s] */
@@ -31,7 +40,8 @@ typedef struct slipguard_f32_info {
   slipguard_f32_real lglfh[2];  /* L_g L_f h: per rad/s of steer rate, per N m/s of torque rate */
   slipguard_f32_real slack;  /* QP slack eps [1/s^2] */
   int active;  /* 1 if the barrier constraint is active */
-  int status;  /* the status code of the step */
+  int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
+  int status;  /* the status code of the step (also returned) */
 } slipguard_f32_info;
 
 int slipguard_f32_filter_step(const slipguard_f32_real x[5], const slipguard_f32_real u_des[2], slipguard_f32_real u_out[2], slipguard_f32_info *info);

@@ -530,6 +530,7 @@ static void slipguard_clear_info(slipguard_info *info, int status) {
   info->lglfh[1] = SLIPGUARD_ZERO;
   info->slack = SLIPGUARD_ZERO;
   info->active = 0;
+  info->clipped = 0;
   info->status = status;
 }
 
@@ -549,6 +550,7 @@ static void slipguard_clear_info(slipguard_info *info, int status) {
  * phi is piecewise linear and increasing (slope >= 1/w_eps), with at most four kinks where a
  * component meets a bound. If phi(0) >= 0 the clipped request is the answer; otherwise walk the
  * kinks in order until phi changes sign and interpolate on that linear piece: exact.
+ * clipped: 1 when phi(0) >= 0 (barrier inactive) and the box changed the request.
  */
 static slipguard_real slipguard_clip(slipguard_real v, slipguard_real lo, slipguard_real hi) {
   return v < lo ? lo : (v > hi ? hi : v);
@@ -565,7 +567,7 @@ static slipguard_real slipguard_qp_phi(slipguard_real lam, const slipguard_real 
 
 static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const slipguard_real x[SLIPGUARD_NX],
                          const slipguard_real zd[SLIPGUARD_NU], slipguard_real tau_hi, slipguard_real z[SLIPGUARD_NU],
-                         slipguard_real *slack, int *active) {
+                         slipguard_real *slack, int *active, int *clipped) {
   const slipguard_real A[SLIPGUARD_NU] = {t[3], t[4]};
   const slipguard_real w[SLIPGUARD_NU] = {SLIPGUARD_W_DELTA, SLIPGUARD_W_TAU};
   const slipguard_real b = t[2] + SLIPGUARD_P0 * t[0] + SLIPGUARD_P1 * t[1];
@@ -580,6 +582,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
     for (i = 0; i < SLIPGUARD_NU; ++i) z[i] = slipguard_clip(zd[i], lo[i], hi[i]);
     *slack = SLIPGUARD_ZERO;
     *active = 0;
+    *clipped = z[0] != zd[0] || z[1] != zd[1];
     return;
   }
   for (i = 0; i < SLIPGUARD_NU; ++i) {
@@ -615,6 +618,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   for (i = 0; i < SLIPGUARD_NU; ++i) z[i] = slipguard_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
   *slack = lam / SLIPGUARD_W_EPS;
   *active = 1;
+  *clipped = 0;
 }
 
 /* ---- Public API (see slipguard_filter.h). ---- */
@@ -646,8 +650,8 @@ int slipguard_dynamics(const slipguard_real x[SLIPGUARD_NX], slipguard_real f[SL
 int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU],
                     slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
   slipguard_info scratch;
-  slipguard_real u_req[SLIPGUARD_NU], t[SLIPGUARD_NTERMS], slack;
-  int state_status, request_status, active, i;
+  slipguard_real u_req[SLIPGUARD_NU], t[SLIPGUARD_NTERMS], slack = SLIPGUARD_ZERO;
+  int status, request_status, active = 0, clipped = 0, i;
   if (info == 0) info = &scratch;
   if (x == 0 || u_des == 0 || u_out == 0) {
     if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_ZERO;
@@ -655,30 +659,26 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
     return SLIPGUARD_ERR_NULL;
   }
   request_status = slipguard_sanitize_request(u_des, u_req);
-  state_status = slipguard_check_state(x);
-  if (state_status != SLIPGUARD_OK) {
+  status = slipguard_check_state(x);
+  if (status == SLIPGUARD_OK) {
+    slipguard_eval_terms(x, t);
+    for (i = 0; i < SLIPGUARD_NTERMS; ++i) {
+      if (!isfinite(t[i])) status = SLIPGUARD_ERR_NUMERIC;
+    }
+  }
+  if (status == SLIPGUARD_OK) {
+    slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, u_out, &slack, &active, &clipped);
+    /* defence in depth: never hand a non-finite command on */
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_ERR_NUMERIC;
+  }
+  if (status != SLIPGUARD_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_clear_info(info, state_status);
-    return state_status;
+    slipguard_clear_info(info, status);
+    return status;
   }
-  slipguard_eval_terms(x, t);
-  for (i = 0; i < SLIPGUARD_NTERMS; ++i) {
-    if (!isfinite(t[i])) {
-      u_out[0] = u_req[0];
-      u_out[1] = u_req[1];
-      slipguard_clear_info(info, SLIPGUARD_ERR_NUMERIC);
-      return SLIPGUARD_ERR_NUMERIC;
-    }
-  }
-  slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, u_out, &slack, &active);
-  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
-    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
-    u_out[1] = u_req[1];
-    slipguard_clear_info(info, SLIPGUARD_ERR_NUMERIC);
-    return SLIPGUARD_ERR_NUMERIC;
-  }
+  status = request_status;
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];
@@ -686,8 +686,9 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
   info->lglfh[1] = t[4];
   info->slack = slack;
   info->active = active;
-  info->status = request_status;
-  return request_status;
+  info->clipped = clipped;
+  info->status = status;
+  return status;
 }
 
 long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguard_real *u_des,

@@ -525,6 +525,7 @@ static void slipguard_paper_clear_info(slipguard_paper_info *info, int status) {
   info->lglfh[1] = SLIPGUARD_PAPER_ZERO;
   info->slack = SLIPGUARD_PAPER_ZERO;
   info->active = 0;
+  info->clipped = 0;
   info->status = status;
 }
 
@@ -541,12 +542,13 @@ static void slipguard_paper_clear_info(slipguard_paper_info *info, int status) {
  */
 static void slipguard_paper_solve_qp(const slipguard_paper_real t[SLIPGUARD_PAPER_NTERMS], const slipguard_paper_real x[SLIPGUARD_PAPER_NX],
                          const slipguard_paper_real zd[SLIPGUARD_PAPER_NU], slipguard_paper_real tau_hi, slipguard_paper_real z[SLIPGUARD_PAPER_NU],
-                         slipguard_paper_real *slack, int *active) {
+                         slipguard_paper_real *slack, int *active, int *clipped) {
   const slipguard_paper_real b = t[2] + SLIPGUARD_PAPER_P0 * t[0] + SLIPGUARD_PAPER_P1 * t[1];
   const slipguard_paper_real residual = t[3] * zd[0] + t[4] * zd[1] + b;
   slipguard_paper_real lam;
   (void)x; /* the paper's filter has no input bounds */
   (void)tau_hi;
+  *clipped = 0; /* no box, nothing is ever clipped */
   if (residual >= SLIPGUARD_PAPER_ZERO) {
     z[0] = zd[0];
     z[1] = zd[1];
@@ -590,8 +592,8 @@ int slipguard_paper_dynamics(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], s
 int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], const slipguard_paper_real u_des[SLIPGUARD_PAPER_NU],
                     slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
   slipguard_paper_info scratch;
-  slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack;
-  int state_status, request_status, active, i;
+  slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack = SLIPGUARD_PAPER_ZERO;
+  int status, request_status, active = 0, clipped = 0, i;
   if (info == 0) info = &scratch;
   if (x == 0 || u_des == 0 || u_out == 0) {
     if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_PAPER_ZERO;
@@ -599,30 +601,26 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
     return SLIPGUARD_PAPER_ERR_NULL;
   }
   request_status = slipguard_paper_sanitize_request(u_des, u_req);
-  state_status = slipguard_paper_check_state(x);
-  if (state_status != SLIPGUARD_PAPER_OK) {
+  status = slipguard_paper_check_state(x);
+  if (status == SLIPGUARD_PAPER_OK) {
+    slipguard_paper_eval_terms(x, t);
+    for (i = 0; i < SLIPGUARD_PAPER_NTERMS; ++i) {
+      if (!isfinite(t[i])) status = SLIPGUARD_PAPER_ERR_NUMERIC;
+    }
+  }
+  if (status == SLIPGUARD_PAPER_OK) {
+    slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active, &clipped);
+    /* defence in depth: never hand a non-finite command on */
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_PAPER_ERR_NUMERIC;
+  }
+  if (status != SLIPGUARD_PAPER_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_paper_clear_info(info, state_status);
-    return state_status;
+    slipguard_paper_clear_info(info, status);
+    return status;
   }
-  slipguard_paper_eval_terms(x, t);
-  for (i = 0; i < SLIPGUARD_PAPER_NTERMS; ++i) {
-    if (!isfinite(t[i])) {
-      u_out[0] = u_req[0];
-      u_out[1] = u_req[1];
-      slipguard_paper_clear_info(info, SLIPGUARD_PAPER_ERR_NUMERIC);
-      return SLIPGUARD_PAPER_ERR_NUMERIC;
-    }
-  }
-  slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active);
-  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
-    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
-    u_out[1] = u_req[1];
-    slipguard_paper_clear_info(info, SLIPGUARD_PAPER_ERR_NUMERIC);
-    return SLIPGUARD_PAPER_ERR_NUMERIC;
-  }
+  status = request_status;
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];
@@ -630,8 +628,9 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
   info->lglfh[1] = t[4];
   info->slack = slack;
   info->active = active;
-  info->status = request_status;
-  return request_status;
+  info->clipped = clipped;
+  info->status = status;
+  return status;
 }
 
 long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, const slipguard_paper_real *u_des,

@@ -894,6 +894,7 @@ static void slipguard_sched_clear_info(slipguard_sched_info *info, int status) {
   info->lglfh[1] = SLIPGUARD_SCHED_ZERO;
   info->slack = SLIPGUARD_SCHED_ZERO;
   info->active = 0;
+  info->clipped = 0;
   info->status = status;
 }
 
@@ -936,6 +937,7 @@ static int slipguard_sched_check_mu(const slipguard_sched_real x[SLIPGUARD_SCHED
  * phi is piecewise linear and increasing (slope >= 1/w_eps), with at most four kinks where a
  * component meets a bound. If phi(0) >= 0 the clipped request is the answer; otherwise walk the
  * kinks in order until phi changes sign and interpolate on that linear piece: exact.
+ * clipped: 1 when phi(0) >= 0 (barrier inactive) and the box changed the request.
  */
 static slipguard_sched_real slipguard_sched_clip(slipguard_sched_real v, slipguard_sched_real lo, slipguard_sched_real hi) {
   return v < lo ? lo : (v > hi ? hi : v);
@@ -952,7 +954,7 @@ static slipguard_sched_real slipguard_sched_qp_phi(slipguard_sched_real lam, con
 
 static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS], const slipguard_sched_real x[SLIPGUARD_SCHED_NX],
                          const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real tau_hi, slipguard_sched_real z[SLIPGUARD_SCHED_NU],
-                         slipguard_sched_real *slack, int *active) {
+                         slipguard_sched_real *slack, int *active, int *clipped) {
   const slipguard_sched_real A[SLIPGUARD_SCHED_NU] = {t[3], t[4]};
   const slipguard_sched_real w[SLIPGUARD_SCHED_NU] = {SLIPGUARD_SCHED_W_DELTA, SLIPGUARD_SCHED_W_TAU};
   const slipguard_sched_real b = t[2] + SLIPGUARD_SCHED_P0 * t[0] + SLIPGUARD_SCHED_P1 * t[1];
@@ -967,6 +969,7 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
     for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) z[i] = slipguard_sched_clip(zd[i], lo[i], hi[i]);
     *slack = SLIPGUARD_SCHED_ZERO;
     *active = 0;
+    *clipped = z[0] != zd[0] || z[1] != zd[1];
     return;
   }
   for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {
@@ -1002,6 +1005,7 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
   for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) z[i] = slipguard_sched_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
   *slack = lam / SLIPGUARD_SCHED_W_EPS;
   *active = 1;
+  *clipped = 0;
 }
 
 /* ---- Public API (see slipguard_sched_filter.h). ---- */
@@ -1039,43 +1043,41 @@ int slipguard_sched_dynamics(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], s
 int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu,
                     slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
   slipguard_sched_info scratch;
-  slipguard_sched_real u_req[SLIPGUARD_SCHED_NU], t[SLIPGUARD_SCHED_NTERMS], slack;
-  int state_status, request_status, active, i;
+  slipguard_sched_real u_req[SLIPGUARD_SCHED_NU], t[SLIPGUARD_SCHED_NTERMS], slack = SLIPGUARD_SCHED_ZERO;
+  int status, request_status, active = 0, clipped = 0, i;
   slipguard_sched_real mu_used[1];
   int mu_status;
   if (info == 0) info = &scratch;
   if (x == 0 || u_des == 0 || u_out == 0) {
     if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_SCHED_ZERO;
     slipguard_sched_clear_info(info, SLIPGUARD_SCHED_ERR_NULL);
+    info->schedule_status = SLIPGUARD_SCHED_ERR_NULL;
     return SLIPGUARD_SCHED_ERR_NULL;
   }
   request_status = slipguard_sched_sanitize_request(u_des, u_req);
-  state_status = slipguard_sched_check_state(x);
-  if (state_status != SLIPGUARD_SCHED_OK) {
+  mu_status = slipguard_sched_check_mu(x, mu, mu_used);
+  status = slipguard_sched_check_state(x);
+  if (status == SLIPGUARD_SCHED_OK) {
+    slipguard_sched_eval_terms(x, mu_used, t);
+    for (i = 0; i < SLIPGUARD_SCHED_NTERMS; ++i) {
+      if (!isfinite(t[i])) status = SLIPGUARD_SCHED_ERR_NUMERIC;
+    }
+  }
+  if (status == SLIPGUARD_SCHED_OK) {
+    slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped);
+    /* defence in depth: never hand a non-finite command on */
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_SCHED_ERR_NUMERIC;
+  }
+  if (status != SLIPGUARD_SCHED_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_sched_clear_info(info, state_status);
-    return state_status;
+    slipguard_sched_clear_info(info, status);
+    info->schedule_status = mu_status;
+    return status;
   }
-  mu_status = slipguard_sched_check_mu(x, mu, mu_used);
-  if (mu_status != SLIPGUARD_SCHED_OK) request_status = mu_status;
-  slipguard_sched_eval_terms(x, mu_used, t);
-  for (i = 0; i < SLIPGUARD_SCHED_NTERMS; ++i) {
-    if (!isfinite(t[i])) {
-      u_out[0] = u_req[0];
-      u_out[1] = u_req[1];
-      slipguard_sched_clear_info(info, SLIPGUARD_SCHED_ERR_NUMERIC);
-      return SLIPGUARD_SCHED_ERR_NUMERIC;
-    }
-  }
-  slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, u_out, &slack, &active);
-  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
-    u_out[0] = u_req[0]; /* defence in depth: never hand a non-finite command on */
-    u_out[1] = u_req[1];
-    slipguard_sched_clear_info(info, SLIPGUARD_SCHED_ERR_NUMERIC);
-    return SLIPGUARD_SCHED_ERR_NUMERIC;
-  }
+  status = request_status;
+  if (status == SLIPGUARD_SCHED_OK) status = mu_status;
   info->h = t[0];
   info->lfh = t[1];
   info->lf2h = t[2];
@@ -1083,8 +1085,10 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
   info->lglfh[1] = t[4];
   info->slack = slack;
   info->active = active;
-  info->status = request_status;
-  return request_status;
+  info->clipped = clipped;
+  info->status = status;
+  info->schedule_status = mu_status;
+  return status;
 }
 
 long slipguard_sched_filter_step_batch(long n, const slipguard_sched_real *x, const slipguard_sched_real *u_des, const slipguard_sched_real *mu,

@@ -24,6 +24,20 @@ typedef double slipguard_sched_real;
 #define SLIPGUARD_SCHED_ERR_NUMERIC 8  /* the terms came out non-finite; request passed through */
 #define SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE 9  /* scheduled filter: V or mu outside the fitted range (or mu non-finite); filtered with mu held at the range's edge (the lowest if non-finite) */
 
+/* What one step reports (filled on every call, even on ERR_NULL when info != NULL).
+ * status: the first failing check wins, as in the table of STATUS codes above: a bad state
+ *   (2..5), then non-finite terms (8), then a bad request (6, 7; the request was repaired and
+ *   filtered), else OK.
+ * clipped: 1 when the output differs from the (sanitised) request because the actuator box of
+ *   the QP (|delta + delta_dot dt| <= delta_max, tau_lo <= tau + tau_dot dt <= tau_hi) clipped
+ *   it while the barrier was inactive (active = 0). 0 otherwise: when active = 1 (the box may
+ *   also bind then), when nothing was changed, when the request was passed through on a bad
+ *   state, and always for the paper's variant (no box).
+ * Scheduled build: schedule_status is the schedule check alone (ERR_SCHEDULE_RANGE when V or
+ *   mu is outside the fitted range or mu is non-finite, else OK; ERR_NULL on a NULL pointer),
+ *   made on every call, so it is never hidden by another status. status (and the return value)
+ *   is ERR_SCHEDULE_RANGE only when every other check passed: a bad state or request keeps its
+ *   own code in status and the schedule's problem is in schedule_status. */
 typedef struct slipguard_sched_info {
   slipguard_sched_real h;  /* barrier value [-] */
   slipguard_sched_real lfh;  /* L_f h [1/s] */
@@ -31,7 +45,9 @@ typedef struct slipguard_sched_info {
   slipguard_sched_real lglfh[2];  /* L_g L_f h: per rad/s of steer rate, per N m/s of torque rate */
   slipguard_sched_real slack;  /* QP slack eps [1/s^2] */
   int active;  /* 1 if the barrier constraint is active */
-  int status;  /* the status code of the step */
+  int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
+  int status;  /* the status code of the step (also returned) */
+  int schedule_status;  /* the schedule check alone: OK or ERR_SCHEDULE_RANGE */
 } slipguard_sched_info;
 
 int slipguard_sched_filter_step(const slipguard_sched_real x[5], const slipguard_sched_real u_des[2], slipguard_sched_real mu, slipguard_sched_real u_out[2], slipguard_sched_info *info);

@@ -3,7 +3,13 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-# (name, value, meaning and fallback). The first failing check wins.
+# (name, value, meaning and fallback). The first failing check wins: a bad state (2..5), then
+# non-finite terms (8), then a bad request (6, 7), then, for the scheduled filter only, the
+# schedule (9). The scheduled filter also reports the schedule check on its own in
+# ``info.schedule_status`` (OK or ERR_SCHEDULE_RANGE, made on every call), so a bad request and
+# an out-of-range mu or V are both reported: status = ERR_REQUEST_*, schedule_status =
+# ERR_SCHEDULE_RANGE. Independently of the status, ``info.clipped`` says the actuator box
+# changed the request while the barrier was inactive (the output is still OK to command).
 STATUS_CODES = (
     ("OK", 0, "the request was filtered"),
     ("ERR_NULL", 1, "a pointer argument was NULL; outputs zeroed where they exist"),
