@@ -3,7 +3,7 @@
 State x = [r, beta, V, delta, tau]: yaw rate [rad/s], sideslip [rad], speed [m/s], road-wheel
 steer [rad], rear-wheel torque [N m]. Input u = [delta_dot, tau_dot] [rad/s, N m/s].
 x_dot = f(x) + g(x) u, with the coupled-slip tire of eq. (lateral), static loads (vertical),
-rear-wheel drive (longitudinal) and atan2 slip angles (slips). Conventions: DESIGN.md.
+rear-wheel drive (longitudinal) and atan2 slip angles (slips). Conventions: docs/design.md.
 """
 from __future__ import annotations
 

@@ -32,7 +32,7 @@ class CurveSettings:
     dt: float = 1e-3  # RK4 step [s]
     horizon: float = 6.0  # simulated time in each direction [s]
     r_box: float = 4.0  # a curve also stops where |r| exceeds this [rad/s]
-    seed: str = "nullcline"  # "nullcline": the model's own beta_dot = 0 root; "formula": DESIGN.md
+    seed: str = "nullcline"  # "nullcline": the model's beta_dot = 0 root; "formula": docs/design.md
 
 
 def phase_function(vehicle: Vehicle, v_ref: float, mu: float | None = None) -> ca.Function:
@@ -57,7 +57,7 @@ def rk4_rollout(phase: ca.Function, n_steps: int) -> ca.Function:
 
 
 def formula_yaw_rate(vehicle: Vehicle, envelope: Envelope, mu: float | None = None) -> float:
-    """DESIGN.md's mirror-consistent seed r [rad/s] at beta = -beta_max, delta = -delta_max.
+    """Mirror-consistent seed r [rad/s] at beta = -beta_max, delta = -delta_max (docs/design.md).
 
     r = mu (Fz,f cos(beta_max - delta_max) + Fz,r cos beta_max) / (m V): both axles at +mu Fz.
     """
@@ -72,7 +72,7 @@ class NullclineCheck:
     """The seed at beta = -beta_max, delta = -delta_max: the formula against the model."""
 
     beta: float  # -beta_max [rad]
-    r_formula: float  # DESIGN.md's formula [rad/s]
+    r_formula: float  # the closed-form seed of docs/design.md [rad/s]
     beta_dot_formula: float  # the model's beta_dot at the formula point [rad/s]
     r_nullcline: float  # the model's beta_dot = 0 root nearest the formula [rad/s]
     beta_dot_nullcline: float  # residual there [rad/s]

@@ -1,7 +1,7 @@
 """An independent numpy implementation of the paper's model (not CasADi), for the tests.
 
 Written straight from eqs. (r), (lateral), (vertical), (longitudinal), (slips) of the paper
-and DESIGN.md's conventions; it shares no code with symbolic/.
+and the conventions of docs/design.md; it shares no code with symbolic/.
 """
 from __future__ import annotations
 

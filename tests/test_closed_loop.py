@@ -1,4 +1,4 @@
-"""The closed loop (issue 4): the default filter keeps the car recoverable and lets it drift."""
+"""Closed loop (docs/design.md): the default filter keeps the car recoverable and lets it drift."""
 from __future__ import annotations
 
 import numpy as np

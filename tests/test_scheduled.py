@@ -1,4 +1,4 @@
-"""The filter scheduled on speed and friction (issue 6): terms, QP, status, scenarios, campaign."""
+"""The scheduled filter (docs/schedule.md): terms, QP, status, scenarios, campaign."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""Scenarios beyond the paper, for the filter scheduled on speed and friction (issue 6).
+"""Scenarios beyond the paper, for the filter scheduled on speed and friction (docs/schedule.md).
 
 - accelerate: a drift at 5 m/s, beta = -0.44 on mu = 0.3, accelerated to 12 m/s by a drift
   driver (gain-scheduled LQR on the model's accelerating drifts, ``drift_driver``); and the
