@@ -15,8 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-GENERATED = Path(__file__).resolve().parent.parent / "generated"
-CODEGEN = Path(__file__).resolve().parent.parent / "codegen"
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+GENERATED = ROOT / "generated"
+CODEGEN = ROOT / "codegen"
 
 
 @dataclass(frozen=True)
@@ -60,59 +62,112 @@ def cache_dir() -> Path:
     return Path(os.environ.get("SLIPGUARD_CACHE", Path.home() / ".cache" / "slipguard"))
 
 
-def _fingerprint(*paths: Path) -> str:
+def _digest(*parts: bytes) -> str:
     digest = hashlib.sha256()
-    for path in paths:
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    import casadi
-
-    digest.update(casadi.__version__.encode())
+    for part in parts:
+        digest.update(len(part).to_bytes(8, "little"))  # unambiguous concatenation
+        digest.update(part)
     return digest.hexdigest()[:16]
 
 
-def _vehicle_name(vehicle_path: Path) -> str:
+def _canonical(data: Any) -> bytes:
+    """Parsed data as canonical bytes: comments, spacing and key order do not enter."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
+
+
+def _toml(path: Path) -> dict:
     import tomllib
 
-    with open(vehicle_path, "rb") as fh:
-        return str(tomllib.load(fh).get("vehicle", {}).get("name", ""))
+    with open(path, "rb") as fh:
+        return tomllib.load(fh)
 
 
-def _fit_envelope(vehicle_path: Path, cache: Path) -> Path:
-    """A new vehicle file without a committed envelope: fit its MPREl into the cache (keyed
-    by the file's bytes) and return the envelope file."""
-    from ..config import Ellipse, load_vehicle
+def compiler_version() -> str:
+    """The first line of ``$CC --version`` for the compiler cffi builds with."""
+    import shlex
+    import subprocess
+    import sysconfig
+
+    cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
+    try:
+        out = subprocess.run([*shlex.split(cc), "--version"], capture_output=True, text=True,
+                             timeout=30, check=False).stdout
+    except OSError as exc:
+        return f"{cc}: {exc}"
+    return f"{cc}: {out.splitlines()[0] if out else '?'}"
+
+
+def _code_files() -> list[Path]:
+    """Every source file whose text feeds a generated and compiled filter: the model and the
+    barrier (symbolic/), the emitter and the templates (codegen/), the vehicle-file reader,
+    status codes, the schedule's form and the TOML writer, and the cffi build script with
+    its compile flags."""
+    app = ROOT / "slipguard"
+    return [*sorted(CODEGEN.rglob("*.py")), *sorted((CODEGEN / "templates").glob("*.in")),
+            *sorted((ROOT / "symbolic").glob("*.py")),
+            app / "config.py", app / "status.py", app / "schedule.py", app / "tomlfile.py",
+            HERE / "build_ffi.py"]
+
+
+def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
+    """The envelope file whose recorded inputs are this vehicle file's: the committed one of
+    its name if it matches, else one fitted earlier into the cache (keyed by those inputs,
+    not by the file's bytes or name), else a new fit into the cache."""
+    from ..config import Ellipse, envelope_inputs, envelope_path_for, input_differences, \
+        load_vehicle
     from ..envelope import compute_envelope, write_envelope
 
-    folder = cache / f"envelope-{_fingerprint(vehicle_path)}"
-    found = sorted(folder.glob("*.envelope.toml"))
-    if found:
-        return found[0]
     placeholder = Ellipse(1.0, 0.0, 1.0, 1.0, placeholder=True)  # replaced by the fit
-    result = compute_envelope(load_vehicle(vehicle_path, ellipse=placeholder))
-    return write_envelope(result, folder)
+    config = load_vehicle(vehicle_path, ellipse=placeholder)
+    expected = envelope_inputs(config.vehicle, config.envelope)
+    committed_file = envelope_path_for(config.name)
+    if committed_file.exists() and not input_differences(_toml(committed_file).get("inputs"),
+                                                         expected):
+        return committed_file
+    folder = cache / f"envelope-{_digest(_canonical(expected))}"
+    for found in sorted(folder.glob("*.envelope.toml")):
+        if not input_differences(_toml(found).get("inputs"), expected):
+            return found
+    return write_envelope(compute_envelope(config), folder)
+
+
+def build_key(vehicle_path: Path, envelope_path: Path) -> str:
+    """The cache key of a compiled filter: every input of it — the vehicle file's parsed
+    content and where it lies (recorded in the C), the envelope file's parsed content, the
+    text of every source file that feeds the C (``_code_files``), the compile flags, the
+    compiler's version and CasADi's."""
+    import casadi
+
+    from .build_ffi import COMPILE_ARGS
+
+    parts = [str(vehicle_path.resolve()).encode(), _canonical(_toml(vehicle_path)),
+             _canonical(_toml(envelope_path)), _canonical(COMPILE_ARGS),
+             compiler_version().encode(), casadi.__version__.encode()]
+    for path in _code_files():
+        parts += [str(path.relative_to(ROOT)).encode(), path.read_bytes()]
+    return _digest(*parts)
 
 
 def build(vehicle_path: Path, envelope_path: Path | None = None,
           cache: Path | None = None) -> CompiledFilter:
-    """Fit (if it has no committed envelope), generate and compile the filter of
-    ``vehicle_path``, reusing an identical earlier build."""
+    """Generate and compile the double-precision filter of ``vehicle_path``, reusing an
+    identical earlier build. Its ellipse: ``envelope_path`` if given (refused if its recorded
+    inputs are not the vehicle file's), else the envelope file matching its inputs, fitted into
+    the cache when there is none."""
     from cffi import FFI  # noqa: F401  (fail early with a clear ImportError)
 
-    from ..codegen.generate import generate
-    from ..config import envelope_path_for, load_vehicle
+    from ..codegen.generate import builds_of, generate
+    from ..config import load_vehicle
 
     folder_root = cache or cache_dir()
-    if envelope_path is None and not envelope_path_for(_vehicle_name(vehicle_path)).exists():
-        envelope_path = _fit_envelope(vehicle_path, folder_root)
+    if envelope_path is None:
+        envelope_path = _envelope_for(vehicle_path, folder_root)
     config = load_vehicle(vehicle_path, envelope_path)
-    inputs = [vehicle_path, config.envelope_path, *sorted(CODEGEN.rglob("*.py")),
-              *sorted((CODEGEN / "templates").glob("*.in")),
-              *sorted((CODEGEN.parent / "symbolic").glob("*.py"))]
-    key = _fingerprint(*inputs)
+    key = build_key(vehicle_path, config.envelope_path)
     folder = folder_root / f"{config.name}-{key}"
     module_name = f"_slipguard_{config.prefix}{key}"
-    files = generate(config, folder)[0]  # the double build; a float build is for C hosts
+    # the double build only: a float build is for C hosts, the scheduled one has its own class
+    files = generate(config, folder, builds_of(config)[:1])[0]
     return compile_generated(files.source, module_name)
 
 

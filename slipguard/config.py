@@ -21,9 +21,29 @@ DEFAULT_VEHICLE = VEHICLES_DIR / "marty.toml"
 
 FILTER_VARIANTS = ("paper", "bounded")
 
+# Hand-bumped versions of the fitting methods behind the derived data files. Bump one when a
+# change to its method or to its default settings changes what it computes: every derived file
+# recorded with another version is then refused until refit. (A version number, not a hash of
+# source files: moving or reformatting code must not invalidate data.)
+ENVELOPE_FIT_VERSION = 1  # MPRE curves + MPREl fit + certificate (symbolic/mpre, mprel)
+SCHEDULE_FIT_VERSION = 1  # the grid of MPREl fits over (V, mu) and its smooth fit (schedule)
+
+# The model parameters a fit reads (name and steering_ratio do not enter the model).
+MODEL_KEYS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu", "g", "gamma")
+
+# Stored inputs are numbers written by repr and read back, equal to the vehicle file's in
+# every bit; the comparison still allows this relative difference so that a derived file
+# moved by a few ulp (another writer, another platform's printing) is not refused.
+INPUT_REL_TOL = 1e-12
+
 
 class VehicleFileError(ValueError):
     """A vehicle or envelope file is missing a field or holds an impossible value."""
+
+
+class StaleDerivedDataError(VehicleFileError):
+    """A derived data file (envelope, schedule) was computed from other inputs than the vehicle
+    file now holds: using it would give the new car the old car's safe set."""
 
 
 def _positive(v: float) -> bool:
@@ -278,6 +298,78 @@ def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
     return path
 
 
+def vehicle_files(folder: Path = VEHICLES_DIR) -> list[Path]:
+    """The vehicle files of ``folder`` (sorted), refused (VehicleFileError) if two share a
+    ``[vehicle] name``: the name picks the derived data files in generated/."""
+    paths = sorted(Path(folder).glob("*.toml"))
+    seen: dict[str, Path] = {}
+    for path in paths:
+        name = _read_toml(path).get("vehicle", {}).get("name")
+        if name in seen:
+            raise VehicleFileError(f"{path} and {seen[name]} both have [vehicle] name = "
+                                   f"{name!r}: vehicle names must be unique in {folder}")
+        seen[name] = path
+    return paths
+
+
+def envelope_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+    """Every input value of an envelope fit, as its file stores them in ``[inputs]``: the
+    fit's version, the model parameters and the envelope settings of the vehicle file."""
+    return {"fit_version": ENVELOPE_FIT_VERSION,
+            "vehicle": {k: getattr(vehicle, k) for k in MODEL_KEYS},
+            "envelope": {"beta_max": envelope.beta_max, "v_ref": envelope.v_ref,
+                         "delta_max": envelope.delta_max}}
+
+
+def schedule_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+    """Every input value of a schedule fit (``[inputs]`` of its file). The fit replaces the
+    vehicle file's mu and v_ref by its grid, so those two are not inputs."""
+    return {"fit_version": SCHEDULE_FIT_VERSION,
+            "vehicle": {k: getattr(vehicle, k) for k in MODEL_KEYS if k != "mu"},
+            "envelope": {"beta_max": envelope.beta_max, "delta_max": envelope.delta_max}}
+
+
+def _same(stored: Any, expected: Any) -> bool:
+    if isinstance(expected, bool) or isinstance(stored, bool):
+        return stored is expected
+    if isinstance(expected, (int, float)) and isinstance(stored, (int, float)):
+        if isinstance(expected, int) and isinstance(stored, int):
+            return stored == expected
+        return math.isclose(float(stored), float(expected), rel_tol=INPUT_REL_TOL, abs_tol=0.0)
+    return stored == expected
+
+
+def input_differences(stored: Any, expected: dict[str, Any], where: str = "") -> list[str]:
+    """'field: old -> new' for every stored input that differs from the expected one (nested
+    tables by dotted name; a missing or extra field counts as a difference)."""
+    if not isinstance(stored, dict):
+        return [f"{where or 'inputs'}: not recorded -> {expected!r}"]
+    out = []
+    for key in sorted(set(stored) | set(expected)):
+        name = f"{where}.{key}" if where else key
+        if key not in stored:
+            out.append(f"{name}: not recorded -> {expected[key]!r}")
+        elif key not in expected:
+            out.append(f"{name}: {stored[key]!r} -> not an input")
+        elif isinstance(expected[key], dict):
+            out += input_differences(stored[key], expected[key], name)
+        elif not _same(stored[key], expected[key]):
+            out.append(f"{name}: {stored[key]!r} -> {expected[key]!r}")
+    return out
+
+
+def check_inputs(derived: Path, data: dict[str, Any], expected: dict[str, Any],
+                 vehicle_path: Path, refit: str) -> None:
+    """Refuse the derived file ``derived`` (its parsed ``data``) unless its ``[inputs]`` are the
+    ``expected`` ones: StaleDerivedDataError naming the file, each differing field (old -> new)
+    and the command ``refit`` that recomputes it."""
+    diffs = input_differences(data.get("inputs"), expected)
+    if diffs:
+        raise StaleDerivedDataError(
+            f"{derived} was computed from other inputs than {vehicle_path} holds "
+            f"({'; '.join(diffs)}): refusing to use it. Refit it with: {refit}")
+
+
 def envelope_path_for(name: str) -> Path:
     """Where the derived ellipse of a vehicle file lives: generated/<name>.envelope.toml."""
     return GENERATED_DIR / f"{name}.envelope.toml"
@@ -285,7 +377,10 @@ def envelope_path_for(name: str) -> Path:
 
 def load_ellipse(path: Path) -> Ellipse:
     """Read and validate an envelope file's ``[ellipse]`` (positive definite, d > 0)."""
-    data = _read_toml(path)
+    return _ellipse_of(_read_toml(path), path)
+
+
+def _ellipse_of(data: dict[str, Any], path: Path) -> Ellipse:
     section = _section(data, "ellipse", path)
     where = f"{path}: [ellipse]"
     a, b, c, d = (_number(section, k, where) for k in "abcd")
@@ -359,7 +454,10 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
             raise VehicleFileError(f"{path}: [codegen] key '{key}' must be true or false")
     env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
     if ellipse is None:
-        ellipse = load_ellipse(env_path)
+        env_data = _read_toml(env_path)
+        check_inputs(env_path, env_data, envelope_inputs(vehicle, envelope), path,
+                     f"make envelope (or python -m slipguard.envelope {path})")
+        ellipse = _ellipse_of(env_data, env_path)
     if not 0.0 <= d_margin < ellipse.d:
         raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "
                                f"{d_margin!r}, d = {ellipse.d!r})")

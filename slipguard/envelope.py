@@ -16,8 +16,9 @@ from pathlib import Path
 
 import casadi as ca
 
-from .config import (DEFAULT_VEHICLE, GENERATED_DIR, VEHICLES_DIR, Ellipse,
-                     VehicleConfig, envelope_path_for, load_vehicle)
+from .config import (DEFAULT_VEHICLE, GENERATED_DIR, Ellipse,
+                     VehicleConfig, envelope_inputs, envelope_path_for, load_vehicle,
+                     vehicle_files)
 from .symbolic.mpre import MPRE, CurveSettings, mpre_curves
 from .symbolic.mprel import (Certificate, FitResult, FitSettings, FittedEllipse, certify,
                              fit_ellipse, touching)
@@ -102,12 +103,19 @@ def render_envelope(res: EnvelopeResult) -> str:
     e, cert, env = res.ellipse, res.certificate, res.config.envelope
     head = [f"# MPREl of {repo_relative(res.config.path)}, written by `make envelope` "
             f"(python -m slipguard.envelope) with CasADi {ca.__version__}.",
-            "# Do not edit: `make codegen` reads [ellipse]; the rest records how it was made.", ""]
+            "# Do not edit: `make codegen` reads [ellipse] after checking [inputs] (every input",
+            "# value of the fit) against the vehicle file; the rest records how it was made.", ""]
+    inputs = envelope_inputs(res.config.vehicle, dataclasses.replace(
+        res.config.envelope, beta_max=res.beta_max))
+    inputs["vehicle"]["mu"] = res.mu  # the fit's own friction (a sweep may override the file's)
     return "\n".join(head + _table("ellipse", {"a": e.a, "b": e.b, "c": e.c, "d": e.d})
                      + _table("source", {"vehicle_file": repo_relative(res.config.path),
                                          "casadi": ca.__version__, "mu": res.mu,
                                          "beta_max": res.beta_max, "v_ref": env.v_ref,
                                          "delta_max": env.delta_max})
+                     + _table("inputs", {"fit_version": inputs["fit_version"]})
+                     + _table("inputs.vehicle", inputs["vehicle"])
+                     + _table("inputs.envelope", inputs["envelope"])
                      + _table("settings.curves", asdict(res.curve_settings))
                      + _table("settings.fit", asdict(res.fit_settings))
                      + _table("nullcline", asdict(res.mpre.check))
@@ -254,7 +262,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{config.name}:")
             print(markdown_table(rows))
         return
-    for path in args.vehicles or sorted(VEHICLES_DIR.glob("*.toml")):
+    for path in args.vehicles or vehicle_files():
         res = compute_envelope(load_config(path))
         written = write_envelope(res, args.out)
         print(summary(res))

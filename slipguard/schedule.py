@@ -42,7 +42,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .config import DEFAULT_VEHICLE, GENERATED_DIR, Ellipse, VehicleConfig
+from .config import (DEFAULT_VEHICLE, GENERATED_DIR, Ellipse, VehicleConfig, VehicleFileError,
+                     check_inputs, schedule_inputs)
 from .envelope import load_config, with_mu
 from .symbolic.mpre import CurveSettings, mpre_curves
 from .symbolic.mprel import FitSettings, FittedEllipse, certify, fit_ellipse, segment_min_q
@@ -424,6 +425,7 @@ def compute_schedule(path: Path = DEFAULT_VEHICLE, settings: ScheduleSettings = 
                       "beta_max": config.envelope.beta_max,
                       "delta_max": config.envelope.delta_max, "v_ref": config.envelope.v_ref,
                       "mu": config.vehicle.mu}
+    data["inputs"] = schedule_inputs(config.vehicle, config.envelope)
     data["settings"] = {"grid": _settings_dict(settings), "curves": cs, "fit": fsd}
     data["point"] = points
     data["check"] = check_rows
@@ -453,9 +455,15 @@ def render_schedule(data: dict) -> str:
              "# Do not edit. [range] + [fit] define (a, b, c, d)(V, mu) (slipguard/schedule.py,"
              " docs/schedule.md);",
              "# [[point]] is the grid of MPREl fits, [[check]] the off-grid points the shrink d"
-             " covers.", ""]
+             " covers;",
+             "# [inputs] every input value it was computed from (a changed one is refused).",
+             ""]
     lines += toml_table("[range]", data["range"]) + toml_table("[fit]", data["fit"])
     lines += toml_table("[accuracy]", data["accuracy"]) + toml_table("[source]", data["source"])
+    inputs = data["inputs"]  # what load_schedule(path, config) compares with the vehicle file
+    lines += toml_table("[inputs]", {"fit_version": inputs["fit_version"]})
+    for k in ("vehicle", "envelope"):
+        lines += toml_table(f"[inputs.{k}]", inputs[k])
     for k in ("grid", "curves", "fit"):
         lines += toml_table(f"[settings.{k}]", data["settings"][k])
     for q in data["point"]:
@@ -479,11 +487,20 @@ def write_schedule(data: dict, out_dir: Path = GENERATED_DIR, name: str | None =
     return path
 
 
-def load_schedule(path: str | Path | None = None) -> dict:
-    """Read a schedule file (default: the default vehicle's committed one)."""
+def load_schedule(path: str | Path | None = None, config: VehicleConfig | None = None) -> dict:
+    """Read a schedule file (default: the default vehicle's committed one). With ``config``,
+    refuse (StaleDerivedDataError) a file whose recorded inputs are not that vehicle file's."""
     path = Path(path) if path else schedule_path_for(DEFAULT_VEHICLE.stem)
-    with open(path, "rb") as fh:
-        return tomllib.load(fh)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise VehicleFileError(f"{path}: schedule file not found (make schedule writes it)") \
+            from None
+    if config is not None:
+        check_inputs(path, data, schedule_inputs(config.vehicle, config.envelope), config.path,
+                     f"make schedule (or python -m slipguard.schedule {config.path})")
+    return data
 
 
 def summary(data: dict) -> str:

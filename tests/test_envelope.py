@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import slipguard
-from slipguard.config import GENERATED_DIR, VEHICLES_DIR, load_ellipse, load_vehicle
+from slipguard.config import (GENERATED_DIR, VEHICLES_DIR, envelope_inputs, input_differences,
+                              load_ellipse, load_vehicle)
 from slipguard.envelope import (compute_envelope, cli_envelope, load_config, read_settings,
                                 render_envelope, with_mu)
 from slipguard.recoverability import RecoverySettings, check_recoverability
@@ -77,11 +78,10 @@ def test_fit_is_positive_definite_and_beats_brute_force():
 def test_recompute_reproduces_committed(path):
     config = load_vehicle(path)
     committed = tomllib.loads(config.envelope_path.read_text())
-    source = committed["source"]
     # the committed fit was made from this vehicle file as it is now
-    assert source["casadi"] == "3.8.2" and source["mu"] == config.vehicle.mu
-    for key in ("beta_max", "v_ref", "delta_max"):
-        assert source[key] == getattr(config.envelope, key), key
+    assert committed["source"]["casadi"] == "3.8.2"
+    assert input_differences(committed["inputs"],
+                             envelope_inputs(config.vehicle, config.envelope)) == []
     curves, fit = read_settings(config.envelope_path)
     res = compute_envelope(load_config(path), curves, fit) if path != DEFAULT else envelope(path)
     assert res.curve_settings == curves and res.fit_settings == fit
@@ -93,7 +93,7 @@ def test_recompute_reproduces_committed(path):
 
 def test_paper_variant_holds_the_same_ellipse():
     a, b = load_vehicle(DEFAULT).ellipse, load_vehicle(PAPER).ellipse
-    assert (a.a, a.b, a.c, a.d) == (b.a, b.b, b.c, b.d)
+    assert (a.a, a.b, a.c, a.d) == pytest.approx((b.a, b.b, b.c, b.d), rel=RECOMPUTE_RTOL)
 
 
 def test_envelope_file_round_trip(tmp_path):

@@ -10,7 +10,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from slipguard.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
+from slipguard.config import (GENERATED_DIR, VEHICLES_DIR, input_differences, load_vehicle,
+                              schedule_inputs)
 from slipguard.schedule import (CERTIFIED, DEGENERATE, STATUS_SPEED_HELD, STATUS_OK,
                                 STATUS_OUT_OF_RANGE, grid_point, load_schedule, mu_hi,
                                 recover_point, render_schedule, schedule_status,
@@ -22,6 +23,7 @@ SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
 
 # Tolerances, named once.
 RECOMPUTE_RTOL = 1e-6  # a recomputed grid fit against the committed one
+FILE_RTOL = 1e-12  # a committed number against the same formula evaluated here (libm, CPU)
 FIXED_COEF_RTOL = 0.08  # scheduled (a, b, c)/d at (v_ref, mu) against the fixed fit
 FIXED_AREA_RTOL = 0.06  # and its area (the scheduled one is smaller: shrink d + fit error)
 SX_ATOL = 1e-12  # CasADi expressions against the numpy twin
@@ -51,18 +53,19 @@ def test_committed_file_records_its_source_and_covers_the_range():
     src = d["source"]
     assert src["casadi"] == ca.__version__ == "3.8.2"
     assert src["vehicle_file"] == "vehicles/marty.toml"
-    for key in ("beta_max", "delta_max", "v_ref"):
-        assert src[key] == getattr(config.envelope, key), key
-    assert src["mu"] == config.vehicle.mu
+    # every input of the fit is recorded and is this vehicle file's (within INPUT_REL_TOL)
+    assert input_differences(d["inputs"], schedule_inputs(config.vehicle, config.envelope)) == []
     speeds = sorted({p["V"] for p in d["point"]})
     mus = sorted({p["mu"] for p in d["point"]})
     assert speeds[0] <= 4.0 and speeds[-1] >= 14.0 and len(speeds) >= 6
     assert mus[0] <= 0.2 and mus[-1] >= 1.0 and len(mus) >= 6
     assert len(d["point"]) == len(speeds) * len(mus)
     rng = d["range"]
-    assert (rng["v_lo"], rng["v_hi"], rng["mu_lo"], rng["mu_hi"]) == (4.0, 14.0, 0.2, 1.0)
-    assert rng["delta_max"] == config.envelope.delta_max
-    assert rng["wheelbase"] == config.vehicle.wheelbase and rng["g"] == config.vehicle.g
+    assert (rng["v_lo"], rng["v_hi"], rng["mu_lo"], rng["mu_hi"]) == pytest.approx(
+        (4.0, 14.0, 0.2, 1.0), rel=FILE_RTOL)
+    assert rng["delta_max"] == pytest.approx(config.envelope.delta_max, rel=FILE_RTOL)
+    assert rng["wheelbase"] == pytest.approx(config.vehicle.wheelbase, rel=FILE_RTOL)
+    assert rng["g"] == pytest.approx(config.vehicle.g, rel=FILE_RTOL)
     assert 0 < d["fit"]["d"] <= 1.0
     assert render_schedule(d) == SCHEDULE.read_text()  # the file is what the writer writes
 
@@ -105,7 +108,9 @@ def test_certified_at_every_grid_point():
         scales = list(ex.map(wall_scale, tasks))
     for p, sc in zip(points, scales):
         a, b, c, dd = (float(v) for v in scheduled_ellipse(p["V"], p["mu"], d))
-        assert (a, b, c) == (p["fit_a"], p["fit_b"], p["fit_c"])  # the file's own numbers
+        # the file's own numbers, recomputed here: equal within FILE_RTOL, not to the bit (the
+        # polynomial's last bit depends on the CPU's exp/tanh)
+        assert (a, b, c) == pytest.approx((p["fit_a"], p["fit_b"], p["fit_c"]), rel=FILE_RTOL)
         if p["status"] == CERTIFIED:
             assert sc["forward_exits"]
             assert sc["scale"] >= dd, f"MPRE sample inside at V={p['V']}, mu={p['mu']}"

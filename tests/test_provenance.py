@@ -1,0 +1,148 @@
+"""Derived data never goes stale silently: every envelope and schedule file records the inputs it
+was computed from, and every reader refuses a vehicle file that no longer matches them."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+import slipguard
+from slipguard.bindings.library import _envelope_for, build_key
+from slipguard.codegen.generate import generate
+from slipguard.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, GENERATED_DIR, REPO_ROOT,
+                              VEHICLES_DIR, StaleDerivedDataError, VehicleFileError,
+                              load_vehicle, vehicle_files)
+from slipguard.envelope import load_config
+from slipguard.schedule import load_schedule
+
+BASE = DEFAULT_VEHICLE.read_text()
+ENVELOPE = GENERATED_DIR / "marty.envelope.toml"
+SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
+
+
+def _with(text: str, key: str, value: str) -> str:
+    out, n = re.subn(rf"(?m)^{key} = \S+", f"{key} = {value}", text, count=1)
+    assert n == 1, key
+    return out
+
+
+def _changed_car(tmp_path, key="Cr", value="150000.0", name="marty.toml"):
+    path = tmp_path / name
+    path.write_text(_with(BASE, key, value))
+    return path
+
+
+@pytest.mark.parametrize("key, value, field", [
+    ("Cr", "150000.0", "vehicle.Cr: 160000.0 -> 150000.0"),
+    ("mu", "0.35", "vehicle.mu: 0.3 -> 0.35"),
+    ("beta_max", "0.85", "envelope.beta_max: 0.9 -> 0.85"),
+])
+def test_load_vehicle_refuses_a_changed_car(tmp_path, key, value, field):
+    path = _changed_car(tmp_path, key, value)
+    with pytest.raises(StaleDerivedDataError) as err:
+        load_vehicle(path)  # same name: today's committed envelope file is found, and refused
+    message = str(err.value)
+    assert str(ENVELOPE) in message and str(path) in message  # the file, the vehicle file
+    assert field in message  # each differing field, old -> new
+    assert "make envelope" in message  # the command that refits
+
+
+def test_inputs_that_do_not_enter_the_fit_change_nothing(tmp_path):
+    """Gains, margins, limits, the C prefix and the steering ratio are not envelope inputs."""
+    text = BASE
+    for key, value in [("alpha0", "0.7"), ("d_margin", "0.3"), ("v_max", "30.0"),
+                       ("steering_ratio", "16.0"), ("prefix", '"other_"')]:
+        text = _with(text, key, value)
+    path = tmp_path / "marty.toml"
+    path.write_text(text)
+    assert load_vehicle(path).ellipse == load_vehicle(DEFAULT_VEHICLE).ellipse
+
+
+def test_codegen_refuses_a_changed_car(tmp_path):
+    path = _changed_car(tmp_path)
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "slipguard.codegen", str(path), "--out",
+                             str(out)], capture_output=True, text=True, cwd=REPO_ROOT)
+    assert result.returncode == 2
+    assert "vehicle.Cr: 160000.0 -> 150000.0" in result.stderr and "make envelope" in \
+        result.stderr
+    assert not out.exists() or not any(out.iterdir())  # nothing written
+
+
+def test_scheduled_codegen_refuses_a_changed_car(tmp_path):
+    """The schedule carries its own inputs: a changed car is refused before any file is
+    written, even if its envelope file were refitted."""
+    config = load_config(_changed_car(tmp_path))
+    with pytest.raises(StaleDerivedDataError, match=r"vehicle\.Cr: 160000\.0 -> 150000\.0") \
+            as err:
+        load_schedule(SCHEDULE, config)
+    assert "make schedule" in str(err.value)
+    with pytest.raises(StaleDerivedDataError):
+        generate(config, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+    # mu and v_ref are replaced by the schedule's own grid: not inputs of it
+    same = load_config(_changed_car(tmp_path, "mu", "0.6", name="wet.toml"))
+    assert load_schedule(SCHEDULE, same)["fit"]["d"] > 0
+
+
+def test_an_old_fit_version_or_missing_inputs_are_refused(tmp_path):
+    text = ENVELOPE.read_text()
+    old = tmp_path / "old.envelope.toml"
+    old.write_text(text.replace(f"fit_version = {ENVELOPE_FIT_VERSION}",
+                                f"fit_version = {ENVELOPE_FIT_VERSION - 1}"))
+    with pytest.raises(StaleDerivedDataError, match="fit_version"):
+        load_vehicle(DEFAULT_VEHICLE, envelope_path=old)
+    bare = tmp_path / "bare.envelope.toml"
+    bare.write_text(text.split("[inputs]")[0])
+    with pytest.raises(StaleDerivedDataError, match="not recorded"):
+        load_vehicle(DEFAULT_VEHICLE, envelope_path=bare)
+
+
+def test_from_config_refits_a_changed_car_into_its_cache(tmp_path):
+    path = _changed_car(tmp_path, "mu", "0.35")
+    cache = tmp_path / "cache"
+    refit = _envelope_for(path, cache)
+    assert refit.is_relative_to(cache)  # not the committed file of the same name
+    f = slipguard.SafetyFilter.from_config(path, cache=cache)
+    default = load_vehicle(DEFAULT_VEHICLE).ellipse
+    assert f.vehicle["mu"] == 0.35  # exact: parsed
+    assert abs(f.ellipse["a"] - default.a) > 1e-2  # its own safe set, not the old car's
+    assert load_vehicle(path, envelope_path=refit).ellipse.a == f.ellipse["a"]
+    # an unchanged copy (same inputs, another folder) reuses the committed envelope file
+    copy = tmp_path / "copy" / "marty.toml"
+    copy.parent.mkdir()
+    copy.write_text(BASE)
+    assert _envelope_for(copy, cache) == ENVELOPE
+
+
+def test_comments_and_key_order_change_nothing(tmp_path):
+    path = tmp_path / "car.toml"
+    path.write_text(BASE)
+    key = build_key(path, ENVELOPE)
+    bare = [line.split("#")[0].rstrip() for line in BASE.splitlines()]
+    # reverse the keys inside every section, drop every comment
+    sections, current = [], None
+    for line in bare:
+        if line.startswith("["):
+            current = [line, []]
+            sections.append(current)
+        elif line and current is not None:
+            current[1].append(line)
+    path.write_text("\n".join(f"{head}\n" + "\n".join(reversed(keys)) + "\n"
+                              for head, keys in reversed(sections)))
+    assert path.read_text() != BASE
+    assert build_key(path, ENVELOPE) == key
+    assert _envelope_for(path, tmp_path / "cache") == ENVELOPE
+    path.write_text(_with(BASE, "alpha1", "9.0"))  # a real change does change the key
+    assert build_key(path, ENVELOPE) != key
+
+
+def test_vehicle_names_are_unique(tmp_path):
+    names = [load_config(p).name for p in vehicle_files(VEHICLES_DIR)]
+    assert len(names) == len(set(names)) == len(list(VEHICLES_DIR.glob("*.toml")))
+    (tmp_path / "a.toml").write_text(BASE)
+    (tmp_path / "b.toml").write_text(BASE)
+    with pytest.raises(VehicleFileError, match="names must be unique"):
+        vehicle_files(tmp_path)
