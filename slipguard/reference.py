@@ -17,6 +17,22 @@ from scipy import sparse
 TOLERANCE = 1e-13  # Clarabel gap and feasibility tolerances, tight enough for a 1e-6 comparison
 
 
+def default_settings() -> clarabel.DefaultSettings:
+    """Clarabel's settings as a user gets them (``clarabel.DefaultSettings()``, gap and
+    feasibility tolerances 1e-8), only quiet: what ``slipguard.bench`` times as "defaults"."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    return settings
+
+
+def reference_settings() -> clarabel.DefaultSettings:
+    """The reference's settings: the defaults with the gap and feasibility tolerances at
+    ``TOLERANCE`` (five decades tighter)."""
+    settings = default_settings()
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
+    return settings
+
+
 def qp_data(f, x, u_des, mu=None):
     """(A (3,), b, weights (3,), z_des (3,), lo (2,), hi (2,)) of the filter's QP at x (and at
     the friction estimate mu, for a scheduled filter)."""
@@ -40,9 +56,10 @@ def qp_data(f, x, u_des, mu=None):
     return A, b, w, zd, lo, hi
 
 
-def clarabel_problem(f, x, u_des, mu=None):
+def clarabel_problem(f, x, u_des, mu=None, settings=None):
     """The rescaled QP at (x, u_des) as Clarabel's (P, q, A, b, cones, settings), and the map
-    ``back(y) -> (u, slack)`` of its solution to the filter's units."""
+    ``back(y) -> (u, slack)`` of its solution to the filter's units. settings: Clarabel's
+    settings object (default: a fresh ``reference_settings()``)."""
     A, b, w, zd, lo, hi = qp_data(f, np.asarray(x, float), np.asarray(u_des, float), mu)
     s = np.sqrt(w)
     c = np.append(np.clip(zd[:2], lo, hi), 0.0)  # the request, clipped into the box
@@ -65,9 +82,7 @@ def clarabel_problem(f, x, u_des, mu=None):
     q = s * (c - zd) / scale
     Acon = sparse.csc_matrix(np.array(rows))
     rhs = rhs / scale
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
+    settings = reference_settings() if settings is None else settings
     cones = [clarabel.NonnegativeConeT(len(rows))]
 
     def back(y):
@@ -85,6 +100,16 @@ def solve_clarabel(f, x, u_des, mu=None) -> tuple[np.ndarray, float]:
     if str(sol.status) != "Solved":
         raise RuntimeError(f"Clarabel: {sol.status}")
     return back(polish(problem, np.asarray(sol.x), np.asarray(sol.z)))
+
+
+def solve_clarabel_default(f, x, u_des, mu=None) -> tuple[np.ndarray, float, str, int]:
+    """The same QP solved by Clarabel at its default settings and taken as it comes (no polish):
+    what a user would get. Returns (u (2,), slack, Clarabel's status, its iterations); not the
+    reference (see ``solve_clarabel``)."""
+    problem, back = clarabel_problem(f, x, u_des, mu, default_settings())
+    sol = clarabel.DefaultSolver(*problem).solve()
+    u, slack = back(np.asarray(sol.x))
+    return u, slack, str(sol.status), int(sol.iterations)
 
 
 def polish(problem, y: np.ndarray, dual: np.ndarray) -> np.ndarray:
