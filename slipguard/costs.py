@@ -4,6 +4,7 @@ Instruction counts come from valgrind's callgrind, which counts instructions rat
 so they repeat exactly for the same binary and inputs whatever else the machine is doing. Each
 call of ``<prefix>filter_step`` is dumped on its own (``--dump-after``), libm included, with
 symbols bound at load (``LD_BIND_NOW``) so that the first call does not pay for lazy binding.
+``fuzz_corpus`` gives the inputs of the C fuzz harness (bad ones included) to count them over.
 Stack use comes from gcc's ``-fstack-usage`` for every function of the generated file.
 """
 from __future__ import annotations
@@ -23,9 +24,36 @@ from .config import GENERATED_DIR, REPO_ROOT
 COUNT_C = REPO_ROOT / "tests" / "c" / "count_step.c"
 
 
+FUZZ_DIR = REPO_ROOT / "tests" / "c"
+
+
+def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
+    """The first n inputs (rows of x[5], u_des[2]) that ``tests/c/fuzz.c`` checks when run as
+    ``fuzz N SEED`` (make ctest runs it with seed 1), drawn by fuzz.c's own generator: NaN,
+    +-Inf, signed zeros, subnormals, huge magnitudes, states and requests beyond every limit,
+    mixed with plausible values."""
+    with tempfile.TemporaryDirectory() as tmp:
+        exe, data = Path(tmp) / "fuzz_corpus", Path(tmp) / "corpus.bin"
+        subprocess.run(["gcc", *COMPILE_ARGS, "-DSG_FUZZ_CORPUS", f"-I{GENERATED_DIR}",
+                        f"-I{FUZZ_DIR}", str(COUNT_C), str(GENERATED_DIR / "slipguard_filter.c"),
+                        str(GENERATED_DIR / "slipguard_f32_filter.c"), "-lm", "-o", str(exe)],
+                       check=True)
+        subprocess.run([str(exe), str(n), str(seed), str(data)], check=True)
+        return np.fromfile(data, dtype=np.float64).reshape(n, 7)
+
+
 def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray) -> np.ndarray | None:
     """Instructions of each ``<prefix>filter_step`` call on the rows of (X, U); None without
     valgrind."""
+    counted = step_counts(prefix, X, U)
+    return None if counted is None else counted[0]
+
+
+def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, chunk: int = 20_000
+                ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(instructions, status) of each ``<prefix>filter_step`` call on the rows of (X, U), the
+    status as the C returned it (a ``slipguard.Status`` value); None without valgrind. Rows go
+    through callgrind ``chunk`` at a time (each call leaves a dump file of a few kB)."""
     if shutil.which("valgrind") is None:
         return None
     source = GENERATED_DIR / f"{prefix}filter.c"
@@ -36,20 +64,27 @@ def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray) -> np.ndarr
                         f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
                         *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
                         str(COUNT_C), str(source), "-lm", "-o", str(exe)], check=True)
-        data = tmp / "states.bin"
-        np.column_stack([X, U]).astype(np.float64).tofile(data)
-        out = tmp / "cg.out"
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                        f"--toggle-collect={prefix}filter_step",
-                        f"--dump-after={prefix}filter_step", str(exe), str(data)],
-                       check=True, capture_output=True, env={**os.environ, "LD_BIND_NOW": "1"})
-        counts = {}
-        for dump in tmp.glob("cg.out.*"):
-            match = re.search(r"^totals:\s+(\d+)", dump.read_text(), re.M)
-            counts[int(dump.suffix[1:])] = int(match.group(1))
-    if len(counts) != len(X):
-        raise RuntimeError(f"callgrind dumped {len(counts)} calls for {len(X)} states")
-    return np.array([counts[k] for k in sorted(counts)])
+        rows = np.column_stack([X, U]).astype(np.float64)
+        counts, status = [], []
+        for start in range(0, len(rows), chunk):  # one callgrind run (and its dumps) at a time
+            data, out = tmp / "states.bin", tmp / "cg.out"
+            rows[start:start + chunk].tofile(data)
+            run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                                  "--dump-line=no", f"--toggle-collect={prefix}filter_step",
+                                  f"--dump-after={prefix}filter_step", str(exe), str(data)],
+                                 check=True, capture_output=True, text=True,
+                                 env={**os.environ, "LD_BIND_NOW": "1"})
+            status += [int(v) for v in run.stdout.split()]
+            dumps = {}
+            for dump in tmp.glob("cg.out.*"):
+                match = re.search(r"^totals:\s+(\d+)", dump.read_text(), re.M)
+                dumps[int(dump.suffix[1:])] = int(match.group(1))
+                dump.unlink()
+            counts += [dumps[k] for k in sorted(dumps)]
+    if len(counts) != len(X) or len(status) != len(X):
+        raise RuntimeError(f"callgrind dumped {len(counts)} calls ({len(status)} statuses) for "
+                           f"{len(X)} states")
+    return np.array(counts), np.array(status, dtype=int)
 
 
 def stack_usage(prefix: str) -> dict[str, int]:

@@ -1,9 +1,37 @@
 /* Calls one filter's step once per row of a binary file of doubles (x[5], u_des[2]), for
- * valgrind's callgrind to count instructions per call (--dump-after=<prefix>filter_step).
+ * valgrind's callgrind to count instructions per call (--dump-after=<prefix>filter_step), and
+ * prints each call's status, one line per row, so the counts can be told apart by input class.
  * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (and -DSG_SCHEDULED for a
- * scheduled filter, called at mu = 0.3). */
+ * scheduled filter, called at mu = 0.3).
+ *
+ * Built with -DSG_FUZZ_CORPUS instead (with -Itests/c, linked with slipguard_filter.c and
+ * slipguard_f32_filter.c), it is not counted: "count_step N SEED FILE" writes to FILE the first
+ * N inputs that "fuzz N SEED" (tests/c/fuzz.c, run by make ctest) checks, in its order, drawn
+ * by fuzz.c's own generator, so the counts cover exactly the inputs the fuzz harness covers. */
 #include <stdio.h>
 #include <stdlib.h>
+
+#ifdef SG_FUZZ_CORPUS
+#define main slipguard_fuzz_main /* fuzz.c's own main is not run, only its draw() */
+#include "fuzz.c"
+#undef main
+
+int main(int argc, char **argv) {
+  FILE *fh;
+  long n, i;
+  int k;
+  if (argc != 4 || !(fh = fopen(argv[3], "wb"))) return 2;
+  n = atol(argv[1]);
+  rng_state ^= (unsigned long long)atol(argv[2]) * 0x9E3779B97F4A7C15ULL; /* as fuzz.c's main */
+  for (i = 0; i < n; ++i) {
+    double row[7];
+    for (k = 0; k < 5; ++k) row[k] = draw(k);
+    for (k = 0; k < 2; ++k) row[5 + k] = draw(5 + k);
+    if (fwrite(row, sizeof(double), 7, fh) != 7) return 2;
+  }
+  return fclose(fh) != 0;
+}
+#else
 
 #include SG_HEADER
 
@@ -19,18 +47,17 @@
 int main(int argc, char **argv) {
   FILE *fh;
   double row[7];
-  long calls = 0;
   if (argc != 2 || !(fh = fopen(argv[1], "rb"))) return 2;
   while (fread(row, sizeof(double), 7, fh) == 7) {
     SG(real) x[5], u[2], out[2];
     SG(info) info;
-    int i;
+    int i, status;
     for (i = 0; i < 5; ++i) x[i] = (SG(real))row[i];
     for (i = 0; i < 2; ++i) u[i] = (SG(real))row[5 + i];
-    SG(filter_step)(x, u SG_MU_ARG, out, &info);
-    ++calls;
+    status = SG(filter_step)(x, u SG_MU_ARG, out, &info);
+    printf("%d\n", status);
   }
   fclose(fh);
-  printf("%ld\n", calls);
   return 0;
 }
+#endif
