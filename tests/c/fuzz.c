@@ -1,7 +1,10 @@
-/* Fuzz the generated filters (double and float builds) over every input class: states over and
- * beyond the physical range, NaN, +-Inf, signed zeros, subnormals, huge magnitudes, V at and below
- * the minimum speed, |beta| at pi/2. Checks the status of every input against the documented rules
- * and that every output is finite. Usage: fuzz N SEED. Run under ASan+UBSan by the tests. */
+/* Fuzz the generated filters (double, float and scheduled builds) over every input class: states
+ * over and beyond the physical range, NaN, +-Inf, signed zeros, subnormals, huge magnitudes, V at
+ * and below the minimum speed, |beta| at pi/2; for the scheduled filter also the friction
+ * estimate mu: inside, at and beyond the fitted range, NaN, +-Inf, huge, subnormal. Checks the
+ * status (and the scheduled schedule_status) of every input against the documented rules, the
+ * active/clipped flags against the output, and that every output is finite.
+ * Usage: fuzz N SEED. Run under ASan+UBSan by the tests. */
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -9,6 +12,7 @@
 
 #include "slipguard_filter.h"
 #include "slipguard_f32_filter.h"
+#include "slipguard_sched_filter.h"
 
 static int failed_shown = 0;
 
@@ -47,6 +51,27 @@ static double draw(int k) {
     case 11: return k == 1 ? sign * nextafter(1.5707963267948966, 0.0) : -0.0;
     case 12: return k == 3 ? sign * SLIPGUARD_DELTA_ABS_MAX : uniform(typical_lo[k], typical_hi[k]);
     default: return k == 4 ? sign * uniform(850.0, 870.0) : uniform(typical_lo[k], typical_hi[k]);
+  }
+}
+
+/* A friction estimate: mostly inside the schedule's range, often at or beyond it, or special. */
+static double draw_mu(void) {
+  unsigned long long pick = next_u64() % 100;
+  double sign = (next_u64() & 1) ? 1.0 : -1.0;
+  if (pick < 60) return uniform(SLIPGUARD_SCHED_SCHED_MU_LO, SLIPGUARD_SCHED_SCHED_MU_HI);
+  switch (pick % 12) {
+    case 0: return (double)NAN;
+    case 1: return sign * (double)INFINITY;
+    case 2: return sign * 0.0;
+    case 3: return sign * DBL_MIN / 4.0;
+    case 4: return sign * 1e300;
+    case 5: return SLIPGUARD_SCHED_SCHED_MU_LO;
+    case 6: return SLIPGUARD_SCHED_SCHED_MU_HI;
+    case 7: return nextafter(SLIPGUARD_SCHED_SCHED_MU_LO, 0.0);
+    case 8: return nextafter(SLIPGUARD_SCHED_SCHED_MU_HI, 2.0);
+    case 9: return uniform(-1.0, SLIPGUARD_SCHED_SCHED_MU_LO);
+    case 10: return uniform(SLIPGUARD_SCHED_SCHED_MU_HI, 5.0);
+    default: return -(double)NAN;
   }
 }
 
@@ -91,9 +116,37 @@ static double draw(int k) {
 #define slipguard_f32_DELTA_RATE_MAX_V SLIPGUARD_F32_DELTA_RATE_MAX
 #define slipguard_f32_TAU_RATE_MAX_V SLIPGUARD_F32_TAU_RATE_MAX
 #include "fuzz_body.h"
+#undef SG
+#undef SG_REAL
+
+#define SG(name) slipguard_sched_##name
+#define SG_REAL slipguard_sched_real
+#define SG_SCHED
+#define slipguard_sched_ERR_STATE_NONFINITE_V SLIPGUARD_SCHED_ERR_STATE_NONFINITE
+#define slipguard_sched_ERR_SPEED_LOW_V SLIPGUARD_SCHED_ERR_SPEED_LOW
+#define slipguard_sched_ERR_SIDESLIP_RANGE_V SLIPGUARD_SCHED_ERR_SIDESLIP_RANGE
+#define slipguard_sched_ERR_STATE_RANGE_V SLIPGUARD_SCHED_ERR_STATE_RANGE
+#define slipguard_sched_ERR_REQUEST_NONFINITE_V SLIPGUARD_SCHED_ERR_REQUEST_NONFINITE
+#define slipguard_sched_ERR_REQUEST_RANGE_V SLIPGUARD_SCHED_ERR_REQUEST_RANGE
+#define slipguard_sched_ERR_SCHEDULE_RANGE_V SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE
+#define slipguard_sched_OK_V SLIPGUARD_SCHED_OK
+#define slipguard_sched_V_MIN_V SLIPGUARD_SCHED_V_MIN
+#define slipguard_sched_V_MAX_V SLIPGUARD_SCHED_V_MAX
+#define slipguard_sched_R_MAX_V SLIPGUARD_SCHED_R_MAX
+#define slipguard_sched_BETA_LIMIT_V SLIPGUARD_SCHED_BETA_LIMIT
+#define slipguard_sched_DELTA_ABS_MAX_V SLIPGUARD_SCHED_DELTA_ABS_MAX
+#define slipguard_sched_TAU_MIN_V SLIPGUARD_SCHED_TAU_MIN
+#define slipguard_sched_TAU_MAX_V SLIPGUARD_SCHED_TAU_MAX
+#define slipguard_sched_DELTA_RATE_MAX_V SLIPGUARD_SCHED_DELTA_RATE_MAX
+#define slipguard_sched_TAU_RATE_MAX_V SLIPGUARD_SCHED_TAU_RATE_MAX
+#define slipguard_sched_SCHED_MU_LO_V SLIPGUARD_SCHED_SCHED_MU_LO
+#define slipguard_sched_SCHED_MU_HI_V SLIPGUARD_SCHED_SCHED_MU_HI
+#define slipguard_sched_SCHED_V_LO_V SLIPGUARD_SCHED_SCHED_V_LO
+#define slipguard_sched_SCHED_V_HI_V SLIPGUARD_SCHED_SCHED_V_HI
+#include "fuzz_body.h"
 
 int main(int argc, char **argv) {
-  long n, i, failed = 0, counts_d[16] = {0}, counts_f[16] = {0};
+  long n, i, failed = 0, counts_d[16] = {0}, counts_f[16] = {0}, counts_s[16] = {0};
   int k, s;
   if (argc != 3) {
     printf("usage: fuzz N SEED\n");
@@ -107,11 +160,16 @@ int main(int argc, char **argv) {
     for (k = 0; k < 2; ++k) u[k] = draw(5 + k);
     failed += slipguard_fuzz_one(x, u, counts_d);
     failed += slipguard_f32_fuzz_one(x, u, counts_f);
+    failed += slipguard_sched_fuzz_one(x, u, draw_mu(), counts_s);
   }
   printf("statuses (double build):");
   for (s = 0; s < 9; ++s) printf(" %s=%ld", slipguard_status_name(s), counts_d[s]);
   printf("\nstatuses (float build): ");
   for (s = 0; s < 9; ++s) printf(" %s=%ld", slipguard_f32_status_name(s), counts_f[s]);
-  printf("\nfuzz: %ld inputs x 2 builds, %ld failed\n", n, failed);
+  printf("\nstatuses (scheduled):   ");
+  for (s = 0; s < 10; ++s) printf(" %s=%ld", slipguard_sched_status_name(s), counts_s[s]);
+  printf("\nactive / clipped: double %ld / %ld, float %ld / %ld, scheduled %ld / %ld", counts_d[14],
+         counts_d[15], counts_f[14], counts_f[15], counts_s[14], counts_s[15]);
+  printf("\nfuzz: %ld inputs x 3 builds, %ld failed\n", n, failed);
   return failed != 0;
 }

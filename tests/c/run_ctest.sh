@@ -7,7 +7,8 @@
 #       -Wshadow                no name hiding in the emitted code
 #       -Wdouble-promotion      no silent float->double in the float build (a soft-FPU cost)
 #   - bad-input cases, two filters linked side by side vs alone,
-#   - the fuzz harness under AddressSanitizer + UndefinedBehaviorSanitizer (FUZZ_N inputs).
+#   - the fuzz harness under AddressSanitizer + UndefinedBehaviorSanitizer (FUZZ_N inputs, each
+#     through the default, float and scheduled filters).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 FUZZ_N=${FUZZ_N:-100000}
@@ -39,7 +40,8 @@ for cc in "${compilers[@]}"; do
   grep '^default' "$o/two_both.txt" | cmp -s - "$o/two_default.txt"
   grep '^paper' "$o/two_both.txt" | cmp -s - "$o/two_paper.txt"
   echo "ctest [$cc] two filters: linked together, each answers as alone ($(wc -l < "$o/two_both.txt") answers)"
-  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" -lm -o "$o/fuzz"
+  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
+    "$GEN/slipguard_sched_filter.c" -lm -o "$o/fuzz"
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$o/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
 done
