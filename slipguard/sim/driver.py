@@ -4,10 +4,13 @@ A driver *asks* for a handwheel angle [rad] and a rear torque [N m] over time (a
 stated driver model turns the ask into the requested rates the filter sees, by first-order
 tracking of the ask from the measured steering and torque:
     delta_dot_d = (handwheel / ratio - delta) / T_steer,   tau_dot_d = (torque - tau) / T_torque.
+The ratio (handwheel / road-wheel angle) is the car's: the vehicle file's ``steering_ratio``.
+A driver made without one takes it from the car it drives (``for_vehicle``, which ``simulate``
+calls with the plant's vehicle); it has no default of its own.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -17,14 +20,26 @@ Ask = Callable[[float, np.ndarray], tuple[float, float]]  # (t, measured x) -> (
 
 @dataclass(frozen=True)
 class TrackingDriver:
-    """First-order tracking of the ask with time constants T_steer, T_torque [s]."""
+    """First-order tracking of the ask with time constants T_steer, T_torque [s]; steering_ratio
+    None: the car's (set by ``for_vehicle``)."""
 
-    steering_ratio: float = 15.0
+    steering_ratio: float | None = None
     T_steer: float = 0.1
     T_torque: float = 0.1
 
+    def for_vehicle(self, vehicle) -> "TrackingDriver":
+        """This driver in ``vehicle`` (a ``config.Vehicle`` or a filter's ``f.vehicle`` mapping):
+        its steering ratio is the vehicle's unless one was given explicitly."""
+        if self.steering_ratio is not None:
+            return self
+        ratio = vehicle["steering_ratio"] if hasattr(vehicle, "keys") else vehicle.steering_ratio
+        return replace(self, steering_ratio=float(ratio))
+
     def rates(self, handwheel: float, torque: float, x_meas) -> np.ndarray:
         """Requested [delta_dot rad/s, tau_dot N m/s] for the ask at the measured state."""
+        if self.steering_ratio is None:
+            raise ValueError("TrackingDriver has no steering ratio: bind it to the car first "
+                             "(driver.for_vehicle(vehicle))")
         return np.array([(handwheel / self.steering_ratio - x_meas[3]) / self.T_steer,
                          (torque - x_meas[4]) / self.T_torque])
 

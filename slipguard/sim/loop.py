@@ -63,9 +63,12 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     ``progress``: a label to show a progress bar (tqdm, in simulated seconds) under.
     ``plant`` may also be a function of time returning the car (a road whose grip changes);
     ``mu_estimate(t)`` gives a scheduled filter the host's friction estimate at each tick.
+    A driver without a steering ratio takes the car's (``plant.vehicle.steering_ratio``, the
+    vehicle file's); the ratio used is in ``log.meta["steering_ratio"]``.
     """
     plant_at = plant if callable(plant) and not isinstance(plant, Plant) else (lambda t: plant)
     plant = plant_at(0.0)
+    driver = driver.for_vehicle(plant.vehicle)
     if actuator_state not in ("measured", "command"):
         raise ValueError(f"actuator_state must be 'measured' or 'command', not {actuator_state!r}")
     dt = PLANT_DT
@@ -124,4 +127,4 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     cut = slice(0, last)
     return Log(t=np.arange(n)[cut] * dt, **{k: v[cut] for k, v in rows.items()}, h=h[cut],
                active=active[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],
-               stopped=stopped)
+               stopped=stopped, meta={"steering_ratio": driver.steering_ratio})

@@ -20,10 +20,17 @@ def longest_run(mask: np.ndarray, dt: float) -> float:
     return best * dt
 
 
-def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None, steering_ratio: float = 15.0,
-              dt: float = 0.005, h_values: np.ndarray | None = None) -> dict:
+def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
+              steering_ratio: float | None = None, dt: float = 0.005,
+              h_values: np.ndarray | None = None) -> dict:
     """Per-run figures. h_of(x) is the reference barrier evaluated on the true state (or give
-    its values along the run, h_values, when the reference changes with time)."""
+    its values along the run, h_values, when the reference changes with time). The handwheel
+    figures use ``steering_ratio`` or, by default, the ratio the run's driver used (the car's,
+    ``log.meta["steering_ratio"]``)."""
+    if steering_ratio is None:
+        steering_ratio = log.meta.get("steering_ratio")
+        if steering_ratio is None:
+            raise ValueError("summarize: no steering ratio given and none in log.meta")
     x = log.x
     h = np.asarray(h_values) if h_values is not None else np.array([h_of(xi) for xi in x])
     beta = x[:, 1]
