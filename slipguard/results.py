@@ -13,11 +13,11 @@ PAPER = {
     "transition": {"torque_reduction": 613.0, "at_beta": -0.38, "steer": -11.0, "solve_us": 39.8},
 }
 
-COLUMNS = ("run", "filter", "spun_out", "left_set", "min_h", "max_abs_beta", "max_V",
-           "drift_held_s", "max_torque_reduction_Nm", "torque_reduction_at_beta",
-           "max_steer_augmentation_hw_rad", "steer_augmentation_at_beta",
-           "mean_abs_steer_diff_hw_rad", "mean_abs_torque_diff_Nm", "mean_step_us",
-           "max_step_us", "final_state", "paper")
+COLUMNS = ("run", "filter", "spun_out", "left_set", "min_h", "min_filter_h", "max_abs_beta",
+           "max_V", "drift_held_s", "transitions", "max_torque_reduction_Nm",
+           "torque_reduction_at_beta", "max_steer_augmentation_hw_rad",
+           "steer_augmentation_at_beta", "mean_abs_steer_diff_hw_rad", "mean_abs_torque_diff_Nm",
+           "mean_step_us", "max_step_us", "final_state", "paper")
 
 
 def _paper_text(run: str) -> str:
@@ -41,7 +41,8 @@ def rows_for(results: list[dict]) -> list[dict]:
 def print_table(results: list[dict]) -> None:
     """A compact table on stdout."""
     head = (f"{'run':<22}{'filter':<10}{'spun':>5}{'min h':>8}{'max|b|':>8}{'maxV':>6}"
-            f"{'drift s':>8}{'dTau max':>9}{'@beta':>7}{'dSteer hw':>10}{'@beta':>7}"
+            f"{'drift s':>8}{'trans':>6}{'dTau max':>9}{'@beta':>7}{'dSteer hw':>10}"
+            f"{'@beta':>7}"
             f"{'us/step':>8}  paper (dTau @beta, dSteer, us)")
     print(head)
     for r in rows_for(results):
@@ -49,7 +50,8 @@ def print_table(results: list[dict]) -> None:
         us = f"{mean_us:.1f}" if mean_us == mean_us else "-"
         print(f"{r['run']:<22}{r['filter']:<10}{('yes' if r['spun_out'] else 'no'):>5}"
               f"{r['min_h']:>8.3f}{r['max_abs_beta']:>8.2f}{r['max_V']:>6.1f}"
-              f"{r['drift_held_s']:>8.1f}{r['max_torque_reduction_Nm']:>9.0f}"
+              f"{r['drift_held_s']:>8.1f}{r['transitions']:>6}"
+              f"{r['max_torque_reduction_Nm']:>9.0f}"
               f"{r['torque_reduction_at_beta']:>7.2f}{r['max_steer_augmentation_hw_rad']:>10.2f}"
               f"{r['steer_augmentation_at_beta']:>7.2f}{us:>8}  {r['paper']}")
 

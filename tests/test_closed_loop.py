@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from slipguard.sim.experiment import run_experiment
+from slipguard.sim.experiment import FIGURE8_TRANSITIONS, run_experiment
 from slipguard.sim.loop import SPIN_BETA
-from slipguard.sim.metrics import H_TOLERANCE, summarize
+from slipguard.sim.metrics import H_TOLERANCE, summarize, transitions
 from slipguard.sim.runs import reference_h, run_scenario
 from slipguard.sim.scenarios import MIRROR, SCENARIO_NAMES
 
@@ -35,6 +35,38 @@ def test_filtered_scenarios_stay_safe(runs, name):
     assert s["max_abs_beta"] < SPIN_BETA
 
 
+@pytest.mark.parametrize("clockwise", [False, True])
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_filters_own_barrier_on_nominal_runs(runs, name, clockwise):
+    """On the nominal scenarios (the car is the filter's model, no noise) the filter's own
+    barrier, h = (d - d_margin) - (a beta^2 + b beta r + c r^2) as info.h reports it, holds:
+    - a run that starts inside the filter's set (h0 >= 0) keeps h >= -0.02 at every tick;
+    - a run that starts outside it (the transition, h0 = -1.2) never lets h fall more than 0.02
+      below its start, and once h has reached -0.02 it stays >= -0.02 (on the transition it
+      does not within the 10 s: it climbs to about -0.016 at the end, see the last assert)."""
+    log, _ = runs[(name, clockwise, True)]
+    h = log.h
+    assert np.all(np.isfinite(h)) and len(h) == 2000
+    if h[0] >= 0:
+        assert h.min() >= -H_TOLERANCE, h.min()
+    else:
+        assert h.min() >= h[0] - H_TOLERANCE, (h[0], h.min())
+        entered = np.flatnonzero(h >= -H_TOLERANCE)
+        if len(entered):
+            assert h[entered[0]:].min() >= -H_TOLERANCE
+        if name == "transition":  # it climbs from -1.2 to within 0.05 of the set by 10 s
+            assert h[-1] > -0.05, h[-1]
+
+
+def test_transitions_metric():
+    """A transition: beta changes sign with |beta| >= 0.3 on both sides."""
+    assert transitions([]) == 0
+    assert transitions([0.0, 0.5, 0.1, 0.6]) == 0  # one excursion, twice
+    assert transitions([-0.5, 0.29, -0.4, 0.31]) == 1  # 0.29 does not reach the threshold
+    assert transitions([0.0, -0.3, 0.0, 0.3, -0.3, -0.6, 0.2, 0.35]) == 3
+    assert transitions(np.sin(np.linspace(0, 6 * np.pi, 600))) == 5  # six lobes
+
+
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_unfiltered_scenarios_spin_or_leave(runs, name):
     _, s = runs[(name, False, False)]
@@ -60,22 +92,56 @@ def test_clockwise_mirrors_counterclockwise(runs, name, filtered):
     np.testing.assert_allclose(cw.u, ccw.u * [-1.0, 1.0], rtol=1e-9, atol=1e-7)
 
 
-def test_deep_inside_the_request_passes_exactly(default_filter):
+def _independent_terms(f, X):
+    """[h, L_f h, L_f^2 h, L_gL_f h (2)] per row of X from CasADi (slipguard.symbolic's spec of
+    the filter's own vehicle file, evaluated in Python), not from the compiled C."""
+    from slipguard.config import load_vehicle
+    from slipguard.symbolic.spec import build_spec
+
+    config = load_vehicle(f.vehicle_file)
+    # the spec is the filter's: same ellipse and margin as the compiled record
+    assert (config.ellipse.a, config.ellipse.b, config.ellipse.c, config.ellipse.d) == tuple(
+        f.ellipse[k] for k in "abcd")
+    assert config.d_margin == f.d_margin  # exact: codegen-text
+    spec = build_spec(config)
+    return np.asarray(spec.terms.map(len(X))(X.T)).T
+
+
+def test_deep_inside_the_request_passes_exactly(any_filter):
+    """Where an independent evaluation (CasADi terms, gains from f.gains) finds the ECBF
+    constraint satisfied with room, A z_des + b >= 0.1 |b| (A = [L_gL_f h, 1], z_des = [u_des, 0],
+    b = L_f^2 h + p0 h + p1 L_f h), and the request inside the actuator box (bounded variant),
+    the filter passes the request through unchanged: bit for bit, without consulting its own
+    ``active`` flag."""
+    f = any_filter
     rng = np.random.default_rng(8)
-    bounds = default_filter.input_bounds
-    dt = default_filter.dt
-    checked = 0
-    for _ in range(2000):
-        x = np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.08, 0.08), rng.uniform(5, 9),
-                      rng.uniform(-0.1, 0.1), rng.uniform(50, 600)])
-        u_des = np.array([rng.uniform(-2, 2), rng.uniform(-2e4, 2e4)])
-        inside_box = (abs(x[3] + u_des[0] * dt) <= bounds["delta_max"]
-                      and bounds["tau_lo"] <= x[4] + u_des[1] * dt <= bounds["tau_hi"])
-        u, info = default_filter.step(x, u_des)
-        if info.h > 0.5 and inside_box and not info.active:
-            np.testing.assert_array_equal(u, u_des)
-            checked += 1
-    assert checked > 1000
+    n = 4000
+    X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.8, 0.8, n),
+                         rng.uniform(4.0, 12.0, n), rng.uniform(-0.6, 0.6, n),
+                         rng.uniform(0.0, 850.0, n)])
+    U = np.column_stack([rng.uniform(-3.0, 3.0, n), rng.uniform(-2e4, 2e4, n)])
+    T = _independent_terms(f, X)
+    h, lfh, lf2h, lglfh = T[:, 0], T[:, 1], T[:, 2], T[:, 3:5]
+    g = f.gains
+    p0, p1 = g["alpha0"] * g["alpha1"], g["alpha0"] + g["alpha1"]
+    b = lf2h + p0 * h + p1 * lfh
+    margin_ok = np.sum(lglfh * U, axis=1) + b >= 0.1 * np.abs(b)
+    box_ok = np.ones(n, bool)
+    if f.input_bounds is not None:  # qp_bounded.c.in's box
+        bd, dt = f.input_bounds, f.dt
+        box_ok = ((-bd["delta_max"] - X[:, 3]) / dt <= U[:, 0]) & (
+            U[:, 0] <= (bd["delta_max"] - X[:, 3]) / dt) & (
+            (bd["tau_lo"] - X[:, 4]) / dt <= U[:, 1]) & (U[:, 1] <= (bd["tau_hi"] - X[:, 4]) / dt)
+    chosen = np.flatnonzero(margin_ok & box_ok)
+    assert len(chosen) >= 1000, len(chosen)
+    assert np.mean(margin_ok) < 0.9  # the draw also reaches where the constraint binds
+    for k in chosen:
+        u, info = f.step(X[k], U[k])
+        assert info.ok, (X[k], info)
+        np.testing.assert_array_equal(u, U[k])  # exact: pass-through
+    u_batch, info_batch = f.step_batch(X[chosen], U[chosen])
+    np.testing.assert_array_equal(u_batch, U[chosen])  # exact: pass-through
+    assert np.all(info_batch["status"] == 0)
 
 
 def test_measured_steer_beyond_the_stop_is_answered(default_filter):
@@ -103,6 +169,27 @@ def test_figure8_filtered_never_spins(figure8):
     filtered, _, s, _ = figure8
     assert len(filtered.t) >= 60 / 0.005 and not filtered.stopped
     assert not s["spun_out"], s
+
+
+def test_figure8_makes_all_five_transitions(figure8):
+    """The README's "five transitions", counted by the metric on the filtered run's true
+    beta; the replayed driver alone spins before the first."""
+    _, _, s, s_unfiltered = figure8
+    assert FIGURE8_TRANSITIONS == 5
+    assert s["transitions"] == 5, s["transitions"]
+    assert s_unfiltered["transitions"] == 0
+
+
+def test_figure8_stays_in_the_fitted_ellipse(default_filter, figure8):
+    """On the mismatched car the d = 1 ellipse (the MPREl itself) holds to the tolerance; the
+    filter's own barrier (d - d_margin) is reported, not asserted: the car is not its model."""
+    filtered, _, s, _ = figure8
+    assert default_filter.ellipse["d"] == 1.0  # exact: codegen-text
+    assert s["min_h"] >= -H_TOLERANCE, s["min_h"]
+    own_true = s["min_h"] - default_filter.d_margin
+    print(f"\nfigure-8 seed 1: min h (d = 1) {s['min_h']:.3f}; own barrier (d - "
+          f"{default_filter.d_margin}) on the true state {own_true:.3f}, as the filter saw it "
+          f"(info.h, measured state) {s['min_filter_h']:.3f}")
 
 
 def test_figure8_replayed_inputs_spin(figure8):

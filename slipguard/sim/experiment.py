@@ -38,6 +38,9 @@ def _figure8_schedule(n_phases: int = 6) -> list[tuple[float, float, float]]:
 
 
 FIGURE8_SCHEDULE = tuple(_figure8_schedule())
+# drift transitions the script asks for (six drifts, alternating): what ``metrics.transitions``
+# counts on a run that follows it
+FIGURE8_TRANSITIONS = 5
 
 
 @dataclass(frozen=True)

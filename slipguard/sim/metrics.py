@@ -20,6 +20,17 @@ def longest_run(mask: np.ndarray, dt: float) -> float:
     return best * dt
 
 
+def transitions(beta, threshold: float = DRIFT_BETA) -> int:
+    """Drift transitions: how many times beta changes sign between excursions with
+    |beta| >= threshold on both sides (the alternations between excursions beta >= threshold
+    and beta <= -threshold). Crossings that do not reach the threshold on the other side, and
+    the first excursion, do not count; a figure-8 of six drifts counts five."""
+    beta = np.asarray(beta, float)
+    side = np.where(beta >= threshold, 1, np.where(beta <= -threshold, -1, 0))
+    side = side[side != 0]
+    return int(np.count_nonzero(side[1:] != side[:-1]))
+
+
 def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
               steering_ratio: float | None = None, dt: float = 0.005,
               h_values: np.ndarray | None = None) -> dict:
@@ -49,12 +60,15 @@ def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
         "duration_s": round(float(len(x) * dt), 3),
         "min_h": float(h.min()),
         "h0": float(h[0]),
+        # the filter's own barrier (its d_margin), as it reported it on the measured state
+        "min_filter_h": float(np.nanmin(log.h)) if filtered else float("nan"),
         "max_abs_beta": float(np.max(np.abs(beta))),
         "spun_out": spun,
         "left_set": bool(h.min() < -H_TOLERANCE),
         "max_V": float(x[:, 2].max()),
         "final_state": [float(v) for v in x[-1]],
         "drift_held_s": longest_run(np.abs(beta) >= DRIFT_BETA, dt),
+        "transitions": transitions(beta),
         "max_torque_reduction_Nm": float(max(0.0, -d_torque[k_tau])),
         "torque_reduction_at_beta": float(beta[k_tau]),
         "max_steer_augmentation_hw_rad": float(d_steer[k_steer]),
