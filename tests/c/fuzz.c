@@ -12,7 +12,9 @@
 
 #include "slipguard_filter.h"
 #include "slipguard_f32_filter.h"
-#include "slipguard_sched_filter.h"
+#ifndef SG_FUZZ_CORPUS /* tests/c/count_step.c includes this file for draw() only and links */
+#include "slipguard_sched_filter.h" /* no scheduled filter: the scheduled part is left out */
+#endif
 
 static int failed_shown = 0;
 
@@ -54,11 +56,24 @@ static double draw(int k) {
   }
 }
 
-/* A friction estimate: mostly inside the schedule's range, often at or beyond it, or special. */
+#ifndef SG_FUZZ_CORPUS
+/* A friction estimate: mostly inside the schedule's range, often at or beyond it, or special.
+ * From its own stream (seeded like the states'), so the states and requests drawn for a seed
+ * are the same with and without the scheduled build (count_step's corpus relies on it). */
+static unsigned long long mu_rng_state = 0x2545F4914F6CDD1DULL;
+static double uniform_mu(double lo, double hi) {
+  unsigned long long saved = rng_state;
+  double v;
+  rng_state = mu_rng_state;
+  v = uniform(lo, hi);
+  mu_rng_state = rng_state;
+  rng_state = saved;
+  return v;
+}
 static double draw_mu(void) {
-  unsigned long long pick = next_u64() % 100;
-  double sign = (next_u64() & 1) ? 1.0 : -1.0;
-  if (pick < 60) return uniform(SLIPGUARD_SCHED_SCHED_MU_LO, SLIPGUARD_SCHED_SCHED_MU_HI);
+  const double pick_u = uniform_mu(0.0, 100.0), sign = uniform_mu(0.0, 1.0) < 0.5 ? 1.0 : -1.0;
+  const int pick = (int)pick_u;
+  if (pick < 60) return uniform_mu(SLIPGUARD_SCHED_SCHED_MU_LO, SLIPGUARD_SCHED_SCHED_MU_HI);
   switch (pick % 12) {
     case 0: return (double)NAN;
     case 1: return sign * (double)INFINITY;
@@ -69,11 +84,12 @@ static double draw_mu(void) {
     case 6: return SLIPGUARD_SCHED_SCHED_MU_HI;
     case 7: return nextafter(SLIPGUARD_SCHED_SCHED_MU_LO, 0.0);
     case 8: return nextafter(SLIPGUARD_SCHED_SCHED_MU_HI, 2.0);
-    case 9: return uniform(-1.0, SLIPGUARD_SCHED_SCHED_MU_LO);
-    case 10: return uniform(SLIPGUARD_SCHED_SCHED_MU_HI, 5.0);
+    case 9: return uniform_mu(-1.0, SLIPGUARD_SCHED_SCHED_MU_LO);
+    case 10: return uniform_mu(SLIPGUARD_SCHED_SCHED_MU_HI, 5.0);
     default: return -(double)NAN;
   }
 }
+#endif
 
 #define SG(name) slipguard_##name
 #define SG_REAL slipguard_real
@@ -119,6 +135,7 @@ static double draw_mu(void) {
 #undef SG
 #undef SG_REAL
 
+#ifndef SG_FUZZ_CORPUS
 #define SG(name) slipguard_sched_##name
 #define SG_REAL slipguard_sched_real
 #define SG_SCHED
@@ -144,6 +161,7 @@ static double draw_mu(void) {
 #define slipguard_sched_SCHED_V_LO_V SLIPGUARD_SCHED_SCHED_V_LO
 #define slipguard_sched_SCHED_V_HI_V SLIPGUARD_SCHED_SCHED_V_HI
 #include "fuzz_body.h"
+#endif
 
 int main(int argc, char **argv) {
   long n, i, failed = 0, counts_d[16] = {0}, counts_f[16] = {0}, counts_s[16] = {0};
@@ -154,20 +172,27 @@ int main(int argc, char **argv) {
   }
   n = atol(argv[1]);
   rng_state ^= (unsigned long long)atol(argv[2]) * 0x9E3779B97F4A7C15ULL;
+#ifndef SG_FUZZ_CORPUS
+  mu_rng_state ^= (unsigned long long)atol(argv[2]) * 0x9E3779B97F4A7C15ULL;
+#endif
   for (i = 0; i < n; ++i) {
     double x[5], u[2];
     for (k = 0; k < 5; ++k) x[k] = draw(k);
     for (k = 0; k < 2; ++k) u[k] = draw(5 + k);
     failed += slipguard_fuzz_one(x, u, counts_d);
     failed += slipguard_f32_fuzz_one(x, u, counts_f);
+#ifndef SG_FUZZ_CORPUS
     failed += slipguard_sched_fuzz_one(x, u, draw_mu(), counts_s);
+#endif
   }
   printf("statuses (double build):");
   for (s = 0; s < 9; ++s) printf(" %s=%ld", slipguard_status_name(s), counts_d[s]);
   printf("\nstatuses (float build): ");
   for (s = 0; s < 9; ++s) printf(" %s=%ld", slipguard_f32_status_name(s), counts_f[s]);
+#ifndef SG_FUZZ_CORPUS
   printf("\nstatuses (scheduled):   ");
   for (s = 0; s < 10; ++s) printf(" %s=%ld", slipguard_sched_status_name(s), counts_s[s]);
+#endif
   printf("\nactive / clipped: double %ld / %ld, float %ld / %ld, scheduled %ld / %ld", counts_d[14],
          counts_d[15], counts_f[14], counts_f[15], counts_s[14], counts_s[15]);
   printf("\nfuzz: %ld inputs x 3 builds, %ld failed\n", n, failed);
