@@ -40,7 +40,7 @@ def test_bad_state_passes_request_with_status(any_filter, what, x, status):
     u, info = any_filter.step(x, GOOD_U)
     assert info.status == status and not info.ok
     assert _finite(u, info)
-    np.testing.assert_array_equal(u, GOOD_U)  # fallback: the request, passed through
+    np.testing.assert_array_equal(u, GOOD_U)  # exact: pass-through (the fallback: the request)
     with pytest.raises(ValueError, match=status.name):
         any_filter.terms(x)
     with pytest.raises(ValueError, match=status.name):
@@ -51,7 +51,7 @@ def test_bad_state_with_bad_request_gives_repaired_request(default_filter):
     u, info = default_filter.step([math.nan] * 5, [math.nan, 1e300])
     assert info.status == Status.ERR_STATE_NONFINITE
     assert np.all(np.isfinite(u))
-    assert u[0] == 0.0 and u[1] == default_filter.limits["tau_rate_max"]
+    assert u[0] == 0.0 and u[1] == default_filter.limits["tau_rate_max"]  # exact: pass-through
 
 
 @pytest.mark.parametrize("u_des,status,repaired", [
@@ -68,7 +68,7 @@ def test_bad_request_is_repaired_then_filtered(any_filter, u_des, status, repair
     u_ref, info_ref = any_filter.step(GOOD_X, fixed)
     assert info.status == status and info_ref.status == Status.OK
     assert _finite(u, info)
-    np.testing.assert_array_equal(u, u_ref)
+    np.testing.assert_array_equal(u, u_ref)  # exact: same-machine
 
 
 @pytest.mark.parametrize("x,u", [
@@ -93,11 +93,11 @@ def test_batch_shapes_and_statuses(default_filter):
     assert list(info["status"]) == [Status.OK, Status.ERR_SPEED_LOW, Status.ERR_STATE_NONFINITE]
     assert np.all(np.isfinite(u))
     u0, _ = default_filter.step(GOOD_X, GOOD_U)
-    np.testing.assert_array_equal(u[0], u0)
+    np.testing.assert_array_equal(u[0], u0)  # exact: same-machine
     empty_u, empty_info = default_filter.step_batch(np.zeros((0, 5)), np.zeros((0, 2)))
     assert empty_u.shape == (0, 2) and empty_info.shape == (0,)
 
 
 def test_status_constants_match_c(default_filter):
     for status in Status:
-        assert getattr(default_filter._c.lib, f"SLIPGUARD_{status.name}") == status.value
+        assert getattr(default_filter._c.lib, f"SLIPGUARD_{status.name}") == status.value  # exact: integer

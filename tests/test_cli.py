@@ -41,4 +41,4 @@ def test_from_config_fits_and_builds_a_new_vehicle(tmp_path):
     u, info = f.step([0.1, -0.1, 8.0, 0.0, 100.0], [0.2, 100.0])
     assert info.ok and np.all(np.isfinite(u))
     again = slipguard.SafetyFilter.from_config(ROADSTER, cache=tmp_path)  # cached
-    assert again.ellipse == f.ellipse
+    assert again.ellipse == f.ellipse  # exact: codegen-text

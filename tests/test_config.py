@@ -22,8 +22,8 @@ def _replace(key, value):
 
 def test_default_vehicle_loads():
     cfg = load_vehicle()
-    assert cfg.vehicle.lf == 1.608 and cfg.vehicle.lr == 0.792 and cfg.vehicle.mu == 0.3
-    assert cfg.envelope.delta_max == 0.71 and cfg.envelope.v_ref == 7.0
+    assert cfg.vehicle.lf == 1.608 and cfg.vehicle.lr == 0.792 and cfg.vehicle.mu == 0.3  # exact: parsed
+    assert cfg.envelope.delta_max == 0.71 and cfg.envelope.v_ref == 7.0  # exact: parsed
     assert abs(cfg.vehicle.tau_friction_limit - 858.0) < 1.0  # the paper's 856 N m
     assert cfg.tau_hi <= cfg.vehicle.tau_filter_max < cfg.vehicle.tau_friction_limit
 

@@ -28,5 +28,5 @@ def test_ecu_loop_matches_python_bit_for_bit(default_filter, tmp_path):
     assert len(c_rows) == len(data) >= 1000
     # every number identical: the example is built with the extension's flags (-O2
     # -ffp-contract=off), and %.17g / repr both round-trip doubles exactly
-    np.testing.assert_array_equal(c_rows, py_rows)
+    np.testing.assert_array_equal(c_rows, py_rows)  # exact: ecu-replay
     assert py_rows[:, 7].sum() > 0  # the barrier acts somewhere in the shipped drive

@@ -66,7 +66,7 @@ def _brute_force_area(points: np.ndarray, n: int = 300) -> float:
 def test_fit_is_positive_definite_and_beats_brute_force():
     res = envelope(DEFAULT)
     e = res.ellipse
-    assert e.a > 0 and e.c > 0 and 4 * e.a * e.c - e.b**2 > 0 and e.d == 1.0
+    assert e.a > 0 and e.c > 0 and 4 * e.a * e.c - e.b**2 > 0 and e.d == 1.0  # exact: pass-through
     walls = res.mpre.walls(res.fit_settings.line_spacing)
     points = edge_nodes(walls, res.beta_max, res.fit_settings.grid_spacing)
     brute = _brute_force_area(points)
@@ -84,7 +84,7 @@ def test_recompute_reproduces_committed(path):
                              envelope_inputs(config.vehicle, config.envelope)) == []
     curves, fit = read_settings(config.envelope_path)
     res = compute_envelope(load_config(path), curves, fit) if path != DEFAULT else envelope(path)
-    assert res.curve_settings == curves and res.fit_settings == fit
+    assert res.curve_settings == curves and res.fit_settings == fit  # exact: parsed
     got = np.array([res.ellipse.a, res.ellipse.b, res.ellipse.c, res.ellipse.d])
     want = np.array([config.ellipse.a, config.ellipse.b, config.ellipse.c, config.ellipse.d])
     np.testing.assert_allclose(got, want, rtol=RECOMPUTE_RTOL)
@@ -101,8 +101,8 @@ def test_envelope_file_round_trip(tmp_path):
     path = tmp_path / "x.envelope.toml"
     path.write_text(render_envelope(res))
     e = load_ellipse(path)
-    assert (e.a, e.b, e.c, e.d) == (res.ellipse.a, res.ellipse.b, res.ellipse.c, 1.0)
-    assert render_envelope(res) == render_envelope(envelope(DEFAULT))  # deterministic text
+    assert (e.a, e.b, e.c, e.d) == (res.ellipse.a, res.ellipse.b, res.ellipse.c, 1.0)  # exact: same-machine
+    assert render_envelope(res) == render_envelope(envelope(DEFAULT))  # deterministic text  # exact: same-machine
 
 
 @pytest.mark.parametrize("path", [DEFAULT, SECOND], ids=lambda p: p.stem)
@@ -135,7 +135,7 @@ def test_changing_mu_changes_the_ellipse(tmp_path):
         # the torque box follows the friction limit (a box above it is rejected)
         path.write_text(text.replace("mu = 0.3 ", f"mu = {mu} ", 1)
                         .replace("tau_hi = 856.8 ", f"tau_hi = {856.8 * mu / 0.3:.1f} ", 1))
-        assert load_config(path).vehicle.mu == mu
+        assert load_config(path).vehicle.mu == mu  # exact: parsed
         e = envelope(path).ellipse
         rows.append((e.area, e.beta_extent, e.r_extent, e.a, e.b, e.c))
     area, beta_ext, r_ext = (np.array(col) for col in list(zip(*rows))[:3])
@@ -151,8 +151,8 @@ def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, paper_fi
     e = config.ellipse
     # the filter may keep a margin inside the ellipse: h = (d - d_margin) - q (config.py)
     d_filter = e.d - getattr(config, "d_margin", 0.0)
-    assert dict(f.ellipse)["a"] == e.a and dict(f.ellipse)["b"] == e.b
-    assert dict(f.ellipse)["c"] == e.c and dict(f.ellipse)["d"] == e.d
+    assert dict(f.ellipse)["a"] == e.a and dict(f.ellipse)["b"] == e.b  # exact: codegen-text
+    assert dict(f.ellipse)["c"] == e.c and dict(f.ellipse)["d"] == e.d  # exact: codegen-text
     rng = np.random.default_rng(3)
     for _ in range(50):
         beta, r = rng.uniform(-0.9, 0.9), rng.uniform(-1.3, 1.3)

@@ -72,4 +72,4 @@ def test_lgh_is_identically_zero():
     assert lie.lglfh.nnz() == 2  # while L_gL_f h is not: relative degree 2
     spec = build_spec(config)
     for x0 in np.random.default_rng(3).uniform(-1, 1, (200, 5)) + [0, 0, 7, 0, 0]:
-        assert np.all(np.asarray(spec.lgh(x0)) == 0.0)
+        assert np.all(np.asarray(spec.lgh(x0)) == 0.0)  # exact: structural-zero

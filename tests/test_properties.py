@@ -65,4 +65,4 @@ def test_any_input_has_documented_status_and_finite_output(default_filter, x, u)
         lim = default_filter.limits
         repaired = [0.0 if not math.isfinite(v) else max(-m, min(m, v))
                     for v, m in zip(u, (lim["delta_rate_max"], lim["tau_rate_max"]))]
-        np.testing.assert_array_equal(out, repaired)
+        np.testing.assert_array_equal(out, repaired)  # exact: pass-through

@@ -57,7 +57,7 @@ def test_inputs_that_do_not_enter_the_fit_change_nothing(tmp_path):
         text = _with(text, key, value)
     path = tmp_path / "marty.toml"
     path.write_text(text)
-    assert load_vehicle(path).ellipse == load_vehicle(DEFAULT_VEHICLE).ellipse
+    assert load_vehicle(path).ellipse == load_vehicle(DEFAULT_VEHICLE).ellipse  # exact: parsed
 
 
 def test_codegen_refuses_a_changed_car(tmp_path):
@@ -109,7 +109,7 @@ def test_from_config_refits_a_changed_car_into_its_cache(tmp_path):
     default = load_vehicle(DEFAULT_VEHICLE).ellipse
     assert f.vehicle["mu"] == 0.35  # exact: parsed
     assert abs(f.ellipse["a"] - default.a) > 1e-2  # its own safe set, not the old car's
-    assert load_vehicle(path, envelope_path=refit).ellipse.a == f.ellipse["a"]
+    assert load_vehicle(path, envelope_path=refit).ellipse.a == f.ellipse["a"]  # exact: codegen-text
     # an unchanged copy (same inputs, another folder) reuses the committed envelope file
     copy = tmp_path / "copy" / "marty.toml"
     copy.parent.mkdir()

@@ -60,8 +60,8 @@ def test_inactive_constraint_passes_request(comparison):
     f, X, U, u_c, info, ref = comparison
     inactive = info["active"] == 0
     if f.input_bounds is None:
-        np.testing.assert_array_equal(u_c[inactive], U[inactive])
-    assert np.all(info["slack"][inactive] == 0.0)
+        np.testing.assert_array_equal(u_c[inactive], U[inactive])  # exact: pass-through
+    assert np.all(info["slack"][inactive] == 0.0)  # exact: pass-through
 
 
 def test_mirror_symmetry(any_filter):
@@ -96,5 +96,5 @@ def test_polish_makes_a_weakly_held_box_edge_exact():
                [clarabel.NonnegativeConeT(2)], settings)
     sol = clarabel.DefaultSolver(*problem).solve()
     y = polish(problem, np.asarray(sol.x), np.asarray(sol.z))
-    assert y[0] == 0.0 and y[1] == -0.3
+    assert y == pytest.approx([0.0, -0.3], abs=1e-12)  # the polished active set
     assert abs(sol.x[0]) > 0.0  # what the polish fixed

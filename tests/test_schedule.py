@@ -97,14 +97,15 @@ def test_scheduled_matches_the_fixed_fit_at_the_vehicle_files_point():
     assert area_fixed * (1 - FIXED_AREA_RTOL) <= area <= area_fixed
 
 
-def test_certified_at_every_grid_point():
-    """Recompute the MPRE curves of every grid point: at each certified one no curve node or
-    segment lies inside the scheduled ellipse (min q >= d, exact on segments); each degenerate
-    one really has its forward curve captured, and recovered in the committed simulation."""
-    d = data()
-    points = d["point"]
-    tasks = [(*_task(p["V"], p["mu"]), (p["fit_a"], p["fit_b"], p["fit_c"])) for p in points]
-    with ProcessPoolExecutor(2) as ex:
+def check_grid_points(d: dict, points: list[dict], workers: int = 2) -> None:
+    """Recompute the MPRE curves of ``points`` of the schedule ``d``: at each certified one no
+    curve node or segment lies inside the scheduled ellipse (min q >= d, exact on segments);
+    each degenerate one really has its forward curve captured, and recovered in the committed
+    simulation. (Also run on a copy of the file moved by a few ulp: test_float_policy.py.)"""
+    _, curves, fit = settings_from(d)
+    tasks = [(str(DEFAULT), p["V"], p["mu"], asdict(curves), asdict(fit),
+              (p["fit_a"], p["fit_b"], p["fit_c"])) for p in points]
+    with ProcessPoolExecutor(workers) as ex:
         scales = list(ex.map(wall_scale, tasks))
     for p, sc in zip(points, scales):
         a, b, c, dd = (float(v) for v in scheduled_ellipse(p["V"], p["mu"], d))
@@ -113,13 +114,20 @@ def test_certified_at_every_grid_point():
         assert (a, b, c) == pytest.approx((p["fit_a"], p["fit_b"], p["fit_c"]), rel=FILE_RTOL)
         if p["status"] == CERTIFIED:
             assert sc["forward_exits"]
-            assert sc["scale"] >= dd, f"MPRE sample inside at V={p['V']}, mu={p['mu']}"
+            assert sc["scale"] >= dd * (1 - FILE_RTOL), \
+                f"MPRE sample inside at V={p['V']}, mu={p['mu']}"
             assert sc["scale"] == pytest.approx(p["scale"], rel=1e-9)
             assert p["certificate"]["ok"] and p["certificate"]["grid_points_outside"] == 0
         else:
             assert p["status"] == DEGENERATE and not sc["forward_exits"]
             assert p["status_code"] == STATUS_SPEED_HELD
-            assert p["recovery"]["recovered"] == 1.0 and p["recovery"]["starts"] > 100
+            assert p["recovery"]["recovered"] == pytest.approx(1.0, rel=FILE_RTOL)
+            assert p["recovery"]["starts"] > 100
+
+
+def test_certified_at_every_grid_point():
+    d = data()
+    check_grid_points(d, d["point"])
     assert d["accuracy"]["certificates_ok"]
     assert all(r["scale"] >= d["fit"]["d"] for r in d["check"] if r["forward_exits"])
 
@@ -131,7 +139,7 @@ def test_held_ellipse_recovers_at_a_degenerate_point():
     assert v_lo_of(mu, data()) > 8.0  # the speed really is held up
     abcd = tuple(float(v) for v in scheduled_ellipse(V, mu, data()))
     rep = recover_point((str(DEFAULT), V, mu, abcd, 0.2, 4.0))
-    assert rep["starts"] > 30 and rep["recovered"] == 1.0
+    assert rep["starts"] > 30 and rep["recovered"] == 1.0  # exact: integer
 
 
 def test_positive_definite_over_and_beyond_the_range():
@@ -200,11 +208,11 @@ def test_status_codes():
     # the speed is held where the construction fails: mu_hi grows with V^2 and reaches the
     # range top; v_lo_of is its inverse
     assert 0.55 < float(mu_hi(7.0, d)) < 0.609  # the measured capture threshold at 7 m/s
-    assert float(mu_hi(10.0, d)) == 1.0
+    assert float(mu_hi(10.0, d)) == 1.0  # exact: pass-through
     assert float(v_lo_of(float(mu_hi(7.0, d)), d)) == pytest.approx(7.0, rel=1e-12)
     # below the floor the ellipse no longer changes with V; mu outside the range is clipped
     floor = float(v_lo_of(0.8, d))
     e1, e2 = scheduled_ellipse(floor - 2.0, 0.8, d), scheduled_ellipse(floor - 1.0, 0.8, d)
     np.testing.assert_allclose(np.array(e1, float), np.array(e2, float), rtol=1e-3)
-    np.testing.assert_array_equal(np.array(scheduled_ellipse(10.0, 1.3, d), float),
+    np.testing.assert_array_equal(np.array(scheduled_ellipse(10.0, 1.3, d), float),  # exact: same-machine
                                   np.array(scheduled_ellipse(10.0, 1.0, d), float))

@@ -100,7 +100,7 @@ def test_scheduled_mu_status(sched):
         assert info.status == Status.ERR_SCHEDULE_RANGE and np.all(np.isfinite(out))
     out_nan, _ = sched.step(x, u, math.nan)
     out_lo, _ = sched.step(x, u, 0.2)  # a non-finite estimate is taken as the lowest mu
-    np.testing.assert_array_equal(out_nan, out_lo)
+    np.testing.assert_array_equal(out_nan, out_lo)  # exact: same-machine
     assert sched.step([0.2, -0.2, 20.0, 0.0, 300.0], u, 0.3)[1].status == Status.ERR_SCHEDULE_RANGE
     assert sched.step([math.nan] * 5, u, 0.3)[1].status == Status.ERR_STATE_NONFINITE
     U, info = sched.step_batch(np.tile(x, (3, 1)), np.tile(u, (3, 1)), [0.3, math.nan, 0.6])

@@ -91,6 +91,6 @@ def test_torque_keeps_its_authority_at_the_top_of_the_box():
         x[4] = top
         assert abs(sched.terms(x, mu)[3][1]) > 1e-4, mu
         x[4] = limit
-        assert sched.terms(x, mu)[3][1] == 0.0, mu
+        assert sched.terms(x, mu)[3][1] == 0.0, mu  # exact: structural-zero
     x[4] = fixed.input_bounds["tau_hi"]
     assert abs(fixed.terms(x)[3][1]) > 1e-4
