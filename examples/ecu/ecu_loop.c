@@ -7,17 +7,44 @@
  *   t, delta_dot, tau_dot, delta_cmd [rad], tau_cmd [N m], status, h, active
  * The commands are the filtered rates integrated over one period (delta_cmd = delta +
  * delta_dot dt), the paper's finite differences. On a non-zero status the host decides; here
- * a state the filter cannot judge (status 2..5, 8) holds the current angle and torque. */
+ * a state the filter cannot judge (status 2..5, 8) holds the current angle and torque.
+ *
+ * A row that is not eight numbers separated by commas (a field missing, extra or empty, text
+ * where a number belongs, a line too long) is not a tick: it is reported on stderr with its
+ * line number and skipped, and the program ends with exit status 1 and the count of such rows.
+ * The first line may be a header (it is recognised by not starting with a number). */
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "slipguard_filter.h"
 
 #define DT 0.005 /* s: 200 Hz, the rate the filter was generated for */
 
+#define NFIELDS 8
+
+/* Parse one CSV row of NFIELDS numbers into v; 1 on success, 0 if the row is malformed. */
+static int parse_row(const char *line, double v[NFIELDS]) {
+  const char *p = line;
+  int k;
+  for (k = 0; k < NFIELDS; ++k) {
+    char *end;
+    v[k] = strtod(p, &end);
+    if (end == p) return 0; /* empty field or not a number */
+    p = end;
+    if (k < NFIELDS - 1) {
+      if (*p != ',') return 0;
+      ++p;
+    }
+  }
+  while (*p == ' ' || *p == '\t' || *p == '\r') ++p;
+  return *p == '\n' || *p == '\0'; /* nothing after the last field */
+}
+
 int main(int argc, char **argv) {
   FILE *in, *out;
   char line[512];
-  long ticks = 0, bad = 0;
+  long ticks = 0, bad = 0, malformed = 0, lineno = 0;
   if (argc != 3) {
     fprintf(stderr, "usage: ecu_loop drive.csv commands.csv\n");
     return 2;
@@ -31,12 +58,34 @@ int main(int argc, char **argv) {
   fprintf(out, "t,delta_dot,tau_dot,delta_cmd,tau_cmd,status,h,active\n");
   while (fgets(line, sizeof line, in)) {
     double t, x[SLIPGUARD_NX], u_des[SLIPGUARD_NU], u[SLIPGUARD_NU], delta_cmd, tau_cmd;
+    double v[NFIELDS];
     slipguard_info info;
-    int status;
-    if (sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &x[0], &x[1], &x[2], &x[3], &x[4],
-               &u_des[0], &u_des[1]) != 8) {
-      continue; /* the header, or a malformed row */
+    int status, k;
+    const size_t len = strlen(line);
+    ++lineno;
+    if (len > 0 && line[len - 1] != '\n' && !feof(in)) { /* longer than the buffer */
+      int c;
+      while ((c = fgetc(in)) != EOF && c != '\n') {
+      }
+      fprintf(stderr, "ecu_loop: %s:%ld: malformed row (longer than %d characters), skipped\n",
+              argv[1], lineno, (int)sizeof line - 2);
+      ++malformed;
+      continue;
     }
+    if (!parse_row(line, v)) {
+      char *endp;
+      size_t shown = strcspn(line, "\r\n");
+      (void)strtod(line, &endp);
+      if (lineno == 1 && endp == line) continue; /* the header */
+      fprintf(stderr, "ecu_loop: %s:%ld: malformed row (want %d numbers separated by commas), "
+              "skipped: \"%.*s%s\"\n", argv[1], lineno, NFIELDS, shown > 60 ? 60 : (int)shown,
+              line, shown > 60 ? "..." : "");
+      ++malformed;
+      continue;
+    }
+    t = v[0];
+    for (k = 0; k < SLIPGUARD_NX; ++k) x[k] = v[1 + k];
+    for (k = 0; k < SLIPGUARD_NU; ++k) u_des[k] = v[1 + SLIPGUARD_NX + k];
     status = slipguard_filter_step(x, u_des, u, &info);
     if (status == SLIPGUARD_OK || status == SLIPGUARD_ERR_REQUEST_NONFINITE ||
         status == SLIPGUARD_ERR_REQUEST_RANGE) {
@@ -53,6 +102,12 @@ int main(int argc, char **argv) {
   }
   fclose(in);
   fclose(out);
-  printf("ecu_loop: %ld ticks, %ld with a state the filter could not judge\n", ticks, bad);
+  printf("ecu_loop: %ld ticks, %ld with a state the filter could not judge, %ld malformed "
+         "rows skipped\n", ticks, bad, malformed);
+  if (malformed > 0) {
+    fprintf(stderr, "ecu_loop: %ld malformed rows in %s (skipped, not filtered)\n", malformed,
+            argv[1]);
+    return 1;
+  }
   return 0;
 }
