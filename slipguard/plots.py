@@ -21,9 +21,11 @@ def ellipse_points(a: float, b: float, c: float, d: float, n: int = 400):
     return u * scale, v * scale
 
 
-def _draw_ellipse(ax, ellipse, **kw):
-    beta, r = ellipse_points(ellipse["a"], ellipse["b"], ellipse["c"], ellipse["d"])
-    ax.plot(beta, r, color="tab:red", lw=1.5, label="MPREl (h = 0)", **kw)
+def _draw_ellipse(ax, ellipse, d=None, label="MPREl (h = 0)", **kw):
+    beta, r = ellipse_points(ellipse["a"], ellipse["b"], ellipse["c"],
+                             ellipse["d"] if d is None else d)
+    kw.setdefault("color", "tab:red")
+    ax.plot(beta, r, lw=1.5, label=label, **kw)
 
 
 def phase_intervention(log: Log, ellipse, steering_ratio: float, title: str, path: Path):
@@ -81,29 +83,53 @@ def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Pat
                   ellipse, title, path, colors=("tab:blue", "tab:green"))
 
 
-def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
-    """A replayed log: phase plane coloured by h, and logged vs filtered commands over time."""
+H_LABEL = "filter's barrier h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]"
+STEER_LABEL = "steering [rad, handwheel]"
+TORQUE_LABEL = "torque [N m]"
+
+
+def replay_plot(data: np.ndarray, commands: np.ndarray, f):
+    """The replay figure (see ``replay_figure``), returned open: a Figure whose axes are the
+    phase plane, the steering axis (left) and the torque axis (twin, right) of the time panel,
+    and the colour bar of h."""
     t, r, beta = data[:, 0], data[:, 1], data[:, 2]
     dt = f.dt
     ratio = f.vehicle["steering_ratio"]
     delta_des = data[:, 4] + data[:, 6] * dt
     tau_des = data[:, 5] + data[:, 7] * dt
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
     sc = axes[0].scatter(beta, r, c=commands[:, 6], cmap="viridis", s=5)
-    _draw_ellipse(axes[0], f.ellipse)
+    _draw_ellipse(axes[0], f.ellipse, label=f"MPREl (d = {f.ellipse['d']:g})")
+    if f.d_margin > 0:
+        _draw_ellipse(axes[0], f.ellipse, d=f.ellipse["d"] - f.d_margin, ls="--",
+                      label=f"filter's set (h = 0, d - d_margin = {f.ellipse['d'] - f.d_margin:g})")
+    axes[0].legend(loc="lower left", fontsize=7)
     axes[0].set_xlabel("sideslip beta [rad]")
     axes[0].set_ylabel("yaw rate r [rad/s]")
-    fig.colorbar(sc, ax=axes[0], label="h")
-    axes[1].plot(t, delta_des * ratio, color="tab:green", label="logged request (handwheel rad)")
-    axes[1].plot(t, commands[:, 3] * ratio, color="tab:blue", label="slipguard (handwheel rad)")
+    axes[0].set_title("logged states, coloured by the filter's h")
+    # below the phase plane, so its label cannot be read as the time panel's axis
+    fig.colorbar(sc, ax=axes[0], location="bottom", shrink=0.8, label=H_LABEL)
+    axes[1].plot(t, delta_des * ratio, color="tab:green", label="logged steering request")
+    axes[1].plot(t, commands[:, 3] * ratio, color="tab:blue", label="slipguard steering")
+    axes[1].set_ylabel(STEER_LABEL)
     ax2 = axes[1].twinx()
-    ax2.plot(t, tau_des, color="tab:olive", lw=0.8, label="logged torque request [N m]")
-    ax2.plot(t, commands[:, 4], color="tab:purple", lw=0.8, label="slipguard torque [N m]")
+    ax2.plot(t, tau_des, color="tab:olive", lw=0.8, label="logged torque request")
+    ax2.plot(t, commands[:, 4], color="tab:purple", lw=0.8, label="slipguard torque")
+    ax2.set_ylabel(TORQUE_LABEL)
     axes[1].set_xlabel("time [s]")
+    axes[1].set_title("commands: logged request vs slipguard")
     axes[1].legend(loc="upper left", fontsize=7)
     ax2.legend(loc="upper right", fontsize=7)
     for ax in axes:
         ax.grid(alpha=0.3)
+    return fig
+
+
+def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
+    """A replayed log: phase plane coloured by the filter's h (colour bar below it), and the
+    logged vs filtered steering (left axis, handwheel rad) and torque (right axis, N m) over
+    time."""
+    fig = replay_plot(data, commands, f)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -42,3 +42,28 @@ def test_from_config_fits_and_builds_a_new_vehicle(tmp_path):
     assert info.ok and np.all(np.isfinite(u))
     again = slipguard.SafetyFilter.from_config(ROADSTER, cache=tmp_path)  # cached
     assert again.ellipse == f.ellipse  # exact: codegen-text
+
+
+def test_replay_figure_says_what_it_shows(default_filter):
+    """Each axis of the replay figure is labelled with what it plots (the time panel's left
+    axis is the handwheel angle, not h; the colour bar is h and says so)."""
+    import matplotlib.pyplot as plt
+
+    from slipguard import plots
+    from slipguard.replay import filter_log, read_log
+
+    data = read_log(REPO_ROOT / "examples" / "ecu" / "drive.csv")[:400]
+    fig = plots.replay_plot(data, filter_log(default_filter, data), default_filter)
+    try:
+        phase, steer, colorbar, torque = fig.axes  # subplots, colour bar, twin axis
+        assert (phase.get_xlabel(), phase.get_ylabel()) == ("sideslip beta [rad]",
+                                                            "yaw rate r [rad/s]")
+        assert colorbar.get_xlabel() == plots.H_LABEL  # a horizontal bar below the phase plane
+        assert "h" in colorbar.get_xlabel() and "d_margin" in colorbar.get_xlabel()
+        assert steer.get_ylabel() == "steering [rad, handwheel]"
+        assert steer.get_xlabel() == "time [s]"
+        assert torque.get_ylabel() == "torque [N m]"
+        assert torque.get_shared_x_axes().joined(torque, steer)
+        assert "h" not in steer.get_ylabel().split()
+    finally:
+        plt.close(fig)
