@@ -202,6 +202,12 @@ class SafetyFilter:
         return self._c.record["dt"]
 
     @property
+    def build_id(self) -> str:
+        """The compiled C's build identity (``<prefix>build_id()``, ``<PREFIX>BUILD_ID``):
+        vehicle name, digest of the safe set's inputs, gains, variant, generator version."""
+        return self._ffi.string(self._c.function("build_id")()).decode("ascii")
+
+    @property
     def vehicle_file(self) -> Path:
         """The vehicle file this filter was generated from."""
         from ..config import REPO_ROOT

@@ -113,8 +113,8 @@ def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
     """The envelope file whose recorded inputs are this vehicle file's: the committed one of
     its name if it matches, else one fitted earlier into the cache (keyed by those inputs,
     not by the file's bytes or name), else a new fit into the cache."""
-    from ..config import Ellipse, envelope_inputs, envelope_path_for, input_differences, \
-        load_vehicle
+    from ..config import (Ellipse, envelope_inputs, envelope_path_for, input_differences,
+                          inputs_digest, load_vehicle)
     from ..envelope import compute_envelope, write_envelope
 
     placeholder = Ellipse(1.0, 0.0, 1.0, 1.0, placeholder=True)  # replaced by the fit
@@ -124,7 +124,7 @@ def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
     if committed_file.exists() and not input_differences(_toml(committed_file).get("inputs"),
                                                          expected):
         return committed_file
-    folder = cache / f"envelope-{_digest(_canonical(expected))}"
+    folder = cache / f"envelope-{inputs_digest(expected)}"
     for found in sorted(folder.glob("*.envelope.toml")):
         if not input_differences(_toml(found).get("inputs"), expected):
             return found

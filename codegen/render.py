@@ -14,7 +14,7 @@ from string import Template
 
 import casadi as ca
 
-from ..config import TAU_BELOW_SLIP
+from ..config import TAU_BELOW_SLIP, envelope_inputs, inputs_digest, schedule_inputs
 from ..status import STATUS_CODES
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
@@ -88,6 +88,7 @@ def _prototypes(p: str, scheduled: bool) -> list[str]:
         f"int {p}terms(const {r} x[{NX}]{mu}, {r} terms[{len(TERM_NAMES)}]);",
         f"int {p}dynamics(const {r} x[{NX}]{mu}, {r} f[{NX}]);",
         f"const char *{p}status_name(int status);",
+        f"const char *{p}build_id(void);",
     ]
 
 
@@ -129,11 +130,37 @@ def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
     return out
 
 
+# The generated C's own version: bump it by hand when the emitted code's behaviour or API
+# changes, so that a build identity names the generator that wrote it.
+GENERATOR_VERSION = 2
+
+
+def build_id(spec: FilterSpec, build: Build) -> str:
+    """Which car, inputs, gains and variant a build was generated for: the vehicle name, a
+    digest of every input of its safe set (the envelope's, and the schedule's for a scheduled
+    build: what the derived files record), the gains and margin, the variant, the precision,
+    the generator's and CasADi's versions. Plain ASCII, no quotes or backslashes."""
+    cfg = spec.config
+    inputs = {"envelope": envelope_inputs(cfg.vehicle, cfg.envelope)}
+    if build.scheduled:
+        inputs["schedule"] = schedule_inputs(cfg.vehicle, cfg.envelope)
+    g = cfg.gains
+    return (f"{cfg.name} inputs={inputs_digest(inputs)} variant={cfg.variant}"
+            f"{'+scheduled' if build.scheduled else ''} real={build.ctype} "
+            f"alpha0={g.alpha0!r} alpha1={g.alpha1!r} w_delta={g.w_delta!r} w_tau={g.w_tau!r} "
+            f"w_eps={g.w_eps!r} d_margin={cfg.d_margin!r} dt={cfg.dt!r} "
+            f"generator={GENERATOR_VERSION} casadi={ca.__version__}")
+
+
 def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
     """The public header ``<prefix>filter.h``."""
     p = build.prefix
     guard = f"{p.upper()}FILTER_H"
-    body = "\n".join(_declarations(p, build.ctype, with_comments=True, scheduled=build.scheduled)
+    ident = [f"/* Build identity (also returned by {p}build_id()): an ECU can check at start-up",
+             " * which car, safe-set inputs, gains and variant this filter was generated for. */",
+             f"#define {p.upper()}BUILD_ID \"{build_id(spec, build)}\"", ""]
+    body = "\n".join(ident + _declarations(p, build.ctype, with_comments=True,
+                                           scheduled=build.scheduled)
                      + [""] + _limit_defines(spec, build))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
@@ -268,5 +295,6 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "status_codes": {name: value for name, value, _ in STATUS_CODES},
         "term_names": list(TERM_NAMES),
         "casadi_version": ca.__version__,
+        "build_id": build_id(spec, build),
     }
     return json.dumps(record, indent=2, sort_keys=True) + "\n"

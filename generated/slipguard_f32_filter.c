@@ -704,6 +704,10 @@ long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const 
   return failed;
 }
 
+const char *slipguard_f32_build_id(void) {
+  return SLIPGUARD_F32_BUILD_ID;
+}
+
 const char *slipguard_f32_status_name(int status) {
   switch (status) {
     case SLIPGUARD_F32_OK: return "OK";

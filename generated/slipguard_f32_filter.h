@@ -8,6 +8,10 @@ extern "C" {
 
 /* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
+/* Build identity (also returned by slipguard_f32_build_id()): an ECU can check at start-up
+ * which car, safe-set inputs, gains and variant this filter was generated for. */
+#define SLIPGUARD_F32_BUILD_ID "marty inputs=fe38a917192c1ba1 variant=bounded real=float alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=10000.0 d_margin=0.35 dt=0.005 generator=2 casadi=3.8.2"
+
 typedef float slipguard_f32_real;
 
 #define SLIPGUARD_F32_NX 5
@@ -49,6 +53,7 @@ long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const 
 int slipguard_f32_terms(const slipguard_f32_real x[5], slipguard_f32_real terms[5]);
 int slipguard_f32_dynamics(const slipguard_f32_real x[5], slipguard_f32_real f[5]);
 const char *slipguard_f32_status_name(int status);
+const char *slipguard_f32_build_id(void);
 
 /* The range in which states and requests are judged (vehicle file, [limits]). */
 #define SLIPGUARD_F32_V_MIN 1.0f  /* m/s */

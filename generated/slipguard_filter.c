@@ -704,6 +704,10 @@ long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguar
   return failed;
 }
 
+const char *slipguard_build_id(void) {
+  return SLIPGUARD_BUILD_ID;
+}
+
 const char *slipguard_status_name(int status) {
   switch (status) {
     case SLIPGUARD_OK: return "OK";

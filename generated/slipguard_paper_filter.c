@@ -646,6 +646,10 @@ long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, co
   return failed;
 }
 
+const char *slipguard_paper_build_id(void) {
+  return SLIPGUARD_PAPER_BUILD_ID;
+}
+
 const char *slipguard_paper_status_name(int status) {
   switch (status) {
     case SLIPGUARD_PAPER_OK: return "OK";

@@ -8,6 +8,10 @@ extern "C" {
 
 /* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
+/* Build identity (also returned by slipguard_paper_build_id()): an ECU can check at start-up
+ * which car, safe-set inputs, gains and variant this filter was generated for. */
+#define SLIPGUARD_PAPER_BUILD_ID "marty-paper inputs=fe38a917192c1ba1 variant=paper real=double alpha0=2.0 alpha1=4.0 w_delta=1.0 w_tau=1e-06 w_eps=10000.0 d_margin=0.0 dt=0.005 generator=2 casadi=3.8.2"
+
 typedef double slipguard_paper_real;
 
 #define SLIPGUARD_PAPER_NX 5
@@ -49,6 +53,7 @@ long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, co
 int slipguard_paper_terms(const slipguard_paper_real x[5], slipguard_paper_real terms[5]);
 int slipguard_paper_dynamics(const slipguard_paper_real x[5], slipguard_paper_real f[5]);
 const char *slipguard_paper_status_name(int status);
+const char *slipguard_paper_build_id(void);
 
 /* The range in which states and requests are judged (vehicle file, [limits]). */
 #define SLIPGUARD_PAPER_V_MIN 1.0  /* m/s */

@@ -1104,6 +1104,10 @@ long slipguard_sched_filter_step_batch(long n, const slipguard_sched_real *x, co
   return failed;
 }
 
+const char *slipguard_sched_build_id(void) {
+  return SLIPGUARD_SCHED_BUILD_ID;
+}
+
 const char *slipguard_sched_status_name(int status) {
   switch (status) {
     case SLIPGUARD_SCHED_OK: return "OK";

@@ -8,6 +8,10 @@ extern "C" {
 
 /* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
+/* Build identity (also returned by slipguard_sched_build_id()): an ECU can check at start-up
+ * which car, safe-set inputs, gains and variant this filter was generated for. */
+#define SLIPGUARD_SCHED_BUILD_ID "marty inputs=432b092bdca0fc8b variant=bounded+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=10000.0 d_margin=0.35 dt=0.005 generator=2 casadi=3.8.2"
+
 typedef double slipguard_sched_real;
 
 #define SLIPGUARD_SCHED_NX 5
@@ -55,6 +59,7 @@ long slipguard_sched_filter_step_batch(long n, const slipguard_sched_real *x, co
 int slipguard_sched_terms(const slipguard_sched_real x[5], slipguard_sched_real mu, slipguard_sched_real terms[5]);
 int slipguard_sched_dynamics(const slipguard_sched_real x[5], slipguard_sched_real mu, slipguard_sched_real f[5]);
 const char *slipguard_sched_status_name(int status);
+const char *slipguard_sched_build_id(void);
 
 /* The range in which states and requests are judged (vehicle file, [limits]). */
 #define SLIPGUARD_SCHED_V_MIN 1.0  /* m/s */

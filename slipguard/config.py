@@ -7,6 +7,8 @@ load; a bad one raises :class:`VehicleFileError` naming the file and the key.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
 import tomllib
@@ -327,6 +329,13 @@ def schedule_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
     return {"fit_version": SCHEDULE_FIT_VERSION,
             "vehicle": {k: getattr(vehicle, k) for k in MODEL_KEYS if k != "mu"},
             "envelope": {"beta_max": envelope.beta_max, "delta_max": envelope.delta_max}}
+
+
+def inputs_digest(inputs: dict[str, Any]) -> str:
+    """16 hex digits of SHA-256 over ``inputs`` as canonical JSON (sorted keys, floats by repr):
+    names a set of fit inputs in a cache folder or a build identity."""
+    text = json.dumps(inputs, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _same(stored: Any, expected: Any) -> bool:

@@ -12,6 +12,7 @@ import slipguard
 from slipguard.bindings.library import _envelope_for, build_key
 from slipguard.codegen.generate import generate
 from slipguard.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, GENERATED_DIR, REPO_ROOT,
+                              envelope_inputs, inputs_digest,
                               VEHICLES_DIR, StaleDerivedDataError, VehicleFileError,
                               load_vehicle, vehicle_files)
 from slipguard.envelope import load_config
@@ -146,3 +147,24 @@ def test_vehicle_names_are_unique(tmp_path):
     (tmp_path / "b.toml").write_text(BASE)
     with pytest.raises(VehicleFileError, match="names must be unique"):
         vehicle_files(tmp_path)
+
+
+def test_build_identity_names_the_car_its_inputs_gains_and_variant(default_filter):
+    f = default_filter
+    config = load_vehicle(DEFAULT_VEHICLE)
+    header = (GENERATED_DIR / "slipguard_filter.h").read_text()
+    assert f'#define SLIPGUARD_BUILD_ID "{f.build_id}"' in header  # the C returns the macro
+    digest = inputs_digest({"envelope": envelope_inputs(config.vehicle, config.envelope)})
+    words = dict(w.split("=", 1) for w in f.build_id.split()[1:])
+    assert f.build_id.split()[0] == "marty" and words["inputs"] == digest
+    assert words["variant"] == "bounded" and words["real"] == "double"
+    assert float(words["alpha1"]) == config.gains.alpha1  # exact: codegen-text
+    assert float(words["d_margin"]) == config.d_margin  # exact: codegen-text
+    sched = slipguard.ScheduledFilter().build_id
+    assert "+scheduled" in sched and sched.split()[1] != f.build_id.split()[1]
+
+
+def test_a_changed_car_gets_another_build_identity(tmp_path, default_filter):
+    path = _changed_car(tmp_path, "mu", "0.35")
+    other = slipguard.SafetyFilter.from_config(path, cache=tmp_path / "cache")
+    assert other.build_id.split()[1] != default_filter.build_id.split()[1]  # the inputs
