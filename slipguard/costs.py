@@ -22,6 +22,7 @@ from .bindings.build_ffi import COMPILE_ARGS
 from .config import GENERATED_DIR, REPO_ROOT
 
 COUNT_C = REPO_ROOT / "tests" / "c" / "count_step.c"
+SCHED_MU = 0.3  # the friction a scheduled build is counted at on states without their own
 
 
 FUZZ_DIR = REPO_ROOT / "tests" / "c"
@@ -31,7 +32,8 @@ def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
     """The first n inputs (rows of x[5], u_des[2]) that ``tests/c/fuzz.c`` checks when run as
     ``fuzz N SEED`` (make ctest runs it with seed 1), drawn by fuzz.c's own generator: NaN,
     +-Inf, signed zeros, subnormals, huge magnitudes, states and requests beyond every limit,
-    mixed with plausible values."""
+    mixed with plausible values. (fuzz.c's friction draws for the scheduled build come from a
+    stream of their own and are not part of it.)"""
     with tempfile.TemporaryDirectory() as tmp:
         exe, data = Path(tmp) / "fuzz_corpus", Path(tmp) / "corpus.bin"
         subprocess.run(["gcc", *COMPILE_ARGS, "-DSG_FUZZ_CORPUS", f"-I{GENERATED_DIR}",
@@ -42,18 +44,20 @@ def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
         return np.fromfile(data, dtype=np.float64).reshape(n, 7)
 
 
-def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray) -> np.ndarray | None:
-    """Instructions of each ``<prefix>filter_step`` call on the rows of (X, U); None without
-    valgrind."""
-    counted = step_counts(prefix, X, U)
+def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray,
+                          mu: np.ndarray | float = SCHED_MU) -> np.ndarray | None:
+    """Instructions of each ``<prefix>filter_step`` call on the rows of (X, U) (a scheduled
+    build at friction mu); None without valgrind."""
+    counted = step_counts(prefix, X, U, mu)
     return None if counted is None else counted[0]
 
 
-def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, chunk: int = 20_000
-                ) -> tuple[np.ndarray, np.ndarray] | None:
-    """(instructions, status) of each ``<prefix>filter_step`` call on the rows of (X, U), the
-    status as the C returned it (a ``slipguard.Status`` value); None without valgrind. Rows go
-    through callgrind ``chunk`` at a time (each call leaves a dump file of a few kB)."""
+def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, mu: np.ndarray | float = SCHED_MU,
+                chunk: int = 20_000) -> tuple[np.ndarray, np.ndarray] | None:
+    """(instructions, status) of each ``<prefix>filter_step`` call on the rows of (X, U) (a
+    scheduled build at friction mu: a scalar or one per row), the status as the C returned it
+    (a ``slipguard.Status`` value); None without valgrind. Rows go through callgrind ``chunk``
+    at a time (each call leaves a dump file of a few kB)."""
     if shutil.which("valgrind") is None:
         return None
     source = GENERATED_DIR / f"{prefix}filter.c"
@@ -64,7 +68,7 @@ def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, chunk: int = 20_000
                         f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
                         *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
                         str(COUNT_C), str(source), "-lm", "-o", str(exe)], check=True)
-        rows = np.column_stack([X, U]).astype(np.float64)
+        rows = np.column_stack([X, U, np.broadcast_to(mu, len(X))]).astype(np.float64)
         counts, status = [], []
         for start in range(0, len(rows), chunk):  # one callgrind run (and its dumps) at a time
             data, out = tmp / "states.bin", tmp / "cg.out"

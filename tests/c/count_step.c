@@ -1,13 +1,16 @@
-/* Calls one filter's step once per row of a binary file of doubles (x[5], u_des[2]), for
+/* Calls one filter's step once per row of a binary file of doubles (x[5], u_des[2], mu), for
  * valgrind's callgrind to count instructions per call (--dump-after=<prefix>filter_step), and
  * prints each call's status, one line per row, so the counts can be told apart by input class.
  * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (and -DSG_SCHEDULED for a
- * scheduled filter, called at mu = 0.3).
+ * scheduled filter, called at the row's mu; the other builds ignore it).
  *
  * Built with -DSG_FUZZ_CORPUS instead (with -Itests/c, linked with slipguard_filter.c and
- * slipguard_f32_filter.c), it is not counted: "count_step N SEED FILE" writes to FILE the first
- * N inputs that "fuzz N SEED" (tests/c/fuzz.c, run by make ctest) checks, in its order, drawn
- * by fuzz.c's own generator, so the counts cover exactly the inputs the fuzz harness covers. */
+ * slipguard_f32_filter.c), it counts nothing: "count_step N SEED FILE" writes to FILE the first
+ * N inputs (x[5], u_des[2]: rows of 7 doubles) that "fuzz N SEED" (tests/c/fuzz.c, run by
+ * make ctest) checks, in its order, drawn by fuzz.c's own draw() in the order its main() draws
+ * them, so the counts cover exactly the states and requests the fuzz harness checks
+ * (tests/test_bench.py checks that they give the statuses fuzz prints). fuzz.c draws the
+ * scheduled filter's mu from a stream of its own, which the corpus leaves out. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -39,16 +42,16 @@ int main(int argc, char **argv) {
 #define SG_CAT(a, b) SG_CAT2(a, b)
 #define SG(name) SG_CAT(SG_PREFIX, name)
 #ifdef SG_SCHEDULED
-#define SG_MU_ARG , (SG(real))0.3
+#define SG_MU_ARG , (SG(real))row[7]
 #else
 #define SG_MU_ARG
 #endif
 
 int main(int argc, char **argv) {
   FILE *fh;
-  double row[7];
+  double row[8];
   if (argc != 2 || !(fh = fopen(argv[1], "rb"))) return 2;
-  while (fread(row, sizeof(double), 7, fh) == 7) {
+  while (fread(row, sizeof(double), 8, fh) == 8) {
     SG(real) x[5], u[2], out[2];
     SG(info) info;
     int i, status;
