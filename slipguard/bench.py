@@ -1,8 +1,17 @@
 """``python -m slipguard.bench`` (``make bench``): time the filter against Clarabel, one run.
 
-Prints medians of repeated timings on the same states: the C step in a C loop, ``f.step`` from
-Python, ``f.step_batch`` per row, and Clarabel (setup + solve per call) on the same QP, with the
-ratios to Clarabel. Timings on a shared machine are noisy: compare figures from one run only.
+Every timed line runs on the same states (``bench_states``): the C step in a C loop (fixed and
+scheduled builds), ``f.step`` from Python, ``f.step_batch`` per row, and Clarabel solving the
+same QP (setup + solve per call) twice: at its default settings, the figure a user would see,
+and at the reference's tightened tolerances. The lines are interleaved, in a shuffled order in
+each round, so that load from elsewhere on the machine hits them alike; each round gives one
+figure per line (its mean ns per call over all the states) and the table shows the median over
+the rounds with the 25th-75th percentiles beside it. Timings on a shared machine are noisy:
+compare figures from one run only.
+
+Then the agreement of the default-settings Clarabel answer (and of the C closed form) with the
+reference, and the deterministic costs of every build: callgrind instructions per step over the
+same valid states and over the C fuzz harness's corpus (bad inputs included), and the stack.
 """
 from __future__ import annotations
 
@@ -10,7 +19,9 @@ import argparse
 import statistics
 import subprocess
 import tempfile
+import textwrap
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import clarabel
@@ -19,10 +30,16 @@ import numpy as np
 from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
+from .bindings.scheduled import ScheduledFilter
 from .config import GENERATED_DIR, REPO_ROOT
-from .reference import clarabel_problem
+from .reference import TOLERANCE, clarabel_problem, default_settings, reference_settings, \
+    solve_clarabel, solve_clarabel_default
+from .status import Status
 
 BENCH_C = REPO_ROOT / "tests" / "c" / "bench_step.c"
+SCHED_MU = costs.SCHED_MU  # 0.3, the friction bench_step.c also calls the scheduled build at
+CLARABEL_DEFAULT = "Clarabel, default settings"
+CLARABEL_TIGHT = f"Clarabel, tol {TOLERANCE:.0e} (reference)"
 
 
 def bench_states(f: SafetyFilter, n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
@@ -38,113 +55,252 @@ def bench_states(f: SafetyFilter, n: int, seed: int = 7) -> tuple[np.ndarray, np
     return X, U
 
 
-def time_c_loop(X: np.ndarray, U: np.ndarray, rounds: int,
-                prefix: str = "slipguard_") -> list[float]:
-    """ns per call of the C step of ``prefix``, one figure per round over all states."""
-    with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "bench_step"
+class CLoop:
+    """``tests/c/bench_step.c`` built for ``prefix`` and kept running on the states: each
+    ``round(passes)`` returns the mean ns per call over ``passes`` timed passes (after one
+    untimed pass), so C rounds interleave with the Python ones."""
+
+    def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_"):
+        self._tmp = tempfile.TemporaryDirectory()
+        exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
         subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}",
                         f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
                         *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
                         str(BENCH_C), str(GENERATED_DIR / f"{prefix}filter.c"), "-lm", "-o",
                         str(exe)], check=True)
-        data = Path(tmp) / "states.bin"
         np.column_stack([X, U]).astype(np.float64).tofile(data)
-        out = subprocess.run([str(exe), str(data), str(rounds)], check=True,
-                             capture_output=True, text=True).stdout
-    return [float(v) for v in out.split()]
+        self._proc = subprocess.Popen([str(exe), str(data)], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, text=True, bufsize=1)
+
+    def round(self, passes: int) -> float:
+        self._proc.stdin.write(f"{passes}\n")
+        self._proc.stdin.flush()
+        return float(self._proc.stdout.readline())
+
+    def close(self) -> None:
+        self._proc.stdin.close()
+        if self._proc.wait(timeout=60) != 0:
+            raise RuntimeError(f"bench_step exited with {self._proc.returncode}")
+        self._tmp.cleanup()
 
 
-def time_python_step(f: SafetyFilter, X, U, rounds: int) -> list[float]:
-    """ns per ``f.step`` call, one figure per round."""
-    out = []
-    for _ in range(rounds):
-        t0 = time.perf_counter_ns()
-        for x, u in zip(X, U):
-            f.step(x, u)
-        out.append((time.perf_counter_ns() - t0) / len(X))
-    return out
+def python_step_round(f: SafetyFilter, rows) -> float:
+    """ns per ``f.step`` call over all rows (after a short untimed warm-up)."""
+    for x, u in rows[:50]:
+        f.step(x, u)
+    t0 = time.perf_counter_ns()
+    for x, u in rows:
+        f.step(x, u)
+    return (time.perf_counter_ns() - t0) / len(rows)
 
 
-def time_batch(f: SafetyFilter, X, U, rounds: int) -> list[float]:
-    """ns per row of ``f.step_batch``, one figure per round."""
-    out = []
-    for _ in range(rounds):
-        t0 = time.perf_counter_ns()
+def batch_round(f: SafetyFilter, X, U, passes: int) -> float:
+    """ns per row of ``f.step_batch`` over ``passes`` calls on all rows (after one untimed)."""
+    f.step_batch(X, U)
+    t0 = time.perf_counter_ns()
+    for _ in range(passes):
         f.step_batch(X, U)
-        out.append((time.perf_counter_ns() - t0) / len(X))
-    return out
+    return (time.perf_counter_ns() - t0) / (passes * len(X))
 
 
-def time_clarabel(f: SafetyFilter, X, U) -> list[float]:
-    """ns per Clarabel call, one figure per state: the solver's setup (``DefaultSolver``, which
-    factors the KKT system) and ``solve``; the matrices are built beforehand, untimed."""
-    out = []
-    for x, u in zip(X, U):
-        problem, _ = clarabel_problem(f, x, u)
-        t0 = time.perf_counter_ns()
+def clarabel_round(problems) -> float:
+    """ns per Clarabel call over all problems: setup (``DefaultSolver``, which factors the KKT
+    system) and ``solve``; the matrices are built beforehand, untimed."""
+    for problem in problems[:20]:
         clarabel.DefaultSolver(*problem).solve()
-        out.append(time.perf_counter_ns() - t0)
-    return out
+    t0 = time.perf_counter_ns()
+    for problem in problems:
+        clarabel.DefaultSolver(*problem).solve()
+    return (time.perf_counter_ns() - t0) / len(problems)
 
 
-def run(n: int = 2000, n_clarabel: int = 400, rounds: int = 31,
-        cost_states: int = 400) -> dict[str, float]:
-    """Time everything once; returns the medians in ns."""
-    f = SafetyFilter()
-    X, U = bench_states(f, n)
-    _, info = f.step_batch(X, U)
-    medians = {
-        "C step (C loop)": statistics.median(time_c_loop(X, U, rounds)),
-        "scheduled C step": statistics.median(time_c_loop(X, U, rounds, "slipguard_sched_")),
-        "f.step (Python)": statistics.median(time_python_step(f, X, U, max(3, rounds // 6))),
-        "f.step_batch per row": statistics.median(time_batch(f, X, U, rounds)),
-        "Clarabel setup+solve": statistics.median(time_clarabel(f, X[:n_clarabel],
-                                                                U[:n_clarabel])),
+def _say(text: str) -> None:
+    print(textwrap.fill(text, 100, subsequent_indent="  "))
+
+
+def _shown(ns: float) -> str:
+    return f"{ns:.0f} ns" if ns < 1e4 else f"{ns / 1e3:.1f} us"
+
+
+def _status_summary(status) -> str:
+    values, counts = np.unique(np.asarray(status, dtype=int), return_counts=True)
+    return ", ".join(f"{Status(int(v)).name} {c}" for v, c in zip(values, counts))
+
+
+def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0) -> dict[str, list]:
+    """Every timed line, ``rounds`` rounds, interleaved in a shuffled order each round."""
+    problems_default = [clarabel_problem(f, x, u, settings=default_settings())[0]
+                        for x, u in zip(X, U)]
+    problems_tight = [clarabel_problem(f, x, u, settings=reference_settings())[0]
+                      for x, u in zip(X, U)]
+    rows = list(zip(X, U))
+    loops = {"fixed": CLoop(X, U, "slipguard_"), "sched": CLoop(X, U, "slipguard_sched_")}
+    lines = {
+        "C step (C loop)": lambda: loops["fixed"].round(c_passes),
+        f"scheduled C step (mu {SCHED_MU})": lambda: loops["sched"].round(c_passes),
+        "f.step (Python)": lambda: python_step_round(f, rows),
+        "f.step_batch per row": lambda: batch_round(f, X, U, c_passes),
+        CLARABEL_DEFAULT: lambda: clarabel_round(problems_default),
+        CLARABEL_TIGHT: lambda: clarabel_round(problems_tight),
     }
-    clarabel = medians["Clarabel setup+solve"]
-    print(f"slipguard bench: filter {f.name!r} (variant {f.variant}), {n} states "
-          f"({100 * info['active'].mean():.0f} % with the barrier active), "
-          f"Clarabel on the first {n_clarabel}")
-    print(f"{'what':<24}{'median':>12}{'Clarabel / it':>16}")
-    for name, ns in medians.items():
-        shown = f"{ns:.0f} ns" if ns < 1e4 else f"{ns / 1e3:.1f} us"
-        ratio = "" if name.startswith("Clarabel") else f"{clarabel / ns:.0f}x"
-        print(f"{name:<24}{shown:>12}{ratio:>16}")
-    print(f"scheduled / fixed C step: "
-          f"{medians['scheduled C step'] / medians['C step (C loop)']:.2f} (target <= 1.5)")
-    print(f"(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
-          f"step_batch <= 400 ns per row)")
-    print_costs(f, X[:cost_states], U[:cost_states])
+    names = list(lines)
+    samples = {name: [] for name in names}
+    order_rng = np.random.default_rng(seed)
+    try:
+        for _ in range(rounds):
+            for k in order_rng.permutation(len(names)):
+                samples[names[k]].append(lines[names[k]]())
+    finally:
+        for loop in loops.values():
+            loop.close()
+    return samples
+
+
+def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
+    """Per input (delta_dot, tau_dot, slack): max over the states of |answer - reference| /
+    (|reference| + s_i), s_i = sqrt(w_delta / w_i) (1 rad/s, and each other input's scale in
+    the units the QP is rescaled to; the tests' 1e-6 criterion), max |answer - reference|, the
+    states over 1e-6, for Clarabel at its defaults (taken as it comes) and for the C step;
+    and the scales s."""
+    w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
+    scale = np.sqrt(w[0] / w)
+    ref, default, status, iters, iters_tight = [], [], [], [], []
+    for x, u in zip(X, U):
+        ref.append(np.append(*solve_clarabel(f, x, u)))
+        u_d, slack_d, status_d, iters_d = solve_clarabel_default(f, x, u)
+        default.append(np.append(u_d, slack_d))
+        status.append(status_d)
+        iters.append(iters_d)
+        problem, _ = clarabel_problem(f, x, u)
+        iters_tight.append(clarabel.DefaultSolver(*problem).solve().iterations)
+    ref = np.array(ref)
+    out = []
+    for name, got, note in (
+            (CLARABEL_DEFAULT, np.array(default),
+             f"statuses: {', '.join(f'{s} {status.count(s)}' for s in sorted(set(status)))}; "
+             f"iterations median {statistics.median(iters):.0f}, max {max(iters)} (reference: "
+             f"median {statistics.median(iters_tight):.0f}, max {max(iters_tight)})"),
+            ("C step", np.column_stack([u_c, slack_c]), "")):
+        err = np.abs(got - ref)
+        rel = err / (np.abs(ref) + scale)
+        out.append((name, rel.max(axis=0), err.max(axis=0), int((rel > 1e-6).any(axis=1).sum()),
+                    note))
+    return out, scale
+
+
+def run(n: int = 2000, rounds: int = 41, c_passes: int = 10, fuzz: int = 100_000,
+        seed: int = 7) -> dict[str, float]:
+    """Time everything once and print it; returns the medians in ns."""
+    f, sched = SafetyFilter(), ScheduledFilter()
+    X, U = bench_states(f, n, seed)
+    u_c, info = f.step_batch(X, U)
+    _, info_s = sched.step_batch(X, U, SCHED_MU)
+    t_start = time.perf_counter()
+    samples = time_all(f, X, U, rounds, c_passes)
+    t_timed = time.perf_counter() - t_start
+    medians = {name: statistics.median(v) for name, v in samples.items()}
+    ref_ns = medians[CLARABEL_DEFAULT]
+    n_active, n_active_s = int(info["active"].sum()), int(info_s["active"].sum())
+    print(f"slipguard bench: filter {f.name!r} (variant {f.variant}). Every line on the same {n} "
+          f"states (bench_states, seed {seed}):")
+    print(f"  fixed filter (C step, f.step, step_batch, both Clarabel lines: the same QP): "
+          f"{n_active} of {n} with the barrier active ({100 * n_active / n:.0f} %); statuses: "
+          f"{_status_summary(info['status'])}")
+    print(f"  scheduled filter at mu = {SCHED_MU}: {n_active_s} of {n} active "
+          f"({100 * n_active_s / n:.0f} %); statuses: {_status_summary(info_s['status'])}")
+    _say(f"{rounds} rounds, the lines interleaved in a shuffled order each round ({t_timed:.0f} s);"
+         f" a round's figure is the mean per call over all {n} states (C loop and step_batch: "
+         f"{c_passes} passes after an untimed one; f.step and Clarabel: one pass after a short "
+         f"warm-up). Clarabel's figure is setup (DefaultSolver, which factors the KKT system) + "
+         f"solve, its matrices built beforehand; the reference's polish is not included. "
+         f"Median over the rounds, and the 25th-75th percentiles of the rounds:")
+    print(f"{'what':<32}{'median':>10}{'p25 - p75':>22}{'Clarabel default / it':>24}")
+    for name, values in samples.items():
+        p25, p75 = np.percentile(values, [25, 75])
+        spread = f"{_shown(p25)} - {_shown(p75)}"
+        times = ref_ns / medians[name]
+        ratio = "" if name == CLARABEL_DEFAULT else f"{times:.{0 if times >= 10 else 2}f}x"
+        print(f"{name:<32}{_shown(medians[name]):>10}{spread:>22}{ratio:>24}")
+    sched_name = f"scheduled C step (mu {SCHED_MU})"
+    print(f"scheduled / fixed C step: {medians[sched_name] / medians['C step (C loop)']:.2f} "
+          f"(target <= 1.5)")
+    print("(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
+          "step_batch <= 400 ns per row)")
+
+    rows, scale = agreement(f, X, U, u_c, info["slack"])
+    print()
+    _say(f"agreement with the reference (Clarabel at tol {TOLERANCE:.0e}, polished on its active "
+         f"set) on the same {n} states, per input: max |answer - reference| / (|reference| + s),"
+         f" s = {scale[0]:g} rad/s, {scale[1]:.0f} N m/s, {scale[2]:g} (the tests' criterion, "
+         f"1e-6); and max |answer - reference|:")
+    print(f"{'answer':<28}{'delta_dot':>11}{'tau_dot':>11}{'slack':>11}{'states > 1e-6':>15}"
+          f"{'max abs: delta_dot rad/s':>27}{'tau_dot N m/s':>15}{'slack':>11}")
+    for name, rel, err, over, note in rows:
+        print(f"{name:<28}{rel[0]:>11.1e}{rel[1]:>11.1e}{rel[2]:>11.1e}{over:>15}"
+              f"{err[0]:>27.1e}{err[1]:>15.1e}{err[2]:>11.1e}")
+        if note:
+            print(f"  {name}: {note}")
+
+    print_costs(X, U, fuzz)
+    print(f"(bench: {time.perf_counter() - t_start:.0f} s after setup)")
     return medians
 
 
-def print_costs(f: SafetyFilter, X, U) -> None:
-    """Instructions per step (callgrind) and stack per call of each generated build."""
+def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
+    """Instructions per step (callgrind) over the states and over the fuzz corpus, and stack per
+    call, of each generated build."""
     prefixes = sorted(p.name.removesuffix("filter.c") for p in GENERATED_DIR.glob("*filter.c"))
-    _, info = f.step_batch(X, U)
-    print(f"\ndeterministic cost per step on {len(X)} of those states "
-          f"({100 * info['active'].mean():.0f} % active), valgrind callgrind, libm included; "
-          f"stack from gcc -fstack-usage:")
-    print(f"{'build':<20}{'median instr':>14}{'worst':>8}{'worst/median':>14}{'stack bytes':>13}")
+    corpus = costs.fuzz_corpus(fuzz, fuzz_seed) if fuzz else None
+
+    def count(prefix):
+        valid = costs.step_counts(prefix, X, U)
+        bad = costs.step_counts(prefix, corpus[:, :5], corpus[:, 5:]) if fuzz else None
+        return valid, bad
+
+    with ThreadPoolExecutor(max_workers=2) as pool:  # callgrind counts, whatever the load
+        counted = dict(zip(prefixes, pool.map(count, prefixes)))
+    print()
+    _say(f"deterministic cost per step, valgrind callgrind (instructions, libm included), on the "
+         f"same {len(X)} states and on the first {fuzz} inputs of the C fuzz harness "
+         f"(tests/c/fuzz.c as make ctest runs it, seed {fuzz_seed}: NaN, Inf, huge magnitudes, "
+         f"subnormals, out-of-range states and requests; the scheduled build at mu = {SCHED_MU} "
+         f"throughout: fuzz.c's own draws of mu are not in the corpus); "
+         f"stack from gcc -fstack-usage:")
+    print(f"{'build':<18}{'states: median':>15}{'worst':>7}{'worst/med':>10}"
+          f"{'fuzz: worst':>12}{'/ states med':>13}{'status of the worst':>22}{'stack bytes':>13}")
     for prefix in prefixes:
-        counts = costs.instructions_per_step(prefix, X, U)
         stack, _ = costs.step_stack_bound(prefix)
-        if counts is None:
-            print(f"{prefix:<20}{'(no valgrind)':>14}{'':>8}{'':>14}{stack:>13}")
+        valid, bad = counted[prefix]
+        if valid is None:
+            print(f"{prefix:<18}{'(no valgrind)':>15}{stack:>79}")
             continue
+        counts, status = valid
         med = float(np.median(counts))
-        print(f"{prefix:<20}{med:>14.0f}{counts.max():>8}{counts.max() / med:>14.2f}{stack:>13}")
+        line = f"{prefix:<18}{med:>15.0f}{counts.max():>7}{counts.max() / med:>10.2f}"
+        if bad is not None:
+            fz, fz_status = bad
+            worst = int(np.argmax(fz))
+            line += (f"{fz.max():>12}{fz.max() / med:>13.2f}"
+                     f"{Status(int(fz_status[worst])).name:>22}")
+        print(f"{line}{stack:>13}" if bad is not None else f"{line}{stack:>47}")
+        if np.any(status != Status.OK):
+            print(f"  {prefix} on the states: {_status_summary(status)}")
+        if bad is not None:
+            print(f"  {prefix} fuzz statuses: {_status_summary(bad[1])}")
     print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m slipguard.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m slipguard.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--states", type=int, default=2000)
-    parser.add_argument("--clarabel", type=int, default=400)
-    parser.add_argument("--rounds", type=int, default=31)
+    parser.add_argument("--rounds", type=int, default=41)
+    parser.add_argument("--c-passes", type=int, default=10,
+                        help="passes over the states per round of the C loop and step_batch")
+    parser.add_argument("--fuzz", type=int, default=100_000,
+                        help="fuzz-corpus inputs to count instructions over (0: none)")
     args = parser.parse_args(argv)
-    run(args.states, args.clarabel, args.rounds)
+    run(args.states, args.rounds, args.c_passes, args.fuzz)
 
 
 if __name__ == "__main__":

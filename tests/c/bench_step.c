@@ -1,8 +1,10 @@
-/* Times one filter's step in a C loop over states read from a binary file.
- * Usage: bench_step FILE N_ROUNDS. FILE holds n rows of 7 doubles (x[5], u_des[2]).
- * Prints one line per round: the mean ns per call over all n states of that round.
- * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (default slipguard_), and
- * -DSG_SCHEDULED for a scheduled filter (called at mu = 0.3). */
+/* Times one filter's step in a C loop over states read from a binary file, on command, so that
+ * the caller can interleave its C rounds with its other measurements.
+ * Usage: bench_step FILE. FILE holds n rows of 7 doubles (x[5], u_des[2]). Then, for each line
+ * "P" read from stdin (P >= 1): one untimed pass over all n states (to warm the caches), then P
+ * timed passes, and one line printed (and flushed): the mean ns per call over those P * n calls.
+ * Exits at end of input. Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix>
+ * (default slipguard_), and -DSG_SCHEDULED for a scheduled filter (called at mu = 0.3). */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,30 +31,43 @@ static double now_ns(void) {
   return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
+static double sink = 0.0;
+
+static void pass(const double *rows, long n) {
+  long i;
+  for (i = 0; i < n; ++i) {
+    double u[2];
+    SG(info) info;
+    SG(filter_step)(rows + 7 * i, rows + 7 * i + 5 SG_MU_ARG, u, &info);
+    sink += u[0];
+  }
+}
+
 int main(int argc, char **argv) {
   FILE *fh;
-  long n, i, round, rounds;
-  double *rows, sink = 0.0;
-  if (argc != 3) return 2;
+  long n, passes, p;
+  double *rows;
+  char line[64];
+  if (argc != 2) return 2;
   fh = fopen(argv[1], "rb");
   if (!fh) return 2;
   fseek(fh, 0, SEEK_END);
   n = ftell(fh) / (long)(7 * sizeof(double));
   fseek(fh, 0, SEEK_SET);
   rows = malloc((size_t)n * 7 * sizeof(double)); /* the harness may allocate; the filter not */
-  if (!rows || fread(rows, sizeof(double), (size_t)n * 7, fh) != (size_t)n * 7) return 2;
+  if (!rows || n < 1 || fread(rows, sizeof(double), (size_t)n * 7, fh) != (size_t)n * 7)
+    return 2;
   fclose(fh);
-  rounds = atol(argv[2]);
-  for (round = 0; round < rounds; ++round) {
-    double t0 = now_ns(), t1;
-    for (i = 0; i < n; ++i) {
-      double u[2];
-      SG(info) info;
-      SG(filter_step)(rows + 7 * i, rows + 7 * i + 5 SG_MU_ARG, u, &info);
-      sink += u[0];
-    }
+  while (fgets(line, sizeof line, stdin)) {
+    double t0, t1;
+    passes = atol(line);
+    if (passes < 1) return 2;
+    pass(rows, n);
+    t0 = now_ns();
+    for (p = 0; p < passes; ++p) pass(rows, n);
     t1 = now_ns();
-    printf("%.3f\n", (t1 - t0) / (double)n);
+    printf("%.3f\n", (t1 - t0) / ((double)passes * (double)n));
+    fflush(stdout);
   }
   free(rows);
   return sink == 12345.678 ? 1 : 0; /* keep the loop from being optimised away */

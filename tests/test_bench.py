@@ -1,0 +1,108 @@
+"""The benchmark's machinery is right (never its timings): the fuzz corpus is fuzz.c's, the
+default-settings Clarabel is Clarabel's defaults, the reference keeps its tight tolerances, the
+C loop answers, and a small run of the bench goes through."""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+
+import clarabel
+import numpy as np
+import pytest
+
+from slipguard import Status, bench, costs, reference
+from slipguard.bindings.build_ffi import COMPILE_ARGS
+from slipguard.config import GENERATED_DIR, REPO_ROOT
+
+needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="no valgrind")
+
+
+def _fuzz_statuses(tmp_path, n: int, seed: int) -> dict[str, dict[str, int]]:
+    """The status counts ``fuzz N SEED`` prints, per build, from the C harness itself."""
+    exe = tmp_path / "fuzz"
+    sources = [GENERATED_DIR / f"{p}filter.c" for p in ("slipguard_", "slipguard_f32_",
+                                                         "slipguard_sched_")]
+    subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(REPO_ROOT / "tests/c/fuzz.c"),
+                    *map(str, sources), "-lm", "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe), str(n), str(seed)], capture_output=True, text=True,
+                         check=True).stdout
+    found = {}
+    for build, prefix in (("double build", "slipguard_"), ("float build", "slipguard_f32_")):
+        line = re.search(rf"^statuses \({build}\):(.*)$", out, re.M).group(1)
+        found[prefix] = {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", line)}
+    return found
+
+
+@needs_valgrind
+def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
+    """Each build's statuses over the corpus are the ones fuzz.c counts over its own inputs
+    (statuses of the double and float builds differ, so the inputs are in the same order),
+    and the corpus holds the bad-input classes."""
+    n, seed = 3000, 1
+    corpus = costs.fuzz_corpus(n, seed)
+    assert corpus.shape == (n, 7)
+    assert np.isnan(corpus).any() and np.isinf(corpus).any() and (np.abs(corpus) > 1e300).any()
+    np.testing.assert_array_equal(corpus, costs.fuzz_corpus(n, seed))  # repeatable
+    expected = _fuzz_statuses(tmp_path, n, seed)
+    for prefix, counts in expected.items():
+        _, status = costs.step_counts(prefix, corpus[:, :5], corpus[:, 5:])
+        got = {s.name: int((status == s.value).sum()) for s in Status}
+        assert {k: got[k] for k in counts} == counts, prefix
+        assert len(counts) and sum(counts.values()) == n
+
+
+@needs_valgrind
+def test_counts_are_per_call_and_match_statuses(default_filter):
+    X, U = bench.bench_states(default_filter, 40)
+    X[:5, 0] = np.nan  # early exits cost far fewer instructions
+    counts, status = costs.step_counts("slipguard_", X, U, chunk=15)  # several callgrind runs
+    _, info = default_filter.step_batch(X, U)
+    assert len(counts) == 40
+    np.testing.assert_array_equal(status, info["status"])
+    assert counts[:5].max() < counts[5:].min()
+
+
+def test_default_settings_are_clarabels_and_the_reference_stays_tight(default_filter):
+    ours, theirs = reference.default_settings(), clarabel.DefaultSettings()
+    assert not ours.verbose
+    for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "max_iter", "equilibrate_enable",
+                 "static_regularization_constant", "iterative_refinement_reltol"):
+        assert getattr(ours, name) == getattr(theirs, name), name
+    tight = reference.reference_settings()
+    assert tight.tol_gap_abs == tight.tol_gap_rel == tight.tol_feas == reference.TOLERANCE <= 1e-13
+    x, u = np.array([0.3, 0.2, 8.0, 0.1, 300.0]), np.array([1.0, 1e4])
+    problem, _ = reference.clarabel_problem(default_filter, x, u)
+    assert problem[-1].tol_feas == reference.TOLERANCE  # the default of clarabel_problem
+
+
+def test_default_settings_answer_is_close_to_the_reference(default_filter):
+    X, U = bench.bench_states(default_filter, 30)
+    for x, u in zip(X, U):
+        u_ref, slack_ref = reference.solve_clarabel(default_filter, x, u)
+        u_d, slack_d, status, iterations = reference.solve_clarabel_default(default_filter, x, u)
+        assert status == "Solved" and iterations > 0
+        # the same QP, to Clarabel's default 1e-8 gaps: close, not to the tests' 1e-6
+        assert np.all(np.abs(u_d - u_ref) <= 1e-2 * (np.abs(u_ref) + np.array([1.0, 1e3])))
+
+
+def test_c_loop_answers_per_round(default_filter):
+    X, U = bench.bench_states(default_filter, 50)
+    loop = bench.CLoop(X, U)
+    try:
+        figures = [loop.round(2) for _ in range(3)]
+    finally:
+        loop.close()
+    assert all(np.isfinite(v) and v > 0 for v in figures)
+
+
+@needs_valgrind
+def test_small_run_prints_every_line(capsys):
+    medians = bench.run(n=30, rounds=2, c_passes=1, fuzz=200)
+    out = capsys.readouterr().out
+    assert set(medians) == {"C step (C loop)", f"scheduled C step (mu {bench.SCHED_MU})",
+                            "f.step (Python)", "f.step_batch per row", bench.CLARABEL_DEFAULT,
+                            bench.CLARABEL_TIGHT}
+    for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_"):
+        assert re.search(rf"^{prefix}\s+\d+", out, re.M), prefix
+    assert "first 200 inputs of the C fuzz harness" in out
