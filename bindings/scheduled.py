@@ -26,10 +26,16 @@ class ScheduledFilter(SafetyFilter):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
         if not self._c.record.get("scheduled"):
             raise ValueError(f"{self.prefix}: not a scheduled build")
+        from ..config import Envelope, Vehicle, check_inputs, schedule_inputs
         from ..schedule import load_schedule
 
-        self._schedule = load_schedule(self.vehicle_file.parent.parent / "generated"
-                                       / f"{self.name}.schedule.toml")
+        path = self.vehicle_file.parent.parent / "generated" / f"{self.name}.schedule.toml"
+        self._schedule = load_schedule(path)
+        # the schedule file must still be the one of the car this C was generated for
+        rec = self._c.record
+        check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
+                                                           Envelope(**rec["envelope"])),
+                     self.vehicle_file, "make schedule, then make codegen and make install")
 
     @property
     def schedule_range(self) -> MappingProxyType:
