@@ -7,6 +7,7 @@
 #       -Wshadow                no name hiding in the emitted code
 #       -Wdouble-promotion      no silent float->double in the float build (a soft-FPU cost)
 #   - bad-input cases, two filters linked side by side vs alone,
+#   - the golden vectors (tests/golden/*.csv) of every committed filter and the simulated car,
 #   - the fuzz harness under AddressSanitizer + UndefinedBehaviorSanitizer (FUZZ_N inputs, each
 #     through the default, float and scheduled filters).
 set -euo pipefail
@@ -40,6 +41,12 @@ for cc in "${compilers[@]}"; do
   grep '^default' "$o/two_both.txt" | cmp -s - "$o/two_default.txt"
   grep '^paper' "$o/two_both.txt" | cmp -s - "$o/two_paper.txt"
   echo "ctest [$cc] two filters: linked together, each answers as alone ($(wc -l < "$o/two_both.txt") answers)"
+  $cc $STRICT -O2 -I"$GEN" tests/c/golden.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
+    "$GEN/slipguard_paper_filter.c" "$GEN/slipguard_sched_filter.c" "$GEN/slipguard_plant.c" -lm \
+    -o "$o/golden"
+  for vectors in tests/golden/*.csv; do
+    "$o/golden" "$vectors" | sed "s/^/ctest [$cc] /"
+  done
   $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
     "$GEN/slipguard_sched_filter.c" -lm -o "$o/fuzz"
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

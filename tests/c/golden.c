@@ -1,0 +1,214 @@
+/* Golden vectors (tests/golden/<name>.csv, written by tests/golden/vectors.py from the Python
+ * API): run the C step of each committed filter and of the simulated car on the file's inputs
+ * and compare with its outputs. Usage: golden FILE (the file's first line names the build).
+ *
+ * Tolerance, the same as tests/test_golden.py (see tests/golden/vectors.py): a real output
+ * matches when |got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit given
+ * in its name (real:NAME@SCALE: 1 rad/s, 1e4 N m/s, 1e-4 per N m/s, ...), rtol from the file's
+ * first line: 1e-12 for the double builds and the car, 1e-5 for the float build. NaN matches
+ * NaN, an infinity the same infinity. Integer outputs (active, clipped, status,
+ * schedule_status) must be equal, and each step's return value must equal info.status.
+ * Built with the strict flags and -O2 -ffp-contract=off (as the extension): on this machine
+ * the answers are the files' bit for bit; the tolerance is for a refactor that moves a bit. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "slipguard_filter.h"
+#include "slipguard_f32_filter.h"
+#include "slipguard_paper_filter.h"
+#include "slipguard_sched_filter.h"
+#include "slipguard_plant.h"
+
+#define MAXCOL 64
+#define LINE 8192
+
+/* One row: inputs in, real outputs r, integer outputs k; returns 0, or 1 if the step's return
+ * value differs from info.status. */
+#define FIXED_RUNNER(P, REAL)                                                            \
+  static int run_##P(const double *in, double *r, long *k) {                            \
+    REAL x[5], u[2], o[2];                                                               \
+    P##info info;                                                                        \
+    int i, ret;                                                                          \
+    for (i = 0; i < 5; ++i) x[i] = (REAL)in[i];                                          \
+    for (i = 0; i < 2; ++i) u[i] = (REAL)in[5 + i];                                      \
+    ret = P##filter_step(x, u, o, &info);                                                \
+    r[0] = (double)o[0];                                                                 \
+    r[1] = (double)o[1];                                                                 \
+    r[2] = (double)info.h;                                                               \
+    r[3] = (double)info.lfh;                                                             \
+    r[4] = (double)info.lf2h;                                                            \
+    r[5] = (double)info.lglfh[0];                                                        \
+    r[6] = (double)info.lglfh[1];                                                        \
+    r[7] = (double)info.slack;                                                           \
+    k[0] = info.active;                                                                  \
+    k[1] = info.clipped;                                                                 \
+    k[2] = info.status;                                                                  \
+    return ret != info.status;                                                           \
+  }
+FIXED_RUNNER(slipguard_, slipguard_real)
+FIXED_RUNNER(slipguard_f32_, slipguard_f32_real)
+FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
+
+static int run_slipguard_sched_(const double *in, double *r, long *k) {
+  slipguard_sched_real o[2];
+  slipguard_sched_info info;
+  int ret = slipguard_sched_filter_step(in, in + 5, in[7], o, &info);
+  r[0] = o[0];
+  r[1] = o[1];
+  r[2] = info.h;
+  r[3] = info.lfh;
+  r[4] = info.lf2h;
+  r[5] = info.lglfh[0];
+  r[6] = info.lglfh[1];
+  r[7] = info.slack;
+  k[0] = info.active;
+  k[1] = info.clipped;
+  k[2] = info.status;
+  k[3] = info.schedule_status;
+  return ret != info.status;
+}
+
+static int run_plant(const double *in, double *r, long *k) {
+  (void)k;
+  slipguard_plant_step(in, in + 5, in + 7, r);
+  return 0;
+}
+
+struct kind {
+  const char *name;
+  int n_in, n_real, n_int;
+  int (*run)(const double *, double *, long *);
+};
+static const struct kind KINDS[] = {
+    {"slipguard_", 7, 8, 3, run_slipguard_},
+    {"slipguard_f32_", 7, 8, 3, run_slipguard_f32_},
+    {"slipguard_paper_", 7, 8, 3, run_slipguard_paper_},
+    {"slipguard_sched_", 8, 8, 4, run_slipguard_sched_},
+    {"plant", 27, 5, 0, run_plant},
+};
+
+static int matches(double got, double want, double rtol, double scale) {
+  if (isnan(want)) return isnan(got);
+  if (isinf(want)) return isinf(got) && (got > 0) == (want > 0);
+  return fabs(got - want) <= rtol * fabs(want) + rtol * scale;
+}
+
+/* Split a CSV line in place; returns the number of fields (at most MAXCOL). */
+static int split(char *line, char *fields[MAXCOL]) {
+  int n = 0;
+  char *p = line;
+  line[strcspn(line, "\r\n")] = '\0';
+  while (n < MAXCOL) {
+    fields[n++] = p;
+    p = strchr(p, ',');
+    if (p == NULL) break;
+    *p++ = '\0';
+  }
+  return n;
+}
+
+static int number(const char *s, double *v) {
+  char *end;
+  *v = strtod(s, &end);
+  return end != s && *end == '\0';
+}
+
+int main(int argc, char **argv) {
+  static char line[LINE], header[LINE];
+  char kind_name[64], *fields[MAXCOL], *names[MAXCOL];
+  double rtol, scale[MAXCOL];
+  const struct kind *kind = NULL;
+  FILE *fh;
+  long rows = 0, expected_rows = 0, bad_rows = 0, bad_values = 0, lineno = 3, identical = 0,
+       n_values = 0;
+  int n, i;
+  if (argc != 2 || (fh = fopen(argv[1], "r")) == NULL) {
+    printf("usage: golden FILE\n");
+    return 2;
+  }
+  if (!fgets(line, sizeof line, fh) ||
+      sscanf(line, "# kind=%63s rtol=%lf rows=%ld", kind_name, &rtol, &expected_rows) != 3) {
+    printf("golden: %s: first line is not '# kind=... rtol=... rows=...'\n", argv[1]);
+    return 2;
+  }
+  for (i = 0; i < (int)(sizeof KINDS / sizeof KINDS[0]); ++i)
+    if (strcmp(KINDS[i].name, kind_name) == 0) kind = &KINDS[i];
+  if (kind == NULL || !fgets(line, sizeof line, fh) || !fgets(line, sizeof line, fh)) {
+    printf("golden: %s: unknown kind '%s' or no header\n", argv[1], kind_name);
+    return 2;
+  }
+  memcpy(header, line, sizeof header);
+  n = split(header, names);
+  if (n != kind->n_in + kind->n_real + kind->n_int) {
+    printf("golden: %s: %d columns, the %s build needs %d\n", argv[1], n, kind_name,
+           kind->n_in + kind->n_real + kind->n_int);
+    return 2;
+  }
+  for (i = 0; i < kind->n_real; ++i) {
+    const char *col = names[kind->n_in + i], *at = strchr(col, '@');
+    if (strncmp(col, "real:", 5) != 0 || at == NULL || !number(at + 1, &scale[i])) {
+      printf("golden: %s: column '%s' is not real:NAME@SCALE\n", argv[1], col);
+      return 2;
+    }
+  }
+  while (fgets(line, sizeof line, fh)) {
+    double in[MAXCOL], want[MAXCOL], got[MAXCOL];
+    long want_int[MAXCOL], got_int[MAXCOL];
+    int row_bad = 0;
+    ++lineno;
+    if (split(line, fields) != n) {
+      printf("golden: %s:%ld: wrong number of fields\n", argv[1], lineno);
+      return 2;
+    }
+    for (i = 0; i < n; ++i) {
+      double v;
+      if (!number(fields[i], &v)) {
+        printf("golden: %s:%ld: field %d is not a number\n", argv[1], lineno, i + 1);
+        return 2;
+      }
+      if (i < kind->n_in) in[i] = v;
+      else if (i < kind->n_in + kind->n_real) want[i - kind->n_in] = v;
+      else want_int[i - kind->n_in - kind->n_real] = (long)v;
+    }
+    if (kind->run(in, got, got_int)) {
+      printf("golden: %s:%ld: return value differs from info.status\n", argv[1], lineno);
+      row_bad = 1;
+    }
+    for (i = 0; i < kind->n_real; ++i) {
+      /* reported, not required: how many came out bit for bit (memcmp: NaN == NaN, 0 != -0) */
+      identical += memcmp(&got[i], &want[i], sizeof got[i]) == 0 ||
+                   (isnan(got[i]) && isnan(want[i]));
+      ++n_values;
+      if (!matches(got[i], want[i], rtol, scale[i])) {
+        if (bad_values < 10)
+          printf("golden: %s:%ld: %s = %.17g, want %.17g\n", argv[1], lineno,
+                 names[kind->n_in + i], got[i], want[i]);
+        ++bad_values;
+        row_bad = 1;
+      }
+    }
+    for (i = 0; i < kind->n_int; ++i) {
+      if (got_int[i] != want_int[i]) {
+        if (bad_values < 10)
+          printf("golden: %s:%ld: %s = %ld, want %ld\n", argv[1], lineno,
+                 names[kind->n_in + kind->n_real + i], got_int[i], want_int[i]);
+        ++bad_values;
+        row_bad = 1;
+      }
+    }
+    bad_rows += row_bad;
+    ++rows;
+  }
+  fclose(fh);
+  if (rows != expected_rows || rows < 100) {
+    printf("golden: %s: %ld rows, the file says %ld (and at least 100 are needed)\n", argv[1],
+           rows, expected_rows);
+    return 1;
+  }
+  printf("golden %s: %ld rows, %ld outside rtol %g (+ rtol x column scale), %ld values off; "
+         "%ld of %ld reals bit for bit\n", kind_name, rows, bad_rows, rtol, bad_values, identical,
+         n_values);
+  return bad_rows != 0;
+}

@@ -1,0 +1,313 @@
+"""Golden vectors: a few hundred inputs and outputs per committed filter and the simulated car.
+
+``.venv/bin/python tests/golden/vectors.py`` (re)writes ``tests/golden/<name>.csv`` for
+slipguard_filter, slipguard_f32_filter, slipguard_paper_filter, slipguard_sched_filter and
+slipguard_plant from the Python API (``SafetyFilter``, ``ScheduledFilter``, ``Plant``; the float
+build through its cffi functions, it has no Python class). Inputs come from fixed seeds and a
+fixed list of special cases, so the same code gives the same files. They are the baseline later
+refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh) checks the C step
+against them and ``tests/test_golden.py`` the Python API.
+
+File format: line 1 ``# kind=<prefix or plant> rtol=<rtol> rows=<n> seed=<seed>``, line 2 a
+comment, line 3 the column names, then one row per case. A column named ``in:NAME`` is an input,
+``real:NAME@SCALE`` a floating-point output, ``int:NAME`` an integer output (flags, statuses).
+Floats are written with ``repr`` (shortest string that reads back as the same double: exact);
+``nan``, ``inf``, ``-inf`` as such.
+
+Tolerance (the same in C and Python, never ``==`` on a recomputed float): a real output matches
+when ``|got - want| <= rtol * |want| + rtol * SCALE``: relative ``rtol`` plus an absolute floor of
+``rtol`` times the column's natural unit SCALE (1 rad/s for the steering rate, 1e4 N m/s for the
+torque rate, 1e-4 per N m/s for L_gL_f h's torque entry, 10 m/s for V, 1e3 N m for torque, 1
+elsewhere), so a value that happens to be near 0 compares on that unit's terms. rtol is 1e-12
+for the double builds and the car, 1e-5 for the float build. NaN matches NaN, an infinity the
+same infinity. Integer outputs (active, clipped, status, schedule_status) must be equal.
+On this machine, with the extension's flags (-O2 -ffp-contract=off), the C step reproduces the
+files bit for bit; the tolerance is for a later refactor that moves a last bit.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+RTOL = {"double": 1e-12, "float": 1e-5}
+NAMES = ("slipguard_filter", "slipguard_f32_filter", "slipguard_paper_filter",
+         "slipguard_sched_filter", "slipguard_plant")
+SEEDS = {name: 1000 + i for i, name in enumerate(NAMES)}
+
+X_NAMES = ("r", "beta", "V", "delta", "tau")
+FILTER_REAL = (("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
+               ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0))
+FILTER_INT = ("active", "clipped", "status")
+PLANT_REAL = (("r_next", 1.0), ("beta_next", 1.0), ("V_next", 10.0), ("delta_next", 1.0),
+              ("tau_next", 1e3))
+
+
+# ---- the cases ----------------------------------------------------------------------------
+
+def _filter_cases(rng: np.random.Generator, limits: dict, scheduled: bool,
+                  schedule_range: dict | None) -> list[list[float]]:
+    """Rows of x[5], u_des[2] (and mu): in range, beyond range, and every bad-input class."""
+    nan, inf = math.nan, math.inf
+    good_x = [0.1, -0.05, 7.0, 0.02, 200.0]
+    good_u = [0.5, 1000.0]
+    rows: list[list[float]] = []
+    # in range: moderate, deep in sliding, near the torque box's top and the steering stop
+    for _ in range(150):
+        x = [rng.uniform(-1.5, 1.5), rng.uniform(-1.2, 1.2), rng.uniform(2.0, 20.0),
+             rng.uniform(-0.7, 0.7), rng.uniform(0.0, 1000.0)]
+        u = [rng.uniform(-8.0, 8.0), rng.uniform(-4e4, 4e4)]
+        rows.append(x + u)
+    for _ in range(40):  # the drift region the paper's scenarios visit
+        x = [rng.uniform(0.2, 1.0), rng.uniform(-0.9, -0.2), rng.uniform(5.0, 10.0),
+             rng.uniform(-0.3, 0.1), rng.uniform(300.0, 856.0)]
+        rows.append(x + [rng.uniform(-3.0, 3.0), rng.uniform(-2e4, 2e4)])
+    for _ in range(20):  # at the box edges: clipped requests
+        x = [rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3), rng.uniform(4.0, 12.0),
+             rng.choice([-1.0, 1.0]) * rng.uniform(0.69, 0.71), rng.uniform(800.0, 860.0)]
+        rows.append(x + [rng.uniform(-10.0, 10.0), rng.uniform(-5e4, 5e4)])
+    # beyond the judged range (ERR_STATE_RANGE): each limit a little and far
+    lim = limits
+    for k, vals in ((2, [lim["v_max"] * 1.001, 100.0, 1e6]),
+                    (0, [lim["r_max"] * 1.001, -lim["r_max"] * 2, 1e5]),
+                    (3, [lim["delta_abs_max"] * 1.001, -1.5]),
+                    (4, [lim["tau_max"] * 1.001, lim["tau_min"] * 1.001 - 1.0, 1e9])):
+        for v in vals:
+            x = list(good_x)
+            x[k] = v
+            rows.append(x + good_u)
+    # non-finite and huge entries in each state slot
+    for k in range(5):
+        for v in (nan, inf, -inf, 1e300, -1e300):
+            x = list(good_x)
+            x[k] = v
+            rows.append(x + good_u)
+    # V at and below v_min; |beta| at and beyond pi/2
+    v_min = lim["v_min"]
+    for V in (v_min, math.nextafter(v_min, 0.0), 0.5, 0.0, -0.0, -3.0):
+        rows.append([0.1, -0.05, V, 0.02, 200.0] + good_u)
+    for beta in (math.pi / 2, -math.pi / 2, math.nextafter(math.pi / 2, 0.0), 2.0, -1.6):
+        rows.append([0.1, beta, 7.0, 0.02, 200.0] + good_u)
+    # bad requests on a good state, and on a bad one
+    rate = [lim["delta_rate_max"], lim["tau_rate_max"]]
+    for u in ([nan, 1000.0], [0.5, nan], [inf, -inf], [-inf, 0.0], [1e300, 0.0], [0.0, -1e300],
+              [rate[0], rate[1]], [-rate[0], -rate[1]],
+              [math.nextafter(rate[0], inf), 0.0], [0.0, math.nextafter(-rate[1], -inf)],
+              [nan, 1e300], [5e-324, -5e-324], [-0.0, -0.0]):
+        rows.append(list(good_x) + u)
+        rows.append([nan, 0.0, 7.0, 0.0, 0.0] + u)
+        rows.append([0.4, -0.6, 7.0, 0.7, 850.0] + u)  # a state where the box and barrier act
+    for _ in range(30):  # random states with a random bad request
+        x = [rng.uniform(-1.5, 1.5), rng.uniform(-1.2, 1.2), rng.uniform(2.0, 20.0),
+             rng.uniform(-0.7, 0.7), rng.uniform(0.0, 1000.0)]
+        u = [rng.choice([nan, inf, -inf, 1e6, -1e6, rng.uniform(-8, 8)]),
+             rng.choice([nan, inf, -inf, 1e9, -1e9, rng.uniform(-4e4, 4e4)])]
+        rows.append(x + [float(v) for v in u])
+    if not scheduled:
+        return [[float(v) for v in row] for row in rows]
+    # the scheduled filter: a friction estimate per row, and the schedule's speed range
+    sr = schedule_range
+    special_mu = [nan, inf, -inf, -nan, sr["mu_lo"], sr["mu_hi"], math.nextafter(sr["mu_lo"], 0.0),
+                  math.nextafter(sr["mu_hi"], 2.0), 0.0, -1.0, 0.1, 1.5, 1e300, 5e-324]
+    out = []
+    for i, row in enumerate(rows):
+        mu = (special_mu[i % len(special_mu)] if i % 3 == 0
+              else rng.uniform(sr["mu_lo"], sr["mu_hi"]))
+        out.append(row + [mu])
+    for V in (sr["v_lo"], sr["v_hi"], math.nextafter(sr["v_lo"], 0.0),
+              math.nextafter(sr["v_hi"], inf), 3.0, 16.0):
+        for mu in (0.3, nan, 2.0):
+            for u in (good_u, [nan, 0.0], [0.0, 1e9]):
+                out.append([0.1, -0.05, V, 0.02, 200.0] + list(u) + [mu])
+    return [[float(v) for v in row] for row in out]
+
+
+def _plant_cases(rng: np.random.Generator) -> list[list[float]]:
+    """Rows of x[5], cmd[2], p[20]: several cars, in range, beyond the actuators, bad."""
+    from slipguard.config import load_vehicle
+    from slipguard.symbolic.plant import PlantParams
+
+    vehicle = load_vehicle().vehicle
+    cars = [PlantParams(mu=0.3), PlantParams(mu=0.27, h_cg=0.45, T_delta=0.05, T_tau=0.03),
+            PlantParams(mu=0.6, delta_max=0.71, tau_max=1000.0),
+            PlantParams(mu=0.24, mass_scale=1.1, Iz_scale=0.9, Cf_scale=1.2, Cr_scale=0.8,
+                        h_cg=0.3, T_delta=0.06, T_tau=0.0)]
+    ps = [p.vector(vehicle) for p in cars]
+    rows = []
+    for i in range(220):
+        x = [rng.uniform(-1.5, 1.5), rng.uniform(-1.2, 1.2), rng.uniform(2.0, 20.0),
+             rng.uniform(-0.71, 0.71), rng.uniform(0.0, 1000.0)]
+        cmd = [rng.uniform(-0.9, 0.9), rng.uniform(-200.0, 1200.0)]  # beyond the ranges too
+        rows.append(x + cmd + ps[i % len(ps)])
+    nan, inf = math.nan, math.inf
+    good = [0.1, -0.05, 7.0, 0.02, 200.0]
+    for k in range(5):
+        for v in (nan, inf, 1e300):
+            x = list(good)
+            x[k] = v
+            rows.append(x + [0.0, 300.0] + ps[0])
+    for V in (1.0, 0.5, 0.1):  # slow: slip angles ill-conditioned, still a number
+        rows.append([0.1, -0.05, V, 0.02, 200.0, 0.0, 300.0] + ps[1])
+    for cmd in ([nan, 0.0], [0.0, inf], [1e300, -1e300], [-0.0, -0.0]):
+        rows.append(good + cmd + ps[2])
+    return [[float(v) for v in row] for row in rows]
+
+
+# ---- the runners: the Python API on one row -----------------------------------------------
+
+def _filter_runner(f, scheduled: bool):
+    def run(row):
+        if scheduled:
+            u, info = f.step(row[:5], row[5:7], row[7])
+        else:
+            u, info = f.step(row[:5], row[5:7])
+        real = [u[0], u[1], info.h, info.lfh, info.lf2h, *info.lglfh, info.slack]
+        ints = [int(info.active), int(info.clipped), int(info.status)]
+        if scheduled:
+            ints.append(int(info.schedule_status))
+        return [float(v) for v in real], ints
+    return run
+
+
+def _f32_runner():
+    from slipguard import _generated as G
+
+    ffi, lib = G.ffi, G.lib
+    x, u, out = ffi.new("float[5]"), ffi.new("float[2]"), ffi.new("float[2]")
+    info = ffi.new("slipguard_f32_info *")
+
+    def run(row):
+        for k in range(5):
+            x[k] = row[k]
+        for k in range(2):
+            u[k] = row[5 + k]
+        ret = lib.slipguard_f32_filter_step(x, u, out, info)
+        assert ret == info.status
+        real = [out[0], out[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
+                info.slack]
+        return [float(v) for v in real], [info.active, info.clipped, info.status]
+    return run
+
+
+def _plant_runner():
+    from slipguard.config import load_vehicle
+    from slipguard.sim.plant import Plant
+    from slipguard.symbolic.plant import VEHICLE_PARAMS, PlantParams
+
+    vehicle = load_vehicle().vehicle
+    cache = {}
+
+    def run(row):
+        p = tuple(row[7:])
+        if p not in cache:
+            car = replace(vehicle, **dict(zip(VEHICLE_PARAMS, p[:len(VEHICLE_PARAMS)])))
+            plant = Plant(car, PlantParams(*p[len(VEHICLE_PARAMS):]))
+            # the parameter vector handed to C is the row's, exactly (inputs, not results)
+            assert list(plant._p) == list(p), "Plant did not rebuild the row's parameters"
+            cache[p] = plant
+        return [float(v) for v in cache[p].step(row[:5], row[5:7])], []
+    return run
+
+
+def spec(name: str):
+    """(kind, precision, input names, real outputs with scales, int outputs, cases, runner)."""
+    import slipguard
+    from slipguard.bindings.library import committed
+
+    rng = np.random.default_rng(SEEDS[name])
+    ins = [f"x_{n}" for n in X_NAMES] + ["u_delta_dot", "u_tau_dot"]
+    if name == "slipguard_plant":
+        from slipguard.symbolic.plant import PARAM_NAMES
+
+        ins = [f"x_{n}" for n in X_NAMES] + ["cmd_delta", "cmd_tau"] + [f"p_{n}"
+                                                                       for n in PARAM_NAMES]
+        return ("plant", "double", ins, PLANT_REAL, (), _plant_cases, _plant_runner)
+    prefix = name[:-len("filter")]
+    if name == "slipguard_f32_filter":
+        limits = slipguard.SafetyFilter().limits  # the same vehicle file as the double build
+
+        def cases(rng):
+            # inputs as the float build sees them: each rounded to float once, here
+            with np.errstate(over="ignore"):  # 1e300 becomes inf in float: that is the case
+                return [[float(np.float32(v)) for v in row]
+                        for row in _filter_cases(rng, limits, False, None)]
+        return (prefix, "float", ins, FILTER_REAL, FILTER_INT, cases, _f32_runner)
+    if name == "slipguard_sched_filter":
+        f = slipguard.ScheduledFilter()
+        return (prefix, "double", ins + ["mu"], FILTER_REAL, FILTER_INT + ("schedule_status",),
+                lambda rng: _filter_cases(rng, f.limits, True, f.schedule_range),
+                lambda: _filter_runner(f, True))
+    f = slipguard.SafetyFilter(committed(prefix))
+    return (prefix, "double", ins, FILTER_REAL, FILTER_INT,
+            lambda rng: _filter_cases(rng, f.limits, False, None),
+            lambda: _filter_runner(f, False))
+
+
+# ---- file I/O and the comparison ---------------------------------------------------------
+
+def _fmt(v: float) -> str:
+    return repr(float(v)) if math.isfinite(v) else ("nan" if math.isnan(v) else
+                                                    ("inf" if v > 0 else "-inf"))
+
+
+def write(name: str) -> Path:
+    kind, precision, ins, reals, ints, cases, runner = spec(name)
+    rows = cases(np.random.default_rng(SEEDS[name]))
+    run = runner()
+    path = HERE / f"{name}.csv"
+    header = ([f"in:{n}" for n in ins] + [f"real:{n}@{s:g}" for n, s in reals]
+              + [f"int:{n}" for n in ints])
+    lines = [f"# kind={kind} rtol={RTOL[precision]:g} rows={len(rows)} seed={SEEDS[name]}",
+             "# golden vectors written by tests/golden/vectors.py: do not edit; checked by "
+             "tests/c/golden.c and tests/test_golden.py (tolerance: see vectors.py)",
+             ",".join(header)]
+    for row in rows:
+        real, integer = run(row)
+        lines.append(",".join([_fmt(v) for v in row] + [_fmt(v) for v in real]
+                              + [str(int(v)) for v in integer]))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def read(name: str) -> dict:
+    """The file of ``name``: kind, rtol, inputs (n, k), real outputs, their scales, ints."""
+    lines = (HERE / f"{name}.csv").read_text().splitlines()
+    meta = dict(item.split("=") for item in lines[0][1:].split())
+    cols = lines[2].split(",")
+    n_in = sum(c.startswith("in:") for c in cols)
+    real_cols = [c for c in cols if c.startswith("real:")]
+    n_real = len(real_cols)
+    data = [line.split(",") for line in lines[3:]]
+    assert len(data) == int(meta["rows"])
+    return {
+        "kind": meta["kind"], "rtol": float(meta["rtol"]), "columns": cols,
+        "inputs": [[float(v) for v in row[:n_in]] for row in data],
+        "real": np.array([[float(v) for v in row[n_in:n_in + n_real]] for row in data]),
+        "scale": np.array([float(c.split("@")[1]) for c in real_cols]),
+        "real_names": [c[5:].split("@")[0] for c in real_cols],
+        "int_names": [c[4:] for c in cols if c.startswith("int:")],
+        "int": np.array([[int(v) for v in row[n_in + n_real:]] for row in data], dtype=int),
+    }
+
+
+def mismatches(got: np.ndarray, want: np.ndarray, scale: np.ndarray, rtol: float) -> np.ndarray:
+    """Boolean mask of real outputs outside the stated tolerance (see the module docstring)."""
+    both_nan = np.isnan(got) & np.isnan(want)
+    same_inf = np.isinf(want) & (got == want)
+    with np.errstate(invalid="ignore"):
+        close = np.isfinite(want) & (np.abs(got - want) <= rtol * np.abs(want) + rtol * scale)
+    return ~(both_nan | same_inf | close)
+
+
+def main(argv: list[str]) -> None:
+    for name in argv or NAMES:
+        path = write(name)
+        print(f"golden: {path.relative_to(HERE.parent.parent)}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
