@@ -97,6 +97,19 @@ int main(void) {
   CHECK(slipguard_filter_step_batch(-1, X, U, UO, infos) == -1, "negative batch length");
   CHECK(slipguard_filter_step_batch(2, 0, U, UO, infos) == -1, "NULL batch x");
 
+  /* clipped: the steering stop changes a request while the barrier is inactive, and says so. */
+  {
+    const slipguard_real x_stop[5] = {0.1, -0.05, 7.0, 0.7, 200.0}; /* (0.71 - 0.7)/dt = 2 */
+    const slipguard_real u_far[2] = {5.0, 1000.0}, u_near[2] = {1.0, 1000.0};
+    CHECK(slipguard_filter_step(x_stop, u_far, u, &info) == SLIPGUARD_OK, "clip status");
+    CHECK(info.clipped == 1 && info.active == 0 && u[0] < u_far[0] && u[1] == u_far[1],
+          "box clip reported");
+    CHECK(slipguard_filter_step(x_stop, u_near, u, &info) == SLIPGUARD_OK, "no clip status");
+    CHECK(info.clipped == 0 && u[0] == u_near[0] && u[1] == u_near[1], "no clip, no flag");
+    CHECK(slipguard_filter_step(0, u_far, u, &info) == SLIPGUARD_ERR_NULL && info.clipped == 0,
+          "NULL clears clipped");
+  }
+
   /* A batch with one bad row: counted, each row with its own status. */
   memcpy(X, x_ok, sizeof x_ok);
   memcpy(X + 5, x_ok, sizeof x_ok);
