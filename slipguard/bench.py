@@ -188,7 +188,7 @@ def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
     return out, scale
 
 
-def run(n: int = 2000, rounds: int = 41, c_passes: int = 10, fuzz: int = 100_000,
+def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         seed: int = 7) -> dict[str, float]:
     """Time everything once and print it; returns the medians in ns."""
     f, sched = SafetyFilter(), ScheduledFilter()
@@ -284,9 +284,9 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
                      f"{Status(int(fz_status[worst])).name:>22}")
         print(f"{line}{stack:>13}" if bad is not None else f"{line}{stack:>47}")
         if np.any(status != Status.OK):
-            print(f"  {prefix} on the states: {_status_summary(status)}")
+            _say(f"  {prefix} on the states: {_status_summary(status)}")
         if bad is not None:
-            print(f"  {prefix} fuzz statuses: {_status_summary(bad[1])}")
+            _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1])}")
     print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
 
 
@@ -294,11 +294,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m slipguard.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--states", type=int, default=2000)
-    parser.add_argument("--rounds", type=int, default=41)
+    parser.add_argument("--rounds", type=int, default=61)
     parser.add_argument("--c-passes", type=int, default=10,
                         help="passes over the states per round of the C loop and step_batch")
-    parser.add_argument("--fuzz", type=int, default=100_000,
-                        help="fuzz-corpus inputs to count instructions over (0: none)")
+    parser.add_argument("--fuzz", type=int, default=50_000,
+                        help="fuzz-corpus inputs to count instructions over (0: none; make "
+                             "ctest fuzzes 100000, about 1.5 min more here)")
     args = parser.parse_args(argv)
     run(args.states, args.rounds, args.c_passes, args.fuzz)
 
