@@ -44,9 +44,9 @@ def _plant(vehicle: Vehicle, mu: float, delta_max: float) -> Plant:
 
 def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     """A fixed filter generated for friction mu: the default vehicle file with mu replaced, its
-    own MPREl fitted at v_ref, compiled on demand (cached)."""
+    own MPREl fitted at v_ref (by from_config, into its cache, matched by the fit's inputs),
+    compiled on demand (cached)."""
     from ..bindings.filter import SafetyFilter
-    from ..envelope import compute_envelope, write_envelope
 
     cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
     tag = f"mu{int(round(mu * 100))}"
@@ -55,11 +55,7 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     tau_hi = math.floor(TAU_BELOW_SLIP * mu * vehicle.Fz_r * vehicle.rw * 10) / 10
     path = write_vehicle_variant(cache / f"marty-{tag}.toml", f"slipguard_{tag}_",
                                  name=f"marty-{tag}", mu=mu, tau_hi=tau_hi)
-    envelope = cache / f"marty-{tag}.envelope.toml"
-    if not envelope.exists():  # write_envelope names it <vehicle name>.envelope.toml: this path
-        write_envelope(compute_envelope(load_vehicle(path, ellipse=load_vehicle().ellipse)),
-                       cache)
-    return SafetyFilter.from_config(path, envelope_path=envelope, cache=cache / "build")
+    return SafetyFilter.from_config(path, cache=cache / "build")
 
 
 def scheduled_reference(g, mu_of_t):
