@@ -1,17 +1,28 @@
-"""``python -m slipguard.tuning``: the documented search that chose the default filter's gains.
+"""``python -m slipguard.tuning``: the documented search that chose the default filter's gains,
+and ``python -m slipguard.tuning --held-out``: today's gains on data the search never saw.
 
-For each (alpha0, alpha1, w_tau, d_margin) of a grid, a Python twin of the bounded filter (the
-compiled filter's C terms, this module's exact box-constrained projection with the candidate
-gains; the C closed form is the same algorithm, checked against Clarabel in the tests) runs:
-the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time constants
-0.05 and 0.2 s, and — if the nominal scenarios pass — the figure-8 emulation on four noise
-seeds. A scenario passes when it does not spin and, for those starting inside the MPREl, keeps
-min h >= -0.02, holds the drift >= 2 s and stays below 1.5 v_ref. Prints one line per point.
+Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, a Python twin of the bounded
+filter (the compiled filter's C terms, this module's exact box-constrained projection with the
+candidate gains; the C closed form is the same algorithm, checked against Clarabel in the tests)
+runs: the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time
+constants 0.05 and 0.2 s, and — if the nominal scenarios pass — the figure-8 emulation on
+noise seeds 1-4 (SEARCH_SEEDS; the tests and ``make demo`` use seed 1). A scenario passes when
+it does not spin and, for those starting inside the MPREl, keeps min h >= -0.02, holds the
+drift >= 2 s and stays below 1.5 v_ref. A figure-8 run passes when it does not spin, keeps
+min h >= -0.02 on the MPREl (d = 1) and makes all five drift transitions
+(``metrics.transitions``). Prints one line per point, with why each failing run failed.
+
+Held out. The compiled default filter (the vehicle file's gains, no retuning) on figure-8
+noise seeds from HELD_OUT_SEED = 10 000 on (disjoint from 1-4) and on campaign episodes of
+campaign seed 10 000 (the README's campaign is seed 0, the tests' seed 5); prints a row per
+figure-8 seed and the campaign's spins with 95 % Wilson intervals.
 """
 from __future__ import annotations
 
 import argparse
 import itertools
+import math
+import time
 from concurrent.futures import ProcessPoolExecutor
 from types import SimpleNamespace
 
@@ -19,6 +30,9 @@ import numpy as np
 
 GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 5e-7, 1e-6),
         "d_margin": (0.25, 0.3, 0.35)}
+SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests use 1)
+HELD_OUT_SEED = 10_000  # held-out figure-8 seeds and the held-out campaign seed start here
+H_TOL = 0.02  # min h >= -H_TOL: stays in the set (slipguard.sim.metrics.H_TOLERANCE)
 
 
 class TunedFilter:
@@ -67,16 +81,38 @@ class TunedFilter:
                 SimpleNamespace(h=h, slack=lam / self.w_eps, active=True, status=0))
 
 
-def _passes(name: str, s: dict) -> bool:
+def scenario_failure(s: dict) -> str:
+    """Why a scenario run fails the search's criterion ("" when it passes)."""
     if s["spun_out"]:
-        return False
+        return "spun"
     if s["h0"] < 0:  # starts outside the set (the transition): not spinning is what counts
-        return True
-    return s["min_h"] >= -0.02 and s["drift_held_s"] >= 2.0 and s["max_V"] < 10.5
+        return ""
+    if s["min_h"] < -H_TOL:
+        return f"left the set (min h {s['min_h']:.2f})"
+    if s["drift_held_s"] < 2.0:
+        return f"no drift ({s['drift_held_s']:.1f} s held)"
+    if s["max_V"] >= 10.5:
+        return f"too fast ({s['max_V']:.1f} m/s)"
+    return ""
+
+
+def figure8_failure(s: dict) -> str:
+    """Why a figure-8 run fails ("" when it passes): spin, left the MPREl, too few transitions."""
+    from .sim.experiment import FIGURE8_TRANSITIONS
+
+    if s["spun_out"]:
+        return "spun"
+    why = []
+    if s["min_h"] < -H_TOL:
+        why.append("left the set")
+    if s["transitions"] != FIGURE8_TRANSITIONS:
+        why.append(f"{s['transitions']} of {FIGURE8_TRANSITIONS} transitions")
+    return ", ".join(why)
 
 
 def evaluate(point: tuple[float, float, float, float]) -> tuple:
-    """(point, {(scenario, T): pass}, [figure-8 (no spin, max |beta|, min h) per seed] or None)."""
+    """(point, {(scenario, T): why it failed, "" if it passed}, [figure-8 (why it failed,
+    max |beta|, min h, transitions) per search seed] or None when the nominal runs failed)."""
     from .bindings.filter import SafetyFilter
     from .sim.driver import TrackingDriver
     from .sim.experiment import run_experiment
@@ -86,36 +122,145 @@ def evaluate(point: tuple[float, float, float, float]) -> tuple:
 
     base = SafetyFilter()
     f = TunedFilter(base, *point)
-    passed = {}
+    failed = {}
     for T in (0.1, 0.05, 0.2):
         for name in SCENARIO_NAMES:
             _, s = run_scenario(f, name, driver=TrackingDriver(T_steer=T, T_torque=T))
-            passed[(name, T)] = _passes(name, s)
-        if T == 0.1 and not all(passed[(n, 0.1)] for n in SCENARIO_NAMES):
-            return point, passed, None
+            failed[(name, T)] = scenario_failure(s)
+        if T == 0.1 and any(failed[(n, 0.1)] for n in SCENARIO_NAMES):
+            return point, failed, None
     figure8 = []
-    for seed in (1, 2, 3, 4):
+    for seed in SEARCH_SEEDS:
         filtered, _ = run_experiment(f, seed=seed)
         s = summarize(filtered, reference_h(base))
-        figure8.append((not s["spun_out"], round(s["max_abs_beta"], 2), round(s["min_h"], 2)))
-    return point, passed, figure8
+        figure8.append((figure8_failure(s), round(s["max_abs_beta"], 2), round(s["min_h"], 2),
+                        s["transitions"]))
+    return point, failed, figure8
+
+
+def _figure8_text(run) -> str:
+    why, beta, h, n = run
+    tag = ("ok" if not why else "SPUN" if why == "spun" else "LEFT" if "left" in why
+           else "FEW")
+    return f"{tag}({beta},{h},{n})"
+
+
+def search(workers: int = 2) -> None:
+    """The grid search: one line per point (see the module docstring)."""
+    points = list(itertools.product(*GRID.values()))
+    print("alpha0 alpha1 w_tau d_margin | nominal (T=0.1) | scenarios passed over "
+          "T=0.05/0.1/0.2 | figure-8 seeds 1-4 (max|beta|, min h, transitions): ok, "
+          "SPUN (spun), LEFT (min h < -0.02), FEW (< 5 transitions) | why runs failed")
+    with ProcessPoolExecutor(workers) as pool:
+        for point, failed, figure8 in pool.map(evaluate, points):
+            nominal = "FAIL" if figure8 is None else "pass"
+            f8 = "-" if figure8 is None else " ".join(_figure8_text(r) for r in figure8)
+            why = [f"{n}@T={T:g}: {w}" for (n, T), w in failed.items() if w]
+            if figure8 is not None:
+                why += [f"fig8 seed {seed}: {r[0]}" for seed, r in zip(SEARCH_SEEDS, figure8)
+                        if r[0]]
+            n_ok = sum(not w for w in failed.values())
+            print(f"{point[0]:<6} {point[1]:<6} {point[2]:<7.0e} {point[3]:<8} | {nominal:<15} "
+                  f"| {n_ok}/{len(failed)} | {f8} | {'; '.join(why) or '-'}", flush=True)
+
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k/n."""
+    if n == 0:
+        return math.nan, math.nan
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _held_out_figure8(seed: int) -> dict:
+    from .bindings.filter import SafetyFilter
+    from .sim.experiment import run_experiment
+    from .sim.metrics import summarize
+    from .sim.runs import reference_h
+
+    f = SafetyFilter()
+    filtered, unfiltered = run_experiment(f, seed=seed)
+    s = summarize(filtered, reference_h(f))
+    return {"seed": seed, "why": figure8_failure(s), "spun": s["spun_out"],
+            "max_abs_beta": s["max_abs_beta"], "min_h": s["min_h"],
+            "min_h_own": s["min_h"] - f.d_margin, "min_filter_h": s["min_filter_h"],
+            "transitions": s["transitions"],
+            "replay_spun": summarize(unfiltered, reference_h(f))["spun_out"]}
+
+
+def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
+             first_seed: int = HELD_OUT_SEED, campaign_seed: int = HELD_OUT_SEED) -> dict:
+    """Today's gains (the compiled default filter) on held-out data: the figure-8 on noise
+    seeds first_seed.. (the search uses 1-4, the tests 1) and ``episodes`` campaign episodes of
+    ``campaign_seed`` (the README's campaign is seed 0, the tests' seed 5). Prints the tables;
+    returns their numbers."""
+    from .bindings.filter import SafetyFilter
+    from .campaign import run_campaign, summary_table
+
+    f = SafetyFilter()
+    g = f.gains
+    print(f"held-out evaluation of {f.vehicle_file.name} as committed: alpha0 {g['alpha0']}, "
+          f"alpha1 {g['alpha1']}, w_tau {g['w_tau']:g}, d_margin {f.d_margin}")
+    t0 = time.perf_counter()
+    seeds = list(range(first_seed, first_seed + n_seeds))
+    with ProcessPoolExecutor(workers) as pool:
+        rows = list(pool.map(_held_out_figure8, seeds))
+    t_fig8 = time.perf_counter() - t0
+    print(f"\nfigure-8 (mismatched car), noise seeds {seeds[0]}-{seeds[-1]}; min h on the true "
+          f"state: MPREl (d = 1), own barrier (d - {f.d_margin}), and info.h (own, measured)")
+    print(f"{'seed':>6} {'result':<22} {'spun':>5} {'max|b|':>7} {'min h':>7} {'own':>7} "
+          f"{'info.h':>7} {'trans':>5} {'replay spun':>11}")
+    for r in rows:
+        print(f"{r['seed']:>6} {r['why'] or 'pass':<22} {('yes' if r['spun'] else 'no'):>5} "
+              f"{r['max_abs_beta']:>7.2f} {r['min_h']:>7.3f} {r['min_h_own']:>7.3f} "
+              f"{r['min_filter_h']:>7.3f} {r['transitions']:>5} "
+              f"{('yes' if r['replay_spun'] else 'no'):>11}")
+    n_pass = sum(not r["why"] for r in rows)
+    n_spun = sum(r["spun"] for r in rows)
+    lo, hi = wilson(n_pass, len(rows))
+    slo, shi = wilson(n_spun, len(rows))
+    print(f"passed {n_pass}/{len(rows)} (95 % Wilson {lo:.3f}-{hi:.3f}); spun {n_spun}/"
+          f"{len(rows)} ({slo:.3f}-{shi:.3f}); min h over seeds "
+          f"{min(r['min_h'] for r in rows):.3f} (own {min(r['min_h_own'] for r in rows):.3f}); "
+          f"transitions {sorted({r['transitions'] for r in rows})}; "
+          f"replay spun {sum(r['replay_spun'] for r in rows)}/{len(rows)}; "
+          f"{t_fig8:.0f} s")
+    t1 = time.perf_counter()
+    results = run_campaign(episodes, campaign_seed, executor="process" if workers > 1 else
+                           "serial", workers=workers)
+    t_campaign = time.perf_counter() - t1
+    table = summary_table(results)
+    n = table["episodes"]
+    print(f"\ncampaign seed {campaign_seed}, {n} episodes (each with and without the filter):")
+    for label, k in (("filtered", table["spun_filtered"]),
+                     ("unfiltered", table["spun_unfiltered"])):
+        lo, hi = wilson(k, n)
+        print(f"  spun, {label:<10} {k:>5}/{n} = {k / n:.3f}  (95 % Wilson {lo:.3f}-{hi:.3f})")
+    print(f"  min h < -0.02 (filtered): {table['min_h_below_tolerance']}/{n}; min h 5 % / 50 % "
+          f"quantile {table['min_h_quantiles'][0.05]:.2f} / {table['min_h_quantiles'][0.5]:.2f}")
+    print("  spun filtered by car mu: " + ", ".join(
+        f"{label} {k}/{m}" for label, (k, m) in table["spun_filtered_by_car_mu"].items()))
+    print(f"  {t_campaign:.0f} s; total wall time {time.perf_counter() - t0:.0f} s")
+    return {"figure8": rows, "campaign": table}
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m slipguard.tuning", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--held-out", action="store_true",
+                        help="evaluate the committed gains on held-out seeds instead of searching")
+    parser.add_argument("--seeds", type=int, default=50,
+                        help="held-out figure-8 noise seeds, from 10000 (default 50)")
+    parser.add_argument("--episodes", type=int, default=1000,
+                        help="held-out campaign episodes of campaign seed 10000 (default 1000)")
     args = parser.parse_args(argv)
-    points = list(itertools.product(*GRID.values()))
-    print("alpha0 alpha1 w_tau d_margin | nominal (T=0.1) | scenarios passed over T=0.05/0.1/0.2"
-          " | figure-8 seeds 1-4 (no spin, max|beta|, min h)")
-    with ProcessPoolExecutor(args.workers) as pool:
-        for point, passed, figure8 in pool.map(evaluate, points):
-            nominal = "pass" if figure8 is not None else "FAIL"
-            f8 = "-" if figure8 is None else " ".join(
-                f"{'ok' if ok else 'SPUN'}({b},{h})" for ok, b, h in figure8)
-            print(f"{point[0]:<6} {point[1]:<6} {point[2]:<7.0e} {point[3]:<8} | {nominal:<15} "
-                  f"| {sum(passed.values())}/{len(passed)} | {f8}", flush=True)
+    if args.held_out:
+        held_out(args.seeds, args.episodes, args.workers)
+    else:
+        search(args.workers)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,37 @@
+"""The gain search's criteria and the held-out evaluation's arithmetic (no search is run)."""
+from __future__ import annotations
+
+import pytest
+
+from slipguard.tuning import HELD_OUT_SEED, SEARCH_SEEDS, figure8_failure, scenario_failure, wilson
+
+
+def _run(**changes):
+    s = {"spun_out": False, "h0": 0.5, "min_h": 0.2, "drift_held_s": 5.0, "max_V": 9.0,
+         "transitions": 5}
+    s.update(changes)
+    return s
+
+
+def test_search_says_why_a_run_failed():
+    assert scenario_failure(_run()) == ""
+    assert scenario_failure(_run(spun_out=True)) == "spun"
+    assert scenario_failure(_run(h0=-0.85, min_h=-0.9)) == ""  # starts outside: no spin is all
+    assert scenario_failure(_run(min_h=-0.05)).startswith("left the set")
+    assert scenario_failure(_run(drift_held_s=1.0)).startswith("no drift")
+    assert scenario_failure(_run(max_V=10.6)).startswith("too fast")
+    assert figure8_failure(_run()) == ""
+    assert figure8_failure(_run(spun_out=True, transitions=1)) == "spun"
+    assert figure8_failure(_run(transitions=3)) == "3 of 5 transitions"
+    assert figure8_failure(_run(min_h=-0.1, transitions=4)) == "left the set, 4 of 5 transitions"
+
+
+def test_held_out_seeds_are_disjoint_from_the_searched_and_tested_ones():
+    assert HELD_OUT_SEED >= 10_000 > max(SEARCH_SEEDS)
+
+
+def test_wilson_interval():
+    lo, hi = wilson(182, 1000)  # the README's campaign
+    assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
+    assert wilson(0, 50)[0] == 0.0 and wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)
+    assert wilson(50, 50)[1] == pytest.approx(1.0)
