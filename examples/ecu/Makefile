@@ -24,4 +24,71 @@ run: all
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: all run clean
+# ---- 32-bit ARM: make cross (bare-metal objects, sizes, stack), make qemu (run under emulation)
+# Debian packages: gcc-arm-none-eabi libnewlib-arm-none-eabi (cross), gcc-arm-linux-gnueabihf
+# qemu-user (qemu); the top-level `make cross` installs them. Checks and tables: armcheck.py
+# (Python 3, standard library only).
+STRICT   := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion \
+            -ffp-contract=off -O2
+DOUBLES  := slipguard_filter slipguard_paper_filter slipguard_sched_filter
+FLOATS   := slipguard_f32_filter
+XCC      ?= arm-none-eabi-gcc
+LCC      ?= arm-linux-gnueabihf-gcc
+QEMU     ?= qemu-arm
+PYTHON3  ?= python3
+XBUILD   ?= $(BUILD)/arm
+# target name = -mcpu/-mfpu; each builds the listed filters (hard float, the FPU's own ABI)
+empty    :=
+plus     = $(subst $(empty) $(empty),+,$(strip $(1)))
+CROSS_TARGETS := cortex-m7/fpv5-d16:$(call plus,$(DOUBLES)) \
+                 cortex-m7/fpv5-sp-d16:$(call plus,$(FLOATS)) \
+                 cortex-r5/vfpv3-d16:$(call plus,$(DOUBLES) $(FLOATS)) \
+                 cortex-r52/fp-armv8:$(call plus,$(DOUBLES) $(FLOATS))
+# the 32-bit ARM Linux build run under qemu-arm: Debian armhf's baseline (ARMv7-A, Thumb-2)
+# with the Cortex-R5's FPU, static so that qemu-arm needs no sysroot
+LFLAGS   := -march=armv7-a -mfpu=vfpv3-d16 -mfloat-abi=hard -static
+FILTER_SRCS := $(foreach f,$(DOUBLES) $(FLOATS),$(GEN)/$(f).c)
+GOLDEN_C := ../../tests/c/golden.c
+
+cross:
+	@command -v $(XCC) >/dev/null || { echo "cross: $(XCC) not found (Debian gcc-arm-none-eabi" \
+	  "libnewlib-arm-none-eabi; the top-level make cross installs it)"; exit 1; }
+	@set -e; for t in $(CROSS_TARGETS); do \
+	  cpu=$${t%%/*}; rest=$${t#*/}; fpu=$${rest%%:*}; filters=$$(echo $${rest#*:} | tr + ' '); \
+	  d=$(XBUILD)/$$cpu-$$fpu; mkdir -p $$d; \
+	  for f in $$filters; do \
+	    $(XCC) $(STRICT) -mcpu=$$cpu -mfpu=$$fpu -mfloat-abi=hard -fstack-usage -fcallgraph-info=su \
+	      -I$(GEN) -c $(GEN)/$$f.c -o $$d/$$f.o; \
+	  done; \
+	done
+	@$(PYTHON3) armcheck.py sizes --tools $(XCC:%gcc=%) $(XBUILD)/cortex-*
+
+qemu: qemu-tool $(BUILD)/ecu_loop $(BUILD)/vectors $(XBUILD)/linux/ecu_loop $(XBUILD)/linux/vectors
+	@$(PYTHON3) armcheck.py qemu --qemu $(QEMU) --host $(BUILD) --arm $(XBUILD)/linux \
+	  --drive drive.csv --golden ../../tests/golden
+
+$(BUILD)/vectors: vectors.c $(FILTER_SRCS) $(wildcard $(GOLDEN_C))
+	mkdir -p $(BUILD)
+	$(CC) $(STRICT) -I$(GEN) vectors.c $(FILTER_SRCS) -lm -o $@
+	@if [ -f $(GOLDEN_C) ]; then $(CC) $(STRICT) -I$(GEN) $(GOLDEN_C) $(FILTER_SRCS) \
+	  $(GEN)/slipguard_plant.c -lm -o $(BUILD)/golden; fi
+
+$(XBUILD)/linux/vectors: vectors.c $(FILTER_SRCS) $(wildcard $(GOLDEN_C))
+	@command -v $(LCC) >/dev/null || { echo "qemu: $(LCC) not found (Debian" \
+	  "gcc-arm-linux-gnueabihf; the top-level make cross installs it)"; exit 1; }
+	mkdir -p $(XBUILD)/linux
+	$(LCC) $(STRICT) $(LFLAGS) -I$(GEN) vectors.c $(FILTER_SRCS) -lm -o $@
+	@if [ -f $(GOLDEN_C) ]; then $(LCC) $(STRICT) $(LFLAGS) -I$(GEN) $(GOLDEN_C) \
+	  $(FILTER_SRCS) $(GEN)/slipguard_plant.c -lm -o $(XBUILD)/linux/golden; fi
+
+qemu-tool:
+	@command -v $(QEMU) >/dev/null || { echo "qemu: $(QEMU) not found (Debian qemu-user; the" \
+	  "top-level make cross installs it)"; exit 1; }
+
+# the loop program with the host build's flags, on the ARM
+$(XBUILD)/linux/ecu_loop: ecu_loop.c $(GEN)/$(PREFIX)filter.c $(GEN)/$(PREFIX)filter.h
+	@command -v $(LCC) >/dev/null || { echo "qemu: $(LCC) not found"; exit 1; }
+	mkdir -p $(XBUILD)/linux
+	$(LCC) $(CFLAGS) $(LFLAGS) -I$(GEN) ecu_loop.c $(GEN)/$(PREFIX)filter.c -lm -o $@
+
+.PHONY: all run clean cross qemu qemu-tool

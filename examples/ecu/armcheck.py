@@ -1,0 +1,342 @@
+#!/usr/bin/env python3
+"""The 32-bit ARM checks of examples/ecu (make cross, make qemu). Python 3 standard library only.
+
+  armcheck.py sizes --tools PREFIX DIR...      the size and stack table of make cross
+  armcheck.py qemu --qemu Q --host D --arm D --drive F [--golden D]   make qemu
+  armcheck.py same  KIND HOST ARM [--rtol R]   compare the same build on two machines
+  armcheck.py float F32 DOUBLE                 compare the float build with the double build
+
+KIND is ``vectors`` (the lines vectors.c prints) or ``ecu_loop`` (its commands.csv, a header
+line first). ``same``: every integer output (active, clipped, status, schedule_status) must be
+equal, and every real one equal bit for bit or, with --rtol R, within
+``|arm - host| <= R |host| + R SCALE`` (SCALE the column's natural unit, as the golden vectors:
+1e4 N m/s for the torque rate, 1e3 N m for torque, 1e-4 per N m/s for L_gL_f h's torque entry,
+1 elsewhere); NaN matches NaN. ``float``: on the rows where both builds say OK, the README's
+float-vs-double rule: |u_f32 - u_double| / max(|u_double|, (1e-3 rad/s, 1 N m/s)) at most 2 %
+worst case and 1e-4 at the 99.9th percentile, and both builds give the same status on every row.
+``same`` and ``float`` print one line; every subcommand exits with 0 when its rules hold, 1 when
+not, 2 on unusable input.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+# (name, scale) for a real column, (name, None) for an integer one
+COLUMNS = {
+    "vectors": [("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
+                ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0), ("active", None),
+                ("clipped", None), ("status", None), ("schedule_status", None)],
+    "ecu_loop": [("t", 1.0), ("delta_dot", 1.0), ("tau_dot", 1e4), ("delta_cmd", 1.0),
+                 ("tau_cmd", 1e3), ("status", None), ("h", 1.0), ("active", None)],
+}
+FLOAT_FLOOR = (1e-3, 1.0)  # rad/s, N m/s: tests/test_single_precision.py
+FLOAT_WORST, FLOAT_P999 = 0.02, 1e-4
+STATUS_COL = 10  # in a vectors line
+
+
+def read(path: str, kind: str) -> list[list[float]]:
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    if kind == "ecu_loop":
+        lines = lines[1:]
+    return [[float(v) for v in line.split(",")] for line in lines if line]
+
+
+def bits(v: float) -> bytes:
+    return struct.pack("<d", v)
+
+
+def same(kind: str, host_path: str, arm_path: str, rtol: float) -> tuple[bool, str]:
+    host, arm = read(host_path, kind), read(arm_path, kind)
+    if len(host) != len(arm) or not host:
+        return False, f"{len(host)} rows on the host, {len(arm)} on ARM"
+    cols = COLUMNS[kind]
+    n_real = identical = int_off = off = 0
+    worst, worst_col = 0.0, ""
+    for h_row, a_row in zip(host, arm):
+        if len(h_row) != len(a_row):
+            return False, "rows of different lengths"
+        for (name, scale), h, a in zip(cols, h_row, a_row):
+            if scale is None:
+                int_off += h != a
+                continue
+            n_real += 1
+            if bits(h) == bits(a) or (math.isnan(h) and math.isnan(a)):
+                identical += 1
+                continue
+            if math.isinf(h) or math.isinf(a) or math.isnan(h) or math.isnan(a):
+                off += 1
+                continue
+            err = abs(a - h) / (abs(h) + scale)
+            if err > worst:
+                worst, worst_col = err, name
+            off += err > rtol
+    ok = int_off == 0 and off == 0
+    text = (f"{len(host)} rows, {identical} of {n_real} reals bit-identical"
+            + (" (all)" if identical == n_real else
+               f", worst |d|/(|host|+scale) {worst:.3g} ({worst_col}), {off} beyond rtol {rtol:g}")
+            + f", {int_off} integer outputs differ")
+    return ok, text
+
+
+def quantile(values: list[float], q: float) -> float:
+    """numpy's default (linear) quantile."""
+    s = sorted(values)
+    pos = q * (len(s) - 1)
+    lo = math.floor(pos)
+    hi = min(lo + 1, len(s) - 1)
+    return s[lo] + (s[hi] - s[lo]) * (pos - lo)
+
+
+def float_vs_double(f32_path: str, double_path: str, p999_rule: bool = True) -> tuple[bool, str]:
+    f32, dbl = read(f32_path, "vectors"), read(double_path, "vectors")
+    if len(f32) != len(dbl) or not f32:
+        return False, f"{len(f32)} float rows, {len(dbl)} double rows"
+    status_off = sum(f[STATUS_COL] != d[STATUS_COL] for f, d in zip(f32, dbl))
+    rel: list[float] = []
+    absolute = [0.0, 0.0]
+    for f, d in zip(f32, dbl):
+        if f[STATUS_COL] == 0 and d[STATUS_COL] == 0:
+            rel += [abs(f[k] - d[k]) / max(abs(d[k]), FLOAT_FLOOR[k]) for k in range(2)]
+            absolute = [max(absolute[k], abs(f[k] - d[k])) for k in range(2)]
+    if not rel:
+        return False, "no row with status OK in both builds"
+    worst, p999 = max(rel), quantile(rel, 0.999)
+    ok = status_off == 0 and worst <= FLOAT_WORST and (p999 <= FLOAT_P999 or not p999_rule)
+    return ok, (f"{len(f32)} rows ({len(rel) // 2} OK in both): worst relative |du| {worst:.3g} "
+                f"(bound {FLOAT_WORST:g}), 99.9th percentile {p999:.3g} "
+                + (f"(bound {FLOAT_P999:g})" if p999_rule else "(not a bound here)")
+                + f", max |du| {absolute[0]:.2g} rad/s, {absolute[1]:.2g} N m/s, "
+                f"{status_off} statuses differ")
+
+
+# ---- make cross: sizes and stack ----------------------------------------------------------
+
+def sections(tools: str, obj: Path) -> dict[str, int]:
+    """Sizes as `<tools>size -A` prints them, summed per kind (.rodata.str1.4 is .rodata)."""
+    out = subprocess.run([tools + "size", "-A", str(obj)], capture_output=True, text=True,
+                         check=True).stdout
+    sizes = {".text": 0, ".rodata": 0, ".data": 0, ".bss": 0}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0].startswith(".") and parts[1].isdigit():
+            name, size = parts[0], int(parts[1])
+            for kind in (".text", ".rodata", ".data", ".bss"):
+                if name == kind or name.startswith(kind + "."):
+                    sizes[kind] += size
+            if name.startswith((".tdata", ".tbss")) or name == "COMMON":
+                sizes[".data" if "data" in name else ".bss"] += size
+    return sizes
+
+
+def stack(ci: Path) -> tuple[dict[str, int], bool]:
+    """Worst stack of each exported function of a -fcallgraph-info=su file: its own frame
+    plus the worst chain of callees in the same file (calls out of it, libm, count 0), and
+    whether any frame is dynamic."""
+    frames: dict[str, int] = {}
+    calls: dict[str, set[str]] = {}
+    dynamic = False
+    for line in ci.read_text().splitlines():
+        node = re.match(r'node: \{ title: "([^"]+)" label: "[^"]*?(\d+) bytes \(([^)]*)\)', line)
+        if node:
+            frames[node[1]] = int(node[2])
+            dynamic |= node[3] != "static"
+        edge = re.match(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', line)
+        if edge:
+            calls.setdefault(edge[1], set()).add(edge[2])
+
+    def worst(fn: str, seen: tuple[str, ...]) -> int:
+        if fn in seen:
+            raise ValueError(f"{ci}: recursion through {fn}: no static stack bound")
+        return frames.get(fn, 0) + max((worst(c, seen + (fn,)) for c in calls.get(fn, ())),
+                                       default=0)
+
+    return {fn: worst(fn, ()) for fn in frames if ":" not in fn}, dynamic
+
+
+def undefined(tools: str, obj: Path) -> list[str]:
+    out = subprocess.run([tools + "nm", "-u", str(obj)], capture_output=True, text=True,
+                         check=True).stdout
+    return sorted(line.split()[-1] for line in out.splitlines() if line.strip())
+
+
+def sizes_table(tools: str, dirs: list[str]) -> int:
+    rows, failures = [], []
+    for d in dirs:
+        target = Path(d).name
+        for obj in sorted(Path(d).glob("*.o")):
+            name = obj.stem
+            prefix = name[: -len("filter")]
+            sec = sections(tools, obj)
+            stacks, dynamic = stack(obj.with_suffix(".ci"))
+            calls = undefined(tools, obj)
+            soft = [c for c in calls if c.startswith("__aeabi_") or c.startswith("__")]
+            if sec[".data"] or sec[".bss"]:
+                failures.append(f"{target} {name}: .data {sec['.data']}, .bss {sec['.bss']}")
+            if dynamic:
+                failures.append(f"{target} {name}: a dynamic stack frame")
+            if "sp-" in target and [c for c in calls if c.startswith("__aeabi_d")]:
+                failures.append(f"{target} {name}: software double on a single-precision FPU")
+            rows.append((target, name, sec[".text"], sec[".rodata"], sec[".data"], sec[".bss"],
+                         stacks[prefix + "filter_step"], max(stacks.values()),
+                         " ".join(c for c in calls if c not in soft) +
+                         (" + " + " ".join(soft) if soft else "")))
+    head = ("target (-mcpu/-mfpu)", "filter", ".text", ".rodata", ".data", ".bss",
+            "stack step", "stack any", "calls out")
+    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
+    for r in [head] + rows:
+        print("  ".join(str(v).ljust(w) if i in (0, 1, 8) else str(v).rjust(w)
+                        for i, (v, w) in enumerate(zip(r, widths))).rstrip())
+    print("bytes as size -A prints them; .rodata: every .rodata.* section (.rodata.str1.4 is "
+          "the build id and the status names); most floating-point constants are literal "
+          "pools in .text (vldr [pc]) or immediates. stack: the frames (-fstack-usage, "
+          "-fcallgraph-info=su) along the worst call chain from <prefix>filter_step (step) "
+          "and from any exported function (any), without libm's own. calls out: what the "
+          "integrator's libm and libc must provide.")
+    for f in failures:
+        print("FAIL " + f)
+    print(f"cross: {len(rows)} objects, " +
+          ("all with .data = .bss = 0 and static stack" if not failures else
+           f"{len(failures)} failures"))
+    return 1 if failures else 0
+
+
+# ---- make qemu: host against ARM ------------------------------------------------------------
+
+RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 4e-15 (x86-64 glibc's FMA paths)
+RTOL_FLOAT = 1e-5    # the golden vectors' float rule; seen: bit-identical
+BUILDS = {"filter": RTOL_DOUBLE, "f32": RTOL_FLOAT, "paper": RTOL_DOUBLE, "sched": RTOL_DOUBLE}
+GOLDEN = {"filter": "slipguard_filter", "f32": "slipguard_f32_filter",
+          "paper": "slipguard_paper_filter", "sched": "slipguard_sched_filter"}
+N_GEN, N_VALID = 20000, 100000
+# x86-64 glibc picks FMA/AVX2 builds of sin, cos, tan, atan2, exp... at run time; off, the host
+# runs the same generic libm code as ARM glibc
+NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
+
+
+def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | None) -> int:
+    tmp = Path(tempfile.mkdtemp(prefix="armcheck-"))
+    results: list[bool] = []
+
+    def run(where: str, prog: str, args: list[str], out: Path, env: dict | None = None) -> int:
+        cmd = ([qemu, str(arm / prog)] if where == "arm" else [str(host / prog)]) + args
+        with open(out, "w") as fh:
+            r = subprocess.run(cmd, stdout=fh, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, **(env or {})})
+        if r.returncode not in (0, 1):
+            raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()}")
+        return r.returncode
+
+    def report(label: str, ok: bool, text: str, counts: bool = True) -> None:
+        if counts:
+            results.append(ok)
+        verdict = ("ok  " if ok else "FAIL ") if counts else "info "
+        print(f"qemu: {label}: {verdict}{text}", flush=True)
+
+    def vectors(where: str, args: list[str], name: str, env: dict | None = None) -> str:
+        out = tmp / f"{where}-{name}.txt"
+        run(where, "vectors", args, out, env)
+        return str(out)
+
+    # the loop program on the drive log
+    outs, said = {}, {}
+    for where in ("host", "arm"):
+        outs[where] = tmp / f"{where}-commands.csv"
+        rc = run(where, "ecu_loop", [str(drive), str(outs[where])], tmp / f"{where}-ecu_loop.txt")
+        said[where] = (rc, (tmp / f"{where}-ecu_loop.txt").read_text().strip())
+    ok, text = same("ecu_loop", str(outs["host"]), str(outs["arm"]), RTOL_DOUBLE)
+    ok &= said["host"] == said["arm"] == (0, said["host"][1])
+    report(f"ecu_loop {drive.name}, ARM vs x86-64", ok,
+           text + f"; both say \"{said['arm'][1]}\", exit {said['arm'][0]}"
+           if said["host"] == said["arm"] else text + f"; host {said['host']}, ARM {said['arm']}")
+    # every build on generated inputs, on the golden vectors' inputs, on the drive log
+    for build, rtol in BUILDS.items():
+        sets = [(f"-gen {N_GEN}", [build, "-gen", str(N_GEN)])]
+        vec = golden / f"{GOLDEN[build]}.csv" if golden else None
+        if vec is not None and vec.exists():
+            sets.append((f"golden {vec.name}", [build, str(vec)]))
+        sets.append((drive.name, ["-skip", "1", build, str(drive)]))
+        for label, args in sets:
+            key = f"{build}-{len(results)}"
+            ok, text = same("vectors", vectors("host", args, key), vectors("arm", args, key),
+                            rtol)
+            report(f"{build:6s} {label}, ARM vs x86-64", ok, text)
+    # the reason for the double builds' last bits: without glibc's FMA paths, bit for bit
+    for build in BUILDS:
+        args = [build, "-gen", str(N_GEN)]
+        ok, text = same("vectors", vectors("host", args, f"nofma-{build}", NO_FMA),
+                        vectors("arm", args, f"nofma-{build}"), 0.0)
+        report(f"{build:6s} -gen {N_GEN}, ARM vs x86-64 with {NO_FMA['GLIBC_TUNABLES']}",
+               ok, text)
+    # the golden vectors' own rule, on the ARM
+    if golden is not None and (arm / "golden").exists():
+        for vec in sorted(golden.glob("*.csv")):
+            out = tmp / f"golden-{vec.stem}.txt"
+            rc = run("arm", "golden", [str(vec)], out)
+            report(f"tests/c/golden.c on ARM, {vec.name}", rc == 0,
+                   out.read_text().strip().splitlines()[-1])
+    # float against double on the ARM, on the same (float-rounded) inputs
+    # (the README states both bounds over random valid states, -gen-valid; on the drive log,
+    # whose barrier is active on 3009 of 4000 ticks, the worst-case bound only; -gen is shown)
+    for label, opts, args, counts, p999_rule in (
+            (f"-gen-valid {N_VALID} (the README's class)", [], ["-gen-valid", str(N_VALID)],
+             True, True),
+            (drive.name, ["-skip", "1"], [str(drive)], True, False),
+            (f"-gen {N_GEN} (also beyond the range)", [], ["-gen", str(N_GEN)], False, True)):
+        key = f"fd-{label.split()[0]}"
+        ok, text = float_vs_double(vectors("arm", opts + ["f32"] + args, key + "-f32"),
+                                   vectors("arm", opts + ["-f32in", "filter"] + args,
+                                           key + "-dbl"), p999_rule)
+        report(f"f32 vs double on ARM, {label}", ok, text, counts)
+    print(f"qemu: {sum(results)} of {len(results)} comparisons hold"
+          + ("" if all(results) else ": FAIL"))
+    if all(results):
+        shutil.rmtree(tmp)
+    else:
+        print(f"qemu: the outputs are in {tmp}")
+    return 0 if all(results) else 1
+
+
+def main(argv: list[str]) -> int:
+    try:
+        if argv[:1] == ["sizes"]:
+            p = argparse.ArgumentParser(prog="armcheck.py sizes")
+            p.add_argument("--tools", default="arm-none-eabi-")
+            p.add_argument("dirs", nargs="+")
+            a = p.parse_args(argv[1:])
+            return sizes_table(a.tools, a.dirs)
+        if argv[:1] == ["qemu"]:
+            p = argparse.ArgumentParser(prog="armcheck.py qemu")
+            p.add_argument("--qemu", default="qemu-arm")
+            p.add_argument("--host", type=Path, required=True)
+            p.add_argument("--arm", type=Path, required=True)
+            p.add_argument("--drive", type=Path, required=True)
+            p.add_argument("--golden", type=Path)
+            a = p.parse_args(argv[1:])
+            return qemu_checks(a.qemu, a.host, a.arm, a.drive, a.golden)
+        if argv[:1] == ["same"] and len(argv) in (4, 6):
+            rtol = float(argv[5]) if len(argv) == 6 and argv[4] == "--rtol" else 0.0
+            ok, text = same(argv[1], argv[2], argv[3], rtol)
+        elif argv[:1] == ["float"] and len(argv) == 3:
+            ok, text = float_vs_double(argv[1], argv[2])
+        else:
+            print(__doc__.split("\n\n")[1], file=sys.stderr)
+            return 2
+    except (OSError, ValueError, KeyError, RuntimeError, subprocess.CalledProcessError) as exc:
+        print(f"armcheck.py: {exc}", file=sys.stderr)
+        return 2
+    print(("ok  " if ok else "FAIL ") + text)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
