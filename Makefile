@@ -65,7 +65,32 @@ ctest: tools
 fuzz:
 	$(MAKE) ctest FUZZ_N=1000000
 
-test: tools codegen-check install ctest
+# The generated C on 32-bit ARM (examples/ecu, make cross and make qemu there): bare-metal
+# objects for Cortex-M7 and Cortex-R5 (sizes, .data/.bss 0, stack) and the ARM Linux build run
+# under qemu-arm against x86-64. Its Debian toolchains (about 800 MB) are installed with apt-get
+# when missing and we are root; make test runs these checks only when they are already there.
+CROSS_TOOLS := arm-none-eabi-gcc:gcc-arm-none-eabi \
+               arm-linux-gnueabihf-gcc:gcc-arm-linux-gnueabihf qemu-arm:qemu-user
+.PHONY: cross cross-status
+cross:
+	@missing=""; for t in $(CROSS_TOOLS); do command -v $${t%%:*} >/dev/null || \
+	  missing="$$missing $${t#*:}"; done; \
+	[ -f /usr/include/newlib/math.h ] || missing="$$missing libnewlib-arm-none-eabi"; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "cross: installing$$missing with apt-get"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing \
+	      >/dev/null; \
+	  else echo "cross: missing$$missing and not root: install them (Debian)"; exit 1; fi; \
+	fi
+	$(MAKE) -s -C examples/ecu cross qemu
+
+cross-status:
+	@for t in $(CROSS_TOOLS); do command -v $${t%%:*} >/dev/null || \
+	  { echo "cross: $${t%%:*} missing: the 32-bit ARM checks (tests/test_cross.py) are" \
+	    "skipped; make cross installs the toolchains and runs them"; exit 0; }; done
+
+test: tools codegen-check install ctest cross-status
 	$(PY) -m pytest -q tests
 
 demo: install
