@@ -26,17 +26,17 @@ install: $(STAMP)
 # Regenerate the C filters of every vehicles/*.toml into generated/ (reads, never refits, the
 # committed generated/<name>.envelope.toml).
 codegen: $(STAMP)
-	$(PY) -m slipguard.codegen
+	$(PY) -m slipguard.cli codegen
 
 # Refit the MPREl of every vehicles/*.toml into generated/<name>.envelope.toml (seconds; then
 # run make codegen so the C filters use it).
 envelope: $(STAMP)
-	$(PY) -m slipguard.envelope
+	$(PY) -m slipguard.cli fit-envelope
 
 # Refit the safe set over speed and friction into generated/marty.schedule.toml (about 2 min
 # on 2 cores; the scheduled filter reads it).
 schedule: $(STAMP)
-	$(PY) -m slipguard.schedule
+	$(PY) -m slipguard.cli fit-schedule
 
 # The committed generated/ must be exactly what codegen writes.
 codegen-check: codegen

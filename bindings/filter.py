@@ -10,7 +10,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..status import Status, describe
+from ..codegen.status import Status, describe
 from .library import CompiledFilter, build, committed
 
 NX, NU, NTERMS = 5, 2, 5
@@ -210,7 +210,7 @@ class SafetyFilter:
     @property
     def vehicle_file(self) -> Path:
         """The vehicle file this filter was generated from."""
-        from ..config import REPO_ROOT
+        from ..vehicles.config import REPO_ROOT
 
         return REPO_ROOT / self._c.record["vehicle_file"]
 

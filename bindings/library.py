@@ -10,10 +10,21 @@ import hashlib
 import importlib.util
 import json
 import os
+import shlex
+import subprocess
 import sys
+import sysconfig
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import casadi
+
+from ..codegen.generate import builds_of, generate
+from ..vehicles.config import (Ellipse, envelope_inputs, envelope_path_for, input_differences,
+                               inputs_digest, load_vehicle)
+from .build_ffi import COMPILE_ARGS, make_ffibuilder
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -76,18 +87,12 @@ def _canonical(data: Any) -> bytes:
 
 
 def _toml(path: Path) -> dict:
-    import tomllib
-
     with open(path, "rb") as fh:
         return tomllib.load(fh)
 
 
 def compiler_version() -> str:
     """The first line of ``$CC --version`` for the compiler cffi builds with."""
-    import shlex
-    import subprocess
-    import sysconfig
-
     cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
     try:
         out = subprocess.run([*shlex.split(cc), "--version"], capture_output=True, text=True,
@@ -113,9 +118,9 @@ def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
     """The envelope file whose recorded inputs are this vehicle file's: the committed one of
     its name if it matches, else one fitted earlier into the cache (keyed by those inputs,
     not by the file's bytes or name), else a new fit into the cache."""
-    from ..config import (Ellipse, envelope_inputs, envelope_path_for, input_differences,
-                          inputs_digest, load_vehicle)
-    from ..envelope import compute_envelope, write_envelope
+    # Imported here: the fit needs SciPy, about 0.4 s to import, and only a new car needs it.
+    from ..symbolic.envelope_file import write_envelope
+    from ..symbolic.envelope_fit import compute_envelope
 
     placeholder = Ellipse(1.0, 0.0, 1.0, 1.0, placeholder=True)  # replaced by the fit
     config = load_vehicle(vehicle_path, ellipse=placeholder)
@@ -136,10 +141,6 @@ def build_key(vehicle_path: Path, envelope_path: Path) -> str:
     content and where it lies (recorded in the C), the envelope file's parsed content, the
     text of every source file that feeds the C (``_code_files``), the compile flags, the
     compiler's version and CasADi's."""
-    import casadi
-
-    from .build_ffi import COMPILE_ARGS
-
     parts = [str(vehicle_path.resolve()).encode(), _canonical(_toml(vehicle_path)),
              _canonical(_toml(envelope_path)), _canonical(COMPILE_ARGS),
              compiler_version().encode(), casadi.__version__.encode()]
@@ -154,11 +155,6 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     identical earlier build. Its ellipse: ``envelope_path`` if given (refused if its recorded
     inputs are not the vehicle file's), else the envelope file matching its inputs, fitted into
     the cache when there is none."""
-    from cffi import FFI  # noqa: F401  (fail early with a clear ImportError)
-
-    from ..codegen.generate import builds_of, generate
-    from ..config import load_vehicle
-
     folder_root = cache or cache_dir()
     if envelope_path is None:
         envelope_path = _envelope_for(vehicle_path, folder_root)
@@ -175,8 +171,6 @@ def compile_generated(source: Path, module_name: str) -> CompiledFilter:
     """Compile a generated ``<prefix>filter.c`` (with its .h, .cdef and .json beside it) into
     the cffi extension ``module_name`` in its folder, reusing an earlier build of that name,
     and load it."""
-    from .build_ffi import make_ffibuilder
-
     folder = source.parent
     built = list(folder.glob(f"{module_name}*.so"))
     if not built:

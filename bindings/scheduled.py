@@ -14,7 +14,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..status import Status, describe
+from ..codegen.status import Status, describe
+from ..symbolic.schedule_file import load_schedule, schedule_path_for
+from ..symbolic.schedule_form import scheduled_ellipse
+from ..vehicles.config import Envelope, Vehicle, check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
 from .library import committed
 
@@ -26,10 +29,7 @@ class ScheduledFilter(SafetyFilter):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
         if not self._c.record.get("scheduled"):
             raise ValueError(f"{self.prefix}: not a scheduled build")
-        from ..config import Envelope, Vehicle, check_inputs, schedule_inputs
-        from ..schedule import load_schedule
-
-        path = self.vehicle_file.parent.parent / "generated" / f"{self.name}.schedule.toml"
+        path = schedule_path_for(self.name)
         self._schedule = load_schedule(path)
         # the schedule file must still be the one of the car this C was generated for
         rec = self._c.record
@@ -45,8 +45,6 @@ class ScheduledFilter(SafetyFilter):
     def ellipse_at(self, V: float, mu: float | None = None) -> dict:
         """(a, b, c, d) of the scheduled ellipse at speed V [m/s], friction mu (default: the
         vehicle file's), as the C code evaluates it (before d_margin)."""
-        from ..schedule import scheduled_ellipse
-
         mu = self.vehicle["mu"] if mu is None else mu
         a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, self._schedule))
         return {"a": a, "b": b, "c": c, "d": d}

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..config import REPO_ROOT, VehicleConfig, load_vehicle
+from ..vehicles.config import REPO_ROOT, VehicleConfig, load_vehicle
+from ..symbolic.schedule_file import load_schedule
 from ..symbolic.spec import build_scheduled_spec, build_spec
 from .render import Build, render_cdef, render_header, render_record, render_source
 
@@ -55,8 +56,6 @@ def generate(config: VehicleConfig, out_dir: Path,
         raise RuntimeError(f"codegen needs CasADi {PINNED_CASADI} exactly (found {ca.__version__})")
     builds = builds_of(config) if builds is None else builds
     if any(build.scheduled for build in builds):  # refuse stale data before writing anything
-        from ..schedule import load_schedule
-
         schedule = load_schedule(config.schedule_path, config)
     out_dir.mkdir(parents=True, exist_ok=True)
     spec = build_spec(config)

@@ -14,8 +14,8 @@ from string import Template
 
 import casadi as ca
 
-from ..config import TAU_BELOW_SLIP, envelope_inputs, inputs_digest, schedule_inputs
-from ..status import STATUS_CODES
+from ..vehicles.config import TAU_BELOW_SLIP, envelope_inputs, inputs_digest, schedule_inputs
+from .status import STATUS_CODES
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
 from .emit import c_literal, emit_function
@@ -269,7 +269,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
 
 def _vehicle_file(path: Path) -> str:
     """The vehicle file as recorded: relative to the repository when inside it (deterministic)."""
-    from ..config import REPO_ROOT
+    from ..vehicles.config import REPO_ROOT
 
     path = path.resolve()
     return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)

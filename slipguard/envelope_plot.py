@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .envelope import PAPER_STATES, EnvelopeResult  # noqa: E402
+from .envelope_sweep import PAPER_STATES  # noqa: E402
+from .symbolic.envelope_fit import EnvelopeResult  # noqa: E402
 from .symbolic.mpre import phase_function  # noqa: E402
 
 _COLOURS = {"forward": "tab:purple", "backward": "black"}

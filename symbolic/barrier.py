@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..config import Ellipse
+from ..vehicles.config import Ellipse
 
 
 def ellipse_barrier(x, ellipse: Ellipse, d_margin: float = 0.0):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 
 NX = 5
 NU = 2

@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from ..config import Envelope, Vehicle
+from ..vehicles.config import Envelope, Vehicle
 from .model import drift_dynamics
 
 # The two sides of the envelope: the sign of delta, and the seed's beta is -sign * beta_max.

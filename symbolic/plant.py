@@ -12,7 +12,7 @@ from dataclasses import astuple, dataclass
 
 import casadi as ca
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 from .model import lateral_force
 
 # Order of the plant parameter vector p: the vehicle's numbers first, then the plant's own.

@@ -9,9 +9,10 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..config import VehicleConfig
+from ..vehicles.config import VehicleConfig
 from .barrier import LieTerms, ellipse_barrier, lie_terms
 from .model import drift_dynamics, input_matrix, state_symbol
+from .schedule_form import scheduled_ellipse_sx
 
 TERM_NAMES = ("h", "lfh", "lf2h", "lglfh_delta", "lglfh_tau")
 
@@ -52,8 +53,6 @@ def build_spec(config: VehicleConfig) -> FilterSpec:
 def scheduled_barrier(x, mu, config: VehicleConfig, schedule: dict):
     """h(x, mu) of the scheduled filter written directly: the ellipse (a, b, c, d)(V, mu) of
     ``slipguard.schedule`` at the state's own speed V = x[2], tightened by d_margin."""
-    from ..schedule import scheduled_ellipse_sx
-
     a, b, c, d = scheduled_ellipse_sx(x[2], mu, schedule)
     r, beta = x[0], x[1]
     return (d - config.d_margin) - (a * beta**2 + b * beta * r + c * r**2)
@@ -72,8 +71,6 @@ def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict) -> L
     At V = V0 the model agrees with h in value, first and second derivatives in every state,
     and h, L_f h, L_f^2 h and L_gL_f h use no higher derivatives, so the result is the same
     function (tests/test_scheduled_terms.py checks it against the direct differentiation)."""
-    from ..schedule import scheduled_ellipse_sx
-
     V0 = ca.SX.sym("V0")
     k0, k1, k2 = ca.SX.sym("k0", 3), ca.SX.sym("k1", 3), ca.SX.sym("k2", 3)
     dv = x[2] - V0

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import slipguard
-from slipguard.config import VEHICLES_DIR
+from slipguard.vehicles.config import VEHICLES_DIR
 
 # Closed form vs Clarabel: relative per component, plus an absolute floor per component.
 QP_RTOL = 1e-6

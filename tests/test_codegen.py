@@ -7,7 +7,7 @@ import pytest
 
 from ctools import LIBM, compile_c, symbols
 from slipguard.codegen.generate import generate
-from slipguard.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
+from slipguard.vehicles.config import GENERATED_DIR, load_vehicle, VEHICLES_DIR
 
 VEHICLE_FILES = sorted(VEHICLES_DIR.glob("*.toml"))
 C_HARNESS = GENERATED_DIR.parent / "tests" / "c"

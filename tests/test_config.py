@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from slipguard.config import DEFAULT_VEHICLE, VehicleFileError, load_ellipse, load_vehicle
+from slipguard.vehicles.config import DEFAULT_VEHICLE, load_ellipse, load_vehicle, VehicleFileError
 
 BASE = DEFAULT_VEHICLE.read_text()
 

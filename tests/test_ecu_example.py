@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from slipguard import Status
-from slipguard.config import REPO_ROOT
+from slipguard.vehicles.config import REPO_ROOT
 from slipguard.replay import filter_log, read_log
 
 ECU = REPO_ROOT / "examples" / "ecu"

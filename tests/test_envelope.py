@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 import slipguard
-from slipguard.config import (GENERATED_DIR, VEHICLES_DIR, envelope_inputs, input_differences,
-                              load_ellipse, load_vehicle)
-from slipguard.envelope import (compute_envelope, cli_envelope, load_config, read_settings,
-                                render_envelope, with_mu)
-from slipguard.recoverability import RecoverySettings, check_recoverability
+from slipguard.vehicles.config import (envelope_inputs, GENERATED_DIR, input_differences,
+                                       load_ellipse, load_vehicle, VEHICLES_DIR)
+from slipguard.cli import cmd_envelope
+from slipguard.symbolic.envelope_file import read_settings, render_envelope
+from slipguard.symbolic.envelope_fit import compute_envelope, load_config, with_mu
+from slipguard.symbolic.recoverability import check_recoverability, RecoverySettings
 from slipguard.symbolic.mprel import H_TOL, edge_nodes
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
@@ -164,7 +165,7 @@ def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, paper_fi
 
 
 def test_cli_draws_a_figure_for_another_vehicle(tmp_path, capsys):
-    cli_envelope(argparse.Namespace(vehicle=SECOND, out=tmp_path))
+    cmd_envelope(argparse.Namespace(vehicle=SECOND, out=tmp_path))
     png = tmp_path / "roadster-phase-portrait.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     own = load_ellipse(tmp_path / "roadster.envelope.toml")
@@ -182,7 +183,7 @@ def test_recovery_policy_recovers_the_ellipse_and_flags_spins():
     # a far bigger "ellipse" holds states that spin: the check must see them
     from dataclasses import replace
 
-    from slipguard.config import Ellipse
+    from slipguard.vehicles.config import Ellipse
 
     big = replace(config, ellipse=Ellipse(0.3, 0.0, 0.3, 1.0))
     spins = check_recoverability(big, replace(coarse, spacing=0.3))

@@ -20,9 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slipguard.config import DEFAULT_VEHICLE, GENERATED_DIR, VEHICLES_DIR, load_vehicle
-from slipguard.envelope import compute_envelope, load_config, read_settings
-from slipguard.schedule import CERTIFIED, load_schedule
+from slipguard.vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, VEHICLES_DIR
+from slipguard.symbolic.envelope_file import read_settings
+from slipguard.symbolic.envelope_fit import compute_envelope, load_config
+from slipguard.symbolic.schedule_file import load_schedule
+from slipguard.symbolic.schedule_form import CERTIFIED
 
 from test_schedule import check_grid_points
 
@@ -124,7 +126,8 @@ _NOT_FLOAT_WORDS = ("status", "shape", "dtype", "name", "prefix", "returncode", 
                     "text", "path", "branch", "real", "casadi", "version", "file", "flag",
                     "episodes", "exits", "steps", "n_", "nnz", "active", "clipped", "excited",
                     "spun", "ok", "rows", "columns", "header", "label", "title", "words",
-                    "lines", "symbols", "sections", "seed", "key")
+                    "lines", "symbols", "sections", "seed", "key", "split", "join", "strip", "decode",
+                    "build_id")
 
 
 def _leaf_name(node: ast.AST) -> str:

@@ -5,7 +5,7 @@ import numpy as np
 
 from conftest import FD_RTOL, random_states
 from numpy_model import NumpyModel
-from slipguard.config import load_vehicle
+from slipguard.vehicles.config import load_vehicle
 from slipguard.symbolic.spec import build_spec
 
 KINK_CLEARANCE = 1e-4  # skip states this close [rad] to a tire kink: FD would straddle it

@@ -11,12 +11,12 @@ import pytest
 import slipguard
 from slipguard.bindings.library import _envelope_for, build_key
 from slipguard.codegen.generate import generate
-from slipguard.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, GENERATED_DIR, REPO_ROOT,
-                              envelope_inputs, inputs_digest,
-                              VEHICLES_DIR, StaleDerivedDataError, VehicleFileError,
-                              load_vehicle, vehicle_files)
-from slipguard.envelope import load_config
-from slipguard.schedule import load_schedule
+from slipguard.vehicles.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, envelope_inputs,
+                                       GENERATED_DIR, inputs_digest, load_vehicle, REPO_ROOT,
+                                       StaleDerivedDataError, vehicle_files, VehicleFileError,
+                                       VEHICLES_DIR)
+from slipguard.symbolic.envelope_fit import load_config
+from slipguard.symbolic.schedule_file import load_schedule
 
 BASE = DEFAULT_VEHICLE.read_text()
 ENVELOPE = GENERATED_DIR / "marty.envelope.toml"
@@ -64,7 +64,7 @@ def test_inputs_that_do_not_enter_the_fit_change_nothing(tmp_path):
 def test_codegen_refuses_a_changed_car(tmp_path):
     path = _changed_car(tmp_path)
     out = tmp_path / "out"
-    result = subprocess.run([sys.executable, "-m", "slipguard.codegen", str(path), "--out",
+    result = subprocess.run([sys.executable, "-m", "slipguard.cli", "codegen", str(path), "--out",
                              str(out)], capture_output=True, text=True, cwd=REPO_ROOT)
     assert result.returncode == 2
     assert "vehicle.Cr: 160000.0 -> 150000.0" in result.stderr and "make envelope" in \

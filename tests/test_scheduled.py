@@ -11,7 +11,7 @@ from conftest import QP_RTOL
 from numpy_model import NumpyModel
 from slipguard import Status
 from slipguard.reference import solve_clarabel
-from slipguard.schedule import scheduled_ellipse
+from slipguard.symbolic.schedule_form import scheduled_ellipse
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +140,7 @@ def test_drift_driver_plans_the_models_accelerating_drift():
     beta_dot = 0 and V_dot = the planned acceleration, and its LQR stabilises the drift."""
     import casadi as ca
 
-    from slipguard.config import load_vehicle
+    from slipguard.vehicles.config import load_vehicle
     from slipguard.sim.drift_driver import DriftDriver
     from slipguard.symbolic.model import drift_dynamics, state_symbol
 

@@ -9,8 +9,9 @@ import pytest
 
 import slipguard
 from numpy_model import NumpyModel
-from slipguard.config import load_vehicle
-from slipguard.schedule import load_schedule, v_lo_of
+from slipguard.vehicles.config import load_vehicle
+from slipguard.symbolic.schedule_file import load_schedule
+from slipguard.symbolic.schedule_form import v_lo_of
 from slipguard.symbolic.barrier import lie_terms
 from slipguard.symbolic.model import drift_dynamics, input_matrix, state_symbol
 from slipguard.symbolic.spec import build_scheduled_spec, scheduled_barrier

@@ -128,7 +128,7 @@ def _filter_cases(rng: np.random.Generator, limits: dict, scheduled: bool,
 
 def _plant_cases(rng: np.random.Generator) -> list[list[float]]:
     """Rows of x[5], cmd[2], p[20]: several cars, in range, beyond the actuators, bad."""
-    from slipguard.config import load_vehicle
+    from slipguard.vehicles.config import load_vehicle
     from slipguard.symbolic.plant import PlantParams
 
     vehicle = load_vehicle().vehicle
@@ -194,7 +194,7 @@ def _f32_runner():
 
 
 def _plant_runner():
-    from slipguard.config import load_vehicle
+    from slipguard.vehicles.config import load_vehicle
     from slipguard.sim.plant import Plant
     from slipguard.symbolic.plant import VEHICLE_PARAMS, PlantParams
 

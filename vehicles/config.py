@@ -1,0 +1,479 @@
+"""Vehicle files: load, validate and hold a vehicle's parameters, envelope, gains and limits.
+
+A vehicle file (``vehicles/*.toml``) has the sections ``[vehicle]``, ``[envelope]``,
+``[filter]``, ``[limits]`` and ``[codegen]``. Its ellipse lives in the derived-data file
+``generated/<name>.envelope.toml`` (written by ``make envelope``). Every field is checked on
+load; a bad one raises :class:`VehicleFileError` naming the file and the key.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+# vehicles/ and generated/ are sibling folders in the repository and sibling subpackages
+# (slipguard.vehicles, slipguard.generated) once installed: both are found from this file.
+VEHICLES_DIR = Path(__file__).resolve().parent
+REPO_ROOT = VEHICLES_DIR.parent
+GENERATED_DIR = REPO_ROOT / "generated"
+DEFAULT_VEHICLE = VEHICLES_DIR / "marty.toml"
+
+FILTER_VARIANTS = ("paper", "bounded")
+
+# Hand-bumped versions of the fitting methods behind the derived data files. Bump one when a
+# change to its method or to its default settings changes what it computes: every derived file
+# recorded with another version is then refused until refit. (A version number, not a hash of
+# source files: moving or reformatting code must not invalidate data.)
+ENVELOPE_FIT_VERSION = 1  # MPRE curves + MPREl fit + certificate (symbolic/mpre, mprel)
+SCHEDULE_FIT_VERSION = 1  # the grid of MPREl fits over (V, mu) and its smooth fit (schedule)
+
+# The model parameters a fit reads (name and steering_ratio do not enter the model).
+MODEL_KEYS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu", "g", "gamma")
+
+# Stored inputs are numbers written by repr and read back, equal to the vehicle file's in
+# every bit; the comparison still allows this relative difference so that a derived file
+# moved by a few ulp (another writer, another platform's printing) is not refused.
+INPUT_REL_TOL = 1e-12
+
+
+class VehicleFileError(ValueError):
+    """A vehicle or envelope file is missing a field or holds an impossible value."""
+
+
+class StaleDerivedDataError(VehicleFileError):
+    """A derived data file (envelope, schedule) was computed from other inputs than the vehicle
+    file now holds: using it would give the new car the old car's safe set."""
+
+
+def _positive(v: float) -> bool:
+    return v > 0.0
+
+
+def _unit_open(v: float) -> bool:
+    return 0.0 <= v < 1.0
+
+
+def _below_half_pi(v: float) -> bool:
+    return 0.0 < v < math.pi / 2
+
+
+# Each checked field maps to (check, what the check demands); units are in the vehicle files.
+_POS = (_positive, "must be > 0")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Single-track model parameters (SI units)."""
+
+    name: str
+    m: float  # mass [kg]
+    Iz: float  # yaw inertia [kg m^2]
+    lf: float  # CG to front axle [m]
+    lr: float  # CG to rear axle [m]
+    Cf: float  # front cornering stiffness [N/rad]
+    Cr: float  # rear cornering stiffness [N/rad]
+    rw: float  # wheel radius [m]
+    mu: float  # friction coefficient [-]
+    g: float  # gravity [m/s^2]
+    gamma: float  # coupled-slip factor [-]
+    steering_ratio: float  # handwheel / road wheel [-]
+
+    @property
+    def wheelbase(self) -> float:
+        """lf + lr [m]."""
+        return self.lf + self.lr
+
+    @property
+    def Fz_f(self) -> float:
+        """Static front axle load [N]."""
+        return self.m * self.g * self.lr / self.wheelbase
+
+    @property
+    def Fz_r(self) -> float:
+        """Static rear axle load [N]."""
+        return self.m * self.g * self.lf / self.wheelbase
+
+    @property
+    def tau_filter_max(self) -> float:
+        """Highest torque a filter may command [N m]: TAU_BELOW_SLIP of the friction limit.
+        At and above the limit the model's rear force is clamped (the wheel spins), so the
+        derivative of f in tau is zero there and the filter would see no torque authority:
+        a box top at the limit is a trap where the filter cannot take torque away."""
+        return TAU_BELOW_SLIP * self.tau_friction_limit
+
+    @property
+    def tau_friction_limit(self) -> float:
+        """Rear torque at which the rear tire reaches mu Fz,r [N m]."""
+        return self.mu * self.Fz_r * self.rw
+
+
+# The torque box ends this fraction below the rear friction limit (Vehicle.tau_filter_max).
+TAU_BELOW_SLIP = 0.999
+
+
+_VEHICLE_CHECKS: dict[str, tuple[Callable[[float], bool], str]] = {
+    "m": _POS, "Iz": _POS, "lf": _POS, "lr": _POS, "Cf": _POS, "Cr": _POS, "rw": _POS,
+    "mu": _POS, "g": _POS, "gamma": (_unit_open, "must be in [0, 1)"),
+    "steering_ratio": _POS,
+}
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Settings of the safe-set construction."""
+
+    beta_max: float  # sideslip seeding the MPRE [rad]
+    v_ref: float  # envelope speed [m/s]
+    delta_max: float  # steering stop [rad]
+
+
+_ENVELOPE_CHECKS = {
+    "beta_max": (_below_half_pi, "must be in (0, pi/2)"),
+    "v_ref": _POS,
+    "delta_max": (_below_half_pi, "must be in (0, pi/2)"),
+}
+
+
+@dataclass(frozen=True)
+class Gains:
+    """ECBF poles and QP weights."""
+
+    alpha0: float  # [1/s]
+    alpha1: float  # [1/s]
+    w_delta: float
+    w_tau: float
+    w_eps: float
+
+    @property
+    def p0(self) -> float:
+        """alpha0 * alpha1 [1/s^2]."""
+        return self.alpha0 * self.alpha1
+
+    @property
+    def p1(self) -> float:
+        """alpha0 + alpha1 [1/s]."""
+        return self.alpha0 + self.alpha1
+
+
+_GAINS_CHECKS = {k: _POS for k in ("alpha0", "alpha1", "w_delta", "w_tau", "w_eps")}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The range in which the filter judges states and requests."""
+
+    v_min: float
+    v_max: float
+    r_max: float
+    delta_abs_max: float
+    tau_min: float
+    tau_max: float
+    delta_rate_max: float
+    tau_rate_max: float
+
+
+_LIMITS_CHECKS = {
+    "v_min": _POS, "v_max": _POS, "r_max": _POS, "delta_abs_max": _POS,
+    "tau_min": (math.isfinite, "must be finite"), "tau_max": (math.isfinite, "must be finite"),
+    "delta_rate_max": _POS, "tau_rate_max": _POS,
+}
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """h = d - (a beta^2 + b beta r + c r^2); beta [rad], r [rad/s]."""
+
+    a: float
+    b: float
+    c: float
+    d: float
+    placeholder: bool = False
+
+    def h(self, beta: float, r: float) -> float:
+        """Barrier value at (beta, r)."""
+        return self.d - (self.a * beta * beta + self.b * beta * r + self.c * r * r)
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Everything a vehicle file and its envelope file say."""
+
+    path: Path
+    vehicle: Vehicle
+    envelope: Envelope
+    variant: str
+    gains: Gains
+    dt: float  # control period [s]
+    limits: Limits
+    prefix: str
+    ellipse: Ellipse
+    envelope_path: Path
+    tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
+    tau_hi: float | None = None
+    single_precision: bool = False  # also generate a float build under '<prefix>f32_'
+    d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
+    scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
+
+    @property
+    def schedule_path(self) -> Path:
+        """The committed schedule data: generated/<name>.schedule.toml."""
+        return GENERATED_DIR / f"{self.name}.schedule.toml"
+
+    @property
+    def name(self) -> str:
+        """The vehicle's name."""
+        return self.vehicle.name
+
+
+def _number(section: dict[str, Any], key: str, where: str) -> float:
+    if key not in section:
+        raise VehicleFileError(f"{where}: missing key '{key}'")
+    value = section[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise VehicleFileError(f"{where}: key '{key}' must be a number (got {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise VehicleFileError(f"{where}: key '{key}' must be finite (got {value!r})")
+    return value
+
+
+def _section(data: dict[str, Any], name: str, path: Path) -> dict[str, Any]:
+    section = data.get(name)
+    if not isinstance(section, dict):
+        raise VehicleFileError(f"{path}: missing section [{name}]")
+    return section
+
+
+def _checked(data: dict[str, Any], name: str, checks: dict, path: Path) -> dict[str, float]:
+    """The numbers of section [name], each checked; raises VehicleFileError on the first bad one."""
+    section = _section(data, name, path)
+    where = f"{path}: [{name}]"
+    values = {}
+    for key, (check, demand) in checks.items():
+        value = _number(section, key, where)
+        if not check(value):
+            raise VehicleFileError(f"{where} key '{key}' {demand} (got {value!r})")
+        values[key] = value
+    return values
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise VehicleFileError(f"{path}: file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise VehicleFileError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _toml_scalar(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(float(value))
+
+
+def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
+                          source: Path = DEFAULT_VEHICLE, **keys) -> Path:
+    """A copy of the vehicle file ``source`` for one extra filter: its own C prefix (and
+    vehicle name, which picks the envelope file, if given), the double build only (no float or
+    scheduled twin), and the given keys set (``mu=0.6, tau_hi=1712.9``...). Each key must
+    appear once at the start of a line; its value is replaced and the line's comment kept.
+    Written only when the text changes (an identical file keeps its cached build)."""
+    text = source.read_text()
+    keys = {"prefix": prefix, **({"name": name} if name else {}), "single_precision": False,
+            "scheduled": False, **keys}
+    for key, value in keys.items():
+        text, found = re.subn(rf"(?m)^{key} = \S+", f"{key} = {_toml_scalar(value)}", text,
+                              count=1)
+        if not found:
+            raise VehicleFileError(f"{source}: no key {key!r} to replace")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    return path
+
+
+def vehicle_files(folder: Path = VEHICLES_DIR) -> list[Path]:
+    """The vehicle files of ``folder`` (sorted), refused (VehicleFileError) if two share a
+    ``[vehicle] name``: the name picks the derived data files in generated/."""
+    paths = sorted(Path(folder).glob("*.toml"))
+    seen: dict[str, Path] = {}
+    for path in paths:
+        name = _read_toml(path).get("vehicle", {}).get("name")
+        if name in seen:
+            raise VehicleFileError(f"{path} and {seen[name]} both have [vehicle] name = "
+                                   f"{name!r}: vehicle names must be unique in {folder}")
+        seen[name] = path
+    return paths
+
+
+def envelope_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+    """Every input value of an envelope fit, as its file stores them in ``[inputs]``: the
+    fit's version, the model parameters and the envelope settings of the vehicle file."""
+    return {"fit_version": ENVELOPE_FIT_VERSION,
+            "vehicle": {k: getattr(vehicle, k) for k in MODEL_KEYS},
+            "envelope": {"beta_max": envelope.beta_max, "v_ref": envelope.v_ref,
+                         "delta_max": envelope.delta_max}}
+
+
+def schedule_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+    """Every input value of a schedule fit (``[inputs]`` of its file). The fit replaces the
+    vehicle file's mu and v_ref by its grid, so those two are not inputs."""
+    return {"fit_version": SCHEDULE_FIT_VERSION,
+            "vehicle": {k: getattr(vehicle, k) for k in MODEL_KEYS if k != "mu"},
+            "envelope": {"beta_max": envelope.beta_max, "delta_max": envelope.delta_max}}
+
+
+def inputs_digest(inputs: dict[str, Any]) -> str:
+    """16 hex digits of SHA-256 over ``inputs`` as canonical JSON (sorted keys, floats by repr):
+    names a set of fit inputs in a cache folder or a build identity."""
+    text = json.dumps(inputs, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _same(stored: Any, expected: Any) -> bool:
+    if isinstance(expected, bool) or isinstance(stored, bool):
+        return stored is expected
+    if isinstance(expected, (int, float)) and isinstance(stored, (int, float)):
+        if isinstance(expected, int) and isinstance(stored, int):
+            return stored == expected
+        return math.isclose(float(stored), float(expected), rel_tol=INPUT_REL_TOL, abs_tol=0.0)
+    return stored == expected
+
+
+def input_differences(stored: Any, expected: dict[str, Any], where: str = "") -> list[str]:
+    """'field: old -> new' for every stored input that differs from the expected one (nested
+    tables by dotted name; a missing or extra field counts as a difference)."""
+    if not isinstance(stored, dict):
+        return [f"{where or 'inputs'}: not recorded -> {expected!r}"]
+    out = []
+    for key in sorted(set(stored) | set(expected)):
+        name = f"{where}.{key}" if where else key
+        if key not in stored:
+            out.append(f"{name}: not recorded -> {expected[key]!r}")
+        elif key not in expected:
+            out.append(f"{name}: {stored[key]!r} -> not an input")
+        elif isinstance(expected[key], dict):
+            out += input_differences(stored[key], expected[key], name)
+        elif not _same(stored[key], expected[key]):
+            out.append(f"{name}: {stored[key]!r} -> {expected[key]!r}")
+    return out
+
+
+def check_inputs(derived: Path, data: dict[str, Any], expected: dict[str, Any],
+                 vehicle_path: Path, refit: str) -> None:
+    """Refuse the derived file ``derived`` (its parsed ``data``) unless its ``[inputs]`` are the
+    ``expected`` ones: StaleDerivedDataError naming the file, each differing field (old -> new)
+    and the command ``refit`` that recomputes it."""
+    diffs = input_differences(data.get("inputs"), expected)
+    if diffs:
+        raise StaleDerivedDataError(
+            f"{derived} was computed from other inputs than {vehicle_path} holds "
+            f"({'; '.join(diffs)}): refusing to use it. Refit it with: {refit}")
+
+
+def envelope_path_for(name: str) -> Path:
+    """Where the derived ellipse of a vehicle file lives: generated/<name>.envelope.toml."""
+    return GENERATED_DIR / f"{name}.envelope.toml"
+
+
+def load_ellipse(path: Path) -> Ellipse:
+    """Read and validate an envelope file's ``[ellipse]`` (positive definite, d > 0)."""
+    return _ellipse_of(_read_toml(path), path)
+
+
+def _ellipse_of(data: dict[str, Any], path: Path) -> Ellipse:
+    section = _section(data, "ellipse", path)
+    where = f"{path}: [ellipse]"
+    a, b, c, d = (_number(section, k, where) for k in "abcd")
+    if a <= 0 or c <= 0 or 4 * a * c - b * b <= 0:
+        raise VehicleFileError(
+            f"{where} keys 'a', 'b', 'c' must make a positive definite ellipse "
+            f"(a > 0, c > 0, 4ac > b^2; got a={a!r}, b={b!r}, c={c!r})")
+    if d <= 0:
+        raise VehicleFileError(f"{where} key 'd' must be > 0 (got {d!r})")
+    placeholder = bool(section.get("placeholder", False))
+    return Ellipse(a, b, c, d, placeholder)
+
+
+def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path | None = None,
+                 ellipse: Ellipse | None = None) -> VehicleConfig:
+    """Load and validate a vehicle file and its ellipse.
+
+    Parameters
+    ----------
+    path : vehicle file (``vehicles/*.toml``).
+    envelope_path : the derived ellipse file; default ``generated/<name>.envelope.toml``.
+    ellipse : use this ellipse instead of reading one (the envelope fit itself does this).
+    """
+    path = Path(path)
+    data = _read_toml(path)
+    vsec = _section(data, "vehicle", path)
+    name = vsec.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
+        raise VehicleFileError(f"{path}: [vehicle] key 'name' must be a word (got {name!r})")
+    vehicle = Vehicle(name=name, **_checked(data, "vehicle", _VEHICLE_CHECKS, path))
+    envelope = Envelope(**_checked(data, "envelope", _ENVELOPE_CHECKS, path))
+    gains = Gains(**_checked(data, "filter", _GAINS_CHECKS, path))
+    fsec = _section(data, "filter", path)
+    variant = fsec.get("variant")
+    if variant not in FILTER_VARIANTS:
+        raise VehicleFileError(
+            f"{path}: [filter] key 'variant' must be one of {FILTER_VARIANTS} (got {variant!r})")
+    dt = _number(fsec, "dt", f"{path}: [filter]")
+    d_margin = _number(fsec, "d_margin", f"{path}: [filter]") if "d_margin" in fsec else 0.0
+    if dt <= 0:
+        raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
+    tau_lo = tau_hi = None
+    if variant == "bounded":
+        where = f"{path}: [filter]"
+        tau_lo, tau_hi = _number(fsec, "tau_lo", where), _number(fsec, "tau_hi", where)
+        if tau_hi <= tau_lo:
+            raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
+        if tau_hi > vehicle.tau_filter_max:
+            raise VehicleFileError(
+                f"{where} key 'tau_hi' must be <= {vehicle.tau_filter_max:.6g} N m, "
+                f"{TAU_BELOW_SLIP} of the rear friction limit mu Fz,r r_w = "
+                f"{vehicle.tau_friction_limit:.6g} (got {tau_hi!r}): at the limit the rear "
+                f"wheel spins, the model's force stops growing with torque and the filter "
+                f"could not take torque away")
+    limits = Limits(**_checked(data, "limits", _LIMITS_CHECKS, path))
+    if limits.v_max <= limits.v_min:
+        raise VehicleFileError(f"{path}: [limits] key 'v_max' must be > v_min")
+    if limits.tau_max <= limits.tau_min:
+        raise VehicleFileError(f"{path}: [limits] key 'tau_max' must be > tau_min")
+    if limits.delta_abs_max < envelope.delta_max:
+        raise VehicleFileError(f"{path}: [limits] key 'delta_abs_max' must be >= delta_max")
+    prefix = _section(data, "codegen", path).get("prefix")
+    if not isinstance(prefix, str) or not re.fullmatch(r"[a-z][a-z0-9_]*_", prefix):
+        raise VehicleFileError(
+            f"{path}: [codegen] key 'prefix' must be a lower-case C identifier ending in '_' "
+            f"(got {prefix!r})")
+    flags = {}
+    for key in ("single_precision", "scheduled"):
+        flags[key] = _section(data, "codegen", path).get(key, False)
+        if not isinstance(flags[key], bool):
+            raise VehicleFileError(f"{path}: [codegen] key '{key}' must be true or false")
+    env_path = Path(envelope_path) if envelope_path else envelope_path_for(name)
+    if ellipse is None:
+        env_data = _read_toml(env_path)
+        check_inputs(env_path, env_data, envelope_inputs(vehicle, envelope), path,
+                     f"make envelope (or python -m slipguard.envelope {path})")
+        ellipse = _ellipse_of(env_data, env_path)
+    if not 0.0 <= d_margin < ellipse.d:
+        raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "
+                               f"{d_margin!r}, d = {ellipse.d!r})")
+    return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
+                         gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
+                         envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
+                         single_precision=flags["single_precision"],
+                         scheduled=flags["scheduled"], d_margin=d_margin)
