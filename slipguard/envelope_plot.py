@@ -37,10 +37,7 @@ def plot_phase_portraits(res: EnvelopeResult, path: Path) -> Path:
     b_lim = max(1.3 * bm, 1.1, 1.1 * e.beta_extent)
     r_lim = max(1.5, 1.3 * e.r_extent)
     B, R = np.meshgrid(np.linspace(-b_lim, b_lim, 61), np.linspace(-r_lim, r_lim, 61))
-    t = np.linspace(0, 2 * np.pi, 721)
-    # the ellipse boundary: q(cos t, sin t) scaled to q = d
-    q = e.a * np.cos(t) ** 2 + e.b * np.cos(t) * np.sin(t) + e.c * np.sin(t) ** 2
-    rho = np.sqrt(e.d / q)
+    edge_beta, edge_r = e.boundary()
     fig, axes = plt.subplots(1, 2, figsize=(12, 5.4), sharey=True)
     for ax, side, label in zip(axes, (-1, 1), ("(a) negative steering", "(b) positive steering")):
         dB, dR = _flow(res, side * env.delta_max, B, R)
@@ -53,7 +50,7 @@ def plot_phase_portraits(res: EnvelopeResult, path: Path) -> Path:
         ax.plot(*seed, "o", color="tab:purple", ms=6, label="nullcline seed")
         for s in (-1, 1):
             ax.axvline(s * bm, color="tab:blue", ls="--", lw=0.8)
-        ax.plot(rho * np.cos(t), rho * np.sin(t), color="tab:red", lw=2.2, label="MPREl")
+        ax.plot(edge_beta, edge_r, color="tab:red", lw=2.2, label="MPREl")
         for name, (beta, r) in PAPER_STATES.items():
             ax.plot(beta, r, "*", ms=9, color="tab:orange")
             ax.annotate(name, (beta, r), textcoords="offset points", xytext=(4, 4), fontsize=7)

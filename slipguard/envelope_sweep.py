@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 from .symbolic.envelope_fit import EnvelopeResult
-from .symbolic.mprel import FittedEllipse, touching
+from .symbolic.mprel import touching
 from .symbolic.recoverability import RecoverySettings, check_recoverability, drift_equilibrium
 from .vehicles.config import Ellipse
 
@@ -24,7 +24,7 @@ PAPER_STATES = {
 DRIFT_BETAS = (-0.3, -0.44, -0.6, -0.75)
 
 
-def _inside(e: FittedEllipse, point) -> str:
+def _inside(e: Ellipse, point) -> str:
     h = float(e.h(*point))
     return f"{'in' if h > 0 else 'out'} ({h:+.2f})"
 

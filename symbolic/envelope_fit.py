@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..vehicles.config import Ellipse, VehicleConfig, load_vehicle
 from .mpre import MPRE, CurveSettings, mpre_curves
-from .mprel import Certificate, FitResult, FitSettings, FittedEllipse, certify, fit_ellipse
+from .mprel import Certificate, FitResult, FitSettings, certify, fit_ellipse
 
 # load_vehicle needs some ellipse; the fit must not depend on the one it is about to replace
 _ANY_ELLIPSE = Ellipse(1.0, 0.0, 1.0, 1.0, placeholder=True)
@@ -40,7 +40,7 @@ class EnvelopeResult:
     certificate: Certificate
 
     @property
-    def ellipse(self) -> FittedEllipse:
+    def ellipse(self) -> Ellipse:
         """The MPREl, d = 1."""
         return self.fit.ellipse
 

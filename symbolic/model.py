@@ -47,14 +47,31 @@ class TireState:
     Fy_max_r: ca.SX
 
 
+def slip_angles(r, beta, V, delta, lf, lr):
+    """Front and rear axle slip angles [rad] (atan2 of the axles' lateral and longitudinal
+    velocities; the front one relative to the road-wheel angle delta)."""
+    alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
+    alpha_r = ca.atan2(V * ca.sin(beta) - lr * r, V * ca.cos(beta))
+    return alpha_f, alpha_r
+
+
+def body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr):
+    """(r_dot, beta_dot, V_dot) of eq. (r) for given axle forces [N] (Fx,f = 0, so the front
+    longitudinal terms drop): shared by the filter's model and the simulated car."""
+    r_dot = (lf * Fy_f * ca.cos(delta) - lr * Fy_r) / Iz
+    beta_dot = (Fy_f * ca.cos(delta - beta) - Fx_r * ca.sin(beta)
+                + Fy_r * ca.cos(beta)) / (m * V) - r
+    V_dot = (-Fy_f * ca.sin(delta - beta) + Fx_r * ca.cos(beta) + Fy_r * ca.sin(beta)) / m
+    return r_dot, beta_dot, V_dot
+
+
 def tire_forces(x, vehicle: Vehicle, mu=None) -> TireState:
     """Slip angles and axle forces at state x (mu defaults to the vehicle's)."""
     r, beta, V, delta, tau = (x[i] for i in range(NX))
     mu = vehicle.mu if mu is None else mu
     lf, lr = vehicle.lf, vehicle.lr
     Fz_f, Fz_r = vehicle.Fz_f, vehicle.Fz_r
-    alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
-    alpha_r = ca.atan2(V * ca.sin(beta) - lr * r, V * ca.cos(beta))
+    alpha_f, alpha_r = slip_angles(r, beta, V, delta, lf, lr)
     # Rear drive force clamped at the friction limit: above it the wheel spins, the force
     # stays at mu Fz,r and Fy,max stays real (gamma < 1 keeps it above ~10 % of mu Fz,r).
     Fx_r = ca.fmin(ca.fmax(tau / vehicle.rw, -mu * Fz_r), mu * Fz_r)
@@ -69,11 +86,8 @@ def drift_dynamics(x, vehicle: Vehicle, mu=None):
     """f(x) of eq. (r) as a 5x1 SX (Fx,f = 0, so the front longitudinal terms drop)."""
     r, beta, V, delta = x[0], x[1], x[2], x[3]
     t = tire_forces(x, vehicle, mu)
-    m, Iz, lf, lr = vehicle.m, vehicle.Iz, vehicle.lf, vehicle.lr
-    r_dot = (lf * t.Fy_f * ca.cos(delta) - lr * t.Fy_r) / Iz
-    beta_dot = (t.Fy_f * ca.cos(delta - beta) - t.Fx_r * ca.sin(beta)
-                + t.Fy_r * ca.cos(beta)) / (m * V) - r
-    V_dot = (-t.Fy_f * ca.sin(delta - beta) + t.Fx_r * ca.cos(beta) + t.Fy_r * ca.sin(beta)) / m
+    r_dot, beta_dot, V_dot = body_dynamics(r, beta, V, delta, t.Fx_r, t.Fy_f, t.Fy_r,
+                                           vehicle.m, vehicle.Iz, vehicle.lf, vehicle.lr)
     return ca.vertcat(r_dot, beta_dot, V_dot, 0, 0)
 
 

@@ -20,6 +20,8 @@ import numpy as np
 from scipy import ndimage
 from scipy.optimize import minimize
 
+from ..vehicles.config import Ellipse
+
 # Largest h allowed on the walls after the fit is scaled onto them [-] (d = 1): float rounding.
 H_TOL = 1e-12
 
@@ -34,45 +36,6 @@ class FitSettings:
     min_aspect: float = 0.02  # smallest minor/major ratio searched [-]
     line_spacing: float = 2e-3  # node spacing on the lines beta = +-beta_max [rad/s]
     grid_spacing: float = 2.5e-3  # raster cell of the dense grid check [rad and rad/s]
-
-
-@dataclass(frozen=True)
-class FittedEllipse:
-    """a, b, c with d = 1; area and extents derived."""
-
-    a: float  # [1/rad^2]
-    b: float  # [s/rad^2]
-    c: float  # [s^2/rad^2]
-    d: float = 1.0
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """Q with q = p^T Q p, p = (beta, r)."""
-        return np.array([[self.a, self.b / 2], [self.b / 2, self.c]])
-
-    @property
-    def det(self) -> float:
-        """ac - b^2/4 (> 0 for a positive definite ellipse)."""
-        return self.a * self.c - self.b * self.b / 4
-
-    @property
-    def area(self) -> float:
-        """Area of {h >= 0} [rad^2/s]."""
-        return math.pi * self.d / math.sqrt(self.det)
-
-    @property
-    def beta_extent(self) -> float:
-        """Largest |beta| on the ellipse [rad]."""
-        return math.sqrt(self.d * self.c / self.det)
-
-    @property
-    def r_extent(self) -> float:
-        """Largest |r| on the ellipse [rad/s]."""
-        return math.sqrt(self.d * self.a / self.det)
-
-    def h(self, beta, r):
-        """Barrier value(s) at (beta, r)."""
-        return self.d - (self.a * beta * beta + self.b * beta * r + self.c * r * r)
 
 
 def nodes(walls: list[np.ndarray]) -> np.ndarray:
@@ -140,11 +103,11 @@ def shape_to_abc(theta: float, aspect: float, scale: float) -> tuple[float, floa
 
 
 def brute_force(points: np.ndarray, n_theta: int = 720, n_aspect: int = 400,
-                min_aspect: float = 0.02) -> FittedEllipse:
+                min_aspect: float = 0.02) -> Ellipse:
     """The best ellipse of a (theta, aspect) grid search on these points, scale exact."""
     area, theta, aspect, scale = coarse_search(points, n_theta, n_aspect, min_aspect)
     i, j = np.unravel_index(np.argmax(area), area.shape)
-    return FittedEllipse(*shape_to_abc(theta[i], aspect[j], scale[i, j]))
+    return Ellipse(*shape_to_abc(theta[i], aspect[j], scale[i, j]))
 
 
 def touching(walls: list[np.ndarray], abc, rel_tol: float = 1e-6) -> list[int]:
@@ -167,19 +130,19 @@ def _area(params: np.ndarray, points: np.ndarray) -> float:
 class FitResult:
     """The fitted ellipse and how the starts went."""
 
-    ellipse: FittedEllipse
+    ellipse: Ellipse
     start_areas: tuple[float, ...]  # area reached from each start [rad^2/s], after scaling
     n_points: int  # wall nodes on the region's edge, the fit's constraints
     scale_loss: float  # relative area given up to put the exact segment minimum at q = 1
 
 
-def _scaled_onto(walls: list[np.ndarray], abc) -> FittedEllipse:
+def _scaled_onto(walls: list[np.ndarray], abc) -> Ellipse:
     """Scale (a, b, c) so that min q over the wall polylines (segments included) is exactly 1."""
     q_min = segment_min_q(walls, abc)
-    e = FittedEllipse(*(float(v / q_min) for v in abc))
+    e = Ellipse(*(float(v / q_min) for v in abc))
     # rounding can leave min q a few ulp below 1: nudge until it is not
     while segment_min_q(walls, (e.a, e.b, e.c)) < 1.0:
-        e = FittedEllipse(*(math.nextafter(v, math.inf) for v in (e.a, e.b, e.c)))
+        e = Ellipse(*(math.nextafter(v, math.inf) for v in (e.a, e.b, e.c)))
     return e
 
 
@@ -221,7 +184,7 @@ def fit_ellipse(walls: list[np.ndarray], beta_max: float,
         raw = shape_to_abc(th, k, s)
         results.append((_scaled_onto(walls, raw), raw))
     best, raw = max(results, key=lambda er: er[0].area)
-    loss = 1.0 - best.area / FittedEllipse(*raw).area
+    loss = 1.0 - best.area / Ellipse(*raw).area
     return FitResult(best, tuple(e.area for e, _ in results), len(points), loss)
 
 
@@ -274,7 +237,7 @@ def region_raster(walls: list[np.ndarray], spacing: float, beta_max: float):
     return b_mid, r_mid, wall, region, origin != 0 and not border.any()
 
 
-def certify(walls: list[np.ndarray], ellipse: FittedEllipse, beta_max: float,
+def certify(walls: list[np.ndarray], ellipse: Ellipse, beta_max: float,
             grid_spacing: float = FitSettings.grid_spacing) -> Certificate:
     """Check the ellipse against the walls (nodes and segments) and on a raster of the region."""
     abc = (ellipse.a, ellipse.b, ellipse.c)

@@ -1,7 +1,8 @@
 """The simulated car (plant), in CasADi SX: the filter's model plus what the filter does not know.
 
-The plant keeps the single-track model and the coupled-slip tire of ``model.py`` (every vehicle
-number an input, so one generated plant serves any vehicle file) and adds, per ``PlantParams``:
+The plant is the single-track model of ``model.py`` — its slip angles, coupled-slip tire and
+body equations are the same functions (every vehicle number an input here, so one generated
+plant serves any vehicle file) — with, on top, per ``PlantParams``:
 a friction and masses that may differ from the filter's, longitudinal load transfer (CG height
 h_cg), and first-order actuator lags. One call of the CasADi Function built
 here integrates one control period with fixed-step RK4 sub-steps (1 kHz by default).
@@ -13,7 +14,7 @@ from dataclasses import astuple, dataclass
 import casadi as ca
 
 from ..vehicles.config import Vehicle
-from .model import lateral_force
+from .model import body_dynamics, lateral_force, slip_angles
 
 # Order of the plant parameter vector p: the vehicle's numbers first, then the plant's own.
 VEHICLE_PARAMS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "g", "gamma")
@@ -63,15 +64,11 @@ def plant_rhs(x, rate, cmd, p):
     Fx_r = ca.fmin(ca.fmax(tau / P["rw"], fx_lo), fx_hi)
     Fz_r = (m * g * lf + h * Fx_r) / L
     Fz_f = (m * g * lr - h * Fx_r) / L
-    alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
-    alpha_r = ca.atan2(V * ca.sin(beta) - lr * r, V * ca.cos(beta))
+    alpha_f, alpha_r = slip_angles(r, beta, V, delta, lf, lr)
     Fy_max_r = ca.sqrt(ca.fmax((mu * Fz_r) ** 2 - P["gamma"] * Fx_r**2, 1e-6))
     Fy_f = lateral_force(alpha_f, mu * Fz_f, P["Cf"] * P["Cf_scale"])
     Fy_r = lateral_force(alpha_r, Fy_max_r, P["Cr"] * P["Cr_scale"])
-    r_dot = (lf * Fy_f * ca.cos(delta) - lr * Fy_r) / Iz
-    beta_dot = (Fy_f * ca.cos(delta - beta) - Fx_r * ca.sin(beta) + Fy_r * ca.cos(beta)) / (
-        m * V) - r
-    V_dot = (-Fy_f * ca.sin(delta - beta) + Fx_r * ca.cos(beta) + Fy_r * ca.sin(beta)) / m
+    r_dot, beta_dot, V_dot = body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr)
     lag_d, lag_t = P["T_delta"], P["T_tau"]
     delta_dot = ca.if_else(lag_d > 0, (cmd[0] - delta) / ca.fmax(lag_d, 1e-9), rate[0], True)
     tau_dot = ca.if_else(lag_t > 0, (cmd[1] - tau) / ca.fmax(lag_t, 1e-9), rate[1], True)

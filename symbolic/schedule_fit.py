@@ -23,7 +23,7 @@ import numpy as np
 from ..vehicles.config import DEFAULT_VEHICLE, Ellipse, VehicleConfig, schedule_inputs
 from .envelope_fit import load_config, with_mu
 from .mpre import CurveSettings, mpre_curves
-from .mprel import FitSettings, FittedEllipse, certify, fit_ellipse, segment_min_q
+from .mprel import FitSettings, certify, fit_ellipse, segment_min_q
 from .recoverability import RecoverySettings, check_recoverability
 from .schedule_form import CERTIFIED, DEGENERATE, monomials, schedule_status, scheduled_ellipse
 from .tomlfile import repo_relative
@@ -117,7 +117,7 @@ def certify_point(task) -> dict:
     """The full certificate (nodes, segments, raster) of (a, b, c, d) at (V, mu)."""
     path, V, mu, curves, fit, abcd = task
     _, mpre, walls = _walls(path, V, mu, curves, fit)
-    cert = certify(walls, FittedEllipse(*abcd), mpre.beta_max, FitSettings(**fit).grid_spacing)
+    cert = certify(walls, Ellipse(*abcd), mpre.beta_max, FitSettings(**fit).grid_spacing)
     return {"ok": cert.ok, "max_h_nodes": cert.max_h_nodes,
             "max_h_segments": cert.max_h_segments,
             "grid_points_outside": cert.grid_points_outside,
@@ -229,7 +229,7 @@ def compute_schedule(path: Path = DEFAULT_VEHICLE, settings: ScheduleSettings = 
     # per grid point: the scheduled ellipse, its accuracy and its certificate
     for q in points:
         a, b, c, dd = (float(v) for v in scheduled_ellipse(q["V"], q["mu"], data))
-        e = FittedEllipse(a / dd, b / dd, c / dd)
+        e = Ellipse(a / dd, b / dd, c / dd)
         q.update(fit_a=a, fit_b=b, fit_c=c, fit_area=e.area,
                  status_code=int(schedule_status(q["V"], q["mu"], data)))
         if q["status"] == CERTIFIED:

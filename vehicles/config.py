@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 # vehicles/ and generated/ are sibling folders in the repository and sibling subpackages
 # (slipguard.vehicles, slipguard.generated) once installed: both are found from this file.
 VEHICLES_DIR = Path(__file__).resolve().parent
@@ -186,17 +188,52 @@ _LIMITS_CHECKS = {
 
 @dataclass(frozen=True)
 class Ellipse:
-    """h = d - (a beta^2 + b beta r + c r^2); beta [rad], r [rad/s]."""
+    """The safe set's ellipse {h >= 0}, h = d - (a beta^2 + b beta r + c r^2); beta [rad],
+    r [rad/s]: the one type that owns h, its boundary, area and extents (the fit's MPREl has
+    d = 1; a filter's barrier may keep a margin, ``h(beta, r, d_margin)``)."""
 
-    a: float
-    b: float
-    c: float
-    d: float
-    placeholder: bool = False
+    a: float  # [1/rad^2]
+    b: float  # [s/rad^2]
+    c: float  # [s^2/rad^2]
+    d: float = 1.0
+    placeholder: bool = False  # a stand-in, before a fit replaces it
 
-    def h(self, beta: float, r: float) -> float:
-        """Barrier value at (beta, r)."""
-        return self.d - (self.a * beta * beta + self.b * beta * r + self.c * r * r)
+    def h(self, beta, r, d_margin: float = 0.0):
+        """Barrier value(s) at (beta, r) (numbers or numpy arrays), tightened by d_margin."""
+        return (self.d - d_margin) - (self.a * beta * beta + self.b * beta * r
+                                      + self.c * r * r)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """Q with q = p^T Q p, p = (beta, r)."""
+        return np.array([[self.a, self.b / 2], [self.b / 2, self.c]])
+
+    @property
+    def det(self) -> float:
+        """ac - b^2/4 (> 0 for a positive definite ellipse)."""
+        return self.a * self.c - self.b * self.b / 4
+
+    @property
+    def area(self) -> float:
+        """Area of {h >= 0} [rad^2/s]."""
+        return math.pi * self.d / math.sqrt(self.det)
+
+    @property
+    def beta_extent(self) -> float:
+        """Largest |beta| on the ellipse [rad]."""
+        return math.sqrt(self.d * self.c / self.det)
+
+    @property
+    def r_extent(self) -> float:
+        """Largest |r| on the ellipse [rad/s]."""
+        return math.sqrt(self.d * self.a / self.det)
+
+    def boundary(self, n: int = 721, d_margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(beta, r) of n points around {h = 0} (closed: the last is the first) [rad, rad/s]."""
+        t = np.linspace(0.0, 2.0 * np.pi, n)
+        q = self.a * np.cos(t) ** 2 + self.b * np.cos(t) * np.sin(t) + self.c * np.sin(t) ** 2
+        rho = np.sqrt((self.d - d_margin) / q)
+        return rho * np.cos(t), rho * np.sin(t)
 
 
 @dataclass(frozen=True)
