@@ -21,11 +21,9 @@ import numpy as np
 from .bindings.build_ffi import COMPILE_ARGS
 from .config import GENERATED_DIR, REPO_ROOT
 
-COUNT_C = REPO_ROOT / "tests" / "c" / "count_step.c"
-SCHED_MU = 0.3  # the friction a scheduled build is counted at on states without their own
-
-
-FUZZ_DIR = REPO_ROOT / "tests" / "c"
+FUZZ_DIR = REPO_ROOT / "tests" / "c"  # fuzz.c, whose generator fuzz_corpus draws with
+COUNT_C = FUZZ_DIR / "count_step.c"
+SCHED_MU = 0.3  # the friction a scheduled build is counted at unless the rows carry their own
 
 
 def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
