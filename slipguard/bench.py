@@ -287,6 +287,10 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
             _say(f"  {prefix} on the states: {_status_summary(status)}")
         if bad is not None:
             _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1])}")
+    fixed, sched = counted.get("slipguard_"), counted.get("slipguard_sched_")
+    if fixed and sched and fixed[0] is not None and sched[0] is not None:
+        print(f"scheduled / fixed instructions (medians over the states): "
+              f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5)")
     print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
 
 
