@@ -5,7 +5,7 @@ the same QP with Clarabel; ``Status`` names the step status codes.
 """
 from .bindings.filter import SafetyFilter, StepInfo
 from .bindings.scheduled import ScheduledFilter
-from .status import Status
+from .codegen.status import Status
 
 __all__ = ["SafetyFilter", "ScheduledFilter", "StepInfo", "Status"]
 __version__ = "0.1.0"

@@ -32,7 +32,7 @@ _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects d
 def _filter(vehicle_file: str | None):
     if vehicle_file not in _FILTERS:
         from .bindings.filter import SafetyFilter
-        from .config import envelope_path_for
+        from .vehicles.config import envelope_path_for
 
         _FILTERS[vehicle_file] = (SafetyFilter() if vehicle_file is None
                                   else SafetyFilter.from_config(
@@ -43,7 +43,7 @@ def _filter(vehicle_file: str | None):
 def margin_variant(d_margin: float, folder: Path) -> str:
     """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
     margins; returns its path. Build it once (``_filter``) before starting workers."""
-    from .config import write_vehicle_variant
+    from .vehicles.config import write_vehicle_variant
 
     tag = f"m{int(round(d_margin * 100)):03d}"
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
@@ -95,7 +95,7 @@ def _phase_ask(phases):
 
 def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
     """Run episode (seed, index) with and without the filter; a flat dict of results."""
-    from .config import load_vehicle
+    from .vehicles.config import load_vehicle
     from .sim.plant import Plant
     from .sim.runs import reference_h
 

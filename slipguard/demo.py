@@ -19,7 +19,7 @@ import numpy as np
 
 from . import bench
 from .bindings.filter import SafetyFilter
-from .config import DEFAULT_VEHICLE
+from .vehicles.config import DEFAULT_VEHICLE
 
 # (name, x = [r rad/s, beta rad, V m/s, delta rad, tau N m], request [delta_dot, tau_dot])
 NAMED_STATES = (
@@ -50,11 +50,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    from .envelope import cli_envelope
+    from .cli import cmd_envelope
     from .sim.report import full_report
 
     print("== 1. the safe set")
-    cli_envelope(SimpleNamespace(vehicle=DEFAULT_VEHICLE, out=args.out / "envelope"))
+    cmd_envelope(SimpleNamespace(vehicle=DEFAULT_VEHICLE, out=args.out / "envelope"))
     f = SafetyFilter()
     print("\n== 2. the filter on named states")
     show_named_states(f)

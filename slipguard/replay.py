@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .status import FILTERED
+from .codegen.status import FILTERED
 
 INPUT_COLUMNS = ("t", "r", "beta", "V", "delta", "tau", "delta_dot_des", "tau_dot_des")
 OUTPUT_COLUMNS = ("t", "delta_dot", "tau_dot", "delta_cmd", "tau_cmd", "status", "h", "active")

@@ -5,7 +5,7 @@ import numpy as np
 
 import slipguard
 from slipguard.cli import main
-from slipguard.config import REPO_ROOT
+from slipguard.vehicles.config import REPO_ROOT
 
 ROADSTER = REPO_ROOT / "tests" / "data" / "roadster.toml"
 

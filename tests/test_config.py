@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import re
+import tomllib
 
 import pytest
 
@@ -18,6 +19,18 @@ def _write(tmp_path, text, name="v.toml"):
 
 def _replace(key, value):
     return re.sub(rf"(?m)^{key} = .*$", f"{key} = {value}", BASE, count=1)
+
+
+def test_the_torque_box_top_is_derived_from_the_friction_limit(tmp_path):
+    """0.999 mu Fz,r r_w floored to 0.1 N m (856.8 for the default car); a lower tau_hi in the
+    file caps it; the scheduled box follows mu by the same rule."""
+    cfg = load_vehicle()
+    assert "tau_hi" not in tomllib.loads(BASE)["filter"]  # not typed: derived
+    assert cfg.tau_hi == pytest.approx(856.8, abs=1e-9)
+    assert cfg.tau_hi == cfg.vehicle.tau_box_top  # exact: same-machine
+    assert cfg.vehicle.tau_filter_max - 0.1 < cfg.tau_hi <= cfg.vehicle.tau_filter_max
+    lower = _write(tmp_path, BASE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_hi = 700.0", 1))
+    assert load_vehicle(lower, envelope_path=cfg.envelope_path).tau_hi == 700.0  # exact: parsed
 
 
 def test_default_vehicle_loads():
@@ -47,7 +60,9 @@ def test_default_vehicle_loads():
     ("tau_hi", "858.0", "'tau_hi' must be <= 856.88"),
 ])
 def test_bad_field_names_key_and_file(tmp_path, key, value, message):
-    path = _write(tmp_path, _replace(key, value))
+    text = BASE if key != "tau_hi" else BASE.replace("[limits]", "[limits]", 1).replace(
+        "tau_lo = 0.0", "tau_lo = 0.0\ntau_hi = 856.8", 1)  # the derived top, set by hand
+    path = _write(tmp_path, re.sub(rf"(?m)^{key} = .*$", f"{key} = {value}", text, count=1))
     with pytest.raises(VehicleFileError, match=re.escape(message)) as err:
         load_vehicle(path, envelope_path=DEFAULT_VEHICLE.parent.parent / "generated"
                      / "marty.envelope.toml")

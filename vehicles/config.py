@@ -109,6 +109,12 @@ class Vehicle:
         return TAU_BELOW_SLIP * self.tau_friction_limit
 
     @property
+    def tau_box_top(self) -> float:
+        """The bounded filter's default torque box top [N m]: tau_filter_max floored to
+        0.1 N m (856.8 N m for the default car), so the C carries a round number."""
+        return math.floor(self.tau_filter_max * 10.0) / 10.0
+
+    @property
     def tau_friction_limit(self) -> float:
         """Rear torque at which the rear tire reaches mu Fz,r [N m]."""
         return self.mu * self.Fz_r * self.rw
@@ -321,7 +327,7 @@ def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
                           source: Path = DEFAULT_VEHICLE, **keys) -> Path:
     """A copy of the vehicle file ``source`` for one extra filter: its own C prefix (and
     vehicle name, which picks the envelope file, if given), the double build only (no float or
-    scheduled twin), and the given keys set (``mu=0.6, tau_hi=1712.9``...). Each key must
+    scheduled twin), and the given keys set (``mu=0.6, d_margin=0.3``...). Each key must
     appear once at the start of a line; its value is replaced and the line's comment kept.
     Written only when the text changes (an identical file keeps its cached build)."""
     text = source.read_text()
@@ -473,7 +479,10 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     tau_lo = tau_hi = None
     if variant == "bounded":
         where = f"{path}: [filter]"
-        tau_lo, tau_hi = _number(fsec, "tau_lo", where), _number(fsec, "tau_hi", where)
+        tau_lo = _number(fsec, "tau_lo", where)
+        # derived from the friction-limit rule (Vehicle.tau_box_top) unless the file sets a
+        # lower top (a motor weaker than the rear friction limit)
+        tau_hi = _number(fsec, "tau_hi", where) if "tau_hi" in fsec else vehicle.tau_box_top
         if tau_hi <= tau_lo:
             raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
         if tau_hi > vehicle.tau_filter_max:

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 from scipy.optimize import fsolve
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 from ..symbolic.model import drift_dynamics, state_symbol
 
 # LQR weights on (r [rad/s], beta [rad]) and on (delta [rad], tau [N m]): sideslip held

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 from ..symbolic.plant import PlantParams
 
 PLANT_DT = 0.005  # s: the period the C plant was generated for (codegen/plant.py)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 from ..symbolic.plant import PlantParams
 from .driver import TrackingDriver, constant_ask
 from .loop import Log, simulate

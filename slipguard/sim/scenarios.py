@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import fsolve
 
-from ..config import Vehicle
+from ..vehicles.config import Vehicle
 from ..symbolic.model import drift_dynamics, state_symbol
 
 SCENARIO_NAMES = ("initiation", "equilibrium", "transition")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import TAU_BELOW_SLIP, Vehicle, load_vehicle, write_vehicle_variant
+from ..vehicles.config import load_vehicle, Vehicle, write_vehicle_variant
 from ..symbolic.plant import PlantParams
 from .drift_driver import DriftDriver, accelerating_drift
 from .driver import TrackingDriver
@@ -50,11 +50,9 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
 
     cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
     tag = f"mu{int(round(mu * 100))}"
-    vehicle = load_vehicle().vehicle
-    # its torque range is the dry friction limit, as the scheduled filter's is at mu
-    tau_hi = math.floor(TAU_BELOW_SLIP * mu * vehicle.Fz_r * vehicle.rw * 10) / 10
+    # its torque box top follows mu by the vehicle file's rule, as the scheduled filter's does
     path = write_vehicle_variant(cache / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 name=f"marty-{tag}", mu=mu, tau_hi=tau_hi)
+                                 name=f"marty-{tag}", mu=mu)
     return SafetyFilter.from_config(path, cache=cache / "build")
 
 

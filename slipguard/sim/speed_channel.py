@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..config import GENERATED_DIR, load_vehicle, write_vehicle_variant
+from ..vehicles.config import GENERATED_DIR, load_vehicle, write_vehicle_variant
 
 STATES = ((0.15, -0.98, 7.0, 0.0, 0.0), (0.649, -0.971, 6.275, -0.625, 664.0))
 SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
@@ -51,7 +51,7 @@ def scheduled_variant(folder: Path, tag: str, without_speed_channel: bool = Fals
     exact = spec_module.scheduled_lie_terms
 
     def no_speed_channel(x, mu, f, g, cfg, schedule):
-        from ..schedule import scheduled_ellipse_sx
+        from ..symbolic.schedule_form import scheduled_ellipse_sx
 
         full = exact(x, mu, f, g, cfg, schedule)
         k = ca.SX.sym("k", 3)  # the ellipse frozen at the current speed for the input term
@@ -77,7 +77,8 @@ def fixed_with_scheduled_ellipse(folder: Path, V: float = 7.0, mu: float = 0.3):
     """The default fixed filter carrying the scheduled ellipse at (V, mu), compiled into
     ``folder``."""
     from ..bindings.filter import SafetyFilter
-    from ..schedule import load_schedule, scheduled_ellipse
+    from ..symbolic.schedule_file import load_schedule
+    from ..symbolic.schedule_form import scheduled_ellipse
 
     a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, load_schedule()))
     vehicle = write_vehicle_variant(folder / "martyfrozen.toml", "slipguard_frozen_",
@@ -100,7 +101,8 @@ def _transition(filt, mu=None):
 def main(argv=None) -> None:
     from ..bindings.filter import SafetyFilter
     from ..bindings.scheduled import ScheduledFilter
-    from ..schedule import load_schedule, scheduled_ellipse
+    from ..symbolic.schedule_file import load_schedule
+    from ..symbolic.schedule_form import scheduled_ellipse
 
     parser = argparse.ArgumentParser(prog="python -m slipguard.sim.speed_channel",
                                      description=__doc__,
