@@ -11,6 +11,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..codegen.status import Status, describe
+from ..vehicles.config import REPO_ROOT
 from .library import CompiledFilter, build, committed
 
 NX, NU, NTERMS = 5, 2, 5
@@ -210,8 +211,6 @@ class SafetyFilter:
     @property
     def vehicle_file(self) -> Path:
         """The vehicle file this filter was generated from."""
-        from ..vehicles.config import REPO_ROOT
-
         return REPO_ROOT / self._c.record["vehicle_file"]
 
     @property

@@ -57,7 +57,9 @@ def _record(source: Path) -> dict:
 
 def committed(prefix: str = "slipguard_") -> CompiledFilter:
     """The filter with ``prefix`` committed in generated/ and built into the extension."""
-    from slipguard import _generated  # built from generated/ at install time
+    # the compiled extension, built from generated/ at install time: imported on first use, so
+    # that the package imports (and says what is missing) before it is built
+    from slipguard import _generated
 
     source = GENERATED / f"{prefix}filter.c"
     if not source.exists():
@@ -103,14 +105,12 @@ def compiler_version() -> str:
 
 
 def _code_files() -> list[Path]:
-    """Every source file whose text feeds a generated and compiled filter: the model and the
-    barrier (symbolic/), the emitter and the templates (codegen/), the vehicle-file reader,
-    status codes, the schedule's form and the TOML writer, and the cffi build script with
-    its compile flags."""
-    app = ROOT / "slipguard"
-    return [*sorted(CODEGEN.rglob("*.py")), *sorted((CODEGEN / "templates").glob("*.in")),
-            *sorted((ROOT / "symbolic").glob("*.py")),
-            app / "config.py", app / "status.py", app / "schedule.py", app / "tomlfile.py",
+    """Every source file whose text feeds a generated and compiled filter: the vehicle-file
+    reader (vehicles/), the model, the barrier, the schedule's form and the TOML writer
+    (symbolic/), the emitter, templates and status codes (codegen/), and the cffi build script
+    with its compile flags. (The pipeline's layers below bindings, whole.)"""
+    return [*sorted((ROOT / "vehicles").glob("*.py")), *sorted((ROOT / "symbolic").glob("*.py")),
+            *sorted(CODEGEN.rglob("*.py")), *sorted((CODEGEN / "templates").glob("*.in")),
             HERE / "build_ffi.py"]
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from ..symbolic.plant import PARAM_NAMES, plant_period_function
 from .emit import c_literal, emit_function
 

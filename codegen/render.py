@@ -14,11 +14,12 @@ from string import Template
 
 import casadi as ca
 
-from ..vehicles.config import TAU_BELOW_SLIP, envelope_inputs, inputs_digest, schedule_inputs
-from .status import STATUS_CODES
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
+from ..vehicles.config import (REPO_ROOT, TAU_BELOW_SLIP, envelope_inputs, inputs_digest,
+                               schedule_inputs)
 from .emit import c_literal, emit_function
+from .status import STATUS_CODES
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -269,8 +270,6 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
 
 def _vehicle_file(path: Path) -> str:
     """The vehicle file as recorded: relative to the repository when inside it (deterministic)."""
-    from ..vehicles.config import REPO_ROOT
-
     path = path.resolve()
     return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
 

@@ -31,10 +31,10 @@ from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
-from .config import GENERATED_DIR, REPO_ROOT
-from .reference import TOLERANCE, clarabel_problem, default_settings, reference_settings, \
-    solve_clarabel, solve_clarabel_default
-from .status import Status
+from .codegen.status import Status
+from .reference import (TOLERANCE, clarabel_problem, default_settings, reference_settings,
+                        solve_clarabel, solve_clarabel_default)
+from .vehicles.config import GENERATED_DIR, REPO_ROOT
 
 BENCH_C = REPO_ROOT / "tests" / "c" / "bench_step.c"
 SCHED_MU = costs.SCHED_MU  # 0.3, the friction bench_step.c also calls the scheduled build at

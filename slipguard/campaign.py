@@ -12,16 +12,23 @@ Episodes run serially, on a ``concurrent.futures`` process pool, or on a Dask cl
 """
 from __future__ import annotations
 
+import csv
+import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from .bindings.filter import SafetyFilter
 from .sim.driver import TrackingDriver
 from .sim.loop import SensorNoise, simulate
 from .sim.metrics import summarize
+from .sim.plant import Plant
+from .sim.runs import reference_h
 from .symbolic.plant import PlantParams
+from .vehicles.config import envelope_path_for, load_vehicle, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -29,11 +36,8 @@ DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
 
 
-def _filter(vehicle_file: str | None):
+def campaign_filter(vehicle_file: str | None):
     if vehicle_file not in _FILTERS:
-        from .bindings.filter import SafetyFilter
-        from .vehicles.config import envelope_path_for
-
         _FILTERS[vehicle_file] = (SafetyFilter() if vehicle_file is None
                                   else SafetyFilter.from_config(
                                       vehicle_file, envelope_path=envelope_path_for("marty")))
@@ -42,9 +46,7 @@ def _filter(vehicle_file: str | None):
 
 def margin_variant(d_margin: float, folder: Path) -> str:
     """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
-    margins; returns its path. Build it once (``_filter``) before starting workers."""
-    from .vehicles.config import write_vehicle_variant
-
+    margins; returns its path. Build it once (``campaign_filter``) before starting workers."""
     tag = f"m{int(round(d_margin * 100)):03d}"
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
                                  d_margin=d_margin)
@@ -95,11 +97,7 @@ def _phase_ask(phases):
 
 def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
     """Run episode (seed, index) with and without the filter; a flat dict of results."""
-    from .vehicles.config import load_vehicle
-    from .sim.plant import Plant
-    from .sim.runs import reference_h
-
-    f = _filter(vehicle_file)
+    f = campaign_filter(vehicle_file)
     ep = draw_episode(f, seed, index)
     vehicle = load_vehicle(f.vehicle_file).vehicle
     plant = Plant(vehicle, ep.plant)
@@ -122,8 +120,6 @@ def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
 def run_campaign(n: int, seed: int = 0, vehicle_file: str | None = None,
                  executor: str = "serial", workers: int = 2, progress: bool = False) -> list[dict]:
     """n episodes; executor 'serial', 'process', or a Dask scheduler address."""
-    from tqdm import tqdm
-
     indices = list(range(n))
     if executor == "serial":
         results = [run_episode(seed, i, vehicle_file)
@@ -133,6 +129,7 @@ def run_campaign(n: int, seed: int = 0, vehicle_file: str | None = None,
             jobs = pool.map(run_episode, [seed] * n, indices, [vehicle_file] * n, chunksize=8)
             results = list(tqdm(jobs, total=n, desc="campaign", disable=not progress))
     else:
+        # Dask is an optional extra (pip install .[campaign]): only a --dask run needs it
         from distributed import Client, as_completed
 
         with Client(executor) as client:
@@ -175,13 +172,11 @@ def summary_table(results: list[dict]) -> dict:
 
 def write_report(results: list[dict], out: Path, label: str) -> dict:
     """Table (JSON, CSV) and a min-h histogram for one campaign."""
-    import csv
-    import json
-
+    # matplotlib only to draw the report: campaign workers never import it
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # after the backend is chosen
 
     out.mkdir(parents=True, exist_ok=True)
     table = summary_table(results)

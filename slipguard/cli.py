@@ -13,25 +13,37 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
+import casadi as ca
+
+from . import campaign, plots, results
+from .bindings.filter import SafetyFilter
+from .codegen.generate import generate_file
+from .codegen.plant import generate_plant
+from .envelope_plot import plot_phase_portraits
+from .envelope_sweep import markdown_table, sweep_row
+from .replay import filter_log, read_log, write_commands
+from .sim.report import experiment_report
+from .sim.runs import run_scenario
 from .sim.scenarios import SCENARIO_NAMES
+from .symbolic import envelope_file, schedule_file
+from .symbolic.envelope_fit import EnvelopeError, compute_envelope, load_config, with_mu
+from .symbolic.recoverability import RecoverySettings, check_recoverability, describe_report
+from .symbolic.schedule_fit import compute_schedule
+from .symbolic.tomlfile import repo_relative
+from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, vehicle_files
 
 
 def _filter(vehicle: Path | None):
-    from .bindings.filter import SafetyFilter
-    from .vehicles.config import DEFAULT_VEHICLE
-
     if vehicle is None or vehicle.resolve() == DEFAULT_VEHICLE.resolve():
         return SafetyFilter()
     return SafetyFilter.from_config(vehicle)
 
 
 def cmd_simulate(args) -> int:
-    from . import plots, results
-    from .sim.runs import run_scenario
-
     f = _filter(args.vehicle)
     log, summary = run_scenario(f, args.scenario, args.clockwise, not args.no_filter)
     results.print_table([summary])
@@ -47,16 +59,11 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    from .sim.report import experiment_report
-
     experiment_report(_filter(args.vehicle), args.out, progress=True)
     return 0
 
 
 def cmd_replay(args) -> int:
-    from . import plots
-    from .replay import filter_log, read_log, write_commands
-
     f = _filter(args.vehicle)
     data = read_log(args.log)
     commands = filter_log(f, data)
@@ -72,20 +79,18 @@ def cmd_replay(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    import json
-
-    from .campaign import _filter, margin_variant, run_campaign, write_report
 
     executor = args.dask or ("process" if args.workers > 1 else "serial")
     tables = {}
     for margin in args.margins:
-        vehicle = None if margin is None else margin_variant(margin, args.out / "vehicles")
-        f = _filter(vehicle)  # build (and cache) before the workers start
+        vehicle = None if margin is None else campaign.margin_variant(margin,
+                                                                     args.out / "vehicles")
+        f = campaign.campaign_filter(vehicle)  # build (and cache) before the workers start
         label = f"campaign-d_margin-{f.d_margin:g}"
         print(f"{label}: {args.episodes} episodes, seed {args.seed}, on {executor}")
-        results = run_campaign(args.episodes, args.seed, vehicle, executor, args.workers,
+        results = campaign.run_campaign(args.episodes, args.seed, vehicle, executor, args.workers,
                                progress=True)
-        tables[label] = write_report(results, args.out, label)
+        tables[label] = campaign.write_report(results, args.out, label)
         print(json.dumps(tables[label], indent=1))
     (args.out / "campaign-summary.json").write_text(json.dumps(tables, indent=1) + "\n")
     return 0
@@ -98,16 +103,11 @@ def _floats(text: str) -> list[float]:
 def cmd_envelope(args) -> int:
     """Fit, draw and write into --out (never generated/): ``<name>-phase-portrait.png`` and
     ``<name>.envelope.toml``, for ``SafetyFilter.from_config(FILE, envelope_path=...)``."""
-    from .envelope_plot import plot_phase_portraits
-    from .symbolic.envelope_file import summary, write_envelope
-    from .symbolic.envelope_fit import compute_envelope, load_config
-    from .vehicles.config import DEFAULT_VEHICLE
-
     for path in [args.vehicle or DEFAULT_VEHICLE]:
         res = compute_envelope(load_config(path))
         png = plot_phase_portraits(res, args.out / f"{res.config.name}-phase-portrait.png")
-        toml = write_envelope(res, args.out)
-        print(summary(res))
+        toml = envelope_file.write_envelope(res, args.out)
+        print(envelope_file.summary(res))
         print(f"  wrote {png} and {toml}")
     return 0
 
@@ -115,12 +115,6 @@ def cmd_envelope(args) -> int:
 def cmd_fit_envelope(args) -> int:
     """Refit the envelope files of the vehicle files (default: every vehicles/*.toml) into --out
     (default generated/), or print the sweep tables instead."""
-    from .envelope_sweep import markdown_table, sweep_row
-    from .symbolic.envelope_file import summary, write_envelope
-    from .symbolic.envelope_fit import EnvelopeError, compute_envelope, load_config, with_mu
-    from .symbolic.tomlfile import repo_relative
-    from .vehicles.config import DEFAULT_VEHICLE, vehicle_files
-
     if args.sweep_beta_max or args.sweep_mu:
         for path in args.vehicles or [DEFAULT_VEHICLE]:
             config = load_config(path)
@@ -138,21 +132,17 @@ def cmd_fit_envelope(args) -> int:
         return 0
     for path in args.vehicles or vehicle_files():
         res = compute_envelope(load_config(path))
-        written = write_envelope(res, args.out)
-        print(summary(res))
+        written = envelope_file.write_envelope(res, args.out)
+        print(envelope_file.summary(res))
         print(f"  wrote {repo_relative(written)}")
     return 0
 
 
 def cmd_fit_schedule(args) -> int:
     """Refit the safe set scheduled on speed and friction into --out (default generated/)."""
-    from .symbolic.schedule_file import summary, write_schedule
-    from .symbolic.schedule_fit import compute_schedule
-    from .symbolic.tomlfile import repo_relative
-
     data = compute_schedule(args.vehicle, workers=args.workers)
-    path = write_schedule(data, args.out)
-    print(summary(data))
+    path = schedule_file.write_schedule(data, args.out)
+    print(schedule_file.summary(data))
     print(f"  wrote {repo_relative(path)}")
     return 0
 
@@ -160,11 +150,6 @@ def cmd_fit_schedule(args) -> int:
 def cmd_codegen(args) -> int:
     """Regenerate the C filters of the vehicle files (default: every vehicles/*.toml, and then
     the simulated car too) into --out (default generated/)."""
-    import casadi as ca
-
-    from .codegen.generate import generate_file
-    from .codegen.plant import generate_plant
-    from .vehicles.config import vehicle_files
 
     for path in args.vehicles or vehicle_files():
         for files in generate_file(path, args.out):
@@ -179,10 +164,6 @@ def cmd_codegen(args) -> int:
 
 def cmd_recoverability(args) -> int:
     """Full countersteer from a grid of states inside the ellipse: bounded and recovered."""
-    from .symbolic.recoverability import RecoverySettings, check_recoverability, \
-        describe_report
-    from .vehicles.config import load_vehicle
-
     config = load_vehicle(args.vehicle, args.envelope)
     for constant in (True, False):
         settings = RecoverySettings(spacing=args.spacing, constant_speed=constant)
@@ -229,9 +210,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _derived_data_commands(sub) -> None:
     """The commands behind make codegen, make envelope and make schedule."""
-    from .symbolic.recoverability import RecoverySettings
-    from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR
-
     gen = sub.add_parser("codegen", help="regenerate the C filters (make codegen)")
     gen.add_argument("vehicles", nargs="*", type=Path,
                      help="vehicle files (default: every vehicles/*.toml and the simulated car)")

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .bindings.build_ffi import COMPILE_ARGS
-from .config import GENERATED_DIR, REPO_ROOT
+from .vehicles.config import GENERATED_DIR, REPO_ROOT
 
 FUZZ_DIR = REPO_ROOT / "tests" / "c"  # fuzz.c, whose generator fuzz_corpus draws with
 COUNT_C = FUZZ_DIR / "count_step.c"

@@ -17,8 +17,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from . import bench
+from . import bench, results
 from .bindings.filter import SafetyFilter
+from .bindings.scheduled import ScheduledFilter
+from .cli import cmd_envelope
+from .sim.report import full_report
+from .sim.scheduled import mu_drop_delay_sweep, scheduled_report
 from .vehicles.config import DEFAULT_VEHICLE
 
 # (name, x = [r rad/s, beta rad, V m/s, delta rad, tau N m], request [delta_dot, tau_dot])
@@ -50,8 +54,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    from .cli import cmd_envelope
-    from .sim.report import full_report
 
     print("== 1. the safe set")
     cmd_envelope(SimpleNamespace(vehicle=DEFAULT_VEHICLE, out=args.out / "envelope"))
@@ -62,9 +64,6 @@ def main(argv: list[str] | None = None) -> None:
     rows = full_report(f, args.out, progress=True)
     print(f"(figures, results.csv/json and the drive log under {args.out}/)")
     print("\n== 3b. beyond the paper: the filter scheduled on speed and friction")
-    from . import results
-    from .bindings.scheduled import ScheduledFilter
-    from .sim.scheduled import scheduled_report
 
     extra = scheduled_report(f, ScheduledFilter(), args.out / "scheduled")
     results.print_table(extra)
@@ -73,7 +72,6 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{row['run']:<22}{row['filter']:<13}reaches 12 m/s at t = "
                   f"{row['time_to_12_s']:.2f} s" if row["time_to_12_s"] == row["time_to_12_s"]
                   else f"{row['run']:<22}{row['filter']:<13}does not reach 12 m/s")
-    from .sim.scheduled import mu_drop_delay_sweep
 
     for row in mu_drop_delay_sweep(ScheduledFilter()):
         print(f"{row['run']:<34}scheduled: spun {'yes' if row['spun_out'] else 'no'}, "

@@ -17,6 +17,7 @@ from .mpre import CurveSettings
 from .mprel import FitSettings
 from .tomlfile import repo_relative, toml_table
 
+
 def _table(name: str, values: dict) -> list[str]:
     return toml_table(f"[{name}]", values)
 

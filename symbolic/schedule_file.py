@@ -10,6 +10,7 @@ from ..vehicles.config import (DEFAULT_VEHICLE, GENERATED_DIR, VehicleConfig, Ve
 from .schedule_form import CERTIFIED
 from .tomlfile import toml_table
 
+
 def render_schedule(data: dict) -> str:
     """The schedule file's text: deterministic, floats as repr."""
     src = data["source"]
@@ -62,7 +63,7 @@ def load_schedule(path: str | Path | None = None, config: VehicleConfig | None =
             from None
     if config is not None:
         check_inputs(path, data, schedule_inputs(config.vehicle, config.envelope), config.path,
-                     f"make schedule (or python -m slipguard.schedule {config.path})")
+                     f"make schedule (or slipguard fit-schedule {config.path})")
     return data
 
 

@@ -29,7 +29,6 @@ from .schedule_form import CERTIFIED, DEGENERATE, monomials, schedule_status, sc
 from .tomlfile import repo_relative
 
 
-
 @dataclass(frozen=True)
 class ScheduleSettings:
     """The grid, the fit form and the treatment of the degenerate corner."""

@@ -52,13 +52,14 @@ def build_spec(config: VehicleConfig) -> FilterSpec:
 
 def scheduled_barrier(x, mu, config: VehicleConfig, schedule: dict):
     """h(x, mu) of the scheduled filter written directly: the ellipse (a, b, c, d)(V, mu) of
-    ``slipguard.schedule`` at the state's own speed V = x[2], tightened by d_margin."""
+    ``schedule_form`` at the state's own speed V = x[2], tightened by d_margin."""
     a, b, c, d = scheduled_ellipse_sx(x[2], mu, schedule)
     r, beta = x[0], x[1]
     return (d - config.d_margin) - (a * beta**2 + b * beta * r + c * r**2)
 
 
-def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict) -> LieTerms:
+def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict,
+                        speed_channel: bool = True) -> LieTerms:
     """The Lie derivatives of :func:`scheduled_barrier`, by CasADi, in fewer operations.
 
     h depends on V only through k(V) = (a, b, c)(V, mu). Differentiating h along f twice
@@ -70,7 +71,11 @@ def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict) -> L
     with V0, k0, k1, k2 free symbols, which are then replaced by V, k(V), k'(V), k''(V).
     At V = V0 the model agrees with h in value, first and second derivatives in every state,
     and h, L_f h, L_f^2 h and L_gL_f h use no higher derivatives, so the result is the same
-    function (tests/test_scheduled_terms.py checks it against the direct differentiation)."""
+    function (tests/test_scheduled_terms.py checks it against the direct differentiation).
+
+    ``speed_channel=False`` (a diagnostic, never shipped: it drops a true term) takes L_gL_f h
+    of the ellipse frozen at the current speed, leaving out tau -> V_dot -> V; h, L_f h and
+    L_f^2 h are unchanged."""
     V0 = ca.SX.sym("V0")
     k0, k1, k2 = ca.SX.sym("k0", 3), ca.SX.sym("k1", 3), ca.SX.sym("k2", 3)
     dv = x[2] - V0
@@ -88,17 +93,23 @@ def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict) -> L
     kv = ca.substitute([k, dk, d2k], [V], [x[2]])
     exprs = ca.substitute([lie.h, lie.lfh, lie.lf2h, lie.lglfh, lie.lgh],
                           [V0, k0, k1, k2], [x[2], *kv])
-    return LieTerms(*exprs)
+    terms = LieTerms(*exprs)
+    if not speed_channel:
+        frozen = (d - config.d_margin) - (k0[0] * beta**2 + k0[1] * beta * r + k0[2] * r**2)
+        lglfh = ca.substitute([lie_terms(frozen, x, f, g).lglfh], [k0], [kv[0]])[0]
+        terms = LieTerms(terms.h, terms.lfh, terms.lf2h, lglfh, terms.lgh)
+    return terms
 
 
-def build_scheduled_spec(config: VehicleConfig, schedule: dict) -> FilterSpec:
+def build_scheduled_spec(config: VehicleConfig, schedule: dict,
+                         speed_channel: bool = True) -> FilterSpec:
     """The filter scheduled on speed and friction: mu is a second input (the host's estimate),
     entering both the model f(x, mu) and the ellipse (a, b, c, d)(V, mu); h depends on V, so
     L_f h carries dh/dV * V_dot, all by CasADi's differentiation (:func:`scheduled_lie_terms`)."""
     x = state_symbol()
     mu = ca.SX.sym("mu")
     f = drift_dynamics(x, config.vehicle, mu=mu)
-    lie = scheduled_lie_terms(x, mu, f, input_matrix(), config, schedule)
+    lie = scheduled_lie_terms(x, mu, f, input_matrix(), config, schedule, speed_channel)
     out = ca.densify(ca.vertcat(lie.h, lie.lfh, lie.lf2h, lie.lglfh.T))
     opts = {"cse": True}
     terms = ca.Function("terms", [x, mu], [out], ["x", "mu"], ["terms"], opts)

@@ -13,7 +13,7 @@ import pytest
 
 from slipguard import Status, bench, costs, reference
 from slipguard.bindings.build_ffi import COMPILE_ARGS
-from slipguard.config import GENERATED_DIR, REPO_ROOT
+from slipguard.vehicles.config import GENERATED_DIR, REPO_ROOT
 
 needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="no valgrind")
 

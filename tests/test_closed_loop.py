@@ -95,8 +95,8 @@ def test_clockwise_mirrors_counterclockwise(runs, name, filtered):
 def _independent_terms(f, X):
     """[h, L_f h, L_f^2 h, L_gL_f h (2)] per row of X from CasADi (slipguard.symbolic's spec of
     the filter's own vehicle file, evaluated in Python), not from the compiled C."""
-    from slipguard.vehicles.config import load_vehicle
     from slipguard.symbolic.spec import build_spec
+    from slipguard.vehicles.config import load_vehicle
 
     config = load_vehicle(f.vehicle_file)
     # the spec is the filter's: same ellipse and margin as the compiled record

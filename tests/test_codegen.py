@@ -4,10 +4,10 @@ from __future__ import annotations
 import subprocess
 
 import pytest
-
 from ctools import LIBM, compile_c, symbols
+
 from slipguard.codegen.generate import generate
-from slipguard.vehicles.config import GENERATED_DIR, load_vehicle, VEHICLES_DIR
+from slipguard.vehicles.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
 
 VEHICLE_FILES = sorted(VEHICLES_DIR.glob("*.toml"))
 C_HARNESS = GENERATED_DIR.parent / "tests" / "c"

@@ -6,7 +6,7 @@ import tomllib
 
 import pytest
 
-from slipguard.vehicles.config import DEFAULT_VEHICLE, load_ellipse, load_vehicle, VehicleFileError
+from slipguard.vehicles.config import DEFAULT_VEHICLE, VehicleFileError, load_ellipse, load_vehicle
 
 BASE = DEFAULT_VEHICLE.read_text()
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from slipguard import Status
-from slipguard.vehicles.config import REPO_ROOT
 from slipguard.replay import filter_log, read_log
+from slipguard.vehicles.config import REPO_ROOT
 
 ECU = REPO_ROOT / "examples" / "ecu"
 

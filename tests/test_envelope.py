@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 import slipguard
-from slipguard.vehicles.config import (envelope_inputs, GENERATED_DIR, input_differences,
-                                       load_ellipse, load_vehicle, VEHICLES_DIR)
 from slipguard.cli import cmd_envelope
 from slipguard.symbolic.envelope_file import read_settings, render_envelope
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config, with_mu
-from slipguard.symbolic.recoverability import check_recoverability, RecoverySettings
 from slipguard.symbolic.mprel import H_TOL, edge_nodes
+from slipguard.symbolic.recoverability import RecoverySettings, check_recoverability
+from slipguard.vehicles.config import (GENERATED_DIR, VEHICLES_DIR, envelope_inputs,
+                                       input_differences, load_ellipse, load_vehicle)
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
 PAPER = VEHICLES_DIR / "marty-paper.toml"

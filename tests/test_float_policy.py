@@ -19,14 +19,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_schedule import check_grid_points
 
-from slipguard.vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, VEHICLES_DIR
 from slipguard.symbolic.envelope_file import read_settings
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config
 from slipguard.symbolic.schedule_file import load_schedule
 from slipguard.symbolic.schedule_form import CERTIFIED
-
-from test_schedule import check_grid_points
+from slipguard.vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, VEHICLES_DIR, load_vehicle
 
 TESTS = Path(__file__).parent
 PAPER = VEHICLES_DIR / "marty-paper.toml"

@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import numpy as np
-
 from conftest import FD_RTOL, random_states
 from numpy_model import NumpyModel
-from slipguard.vehicles.config import load_vehicle
+
 from slipguard.symbolic.spec import build_spec
+from slipguard.vehicles.config import load_vehicle
 
 KINK_CLEARANCE = 1e-4  # skip states this close [rad] to a tire kink: FD would straddle it
 

@@ -11,12 +11,12 @@ import pytest
 import slipguard
 from slipguard.bindings.library import _envelope_for, build_key
 from slipguard.codegen.generate import generate
-from slipguard.vehicles.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, envelope_inputs,
-                                       GENERATED_DIR, inputs_digest, load_vehicle, REPO_ROOT,
-                                       StaleDerivedDataError, vehicle_files, VehicleFileError,
-                                       VEHICLES_DIR)
 from slipguard.symbolic.envelope_fit import load_config
 from slipguard.symbolic.schedule_file import load_schedule
+from slipguard.vehicles.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, GENERATED_DIR,
+                                       REPO_ROOT, VEHICLES_DIR, StaleDerivedDataError,
+                                       VehicleFileError, envelope_inputs, inputs_digest,
+                                       load_vehicle, vehicle_files)
 
 BASE = DEFAULT_VEHICLE.read_text()
 ENVELOPE = GENERATED_DIR / "marty.envelope.toml"
@@ -168,3 +168,15 @@ def test_a_changed_car_gets_another_build_identity(tmp_path, default_filter):
     path = _changed_car(tmp_path, "mu", "0.35")
     other = slipguard.SafetyFilter.from_config(path, cache=tmp_path / "cache")
     assert other.build_id.split()[1] != default_filter.build_id.split()[1]  # the inputs
+
+
+def test_the_build_key_reads_every_file_below_the_bindings():
+    """The cache key hashes the whole of vehicles/, symbolic/ and codegen/ (and the build
+    script): a file moved or added there cannot fall out of it."""
+    from slipguard.bindings.library import _code_files  # the private list under test
+
+    files = _code_files()
+    assert all(p.exists() for p in files)
+    for folder in ("vehicles", "symbolic", "codegen"):
+        assert set((REPO_ROOT / folder).rglob("*.py")) <= set(files), folder
+    assert set((REPO_ROOT / "codegen" / "templates").glob("*.in")) <= set(files)

@@ -10,14 +10,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from slipguard.vehicles.config import (GENERATED_DIR, input_differences, load_vehicle,
-                                       schedule_inputs, VEHICLES_DIR)
 from slipguard.symbolic.schedule_file import load_schedule, render_schedule
 from slipguard.symbolic.schedule_fit import grid_point, recover_point, settings_from, wall_scale
-from slipguard.symbolic.schedule_form import (CERTIFIED, DEGENERATE, mu_hi, schedule_status,
+from slipguard.symbolic.schedule_form import (CERTIFIED, DEGENERATE, STATUS_OK, STATUS_OUT_OF_RANGE,
+                                              STATUS_SPEED_HELD, mu_hi, schedule_status,
                                               scheduled_ellipse, scheduled_ellipse_sx,
-                                              scheduled_function, STATUS_OK, STATUS_OUT_OF_RANGE,
-                                              STATUS_SPEED_HELD, v_lo_of)
+                                              scheduled_function, v_lo_of)
+from slipguard.vehicles.config import (GENERATED_DIR, VEHICLES_DIR, input_differences, load_vehicle,
+                                       schedule_inputs)
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
 SCHEDULE = GENERATED_DIR / "marty.schedule.toml"

@@ -5,10 +5,10 @@ import math
 
 import numpy as np
 import pytest
-
-import slipguard
 from conftest import QP_RTOL
 from numpy_model import NumpyModel
+
+import slipguard
 from slipguard import Status
 from slipguard.reference import solve_clarabel
 from slipguard.symbolic.schedule_form import scheduled_ellipse
@@ -140,9 +140,9 @@ def test_drift_driver_plans_the_models_accelerating_drift():
     beta_dot = 0 and V_dot = the planned acceleration, and its LQR stabilises the drift."""
     import casadi as ca
 
-    from slipguard.vehicles.config import load_vehicle
     from slipguard.sim.drift_driver import DriftDriver
     from slipguard.symbolic.model import drift_dynamics, state_symbol
+    from slipguard.vehicles.config import load_vehicle
 
     vehicle = load_vehicle().vehicle
     driver = DriftDriver(vehicle, 0.3, -0.44, 0.7, 12.0)

@@ -6,15 +6,15 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from numpy_model import NumpyModel
 
 import slipguard
-from numpy_model import NumpyModel
-from slipguard.vehicles.config import load_vehicle
-from slipguard.symbolic.schedule_file import load_schedule
-from slipguard.symbolic.schedule_form import v_lo_of
 from slipguard.symbolic.barrier import lie_terms
 from slipguard.symbolic.model import drift_dynamics, input_matrix, state_symbol
+from slipguard.symbolic.schedule_file import load_schedule
+from slipguard.symbolic.schedule_form import v_lo_of
 from slipguard.symbolic.spec import build_scheduled_spec, scheduled_barrier
+from slipguard.vehicles.config import load_vehicle
 
 TAYLOR_RTOL = 1e-9  # Taylor model against direct differentiation (both double, same math)
 C_RTOL = 1e-9  # generated C against CasADi

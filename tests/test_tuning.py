@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from slipguard.tuning import HELD_OUT_SEED, SEARCH_SEEDS, figure8_failure, scenario_failure, wilson
+from studies.gain_search import (HELD_OUT_SEED, SEARCH_SEEDS, figure8_failure, scenario_failure,
+                                 wilson)
 
 
 def _run(**changes):

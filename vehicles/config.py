@@ -513,7 +513,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     if ellipse is None:
         env_data = _read_toml(env_path)
         check_inputs(env_path, env_data, envelope_inputs(vehicle, envelope), path,
-                     f"make envelope (or python -m slipguard.envelope {path})")
+                     f"make envelope (or slipguard fit-envelope {path})")
         ellipse = _ellipse_of(env_data, env_path)
     if not 0.0 <= d_margin < ellipse.d:
         raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "

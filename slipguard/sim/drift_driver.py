@@ -24,8 +24,8 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 from scipy.optimize import fsolve
 
-from ..vehicles.config import Vehicle
 from ..symbolic.model import drift_dynamics, state_symbol
+from ..vehicles.config import Vehicle
 
 # LQR weights on (r [rad/s], beta [rad]) and on (delta [rad], tau [N m]): sideslip held
 # tightly, torque cheap in its own units (1e-6 per (N m)^2 ~ 1 per (1000 N m)^2).

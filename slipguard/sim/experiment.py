@@ -19,6 +19,8 @@ from ..symbolic.plant import PlantParams
 from .driver import Ask, TrackingDriver, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
+from .runs import vehicle_of
+
 
 # (seconds, handwheel rad, torque N m). 2 s straight, then six 10 s phases alternating
 # counterclockwise and clockwise: a transition (no torque, 8 rad of handwheel into the new
@@ -76,8 +78,6 @@ def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
                    driver: TrackingDriver = TrackingDriver(T_steer=0.1, T_torque=0.1),
                    v0: float = 7.0, progress: bool = False) -> tuple[Log, Log]:
     """(filtered run, post-hoc unfiltered replay of the same asks) on the mismatched car."""
-    from .runs import vehicle_of
-
     vehicle = vehicle_of(f)
     plant = car.plant(vehicle, f.envelope["delta_max"])
     ask, duration = figure8_ask()

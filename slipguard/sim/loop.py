@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from .driver import Ask, TrackingDriver
 from .plant import PLANT_DT, Plant
@@ -87,8 +88,6 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     stopped, last = False, n
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=round(duration), desc=progress, unit="sim s", leave=False)
     for k in range(n):
         if bar is not None and k % 200 == 0 and k:

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..vehicles.config import Vehicle
 from ..symbolic.plant import PlantParams
+from ..vehicles.config import Vehicle
 
 PLANT_DT = 0.005  # s: the period the C plant was generated for (codegen/plant.py)
 
@@ -17,6 +17,8 @@ class Plant:
     """
 
     def __init__(self, vehicle: Vehicle, params: PlantParams):
+        # the compiled extension, built at install time: imported on first use, so that the
+        # package imports (and says what is missing) before it is built
         from .. import _generated
 
         self.vehicle, self.params = vehicle, params

@@ -3,8 +3,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..vehicles.config import Vehicle
+from tqdm import tqdm
+
+from .. import plots
 from ..symbolic.plant import PlantParams
+from ..vehicles.config import Vehicle
 from .driver import TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
@@ -54,9 +57,6 @@ def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
 def run_scenarios(f, out: Path | None = None, names=SCENARIO_NAMES,
                   progress: bool = False) -> list[dict]:
     """Every scenario, both directions, with and without f; figures into out if given."""
-    from tqdm import tqdm
-
-    from .. import plots
 
     results = []
     runs = [(name, cw) for name in names for cw in (False, True)]

@@ -14,8 +14,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import fsolve
 
-from ..vehicles.config import Vehicle
 from ..symbolic.model import drift_dynamics, state_symbol
+from ..vehicles.config import Vehicle
 
 SCENARIO_NAMES = ("initiation", "equilibrium", "transition")
 MIRROR = np.array([-1.0, -1.0, 1.0, -1.0, 1.0])  # clockwise: r, beta, delta change sign

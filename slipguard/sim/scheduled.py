@@ -18,13 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..vehicles.config import load_vehicle, Vehicle, write_vehicle_variant
+from .. import plots
+from ..bindings.filter import SafetyFilter
 from ..symbolic.plant import PlantParams
+from ..vehicles.config import Vehicle, load_vehicle, write_vehicle_variant
 from .drift_driver import DriftDriver, accelerating_drift
 from .driver import TrackingDriver
+from .experiment import run_experiment
 from .loop import Log, simulate
 from .metrics import summarize
 from .plant import Plant
+from .runs import reference_h, run_scenario
+from .scenarios import SCENARIO_NAMES
 
 MU_DRY, MU_WET, T_DROP = 0.6, 0.3, 3.0
 MU_ESTIMATE_DELAY = 0.1  # s: the host's friction estimate lags the road by this much (how much
@@ -46,8 +51,6 @@ def fixed_filter_for_mu(mu: float, cache: Path | None = None):
     """A fixed filter generated for friction mu: the default vehicle file with mu replaced, its
     own MPREl fitted at v_ref (by from_config, into its cache, matched by the fit's inputs),
     compiled on demand (cached)."""
-    from ..bindings.filter import SafetyFilter
-
     cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
     tag = f"mu{int(round(mu * 100))}"
     # its torque box top follows mu by the vehicle file's rule, as the scheduled filter's does
@@ -179,10 +182,6 @@ class WithFixedEstimate:
 def paper_runs_with_schedule(g) -> list[dict]:
     """The paper's scenarios (counterclockwise) and the figure-8 emulation with the scheduled
     filter, told mu = 0.3 (the figure-8 car has 0.27, as the fixed filter is not told)."""
-    from .experiment import run_experiment
-    from .runs import reference_h, run_scenario
-    from .scenarios import SCENARIO_NAMES
-
     s = WithFixedEstimate(g, 0.3)
     rows = [run_scenario(s, name)[1] for name in SCENARIO_NAMES]
     filtered, _ = run_experiment(s)
@@ -194,8 +193,6 @@ def paper_runs_with_schedule(g) -> list[dict]:
 def scheduled_report(f, g, out: Path | None = None) -> list[dict]:
     """Both scenarios, side by side, and the paper's runs with the scheduled filter: table
     rows, and figures into out if given."""
-    from .. import plots
-
     rows = paper_runs_with_schedule(g)
     for label, (logs, part) in (("accelerate", run_accelerate(f, g)),
                                 ("accelerate-scripted", run_accelerate_scripted(f, g)),

@@ -1,10 +1,10 @@
-"""``python -m slipguard.tuning``: the documented search that chose the default filter's gains,
-and ``python -m slipguard.tuning --held-out``: today's gains on data the search never saw.
+"""``python -m studies.gain_search``: the documented search that chose the default filter's
+gains, and ``python -m studies.gain_search --held-out``: today's gains on data the search never
+saw.
 
-Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, a Python twin of the bounded
-filter (the compiled filter's C terms, this module's exact box-constrained projection with the
-candidate gains; the C closed form is the same algorithm, checked against Clarabel in the tests)
-runs: the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time
+Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped bounded filter with
+those gains (a copy of the default vehicle file with the four keys set, generated and compiled
+by ``SafetyFilter.from_config``, cached) runs: the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time
 constants 0.05 and 0.2 s, and — if the nominal scenarios pass — the figure-8 emulation on
 noise seeds 1-4 (SEARCH_SEEDS; the tests and ``make demo`` use seed 1). A scenario passes when
 it does not spin and, for those starting inside the MPREl, keeps min h >= -0.02, holds the
@@ -22,63 +22,37 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from types import SimpleNamespace
+from pathlib import Path
 
-import numpy as np
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.campaign import run_campaign, summary_table
+from slipguard.sim.driver import TrackingDriver
+from slipguard.sim.experiment import FIGURE8_TRANSITIONS, run_experiment
+from slipguard.sim.metrics import H_TOLERANCE as H_TOL, summarize
+from slipguard.sim.runs import reference_h, run_scenario
+from slipguard.sim.scenarios import SCENARIO_NAMES
+from slipguard.vehicles.config import write_vehicle_variant
 
 GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 5e-7, 1e-6),
         "d_margin": (0.25, 0.3, 0.35)}
 SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests use 1)
 HELD_OUT_SEED = 10_000  # held-out figure-8 seeds and the held-out campaign seed start here
-H_TOL = 0.02  # min h >= -H_TOL: stays in the set (slipguard.sim.metrics.H_TOLERANCE)
+CACHE = Path(tempfile.gettempdir()) / "slipguard-gain-search"  # the candidates' builds
 
 
-class TunedFilter:
-    """The bounded variant with other gains: C terms of ``base``, the QP solved here."""
-
-    def __init__(self, base, alpha0, alpha1, w_tau, d_margin, w_delta=1.0, w_eps=1e4):
-        self.base = base
-        self.p0, self.p1 = alpha0 * alpha1, alpha0 + alpha1
-        self.w, self.w_eps = np.array([w_delta, w_tau]), w_eps
-        self.extra_margin = d_margin - base.d_margin
-        b = base.input_bounds
-        self.delta_max, self.tau_lo, self.tau_hi, self.dt = (b["delta_max"], b["tau_lo"],
-                                                             b["tau_hi"], base.dt)
-        for name in ("vehicle", "envelope", "ellipse", "vehicle_file", "input_bounds"):
-            setattr(self, name, getattr(base, name))
-        self.variant = "tuned"
-
-    def step(self, x, u_des):
-        """(u, info) as SafetyFilter.step, for valid inputs."""
-        h, lfh, lf2h, A = self.base.terms(x)
-        h -= self.extra_margin
-        b = lf2h + self.p0 * h + self.p1 * lfh
-        zd = np.asarray(u_des, float)
-        lo = np.array([(-self.delta_max - x[3]) / self.dt, (self.tau_lo - x[4]) / self.dt])
-        hi = np.array([(self.delta_max - x[3]) / self.dt, (self.tau_hi - x[4]) / self.dt])
-
-        def phi(lam):
-            return b + lam / self.w_eps + A @ np.clip(zd + lam * A / self.w, lo, hi)
-
-        if phi(0.0) >= 0:
-            return np.clip(zd, lo, hi), SimpleNamespace(h=h, slack=0.0, active=False, status=0)
-        with np.errstate(divide="ignore"):
-            kinks = sorted(k for k in np.concatenate([(lo - zd) * self.w / A,
-                                                      (hi - zd) * self.w / A])
-                           if np.isfinite(k) and k > 0)
-        lam_prev, phi_prev, lam = 0.0, phi(0.0), None
-        for k in kinks:
-            phi_k = phi(k)
-            if phi_k >= 0:
-                lam = lam_prev + (k - lam_prev) * ((-phi_prev) / (phi_k - phi_prev))
-                break
-            lam_prev, phi_prev = k, phi_k
-        if lam is None:
-            lam = lam_prev - phi_prev * self.w_eps
-        return (np.clip(zd + lam * A / self.w, lo, hi),
-                SimpleNamespace(h=h, slack=lam / self.w_eps, active=True, status=0))
+def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
+                 cache: Path = CACHE):
+    """The shipped bounded filter of the default vehicle with these gains: a copy of its
+    vehicle file with the four keys set, generated and compiled by ``from_config`` (cached;
+    the ellipse is the committed one, its fit inputs being unchanged)."""
+    tag = f"a{alpha0:g}_b{alpha1:g}_w{w_tau:g}_d{d_margin:g}".replace(".", "p").replace("-", "m")
+    path = write_vehicle_variant(cache / f"marty-tune-{tag}.toml", "slipguard_tune_",
+                                 name=f"marty-tune-{tag}", alpha0=alpha0, alpha1=alpha1,
+                                 w_tau=w_tau, d_margin=d_margin)
+    return SafetyFilter.from_config(path, cache=cache / "build")
 
 
 def scenario_failure(s: dict) -> str:
@@ -98,8 +72,6 @@ def scenario_failure(s: dict) -> str:
 
 def figure8_failure(s: dict) -> str:
     """Why a figure-8 run fails ("" when it passes): spin, left the MPREl, too few transitions."""
-    from .sim.experiment import FIGURE8_TRANSITIONS
-
     if s["spun_out"]:
         return "spun"
     why = []
@@ -113,15 +85,8 @@ def figure8_failure(s: dict) -> str:
 def evaluate(point: tuple[float, float, float, float]) -> tuple:
     """(point, {(scenario, T): why it failed, "" if it passed}, [figure-8 (why it failed,
     max |beta|, min h, transitions) per search seed] or None when the nominal runs failed)."""
-    from .bindings.filter import SafetyFilter
-    from .sim.driver import TrackingDriver
-    from .sim.experiment import run_experiment
-    from .sim.metrics import summarize
-    from .sim.runs import reference_h, run_scenario
-    from .sim.scenarios import SCENARIO_NAMES
-
     base = SafetyFilter()
-    f = TunedFilter(base, *point)
+    f = tuned_filter(*point)
     failed = {}
     for T in (0.1, 0.05, 0.2):
         for name in SCENARIO_NAMES:
@@ -175,11 +140,6 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
 
 
 def _held_out_figure8(seed: int) -> dict:
-    from .bindings.filter import SafetyFilter
-    from .sim.experiment import run_experiment
-    from .sim.metrics import summarize
-    from .sim.runs import reference_h
-
     f = SafetyFilter()
     filtered, unfiltered = run_experiment(f, seed=seed)
     s = summarize(filtered, reference_h(f))
@@ -196,9 +156,6 @@ def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
     seeds first_seed.. (the search uses 1-4, the tests 1) and ``episodes`` campaign episodes of
     ``campaign_seed`` (the README's campaign is seed 0, the tests' seed 5). Prints the tables;
     returns their numbers."""
-    from .bindings.filter import SafetyFilter
-    from .campaign import run_campaign, summary_table
-
     f = SafetyFilter()
     g = f.gains
     print(f"held-out evaluation of {f.vehicle_file.name} as committed: alpha0 {g['alpha0']}, "
@@ -247,7 +204,7 @@ def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m slipguard.tuning", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m studies.gain_search", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--held-out", action="store_true",

@@ -1,4 +1,4 @@
-"""``python -m slipguard.sim.speed_channel [--scan]``: why the scheduled filter spins the
+"""``python -m studies.speed_channel [--scan]``: why the scheduled filter spins the
 paper's transition scenario (the fixed one keeps it). Prints the evidence the README quotes.
 
 The scheduled set shrinks as the car slows, and the transition loses speed in its deep slide.
@@ -20,14 +20,21 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import re
 import tempfile
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
-from ..vehicles.config import GENERATED_DIR, load_vehicle, write_vehicle_variant
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.bindings.library import compile_generated
+from slipguard.bindings.scheduled import ScheduledFilter
+from slipguard.codegen.generate import builds_of, generate
+from slipguard.codegen.render import Build
+from slipguard.sim.runs import run_scenario
+from slipguard.sim.scheduled import WithFixedEstimate
+from slipguard.symbolic.schedule_file import load_schedule
+from slipguard.symbolic.schedule_form import scheduled_ellipse
+from slipguard.vehicles.config import Ellipse, load_vehicle, write_vehicle_variant
 
 STATES = ((0.15, -0.98, 7.0, 0.0, 0.0), (0.649, -0.971, 6.275, -0.625, 664.0))
 SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
@@ -36,75 +43,36 @@ SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
 
 def scheduled_variant(folder: Path, tag: str, without_speed_channel: bool = False, **changes):
     """A scheduled filter of the default vehicle with gains/d_margin changed, and optionally
-    with the speed channel left out of L_gL_f h, compiled into ``folder``."""
-    from ..bindings.library import compile_generated
-    from ..bindings.scheduled import ScheduledFilter
-    from ..codegen import generate as gen
-    from ..symbolic import spec as spec_module
-    from ..symbolic.barrier import LieTerms, lie_terms
-
+    with the speed channel left out of L_gL_f h (codegen's ``speed_channel`` parameter),
+    compiled into ``folder``."""
     config = load_vehicle()
     gains = dataclasses.replace(config.gains,
                                 **{k: v for k, v in changes.items() if k != "d_margin"})
     config = dataclasses.replace(config, gains=gains, single_precision=False,
                                  d_margin=changes.get("d_margin", config.d_margin))
-    exact = spec_module.scheduled_lie_terms
-
-    def no_speed_channel(x, mu, f, g, cfg, schedule):
-        from ..symbolic.schedule_form import scheduled_ellipse_sx
-
-        full = exact(x, mu, f, g, cfg, schedule)
-        k = ca.SX.sym("k", 3)  # the ellipse frozen at the current speed for the input term
-        r, beta = x[0], x[1]
-        frozen = (schedule["fit"]["d"] - cfg.d_margin) - (k[0] * beta**2 + k[1] * beta * r
-                                                           + k[2] * r**2)
-        a, b, c, _ = scheduled_ellipse_sx(x[2], mu, schedule)
-        lglfh = ca.substitute([lie_terms(frozen, x, f, g).lglfh], [k], [ca.vertcat(a, b, c)])[0]
-        return LieTerms(full.h, full.lfh, full.lf2h, lglfh, full.lgh)
-
     folder = folder / tag
-    folder.mkdir(parents=True, exist_ok=True)
-    if without_speed_channel:
-        spec_module.scheduled_lie_terms = no_speed_channel
-    try:
-        files = next(f for f in gen.generate(config, folder) if "sched" in f.source.name)
-    finally:
-        spec_module.scheduled_lie_terms = exact
+    files = generate(config, folder, [Build(config.prefix + "sched_", scheduled=True)],
+                     speed_channel=not without_speed_channel)[0]
     return ScheduledFilter(compile_generated(files.source, f"_slipguard_diag_{tag}"))
 
 
 def fixed_with_scheduled_ellipse(folder: Path, V: float = 7.0, mu: float = 0.3):
-    """The default fixed filter carrying the scheduled ellipse at (V, mu), compiled into
-    ``folder``."""
-    from ..bindings.filter import SafetyFilter
-    from ..symbolic.schedule_file import load_schedule
-    from ..symbolic.schedule_form import scheduled_ellipse
-
+    """The default fixed filter carrying the scheduled ellipse at (V, mu) (given to the vehicle
+    file's loader, no file edited), compiled into ``folder``."""
     a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, load_schedule()))
-    vehicle = write_vehicle_variant(folder / "martyfrozen.toml", "slipguard_frozen_",
-                                    name="martyfrozen")
-    env = (GENERATED_DIR / "marty.envelope.toml").read_text()
-    env = re.sub(r"\[ellipse\]\na = .*\nb = .*\nc = .*\nd = .*\n",
-                 f"[ellipse]\na = {a!r}\nb = {b!r}\nc = {c!r}\nd = {d!r}\n", env)
-    envelope = folder / "martyfrozen.envelope.toml"
-    envelope.write_text(env)
-    return SafetyFilter.from_config(vehicle, envelope_path=envelope, cache=folder / "build")
+    path = write_vehicle_variant(folder / "martyfrozen.toml", "slipguard_frozen_",
+                                 name="martyfrozen")
+    config = load_vehicle(path, ellipse=Ellipse(a, b, c, d))
+    files = generate(config, folder / "frozen", builds_of(config))[0]
+    return SafetyFilter(compile_generated(files.source, "_slipguard_diag_frozen"))
 
 
 def _transition(filt, mu=None):
-    from .runs import run_scenario
-    from .scheduled import WithFixedEstimate
-
     return run_scenario(filt if mu is None else WithFixedEstimate(filt, mu), "transition")
 
 
 def main(argv=None) -> None:
-    from ..bindings.filter import SafetyFilter
-    from ..bindings.scheduled import ScheduledFilter
-    from ..symbolic.schedule_file import load_schedule
-    from ..symbolic.schedule_form import scheduled_ellipse
-
-    parser = argparse.ArgumentParser(prog="python -m slipguard.sim.speed_channel",
+    parser = argparse.ArgumentParser(prog="python -m studies.speed_channel",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scan", action="store_true", help="also the seven-point gain scan")
