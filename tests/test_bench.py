@@ -43,13 +43,13 @@ def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
     corpus = costs.fuzz_corpus(n, seed)
     assert corpus.shape == (n, 7)
     assert np.isnan(corpus).any() and np.isinf(corpus).any() and (np.abs(corpus) > 1e300).any()
-    np.testing.assert_array_equal(corpus, costs.fuzz_corpus(n, seed))  # repeatable
+    np.testing.assert_array_equal(corpus, costs.fuzz_corpus(n, seed))  # exact: same-machine (repeatable)
     expected = _fuzz_statuses(tmp_path, n, seed)
     for prefix, counts in expected.items():
         _, status = costs.step_counts(prefix, corpus[:, :5], corpus[:, 5:])
         got = {s.name: int((status == s.value).sum()) for s in Status}
         assert {k: got[k] for k in counts} == counts, prefix
-        assert len(counts) and sum(counts.values()) == n
+        assert len(counts) and sum(counts.values()) == n  # exact: integer
 
 
 @needs_valgrind
@@ -68,9 +68,9 @@ def test_default_settings_are_clarabels_and_the_reference_stays_tight(default_fi
     assert not ours.verbose
     for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "max_iter", "equilibrate_enable",
                  "static_regularization_constant", "iterative_refinement_reltol"):
-        assert getattr(ours, name) == getattr(theirs, name), name
+        assert getattr(ours, name) == getattr(theirs, name), name  # exact: same-machine
     tight = reference.reference_settings()
-    assert tight.tol_gap_abs == tight.tol_gap_rel == tight.tol_feas == reference.TOLERANCE <= 1e-13
+    assert tight.tol_gap_abs == tight.tol_gap_rel == tight.tol_feas == reference.TOLERANCE <= 1e-13  # exact: parsed
     x, u = np.array([0.3, 0.2, 8.0, 0.1, 300.0]), np.array([1.0, 1e4])
     problem, _ = reference.clarabel_problem(default_filter, x, u)
     assert problem[-1].tol_feas == reference.TOLERANCE  # the default of clarabel_problem

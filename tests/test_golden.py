@@ -26,7 +26,7 @@ def golden(request):
     # the file is the one this code describes: same build, columns, tolerance and precision
     assert data["kind"] == kind and data["rtol"] == vectors.RTOL[precision]
     assert data["real_names"] == [n for n, _ in reals] and data["int_names"] == list(ints)
-    np.testing.assert_array_equal(data["scale"], [s for _, s in reals])
+    np.testing.assert_array_equal(data["scale"], [s for _, s in reals])  # exact: parsed
     run = runner()
     got_real, got_int = zip(*(run(row) for row in data["inputs"]))
     return name, data, np.array(got_real), np.array(got_int, dtype=int).reshape(data["int"].shape)
@@ -40,7 +40,7 @@ def test_python_api_reproduces_golden_vectors(golden):
         f"{name}: {len(rows)} values outside the tolerance; first: " + "; ".join(
             f"row {r + 4} {data['real_names'][c]} = {got_real[r, c]!r}, want {data['real'][r, c]!r}"
             for r, c in list(zip(rows, cols))[:5]))
-    np.testing.assert_array_equal(got_int, data["int"])
+    np.testing.assert_array_equal(got_int, data["int"])  # exact: integer
 
 
 def test_golden_files_cover_the_cases(golden):

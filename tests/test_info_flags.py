@@ -64,7 +64,7 @@ def test_clipped_in_step_matches_batch(default_filter, batch):
     for i in np.flatnonzero(info["clipped"] == 1)[:50]:
         out, one = default_filter.step(X[i], U[i])
         assert one.clipped is True and one.active is False and one.status == Status.OK
-        np.testing.assert_array_equal(out, u[i])
+        np.testing.assert_array_equal(out, u[i])  # exact: same-machine
     for i in np.flatnonzero((info["clipped"] == 0) & (info["active"] == 0))[:50]:
         assert default_filter.step(X[i], U[i])[1].clipped is False
 
@@ -77,18 +77,18 @@ def test_clipped_after_a_repaired_request(default_filter):
     assert info.status == Status.ERR_REQUEST_RANGE and not info.active and info.clipped
     assert u[0] == pytest.approx((default_filter.input_bounds["delta_max"] - x[3])
                                  / default_filter.dt, rel=1e-12)
-    assert u[1] == 1000.0
+    assert u[1] == 1000.0  # exact: pass-through
     u, info = default_filter.step(x, [1e9, 1000.0 + 1e9])  # both clamped, box on steering only
     assert info.status == Status.ERR_REQUEST_RANGE and not info.active and info.clipped
     u, info = default_filter.step(x, [math.nan, 100.0])  # repaired to 0: inside the box
     assert info.status == Status.ERR_REQUEST_NONFINITE and not info.clipped
-    np.testing.assert_array_equal(u, [0.0, 100.0])
+    np.testing.assert_array_equal(u, [0.0, 100.0])  # exact: pass-through
 
 
 def test_clipped_zero_when_passed_through(default_filter):
     u, info = default_filter.step([0, 0, 0.5, 0.7, 900.0], [9.0, 4e4])  # V too low
     assert info.status == Status.ERR_SPEED_LOW and not info.clipped
-    np.testing.assert_array_equal(u, [9.0, 4e4])
+    np.testing.assert_array_equal(u, [9.0, 4e4])  # exact: pass-through
 
 
 def test_paper_variant_never_clips(paper_filter):
@@ -98,7 +98,7 @@ def test_paper_variant_never_clips(paper_filter):
     u, info = paper_filter.step_batch(X, U)
     assert np.all(info["clipped"] == 0)
     inactive = info["active"] == 0
-    np.testing.assert_array_equal(u[inactive], U[inactive])
+    np.testing.assert_array_equal(u[inactive], U[inactive])  # exact: pass-through
 
 
 # ---- step_batch: the C function's return value ------------------------------------------
@@ -167,7 +167,7 @@ def test_request_and_schedule_status_both_reported(sched, u_des, request_status,
     mu_used = rng["mu_lo"] if not math.isfinite(mu) else min(max(mu, rng["mu_lo"]), rng["mu_hi"])
     u_ref, info_ref = sched.step(X_OK, fixed, mu_used)
     assert info_ref.status == Status.OK and info_ref.schedule_status == Status.OK
-    np.testing.assert_array_equal(u, u_ref)
+    np.testing.assert_array_equal(u, u_ref)  # exact: same-machine
 
 
 def test_schedule_status_with_speed_out_of_range_and_bad_state(sched):
@@ -195,7 +195,7 @@ def test_scheduled_batch_carries_both_statuses(sched):
     assert list(info["schedule_status"]) == [Status.OK] + [Status.ERR_SCHEDULE_RANGE] * 3
     for i in range(4):
         one_u, one = sched.step(X[i], U[i], mus[i])
-        np.testing.assert_array_equal(one_u, u[i])
+        np.testing.assert_array_equal(one_u, u[i])  # exact: same-machine
         assert (one.status, one.schedule_status, one.clipped) == (
             info["status"][i], info["schedule_status"][i], info["clipped"][i] == 1)
 
@@ -210,5 +210,5 @@ def test_info_dtype_matches_the_c_struct(default_filter, sched):
         fields = dict(f._ffi.typeof(f._info_type).fields)
         assert list(f._info_dtype.names) == list(fields)
         for name, field in fields.items():
-            assert f._info_dtype.fields[name][1] == field.offset
+            assert f._info_dtype.fields[name][1] == field.offset  # exact: integer
         assert f._info_dtype.itemsize == f._ffi.sizeof(f._info_type)

@@ -30,18 +30,18 @@ def test_driver_takes_the_vehicles_ratio():
         driver.rates(3.0, 200.0, x)  # no silent default
     for ratio in (12.0, 15.0, 18.5):
         bound = driver.for_vehicle({"steering_ratio": ratio})
-        assert bound.steering_ratio == ratio
+        assert bound.steering_ratio == ratio  # exact: pass-through
         np.testing.assert_allclose(bound.rates(3.0, 200.0, x),
                                    [(3.0 / ratio - 0.02) / 0.1, (200.0 - 100.0) / 0.1])
     explicit = TrackingDriver(steering_ratio=10.0)
-    assert explicit.for_vehicle({"steering_ratio": 12.0}).steering_ratio == 10.0
+    assert explicit.for_vehicle({"steering_ratio": 12.0}).steering_ratio == 10.0  # exact: pass-through
 
 
 @pytest.mark.parametrize("ratio", [12.0, 15.0])
 def test_scenario_driver_uses_the_filters_vehicle_ratio(default_filter, ratio):
     f = _OtherRatio(default_filter, ratio)
     log, s = run_scenario(f, "initiation", filtered=False)
-    assert log.meta["steering_ratio"] == ratio
+    assert log.meta["steering_ratio"] == ratio  # exact: pass-through
     # initiation: 1.5 rad of handwheel asked from delta = 0, tracked with T = 0.1 s
     assert log.u_des[0, 0] == pytest.approx(1.5 / ratio / 0.1, rel=1e-12)
     # the driver's own command, in handwheel rad, reaches the ask with the same ratio

@@ -34,5 +34,5 @@ def test_held_out_seeds_are_disjoint_from_the_searched_and_tested_ones():
 def test_wilson_interval():
     lo, hi = wilson(182, 1000)  # the README's campaign
     assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
-    assert wilson(0, 50)[0] == 0.0 and wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)
+    assert wilson(0, 50)[0] == 0.0 and wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)  # exact: pass-through
     assert wilson(50, 50)[1] == pytest.approx(1.0)
