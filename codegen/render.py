@@ -118,7 +118,8 @@ def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
               ("BETA_LIMIT", math.pi / 2, "rad, exclusive"),
               ("DELTA_ABS_MAX", lim.delta_abs_max, "rad"), ("TAU_MIN", lim.tau_min, "N m"),
               ("TAU_MAX", lim.tau_max, "N m"), ("DELTA_RATE_MAX", lim.delta_rate_max, "rad/s"),
-              ("TAU_RATE_MAX", lim.tau_rate_max, "N m/s"))
+              ("TAU_RATE_MAX", lim.tau_rate_max, "N m/s"),
+              ("DT", spec.config.dt, "s: the control period the filter was generated for"))
     if build.scheduled:
         rng = spec.schedule["range"]
         values += (("SCHED_V_LO", rng["v_lo"], "m/s, the schedule's fitted speeds"),
@@ -241,7 +242,7 @@ def _variant_defines(spec: FilterSpec, build: Build) -> str:
              if build.scheduled else "",
              f"#define {P}TAU_PER_MU {lit(TAU_BELOW_SLIP * cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
              if build.scheduled else "",
-             f"#define {P}DT {lit(cfg.dt)}"]
+             ]
     return "\n".join(line for line in lines if line) + "\n"
 
 

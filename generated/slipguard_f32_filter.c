@@ -24,7 +24,6 @@
 #define SLIPGUARD_F32_DELTA_MAX 0.7099999785423279f
 #define SLIPGUARD_F32_TAU_LO 0.0f
 #define SLIPGUARD_F32_TAU_HI 856.7999877929688f
-#define SLIPGUARD_F32_DT 0.004999999888241291f
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f32_real *out0) {

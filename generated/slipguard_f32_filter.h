@@ -65,6 +65,7 @@ const char *slipguard_f32_build_id(void);
 #define SLIPGUARD_F32_TAU_MAX 2000.0f  /* N m */
 #define SLIPGUARD_F32_DELTA_RATE_MAX 10.0f  /* rad/s */
 #define SLIPGUARD_F32_TAU_RATE_MAX 50000.0f  /* N m/s */
+#define SLIPGUARD_F32_DT 0.004999999888241291f  /* s: the control period the filter was generated for */
 
 #ifdef __cplusplus
 }

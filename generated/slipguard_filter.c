@@ -24,7 +24,6 @@
 #define SLIPGUARD_DELTA_MAX 0.71
 #define SLIPGUARD_TAU_LO 0.0
 #define SLIPGUARD_TAU_HI 856.8
-#define SLIPGUARD_DT 0.005
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0) {

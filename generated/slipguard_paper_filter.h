@@ -65,6 +65,7 @@ const char *slipguard_paper_build_id(void);
 #define SLIPGUARD_PAPER_TAU_MAX 2000.0  /* N m */
 #define SLIPGUARD_PAPER_DELTA_RATE_MAX 10.0  /* rad/s */
 #define SLIPGUARD_PAPER_TAU_RATE_MAX 50000.0  /* N m/s */
+#define SLIPGUARD_PAPER_DT 0.005  /* s: the control period the filter was generated for */
 
 #ifdef __cplusplus
 }

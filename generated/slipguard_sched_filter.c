@@ -27,7 +27,6 @@
 /* Scheduled filter: tau_hi = mu TAU_PER_MU, 0.999 of the friction limit mu Fz,r r_w at the
  * estimate (at the limit the model's torque derivative vanishes: the filter could not cut torque). */
 #define SLIPGUARD_SCHED_TAU_PER_MU 2856.2653754999997
-#define SLIPGUARD_SCHED_DT 0.005
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const slipguard_sched_real *in1, slipguard_sched_real *out0) {

@@ -71,6 +71,7 @@ const char *slipguard_sched_build_id(void);
 #define SLIPGUARD_SCHED_TAU_MAX 2000.0  /* N m */
 #define SLIPGUARD_SCHED_DELTA_RATE_MAX 10.0  /* rad/s */
 #define SLIPGUARD_SCHED_TAU_RATE_MAX 50000.0  /* N m/s */
+#define SLIPGUARD_SCHED_DT 0.005  /* s: the control period the filter was generated for */
 #define SLIPGUARD_SCHED_SCHED_V_LO 4.0  /* m/s, the schedule's fitted speeds */
 #define SLIPGUARD_SCHED_SCHED_V_HI 14.0  /* m/s */
 #define SLIPGUARD_SCHED_SCHED_MU_LO 0.2  /* -, the schedule's fitted frictions */

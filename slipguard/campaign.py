@@ -80,8 +80,7 @@ def draw_episode(f, seed: int, index: int) -> Episode:
     plant = PlantParams(mu=v["mu"] * rng.uniform(0.8, 1.2), mass_scale=mass, Iz_scale=mass,
                         Cf_scale=rng.uniform(0.8, 1.2), Cr_scale=rng.uniform(0.8, 1.2),
                         h_cg=rng.uniform(0.0, 0.5), T_delta=rng.uniform(0.0, 0.06),
-                        T_tau=rng.uniform(0.0, 0.04), delta_max=f.envelope["delta_max"],
-                        tau_min=0.0, tau_max=1000.0)
+                        T_tau=rng.uniform(0.0, 0.04), delta_max=f.envelope["delta_max"])
     noise = SensorNoise(tuple(s * rng.uniform(0.5, 1.5) for s in SensorNoise().std))
     return Episode(index, x0, phases, plant, noise)
 

@@ -22,6 +22,12 @@ PARAM_NAMES = VEHICLE_PARAMS + ("mu", "mass_scale", "Iz_scale", "Cf_scale", "Cr_
                                 "T_delta", "T_tau", "delta_max", "tau_min", "tau_max")
 
 
+# The simulated car's motor range [N m]: it drives and cuts to zero, no rear braking (which
+# would eat the rear axle's lateral grip as drive torque does), up to 1000 N m, above the
+# filter's box (0.999 of the friction limit) so that the box, not the motor, limits the filter.
+MOTOR_TAU_RANGE = (0.0, 1000.0)
+
+
 @dataclass(frozen=True)
 class PlantParams:
     """What the simulated car is, beyond the vehicle file (SI units).
@@ -29,7 +35,9 @@ class PlantParams:
     mu: friction [-]; *_scale: multipliers on m, Iz, Cf, Cr [-]; h_cg: CG height for
     longitudinal load transfer [m] (0 = static loads, the filter's model); T_delta, T_tau:
     first-order actuator time constants [s] (0 = ideal: the commanded rate is held over the
-    period, the filter's model); delta_max [rad], tau_min, tau_max [N m]: actuator ranges.
+    period, the filter's model); delta_max [rad], tau_min, tau_max [N m]: actuator ranges
+    (delta_max is the vehicle file's steering stop, given by the caller; the torque range is
+    the simulated motor's, MOTOR_TAU_RANGE, unless given).
     """
 
     mu: float
@@ -40,12 +48,15 @@ class PlantParams:
     h_cg: float = 0.0
     T_delta: float = 0.0
     T_tau: float = 0.0
-    delta_max: float = 0.71
-    tau_min: float = 0.0
-    tau_max: float = 858.0
+    delta_max: float | None = None
+    tau_min: float = MOTOR_TAU_RANGE[0]
+    tau_max: float = MOTOR_TAU_RANGE[1]
 
     def vector(self, vehicle: Vehicle) -> list[float]:
         """The parameter vector p (order of PARAM_NAMES) for a car built on ``vehicle``."""
+        if self.delta_max is None:
+            raise ValueError("PlantParams.delta_max is the steering stop [rad]: give the "
+                             "vehicle file's [envelope] delta_max")
         return [float(getattr(vehicle, k)) for k in VEHICLE_PARAMS] + list(astuple(self))
 
 

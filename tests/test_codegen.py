@@ -51,7 +51,7 @@ def test_plant_c_matches_casadi():
     for k in range(200):
         params = PlantParams(mu=rng.uniform(0.2, 1.0), mass_scale=rng.uniform(0.9, 1.1),
                              h_cg=rng.choice([0.0, 0.45]), T_delta=rng.choice([0.0, 0.05]),
-                             T_tau=rng.choice([0.0, 0.03]))
+                             T_tau=rng.choice([0.0, 0.03]), delta_max=0.71, tau_max=858.0)
         p = np.array(params.vector(vehicle))
         x = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(3, 15),
                       rng.uniform(-0.7, 0.7), rng.uniform(0, 858)])

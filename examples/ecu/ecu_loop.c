@@ -19,7 +19,6 @@
 
 #include "slipguard_filter.h"
 
-#define DT 0.005 /* s: 200 Hz, the rate the filter was generated for */
 
 #define NFIELDS 8
 
@@ -89,8 +88,8 @@ int main(int argc, char **argv) {
     status = slipguard_filter_step(x, u_des, u, &info);
     if (status == SLIPGUARD_OK || status == SLIPGUARD_ERR_REQUEST_NONFINITE ||
         status == SLIPGUARD_ERR_REQUEST_RANGE) {
-      delta_cmd = x[3] + u[0] * DT; /* filtered: safe to command */
-      tau_cmd = x[4] + u[1] * DT;
+      delta_cmd = x[3] + u[0] * SLIPGUARD_DT; /* filtered: safe to command; DT from the header */
+      tau_cmd = x[4] + u[1] * SLIPGUARD_DT;
     } else {
       delta_cmd = x[3]; /* no basis to judge: hold, and let the host's degraded mode act */
       tau_cmd = x[4];

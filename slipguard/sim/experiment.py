@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..symbolic.plant import PlantParams
+from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
 from .driver import Ask, TrackingDriver, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
@@ -53,7 +53,7 @@ class MismatchedCar:
     h_cg: float = 0.45  # m
     T_delta: float = 0.05  # s
     T_tau: float = 0.03  # s
-    tau_range: tuple[float, float] = (0.0, 1000.0)  # N m: drive and cut, no rear braking
+    tau_range: tuple[float, float] = MOTOR_TAU_RANGE  # N m: drive and cut, no rear braking
     noise: SensorNoise = SensorNoise()
 
     def plant(self, vehicle, delta_max: float) -> Plant:

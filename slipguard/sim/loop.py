@@ -7,6 +7,7 @@ finite differences); the car's actuators take it (ideal, or with lags) for one p
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -72,7 +73,10 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     driver = driver.for_vehicle(plant.vehicle)
     if actuator_state not in ("measured", "command"):
         raise ValueError(f"actuator_state must be 'measured' or 'command', not {actuator_state!r}")
-    dt = PLANT_DT
+    dt = PLANT_DT  # the generated car's period, which must be the filter's control period
+    if filt is not None and not math.isclose(getattr(filt, "dt", dt), dt, rel_tol=1e-12):
+        raise ValueError(f"the filter was generated for a control period of {filt.dt} s, the "
+                         f"simulated car steps {dt} s")
     n = int(round(duration / dt))
     rng = np.random.default_rng(seed)
     rows = {k: np.full((n, 5), np.nan) for k in ("x", "x_meas")}
@@ -126,4 +130,4 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
     cut = slice(0, last)
     return Log(t=np.arange(n)[cut] * dt, **{k: v[cut] for k, v in rows.items()}, h=h[cut],
                active=active[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],
-               stopped=stopped, meta={"steering_ratio": driver.steering_ratio})
+               stopped=stopped, meta={"steering_ratio": driver.steering_ratio, "dt": dt})

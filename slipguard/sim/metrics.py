@@ -32,12 +32,13 @@ def transitions(beta, threshold: float = DRIFT_BETA) -> int:
 
 
 def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
-              steering_ratio: float | None = None, dt: float = 0.005,
+              steering_ratio: float | None = None, dt: float | None = None,
               h_values: np.ndarray | None = None) -> dict:
     """Per-run figures. h_of(x) is the reference barrier evaluated on the true state (or give
     its values along the run, h_values, when the reference changes with time). The handwheel
     figures use ``steering_ratio`` or, by default, the ratio the run's driver used (the car's,
     ``log.meta["steering_ratio"]``)."""
+    dt = log.meta["dt"] if dt is None else dt  # the run's period [s]
     if steering_ratio is None:
         steering_ratio = log.meta.get("steering_ratio")
         if steering_ratio is None:

@@ -3,10 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..codegen.plant import PLANT_DT  # s: the period the C plant was generated for
 from ..symbolic.plant import PlantParams
 from ..vehicles.config import Vehicle
 
-PLANT_DT = 0.005  # s: the period the C plant was generated for (codegen/plant.py)
+__all__ = ["PLANT_DT", "Plant"]
 
 
 class Plant:

@@ -17,7 +17,6 @@ from .scenarios import SCENARIO_NAMES, scenario
 # The scenarios' car is the filter's own model (the paper's simulations): same friction, static
 # loads, ideal actuators. Torque: a rear motor that drives up to 1000 N m and can cut to zero,
 # no braking (braking the rear axle eats its lateral grip like drive torque does).
-PLANT_TAU_RANGE = (0.0, 1000.0)
 SCENARIO_DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
 
 
@@ -30,8 +29,7 @@ def vehicle_of(f) -> Vehicle:
 def nominal_plant(f) -> Plant:
     """The car of the paper's simulations for filter f."""
     vehicle = vehicle_of(f)
-    return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"],
-                                      tau_min=PLANT_TAU_RANGE[0], tau_max=PLANT_TAU_RANGE[1]))
+    return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"]))
 
 
 def reference_h(f):

@@ -44,7 +44,7 @@ def equilibrium_at(vehicle: Vehicle, beta: float, V: float, mu: float) -> np.nda
 
 
 def _plant(vehicle: Vehicle, mu: float, delta_max: float) -> Plant:
-    return Plant(vehicle, PlantParams(mu=mu, delta_max=delta_max, tau_min=0.0, tau_max=1000.0))
+    return Plant(vehicle, PlantParams(mu=mu, delta_max=delta_max))
 
 
 def fixed_filter_for_mu(mu: float, cache: Path | None = None):

@@ -132,10 +132,14 @@ def _plant_cases(rng: np.random.Generator) -> list[list[float]]:
     from slipguard.symbolic.plant import PlantParams
 
     vehicle = load_vehicle().vehicle
-    cars = [PlantParams(mu=0.3), PlantParams(mu=0.27, h_cg=0.45, T_delta=0.05, T_tau=0.03),
+    # the same cars as when the file was written (the defaults were then delta_max 0.71,
+    # tau_max 858: spelled out now that the steering stop has no default)
+    cars = [PlantParams(mu=0.3, delta_max=0.71, tau_max=858.0),
+            PlantParams(mu=0.27, h_cg=0.45, T_delta=0.05, T_tau=0.03, delta_max=0.71,
+                        tau_max=858.0),
             PlantParams(mu=0.6, delta_max=0.71, tau_max=1000.0),
             PlantParams(mu=0.24, mass_scale=1.1, Iz_scale=0.9, Cf_scale=1.2, Cr_scale=0.8,
-                        h_cg=0.3, T_delta=0.06, T_tau=0.0)]
+                        h_cg=0.3, T_delta=0.06, T_tau=0.0, delta_max=0.71, tau_max=858.0)]
     ps = [p.vector(vehicle) for p in cars]
     rows = []
     for i in range(220):
