@@ -11,10 +11,12 @@ from types import MappingProxyType
 import numpy as np
 
 from ..codegen.status import Status, describe
+from ..symbolic.model import NU, NX
+from ..symbolic.spec import TERM_NAMES
 from ..vehicles.config import REPO_ROOT
 from .library import CompiledFilter, build, committed
 
-NX, NU, NTERMS = 5, 2, 5
+NTERMS = len(TERM_NAMES)
 
 
 class StepInfo:
@@ -122,6 +124,11 @@ class SafetyFilter:
         if rec["real"] != "double":
             raise ValueError("SafetyFilter wraps double-precision builds only")
         p = self._c.prefix
+        # the compiled C's own dimensions (<PREFIX>NX, NU, NTERMS) must be the model's
+        sizes = tuple(getattr(self._c.lib, f"{p.upper()}{k}") for k in ("NX", "NU", "NTERMS"))
+        if sizes != (NX, NU, NTERMS):
+            raise ValueError(f"{p}: compiled for (NX, NU, NTERMS) = {sizes}, the model has "
+                             f"{(NX, NU, NTERMS)}: regenerate (make codegen, make install)")
         ffi = self._c.ffi
         self._ffi = ffi
         self._step = self._c.function("filter_step")

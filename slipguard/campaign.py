@@ -22,13 +22,13 @@ import numpy as np
 from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
-from .sim.driver import TrackingDriver
+from .sim.driver import TrackingDriver, phased_ask
 from .sim.loop import SensorNoise, simulate
 from .sim.metrics import summarize
 from .sim.plant import Plant
 from .sim.runs import reference_h
 from .symbolic.plant import PlantParams
-from .vehicles.config import envelope_path_for, load_vehicle, write_vehicle_variant
+from .vehicles.config import Ellipse, envelope_path_for, load_vehicle, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -67,10 +67,10 @@ class Episode:
 def draw_episode(f, seed: int, index: int) -> Episode:
     """Episode ``index`` of campaign ``seed`` for filter f (its ellipse, vehicle, ranges)."""
     rng = np.random.default_rng([seed, index])
-    e, v = f.ellipse, f.vehicle
+    e, v = Ellipse(*(f.ellipse[k] for k in "abcd")), f.vehicle
     while True:  # a start inside the set, with a little room
         beta, r = rng.uniform(-0.9, 0.9), rng.uniform(-1.0, 1.0)
-        if e["d"] - (e["a"] * beta**2 + e["b"] * beta * r + e["c"] * r**2) >= 0.05 * e["d"]:
+        if e.h(beta, r) >= 0.05 * e.d:
             break
     x0 = (r, beta, rng.uniform(6.0, 8.0), rng.uniform(-0.3, 0.3), rng.uniform(0.0, 500.0))
     n_phases = int(rng.integers(3, 6))
@@ -85,15 +85,6 @@ def draw_episode(f, seed: int, index: int) -> Episode:
     return Episode(index, x0, phases, plant, noise)
 
 
-def _phase_ask(phases):
-    ends = np.cumsum([p[0] for p in phases])
-
-    def ask(t, x):
-        k = min(int(np.searchsorted(ends, t, side="right")), len(phases) - 1)
-        return phases[k][1], phases[k][2]
-    return ask
-
-
 def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
     """Run episode (seed, index) with and without the filter; a flat dict of results."""
     f = campaign_filter(vehicle_file)
@@ -102,7 +93,7 @@ def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
     plant = Plant(vehicle, ep.plant)
     out = {"index": index, "mu": ep.plant.mu, "T_delta": ep.plant.T_delta}
     for tag, filt in (("filtered", f), ("unfiltered", None)):
-        log = simulate(np.array(ep.x0), _phase_ask(ep.phases), DRIVER, plant, filt,
+        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, plant, filt,
                        EPISODE_SECONDS, ep.noise, seed=seed * 1_000_003 + index,
                        actuator_state="command")
         s = summarize(log, reference_h(f), vehicle.steering_ratio)

@@ -11,19 +11,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .sim.loop import Log  # noqa: E402
-
-
-def ellipse_points(a: float, b: float, c: float, d: float, n: int = 400):
-    """(beta, r) on a beta^2 + b beta r + c r^2 = d."""
-    theta = np.linspace(0, 2 * np.pi, n)
-    u, v = np.cos(theta), np.sin(theta)
-    scale = np.sqrt(d / (a * u * u + b * u * v + c * v * v))
-    return u * scale, v * scale
+from .vehicles.config import Ellipse  # noqa: E402
 
 
 def _draw_ellipse(ax, ellipse, d=None, label="MPREl (h = 0)", **kw):
-    beta, r = ellipse_points(ellipse["a"], ellipse["b"], ellipse["c"],
-                             ellipse["d"] if d is None else d)
+    e = Ellipse(*(ellipse[k] for k in "abcd"))
+    beta, r = e.boundary(400, d_margin=0.0 if d is None else e.d - d)
     kw.setdefault("color", "tab:red")
     ax.plot(beta, r, lw=1.5, label=label, **kw)
 

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..vehicles.config import Ellipse, VehicleConfig
+from .drift import solve_drift
 from .model import drift_dynamics
 
 
@@ -93,20 +93,13 @@ def drift_equilibrium(config: VehicleConfig, beta: float, V: float | None = None
     """
     v = config.vehicle
     V = config.envelope.v_ref if V is None else V
-    x = ca.SX.sym("x", 5)
-    f = ca.Function("f", [x], [drift_dynamics(x, v)[:3]])
     dmax = config.envelope.delta_max
     side = -1.0 if beta < 0 else 1.0  # counterclockwise drift: beta < 0, r > 0
-
-    def res(u):
-        return np.array(f([u[0], beta, V, u[1], u[2]])).ravel() * np.array([1.0, 1.0, 0.1])
-
     guess = [-side * v.mu * v.g / V, 0.7 * beta, 0.5 * v.tau_friction_limit]
-    sol = least_squares(res, guess, bounds=([-10, -dmax, 0.0], [10, dmax, 2 * v.tau_friction_limit]),
-                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    r, delta, tau = sol.x
-    return DriftEquilibrium(beta, float(r), float(delta), float(tau),
-                            float(np.abs(np.array(f([r, beta, V, delta, tau]))).max()))
+    (r, delta, tau), left, _ = solve_drift(
+        v, beta, guess, V=V, weights=(1.0, 1.0, 0.1),
+        bounds=([-10, -dmax, 0.0], [10, dmax, 2 * v.tau_friction_limit]))
+    return DriftEquilibrium(beta, float(r), float(delta), float(tau), left)
 
 
 def grid_inside(ellipse: Ellipse, spacing: float) -> np.ndarray:

@@ -206,8 +206,7 @@ class Ellipse:
 
     def h(self, beta, r, d_margin: float = 0.0):
         """Barrier value(s) at (beta, r) (numbers or numpy arrays), tightened by d_margin."""
-        return (self.d - d_margin) - (self.a * beta * beta + self.b * beta * r
-                                      + self.c * r * r)
+        return (self.d - d_margin) - (self.a * beta**2 + self.b * beta * r + self.c * r**2)
 
     @property
     def matrix(self) -> np.ndarray:

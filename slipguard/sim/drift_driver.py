@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 from scipy.linalg import solve_continuous_are
-from scipy.optimize import fsolve
 
+from ..symbolic.drift import solve_drift
 from ..symbolic.model import drift_dynamics, state_symbol
 from ..vehicles.config import Vehicle
 
@@ -37,14 +37,8 @@ def accelerating_drift(vehicle: Vehicle, mu: float, beta: float, V: float, accel
                        guess) -> np.ndarray:
     """(r, delta, tau) of the model's drift at sideslip beta, speed V on friction mu that
     accelerates at ``accel`` [m/s^2] with r and beta steady."""
-    x = state_symbol()
-    f = ca.Function("f", [x], [drift_dynamics(x, vehicle, mu=mu)])
-
-    def residual(z):
-        return np.asarray(f([z[0], beta, V, z[1], z[2]])).ravel()[:3] - [0.0, 0.0, accel]
-
-    z, _, ok, msg = fsolve(residual, guess, full_output=True)
-    if ok != 1 or np.max(np.abs(residual(z))) > 1e-7:
+    z, left, msg = solve_drift(vehicle, beta, guess, V=V, mu=mu, accel=accel)
+    if left > 1e-7:
         raise RuntimeError(f"no accelerating drift at beta={beta}, V={V}, mu={mu}: {msg}")
     return z
 

@@ -49,6 +49,18 @@ def constant_ask(handwheel: float, torque: float) -> Ask:
     return lambda t, x: (handwheel, torque)
 
 
+def phased_ask(phases) -> tuple[Ask, float]:
+    """A script of held asks: ``phases`` = ((duration s, handwheel rad, torque N m), ...), each
+    held for its duration, the last one held on after the script ends. Returns the ask and the
+    script's length [s]."""
+    ends = np.cumsum([p[0] for p in phases])
+
+    def ask(t, x):
+        k = min(int(np.searchsorted(ends, t, side="right")), len(phases) - 1)
+        return phases[k][1], phases[k][2]
+    return ask, float(ends[-1])
+
+
 def replayed_ask(times: np.ndarray, handwheel: np.ndarray, torque: np.ndarray) -> Ask:
     """Replay logged asks (zero-order hold on the log's time base)."""
     def ask(t, x):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
-from .driver import Ask, TrackingDriver, replayed_ask
+from .driver import Ask, TrackingDriver, phased_ask, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
 from .runs import vehicle_of
@@ -66,12 +66,7 @@ class MismatchedCar:
 
 def figure8_ask(schedule=FIGURE8_SCHEDULE) -> tuple[Ask, float]:
     """The scripted driver's asks over time, and the script's length [s]."""
-    ends = np.cumsum([p[0] for p in schedule])
-
-    def ask(t, x):
-        k = min(int(np.searchsorted(ends, t, side="right")), len(schedule) - 1)
-        return schedule[k][1], schedule[k][2]
-    return ask, float(ends[-1])
+    return phased_ask(schedule)
 
 
 def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,

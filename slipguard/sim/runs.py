@@ -7,7 +7,7 @@ from tqdm import tqdm
 
 from .. import plots
 from ..symbolic.plant import PlantParams
-from ..vehicles.config import Vehicle
+from ..vehicles.config import Ellipse, Vehicle
 from .driver import TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
@@ -36,7 +36,7 @@ def reference_h(f):
     """h of the filter's ellipse on a true state (speed-scheduled ellipses read V)."""
     def h_of(x):
         e = f.ellipse_at(x[2]) if hasattr(f, "ellipse_at") else f.ellipse
-        return e["d"] - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
+        return Ellipse(e["a"], e["b"], e["c"], e["d"]).h(x[1], x[0])
     return h_of
 
 

@@ -10,11 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
-from scipy.optimize import fsolve
 
-from ..symbolic.model import drift_dynamics, state_symbol
+from ..symbolic.drift import solve_drift
 from ..vehicles.config import Vehicle
 
 SCENARIO_NAMES = ("initiation", "equilibrium", "transition")
@@ -40,14 +38,8 @@ class Scenario:
 
 def drift_equilibrium(vehicle: Vehicle, beta: float, r: float) -> np.ndarray:
     """(V, delta, tau) with r_dot = beta_dot = V_dot = 0 at (beta, r), from the model."""
-    x = state_symbol()
-    f = ca.Function("f", [x], [drift_dynamics(x, vehicle)])
-
-    def residual(z):
-        return np.asarray(f([r, beta, z[0], z[1], z[2]])).ravel()[:3]
-
-    z, _, ok, msg = fsolve(residual, [7.0, -0.3 * np.sign(r), 400.0], full_output=True)
-    if ok != 1 or np.max(np.abs(residual(z))) > 1e-8:
+    z, left, msg = solve_drift(vehicle, beta, [7.0, -0.3 * np.sign(r), 400.0], r=r)
+    if left > 1e-8:
         raise RuntimeError(f"no drift equilibrium at beta={beta}, r={r}: {msg}")
     return z
 

@@ -21,7 +21,7 @@ import numpy as np
 from .. import plots
 from ..bindings.filter import SafetyFilter
 from ..symbolic.plant import PlantParams
-from ..vehicles.config import Vehicle, load_vehicle, write_vehicle_variant
+from ..vehicles.config import Ellipse, Vehicle, load_vehicle, write_vehicle_variant
 from .drift_driver import DriftDriver, accelerating_drift
 from .driver import TrackingDriver
 from .experiment import run_experiment
@@ -63,7 +63,7 @@ def scheduled_reference(g, mu_of_t):
     """h on the true state with the scheduled ellipse at the true (V, mu(t))."""
     def h_at(t, x):
         e = g.ellipse_at(x[2], mu_of_t(t))
-        return e["d"] - (e["a"] * x[1] ** 2 + e["b"] * x[1] * x[0] + e["c"] * x[0] ** 2)
+        return Ellipse(e["a"], e["b"], e["c"], e["d"]).h(x[1], x[0])
     return h_at
 
 
