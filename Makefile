@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope schedule test demo bench campaign clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test test-quick demo bench campaign clean tools ctest fuzz
 
 all: install
 
@@ -90,8 +90,14 @@ cross-status:
 	  { echo "cross: $${t%%:*} missing: the 32-bit ARM checks (tests/test_cross.py) are" \
 	    "skipped; make cross installs the toolchains and runs them"; exit 0; }; done
 
-test: tools codegen-check install ctest cross-status
+# The full gate: the C harness with sanitizers, then every test (tests/test_codegen.py checks
+# that codegen writes exactly the committed generated/, so no separate codegen run).
+test: tools install ctest cross-status
 	$(PY) -m pytest -q tests
+
+# The inner loop: the Python tests not marked slow, without the C harness (about 25 s).
+test-quick: install
+	$(PY) -m pytest -q -m "not slow" tests
 
 demo: install
 	$(PY) -m slipguard.demo --out $(OUT)

@@ -35,6 +35,7 @@ def _fuzz_statuses(tmp_path, n: int, seed: int) -> dict[str, dict[str, int]]:
 
 
 @needs_valgrind
+@pytest.mark.slow
 def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
     """Each build's statuses over the corpus are the ones fuzz.c counts over its own inputs
     (statuses of the double and float builds differ, so the inputs are in the same order),
@@ -53,6 +54,7 @@ def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
 
 
 @needs_valgrind
+@pytest.mark.slow
 def test_counts_are_per_call_and_match_statuses(default_filter):
     X, U = bench.bench_states(default_filter, 40)
     X[:5, 0] = np.nan  # early exits cost far fewer instructions
@@ -97,6 +99,7 @@ def test_c_loop_answers_per_round(default_filter):
 
 
 @needs_valgrind
+@pytest.mark.slow
 def test_small_run_prints_every_line(capsys):
     medians = bench.run(n=30, rounds=2, c_passes=1, fuzz=200)
     out = capsys.readouterr().out

@@ -15,10 +15,12 @@ def serial():
     return run_campaign(N, SEED)
 
 
+@pytest.mark.slow
 def test_process_pool_matches_serial(serial):
     assert run_campaign(N_EXECUTORS, SEED, executor="process", workers=2) == serial[:N_EXECUTORS]
 
 
+@pytest.mark.slow
 def test_dask_cluster_matches_serial(serial):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -1,6 +1,7 @@
 """Generated C: deterministic, what the build uses, strict C99, libm only, prefixed symbols."""
 from __future__ import annotations
 
+import re
 import subprocess
 
 import pytest
@@ -15,14 +16,14 @@ C_HARNESS = GENERATED_DIR.parent / "tests" / "c"
 
 @pytest.mark.parametrize("vehicle", VEHICLE_FILES, ids=lambda p: p.stem)
 def test_codegen_is_deterministic_and_committed(vehicle, tmp_path):
+    """One run, byte for byte the committed files: those were written by an earlier run (of
+    make codegen, in another process), so this is also the check that two runs agree. (make
+    test runs no other codegen.)"""
     config = load_vehicle(vehicle)
-    first = [p for files in generate(config, tmp_path / "a") for p in vars(files).values()]
-    second = [p for files in generate(config, tmp_path / "b") for p in vars(files).values()]
-    for a, b in zip(first, second):
-        assert a.read_bytes() == b.read_bytes(), f"{a.name} differs between two runs"
-        committed = GENERATED_DIR / a.name
-        assert committed.read_bytes() == a.read_bytes(), (
-            f"generated/{a.name} is not what codegen writes: run make codegen and commit")
+    for files in generate(config, tmp_path):
+        for path in vars(files).values():
+            assert (GENERATED_DIR / path.name).read_bytes() == path.read_bytes(), (
+                f"generated/{path.name} is not what codegen writes: run make codegen, commit")
 
 
 def test_plant_codegen_is_deterministic_and_committed(tmp_path):
@@ -63,10 +64,18 @@ def test_plant_c_matches_casadi():
 
 
 def test_banner_and_no_timestamp():
-    for source in GENERATED_DIR.glob("*.[ch]"):
+    """Every generated file says what made it and how to remake it, and carries no time stamp
+    (a date, a clock time or a build host would break byte-for-byte determinism)."""
+    stamp = re.compile(r"\b(19|20)\d\d-[01]\d-[0-3]\d\b|\b[0-2]\d:[0-5]\d:[0-5]\d\b|"
+                       r"__DATE__|__TIME__|__TIMESTAMP__")
+    sources = sorted(GENERATED_DIR.glob("*.[ch]"))
+    assert len(sources) >= 10
+    for source in sources:
         text = source.read_text()
         assert "do not edit, run `make codegen`" in text.splitlines()[0]
         assert "CasADi 3.8.2" in text.splitlines()[0]
+        assert not stamp.search(text), f"{source.name}: {stamp.search(text).group(0)}"
+    assert stamp.search("/* generated 2026-12-15 17:49:59 */")  # the pattern itself works
 
 
 GENERATED_SOURCES = sorted(GENERATED_DIR.glob("*.c"))

@@ -38,6 +38,7 @@ def build(tmp_path_factory):
 
 
 @needs_tools
+@pytest.mark.slow
 def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
     r = subprocess.run(["make", "-s", "-C", str(ECU), "cross", f"BUILD={build}"],
                        capture_output=True, text=True)
@@ -62,6 +63,7 @@ def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
 
 
 @needs_tools
+@pytest.mark.slow
 def test_qemu_arm_matches_x86_64(build):
     r = subprocess.run(["make", "-s", "-C", str(ECU), "qemu", f"BUILD={build}"],
                        capture_output=True, text=True)

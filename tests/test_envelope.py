@@ -64,6 +64,7 @@ def _brute_force_area(points: np.ndarray, n: int = 300) -> float:
     return best
 
 
+@pytest.mark.slow
 def test_fit_is_positive_definite_and_beats_brute_force():
     res = envelope(DEFAULT)
     e = res.ellipse
@@ -126,6 +127,7 @@ def test_seed_is_on_the_models_nullcline():
     assert small.beta_dot_formula < -0.2 and small.r_nullcline < 0.5 * small.r_formula
 
 
+@pytest.mark.slow
 def test_changing_mu_changes_the_ellipse(tmp_path):
     """mu 0.2 -> 0.3 -> 0.5 (vehicle files written with that mu): the area and the yaw-rate
     extent grow (r scales with mu g / V), the sideslip extent shrinks slightly."""
@@ -164,6 +166,7 @@ def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, paper_fi
     assert isinstance(f, slipguard.SafetyFilter)
 
 
+@pytest.mark.slow
 def test_cli_draws_a_figure_for_another_vehicle(tmp_path, capsys):
     cmd_envelope(argparse.Namespace(vehicle=SECOND, out=tmp_path))
     png = tmp_path / "roadster-phase-portrait.png"
@@ -175,6 +178,7 @@ def test_cli_draws_a_figure_for_another_vehicle(tmp_path, capsys):
     assert not (GENERATED_DIR / "roadster.envelope.toml").exists()
 
 
+@pytest.mark.slow
 def test_recovery_policy_recovers_the_ellipse_and_flags_spins():
     config = load_vehicle(DEFAULT)
     coarse = RecoverySettings(spacing=0.15, horizon=4.0)

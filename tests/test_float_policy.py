@@ -85,6 +85,7 @@ def moved(tmp_path_factory) -> dict[str, Path]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", [DEFAULT_VEHICLE, PAPER], ids=lambda p: p.stem)
 def test_envelope_readers_accept_a_moved_copy(moved, vehicle):
     committed = load_vehicle(vehicle)
@@ -101,6 +102,7 @@ def test_envelope_readers_accept_a_moved_copy(moved, vehicle):
                                [e.a, e.b, e.c], rtol=RECOMPUTE_RTOL)
 
 
+@pytest.mark.slow
 def test_schedule_readers_and_checks_accept_a_moved_copy(moved):
     config = load_config(DEFAULT_VEHICLE)
     data = load_schedule(moved["marty.schedule.toml"], config)  # inputs still match

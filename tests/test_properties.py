@@ -1,6 +1,8 @@
 """Property-based: any input of any class gives the documented status and finite outputs."""
 from __future__ import annotations
 
+import pytest
+
 import math
 
 import numpy as np
@@ -45,6 +47,7 @@ def expected_status(f, x, u):
 
 @settings(max_examples=3000, deadline=None)
 @given(STATE, REQUEST)
+@pytest.mark.slow
 def test_any_input_has_documented_status_and_finite_output(default_filter, x, u):
     out, info = default_filter.step(np.array(x), np.array(u))
     assert info.status == expected_status(default_filter, x, u)

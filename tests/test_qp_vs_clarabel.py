@@ -28,6 +28,7 @@ def comparison(request, default_filter, paper_filter):
     return f, X, U, u_c, info, ref
 
 
+@pytest.mark.slow
 def test_samples_cover_the_cases(comparison):
     f, X, U, u_c, info, ref = comparison
     model = NumpyModel(f.vehicle, f.ellipse, f.d_margin)

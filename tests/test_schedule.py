@@ -71,6 +71,7 @@ def test_committed_file_records_its_source_and_covers_the_range():
     assert render_schedule(d) == SCHEDULE.read_text()  # the file is what the writer writes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("V, mu", [(7.0, 0.3), (12.0, 0.8), (7.0, 0.8)])
 def test_recompute_grid_points(V, mu):
     committed = next(p for p in data()["point"] if p["V"] == V and p["mu"] == mu)
@@ -126,6 +127,7 @@ def check_grid_points(d: dict, points: list[dict], workers: int = 2) -> None:
             assert p["recovery"]["starts"] > 100
 
 
+@pytest.mark.slow
 def test_certified_at_every_grid_point():
     d = data()
     check_grid_points(d, d["point"])
@@ -133,6 +135,7 @@ def test_certified_at_every_grid_point():
     assert all(r["scale"] >= d["fit"]["d"] for r in d["check"] if r["forward_exits"])
 
 
+@pytest.mark.slow
 def test_held_ellipse_recovers_at_a_degenerate_point():
     """(7 m/s, mu 0.9): the construction fails; the ellipse of the held speed v_lo_of(0.9)
     recovers there."""

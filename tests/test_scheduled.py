@@ -11,6 +11,8 @@ from numpy_model import NumpyModel
 import slipguard
 from slipguard import Status
 from slipguard.reference import solve_clarabel
+from slipguard.sim.scheduled import (MU_DRY, fixed_filter_for_mu, run_accelerate,
+                                     run_accelerate_scripted, run_mu_drop)
 from slipguard.symbolic.schedule_form import scheduled_ellipse
 
 
@@ -109,11 +111,14 @@ def test_scheduled_mu_status(sched):
 
 @pytest.fixture(scope="module")
 def scenario_rows(default_filter, sched):
-    from slipguard.sim.scheduled import scheduled_report
+    """The rows the tests below read, and no others (not the paper's runs of the report)."""
+    rows = [*run_accelerate(default_filter, sched)[1],
+            *run_accelerate_scripted(default_filter, sched)[1],
+            *run_mu_drop(sched, fixed_filter_for_mu(MU_DRY))[1]]
+    return {(r["run"], r["filter"]): r for r in rows}
 
-    return {(r["run"], r["filter"]): r for r in scheduled_report(default_filter, sched)}
 
-
+@pytest.mark.slow
 def test_accelerating_drift_stays_safe(scenario_rows):
     """The drift driver accelerates 5 -> 12 m/s in the drift: both filters let it (it stays
     recoverable, so they pass it through) and it stays in the set; the scripted greedy ask
@@ -127,6 +132,7 @@ def test_accelerating_drift_stays_safe(scenario_rows):
     assert scenario_rows[("accelerate-scripted", "none")]["spun_out"]
 
 
+@pytest.mark.slow
 def test_mu_drop_scheduled_saves_where_the_dry_filter_spins(scenario_rows):
     sched_row = scenario_rows[("mu-drop-0.6-to-0.3", "scheduled")]
     fixed_row = scenario_rows[("mu-drop-0.6-to-0.3", "fixed-mu0.6")]
@@ -135,6 +141,7 @@ def test_mu_drop_scheduled_saves_where_the_dry_filter_spins(scenario_rows):
     assert scenario_rows[("mu-drop-0.6-to-0.3", "none")]["spun_out"]
 
 
+@pytest.mark.slow
 def test_drift_driver_plans_the_models_accelerating_drift():
     """The drift driver's plan at each grid speed is a state of the model with r_dot = 0,
     beta_dot = 0 and V_dot = the planned acceleration, and its LQR stabilises the drift."""
