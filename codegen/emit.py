@@ -50,11 +50,15 @@ def c_literal(value: float, single: bool) -> str:
     return f"({text})" if text.startswith("-") else text
 
 
-def emit_function(fn: ca.Function, name: str, real: str, single: bool) -> str:
+def emit_function(fn: ca.Function, name: str, real: str, single: bool,
+                  constant_names: dict[float, str] | None = None) -> str:
     """C source of ``static void name(const real *in0, ..., real *out0, ...)``.
 
     Every input and output of ``fn`` must be dense; inputs are read, outputs fully written.
+    A constant whose value is a key of ``constant_names`` is written as that name (a macro the caller
+    defines with the same literal), so the C says ``lf`` where it means lf.
     """
+    constant_names = constant_names or {}
     for i in range(fn.n_out()):
         if not fn.sparsity_out(i).is_dense():
             raise ValueError(f"{fn.name()}: output {i} must be dense (use ca.densify)")
@@ -78,7 +82,8 @@ def emit_function(fn: ca.Function, name: str, real: str, single: bool) -> str:
         elif op == ca.OP_OUTPUT:
             lines.append(f"  out{outs[0]}[{outs[1]}] = w{ins[0]};")
         elif op == ca.OP_CONST:
-            lines.append(f"  w{outs[0]} = {c_literal(fn.instruction_constant(k), single)};")
+            value = fn.instruction_constant(k)
+            lines.append(f"  w{outs[0]} = {constant_names.get(value) or c_literal(value, single)};")
         elif op in _UNARY:
             expr = _UNARY[op].format(x=f"w{ins[0]}", f=sfx, zero=zero, one=one)
             lines.append(f"  w{outs[0]} = {expr};")

@@ -177,34 +177,24 @@ def render_cdef(build: Build) -> str:
                                    scheduled=build.scheduled)) + "\n"
 
 
-_MU_CHECK = """/* The schedule's fitted range: V in [SCHED_V_LO, SCHED_V_HI], mu in [SCHED_MU_LO,
- * SCHED_MU_HI] (header). Outside it the ellipse and the model use mu held at the range's edge
- * (inside, the schedule itself holds the speed up where the construction breaks down, at low
- * speed on high grip, smoothly); a non-finite estimate is replaced by the lowest fitted mu,
- * the most cautious. */
-static int {p}check_mu(const {p}real x[{P}NX], {p}real mu, {p}real mu_used[1]) {{
-  int status = {P}OK;
-  if (!isfinite(mu)) {{
-    mu_used[0] = {P}SCHED_MU_LO;
-    return {P}ERR_SCHEDULE_RANGE;
-  }}
-  mu_used[0] = mu;
-  if (mu < {P}SCHED_MU_LO) {{
-    mu_used[0] = {P}SCHED_MU_LO;
-    status = {P}ERR_SCHEDULE_RANGE;
-  }} else if (mu > {P}SCHED_MU_HI) {{
-    mu_used[0] = {P}SCHED_MU_HI;
-    status = {P}ERR_SCHEDULE_RANGE;
-  }}
-  if (x[2] < {P}SCHED_V_LO || x[2] > {P}SCHED_V_HI) status = {P}ERR_SCHEDULE_RANGE;
-  return status;
-}}
-
-"""
 
 
 def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
-    """Template pieces for the extra mu argument of a scheduled build (empty otherwise)."""
+    """Template pieces for the extra mu argument of a scheduled build (empty otherwise).
+
+    What each slot of filter.c.in becomes in a scheduled build (fixed builds: nothing, and
+    ``mu_result`` = OK, ``tau_hi_expr`` = TAU_HI or ZERO):
+      mu_param        ", real mu" after x in terms/dynamics/filter_step
+      mu_decl         the locals mu_used[1] and mu_status
+      mu_prepare      mu_status = check_mu(x, mu, mu_used)  (templates/sched_mu.c.in)
+      mu_args         ", mu_used" to the emitted term functions
+      mu_result       what terms/dynamics return: mu_status
+      mu_merge        status = mu_status when no other check failed
+      mu_store*, mu_null  info->schedule_status (on every path, ERR_NULL included)
+      mu_batch_*      the per-row mu array of filter_step_batch
+      mu_check        the check_mu function itself (templates/sched_mu.c.in)
+      tau_hi_expr     the box top mu_used * TAU_PER_MU (0.999 of the friction limit at mu)
+    """
     p, P = build.prefix, build.prefix.upper()
     if not build.scheduled:
         return dict(mu_param="", mu_decl="", mu_prepare="", mu_args="", mu_result=f"{P}OK",
@@ -221,7 +211,8 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
         mu_store_in="\n    info->schedule_status = mu_status;",
         mu_null=f"\n    info->schedule_status = {P}ERR_NULL;",
         mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == 0",
-        mu_batch_arg=", mu[i]", mu_check=_MU_CHECK.format(p=p, P=P),
+        mu_batch_arg=", mu[i]",
+        mu_check=Template((TEMPLATES / "sched_mu.c.in").read_text()).substitute(p=p, P=P),
         # the torque that saturates the rear tire moves with the friction estimate
         tau_hi_expr=f"mu_used[0] * {P}TAU_PER_MU")
 
@@ -246,6 +237,40 @@ def _variant_defines(spec: FilterSpec, build: Build) -> str:
     return "\n".join(line for line in lines if line) + "\n"
 
 
+def _named_constants(spec: FilterSpec, build: Build) -> list[tuple[str, float, str]]:
+    """(macro, value, meaning) of the model's and the barrier's numbers that the emitted terms
+    use as they are: each named in the C where it appears. Only values that no other named
+    number shares (a constant equal to two names is left a literal); derived products stay
+    literals (CasADi folds them)."""
+    cfg, P = spec.config, build.prefix.upper()
+    v, e = cfg.vehicle, cfg.ellipse
+    candidates = [("LF", v.lf, "m, CG to front axle"), ("LR", v.lr, "m, CG to rear axle"),
+                  ("MASS", v.m, "kg"), ("IZ", v.Iz, "kg m^2, yaw inertia"),
+                  ("CF", v.Cf, "N/rad, front cornering stiffness"),
+                  ("CR", v.Cr, "N/rad, rear cornering stiffness")]
+    if not build.scheduled:  # the scheduled ellipse is a function of (V, mu), not numbers
+        candidates += [("ELLIPSE_A", e.a, "1/rad^2"), ("ELLIPSE_B", e.b, "s/rad^2"),
+                       ("ELLIPSE_C", e.c, "s^2/rad^2"),
+                       ("ELLIPSE_D_FILTER", e.d - cfg.d_margin, "-, d - d_margin")]
+    values = [value for _, value, _ in candidates]
+    return [(f"{P}{name}", value, meaning) for name, value, meaning in candidates
+            if values.count(value) == 1]
+
+
+def _constants_used(fn: ca.Function) -> set[float]:
+    """The constants of a CasADi Function's instruction list."""
+    return {fn.instruction_constant(k) for k in range(fn.n_instructions())
+            if fn.instruction_id(k) == ca.OP_CONST}
+
+
+def _constant_defines(constants: list[tuple[str, float, str]], build: Build) -> str:
+    lines = ["/* The model's and the barrier's numbers, named where the terms use them (vehicle",
+             " * file and envelope file); products of them appear as literals. */"]
+    lines += [f"#define {name} {build.lit(value)}  /* {meaning} */"
+              for name, value, meaning in constants]
+    return "\n".join(lines) + "\n\n"
+
+
 def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str) -> str:
     """The C source ``<prefix>filter.c``."""
     cfg = spec.config
@@ -253,8 +278,11 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
     ctype = build.ctype
     real = f"{p}real"
 
-    terms = emit_function(spec.terms, f"{p}eval_terms", real, single)
-    dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single)
+    used = _constants_used(spec.terms) | _constants_used(spec.dynamics)
+    constants = [c for c in _named_constants(spec, build) if c[1] in used]
+    names = {value: name for name, value, _ in constants}
+    terms = emit_function(spec.terms, f"{p}eval_terms", real, single, names)
+    dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single, names)
     qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
     gains = cfg.gains
     sfx = "f" if single else ""
@@ -265,7 +293,8 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         zero=lit(0.0), one=lit(1.0), p0=lit(gains.p0), p1=lit(gains.p1), w_delta=lit(gains.w_delta),
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, build),
-        term_functions=terms + "\n" + dynamics, qp_solver=qp, status_cases=cases,
+        term_functions=_constant_defines(constants, build) + terms + "\n" + dynamics,
+        qp_solver=qp, status_cases=cases,
         **_mu_fields(build, cfg.variant != "paper"))
 
 

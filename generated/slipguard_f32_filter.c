@@ -26,19 +26,31 @@
 #define SLIPGUARD_F32_TAU_HI 856.7999877929688f
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
+/* The model's and the barrier's numbers, named where the terms use them (vehicle
+ * file and envelope file); products of them appear as literals. */
+#define SLIPGUARD_F32_LF 1.6080000400543213f  /* m, CG to front axle */
+#define SLIPGUARD_F32_LR 0.7919999957084656f  /* m, CG to rear axle */
+#define SLIPGUARD_F32_MASS 1450.0f  /* kg */
+#define SLIPGUARD_F32_IZ 2300.0f  /* kg m^2, yaw inertia */
+#define SLIPGUARD_F32_CR 160000.0f  /* N/rad, rear cornering stiffness */
+#define SLIPGUARD_F32_ELLIPSE_A 2.007418155670166f  /* 1/rad^2 */
+#define SLIPGUARD_F32_ELLIPSE_B 0.6529995203018188f  /* s/rad^2 */
+#define SLIPGUARD_F32_ELLIPSE_C 0.824787437915802f  /* s^2/rad^2 */
+#define SLIPGUARD_F32_ELLIPSE_D_FILTER 0.6499999761581421f  /* -, d - d_margin */
+
 static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f32_real *out0) {
   slipguard_f32_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68;
-  w0 = 0.6499999761581421f;
-  w1 = 2.007418155670166f;
+  w0 = SLIPGUARD_F32_ELLIPSE_D_FILTER;
+  w1 = SLIPGUARD_F32_ELLIPSE_A;
   w2 = in0[1];
   w3 = w2*w2;
   w3 = w1*w3;
-  w4 = 0.6529995203018188f;
+  w4 = SLIPGUARD_F32_ELLIPSE_B;
   w5 = w4*w2;
   w6 = in0[0];
   w7 = w5*w6;
   w3 = w3+w7;
-  w7 = 0.824787437915802f;
+  w7 = SLIPGUARD_F32_ELLIPSE_C;
   w8 = w6*w6;
   w8 = w7*w8;
   w3 = w3+w8;
@@ -48,7 +60,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
   w3 = in0[2];
   w8 = sinf(w2);
   w9 = w3*w8;
-  w10 = 1.6080000400543213f;
+  w10 = SLIPGUARD_F32_LF;
   w11 = w10*w6;
   w11 = w9+w11;
   w12 = cosf(w2);
@@ -94,7 +106,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
   w32 = fminf(w30,w31);
   w33 = w32*w8;
   w27 = w27-w33;
-  w33 = 0.7919999957084656f;
+  w33 = SLIPGUARD_F32_LR;
   w34 = w33*w6;
   w9 = w9-w34;
   w34 = atan2f(w9,w13);
@@ -110,7 +122,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
   w38 = w38-w40;
   w40 = sqrtf(w38);
   w41 = w37*w40;
-  w42 = 160000.0f;
+  w42 = SLIPGUARD_F32_CR;
   w42 = w41/w42;
   w42 = (w36<w42?1.0f:0.0f);
   w35 = (w35!=0.0f&&w42!=0.0f?1.0f:0.0f);
@@ -138,7 +150,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
   w43 = w43+w52;
   w52 = w43*w12;
   w27 = w27+w52;
-  w52 = 1450.0f;
+  w52 = SLIPGUARD_F32_MASS;
   w53 = w52*w3;
   w27 = w27/w53;
   w54 = w27-w6;
@@ -151,7 +163,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
   w60 = w58*w59;
   w61 = w33*w43;
   w60 = w60-w61;
-  w61 = 2300.0f;
+  w61 = SLIPGUARD_F32_IZ;
   w60 = w60/w61;
   w61 = w5*w60;
   w57 = w57+w61;
@@ -363,7 +375,7 @@ static void slipguard_f32_eval_terms(const slipguard_f32_real *in0, slipguard_f3
 
 static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard_f32_real *out0) {
   slipguard_f32_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;
-  w0 = 1.6080000400543213f;
+  w0 = SLIPGUARD_F32_LF;
   w1 = in0[2];
   w2 = in0[1];
   w3 = sinf(w2);
@@ -405,7 +417,7 @@ static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard
   w0 = w0*w14;
   w10 = cosf(w9);
   w0 = w0*w10;
-  w10 = 0.7919999957084656f;
+  w10 = SLIPGUARD_F32_LR;
   w15 = w10*w5;
   w4 = w4-w15;
   w4 = atan2f(w4,w8);
@@ -428,7 +440,7 @@ static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard
   w12 = w12-w13;
   w13 = sqrtf(w12);
   w6 = w6*w13;
-  w17 = 160000.0f;
+  w17 = SLIPGUARD_F32_CR;
   w17 = w6/w17;
   w17 = (w15<w17?1.0f:0.0f);
   w8 = (w8!=0.0f&&w17!=0.0f?1.0f:0.0f);
@@ -456,7 +468,7 @@ static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard
   w17 = w17+w8;
   w10 = w10*w17;
   w0 = w0-w10;
-  w10 = 2300.0f;
+  w10 = SLIPGUARD_F32_IZ;
   w0 = w0/w10;
   out0[0] = w0;
   w9 = w9-w2;
@@ -466,7 +478,7 @@ static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard
   w2 = w2-w0;
   w0 = w17*w7;
   w2 = w2+w0;
-  w0 = 1450.0f;
+  w0 = SLIPGUARD_F32_MASS;
   w1 = w0*w1;
   w2 = w2/w1;
   w2 = w2-w5;

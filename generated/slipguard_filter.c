@@ -26,19 +26,31 @@
 #define SLIPGUARD_TAU_HI 856.8
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
+/* The model's and the barrier's numbers, named where the terms use them (vehicle
+ * file and envelope file); products of them appear as literals. */
+#define SLIPGUARD_LF 1.608  /* m, CG to front axle */
+#define SLIPGUARD_LR 0.792  /* m, CG to rear axle */
+#define SLIPGUARD_MASS 1450.0  /* kg */
+#define SLIPGUARD_IZ 2300.0  /* kg m^2, yaw inertia */
+#define SLIPGUARD_CR 160000.0  /* N/rad, rear cornering stiffness */
+#define SLIPGUARD_ELLIPSE_A 2.0074180963872856  /* 1/rad^2 */
+#define SLIPGUARD_ELLIPSE_B 0.6529995347786206  /* s/rad^2 */
+#define SLIPGUARD_ELLIPSE_C 0.82478745151443  /* s^2/rad^2 */
+#define SLIPGUARD_ELLIPSE_D_FILTER 0.65  /* -, d - d_margin */
+
 static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0) {
   slipguard_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68;
-  w0 = 0.65;
-  w1 = 2.0074180963872856;
+  w0 = SLIPGUARD_ELLIPSE_D_FILTER;
+  w1 = SLIPGUARD_ELLIPSE_A;
   w2 = in0[1];
   w3 = w2*w2;
   w3 = w1*w3;
-  w4 = 0.6529995347786206;
+  w4 = SLIPGUARD_ELLIPSE_B;
   w5 = w4*w2;
   w6 = in0[0];
   w7 = w5*w6;
   w3 = w3+w7;
-  w7 = 0.82478745151443;
+  w7 = SLIPGUARD_ELLIPSE_C;
   w8 = w6*w6;
   w8 = w7*w8;
   w3 = w3+w8;
@@ -48,7 +60,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
   w3 = in0[2];
   w8 = sin(w2);
   w9 = w3*w8;
-  w10 = 1.608;
+  w10 = SLIPGUARD_LF;
   w11 = w10*w6;
   w11 = w9+w11;
   w12 = cos(w2);
@@ -94,7 +106,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
   w32 = fmin(w30,w31);
   w33 = w32*w8;
   w27 = w27-w33;
-  w33 = 0.792;
+  w33 = SLIPGUARD_LR;
   w34 = w33*w6;
   w9 = w9-w34;
   w34 = atan2(w9,w13);
@@ -110,7 +122,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
   w38 = w38-w40;
   w40 = sqrt(w38);
   w41 = w37*w40;
-  w42 = 160000.0;
+  w42 = SLIPGUARD_CR;
   w42 = w41/w42;
   w42 = (w36<w42?1.0:0.0);
   w35 = (w35!=0.0&&w42!=0.0?1.0:0.0);
@@ -138,7 +150,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
   w43 = w43+w52;
   w52 = w43*w12;
   w27 = w27+w52;
-  w52 = 1450.0;
+  w52 = SLIPGUARD_MASS;
   w53 = w52*w3;
   w27 = w27/w53;
   w54 = w27-w6;
@@ -151,7 +163,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
   w60 = w58*w59;
   w61 = w33*w43;
   w60 = w60-w61;
-  w61 = 2300.0;
+  w61 = SLIPGUARD_IZ;
   w60 = w60/w61;
   w61 = w5*w60;
   w57 = w57+w61;
@@ -363,7 +375,7 @@ static void slipguard_eval_terms(const slipguard_real *in0, slipguard_real *out0
 
 static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *out0) {
   slipguard_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;
-  w0 = 1.608;
+  w0 = SLIPGUARD_LF;
   w1 = in0[2];
   w2 = in0[1];
   w3 = sin(w2);
@@ -405,7 +417,7 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
   w0 = w0*w14;
   w10 = cos(w9);
   w0 = w0*w10;
-  w10 = 0.792;
+  w10 = SLIPGUARD_LR;
   w15 = w10*w5;
   w4 = w4-w15;
   w4 = atan2(w4,w8);
@@ -428,7 +440,7 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
   w12 = w12-w13;
   w13 = sqrt(w12);
   w6 = w6*w13;
-  w17 = 160000.0;
+  w17 = SLIPGUARD_CR;
   w17 = w6/w17;
   w17 = (w15<w17?1.0:0.0);
   w8 = (w8!=0.0&&w17!=0.0?1.0:0.0);
@@ -456,7 +468,7 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
   w17 = w17+w8;
   w10 = w10*w17;
   w0 = w0-w10;
-  w10 = 2300.0;
+  w10 = SLIPGUARD_IZ;
   w0 = w0/w10;
   out0[0] = w0;
   w9 = w9-w2;
@@ -466,7 +478,7 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
   w2 = w2-w0;
   w0 = w17*w7;
   w2 = w2+w0;
-  w0 = 1450.0;
+  w0 = SLIPGUARD_MASS;
   w1 = w0*w1;
   w2 = w2/w1;
   w2 = w2-w5;

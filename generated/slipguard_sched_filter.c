@@ -29,6 +29,15 @@
 #define SLIPGUARD_SCHED_TAU_PER_MU 2856.2653754999997
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
+/* The model's and the barrier's numbers, named where the terms use them (vehicle
+ * file and envelope file); products of them appear as literals. */
+#define SLIPGUARD_SCHED_LF 1.608  /* m, CG to front axle */
+#define SLIPGUARD_SCHED_LR 0.792  /* m, CG to rear axle */
+#define SLIPGUARD_SCHED_MASS 1450.0  /* kg */
+#define SLIPGUARD_SCHED_IZ 2300.0  /* kg m^2, yaw inertia */
+#define SLIPGUARD_SCHED_CF 60000.0  /* N/rad, front cornering stiffness */
+#define SLIPGUARD_SCHED_CR 160000.0  /* N/rad, rear cornering stiffness */
+
 static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const slipguard_sched_real *in1, slipguard_sched_real *out0) {
   slipguard_sched_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71, w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83, w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95, w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107, w108, w109, w110, w111, w112, w113, w114, w115;
   w0 = 0.630252907740965;
@@ -211,7 +220,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w43 = w41*w42;
   w44 = sin(w16);
   w45 = w2*w44;
-  w46 = 1.608;
+  w46 = SLIPGUARD_SCHED_LF;
   w47 = w46*w26;
   w47 = w45+w47;
   w48 = w2*w42;
@@ -225,7 +234,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w54 = fabs(w53);
   w55 = 14082.254999999997;
   w55 = w55*w4;
-  w56 = 60000.0;
+  w56 = SLIPGUARD_SCHED_CF;
   w56 = w55/w56;
   w56 = (w54<w56?1.0:0.0);
   w51 = (w51!=0.0&&w56!=0.0?1.0:0.0);
@@ -258,7 +267,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w60 = sin(w61);
   w62 = w57*w60;
   w43 = w43-w62;
-  w62 = 0.792;
+  w62 = SLIPGUARD_SCHED_LR;
   w63 = w62*w26;
   w45 = w45-w63;
   w63 = atan2(w45,w48);
@@ -274,7 +283,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w67 = w67-w69;
   w69 = sqrt(w67);
   w70 = w66*w69;
-  w71 = 160000.0;
+  w71 = SLIPGUARD_SCHED_CR;
   w71 = w70/w71;
   w71 = (w65<w71?1.0:0.0);
   w64 = (w64!=0.0&&w71!=0.0?1.0:0.0);
@@ -301,7 +310,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w72 = w72+w80;
   w80 = w72*w44;
   w43 = w43+w80;
-  w80 = 1450.0;
+  w80 = SLIPGUARD_SCHED_MASS;
   w81 = w43/w80;
   w82 = w36*w81;
   w83 = w17*w82;
@@ -356,7 +365,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
   w104 = w102*w103;
   w105 = w62*w72;
   w104 = w104-w105;
-  w105 = 2300.0;
+  w105 = SLIPGUARD_SCHED_IZ;
   w104 = w104/w105;
   w105 = w6*w104;
   w101 = w101+w105;
@@ -716,7 +725,7 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real *in0, const sl
 
 static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const slipguard_sched_real *in1, slipguard_sched_real *out0) {
   slipguard_sched_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19;
-  w0 = 1.608;
+  w0 = SLIPGUARD_SCHED_LF;
   w1 = in0[2];
   w2 = in0[1];
   w3 = sin(w2);
@@ -737,7 +746,7 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w14 = 14082.254999999997;
   w15 = in1[0];
   w14 = w14*w15;
-  w16 = 60000.0;
+  w16 = SLIPGUARD_SCHED_CF;
   w16 = w14/w16;
   w16 = (w13<w16?1.0:0.0);
   w10 = (w10!=0.0&&w16!=0.0?1.0:0.0);
@@ -769,7 +778,7 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w0 = w0*w16;
   w10 = cos(w9);
   w0 = w0*w10;
-  w10 = 0.792;
+  w10 = SLIPGUARD_SCHED_LR;
   w14 = w10*w5;
   w4 = w4-w14;
   w4 = atan2(w4,w8);
@@ -793,7 +802,7 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w15 = w15-w12;
   w12 = sqrt(w15);
   w6 = w6*w12;
-  w17 = 160000.0;
+  w17 = SLIPGUARD_SCHED_CR;
   w17 = w6/w17;
   w17 = (w14<w17?1.0:0.0);
   w8 = (w8!=0.0&&w17!=0.0?1.0:0.0);
@@ -820,7 +829,7 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w17 = w17+w8;
   w10 = w10*w17;
   w0 = w0-w10;
-  w10 = 2300.0;
+  w10 = SLIPGUARD_SCHED_IZ;
   w0 = w0/w10;
   out0[0] = w0;
   w9 = w9-w2;
@@ -830,7 +839,7 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w2 = w2-w0;
   w0 = w17*w7;
   w2 = w2+w0;
-  w0 = 1450.0;
+  w0 = SLIPGUARD_SCHED_MASS;
   w1 = w0*w1;
   w2 = w2/w1;
   w2 = w2-w5;
@@ -897,6 +906,8 @@ static void slipguard_sched_clear_info(slipguard_sched_info *info, int status) {
   info->status = status;
 }
 
+/* Scheduled build only (render.py puts this into the mu_check slot of filter.c.in): the host's
+ * friction estimate mu is an extra argument of every call, checked here. */
 /* The schedule's fitted range: V in [SCHED_V_LO, SCHED_V_HI], mu in [SCHED_MU_LO,
  * SCHED_MU_HI] (header). Outside it the ellipse and the model use mu held at the range's edge
  * (inside, the schedule itself holds the speed up where the construction breaks down, at low
