@@ -78,7 +78,7 @@ class ScheduledFilter(SafetyFilter):
                         self._info_ptr(info))
         return out, info
 
-    def terms(self, x, mu: float):
+    def terms(self, x, mu: float) -> tuple[float, float, float, np.ndarray]:
         """(h, L_f h, L_f^2 h, L_gL_f h) at x and mu; ValueError on a state out of range."""
         xa = _vector(x, NX, "x")
         out = np.zeros(NTERMS)

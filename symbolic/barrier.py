@@ -13,7 +13,7 @@ import casadi as ca
 from ..vehicles.config import Ellipse
 
 
-def ellipse_barrier(x, ellipse: Ellipse, d_margin: float = 0.0):
+def ellipse_barrier(x: ca.SX, ellipse: Ellipse, d_margin: float = 0.0) -> ca.SX:
     """h(x) for the ellipse (a, b, c, d), tightened by d_margin; x = [r, beta, ...].
 
     h = (d - d_margin) - (a beta^2 + b beta r + c r^2): the filter keeps the state inside the
@@ -35,7 +35,7 @@ class LieTerms:
     lgh: ca.SX  # 1x2, identically zero for the ellipse
 
 
-def lie_terms(h, x, f, g) -> LieTerms:
+def lie_terms(h: ca.SX, x: ca.SX, f: ca.SX, g: ca.SX) -> LieTerms:
     """Differentiate h along f and g (x the state symbol, f 5x1, g 5x2)."""
     lfh = ca.jtimes(h, x, f)
     lgh = ca.jacobian(h, x) @ g

@@ -8,10 +8,15 @@ rear-wheel drive (longitudinal) and atan2 slip angles (slips). Conventions: docs
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Union
 
 import casadi as ca
 
 from ..vehicles.config import Vehicle
+
+# An SX expression or a number: the model's functions take either (the plant passes symbols
+# for every vehicle number, the filter's model passes the vehicle file's floats).
+SXLike = Union[ca.SX, float]
 
 NX = 5
 NU = 2
@@ -19,7 +24,7 @@ STATE_NAMES = ("r", "beta", "V", "delta", "tau")
 INPUT_NAMES = ("delta_dot", "tau_dot")
 
 
-def lateral_force(alpha, Fy_max, C):
+def lateral_force(alpha: SXLike, Fy_max: SXLike, C: SXLike) -> ca.SX:
     """Lateral tire force [N] of the paper's eq. (lateral) at slip angle alpha [rad].
 
     Cubic in tan(alpha) below the sliding angle alpha_sl = atan(3 Fy_max / C), flat at
@@ -47,7 +52,8 @@ class TireState:
     Fy_max_r: ca.SX
 
 
-def slip_angles(r, beta, V, delta, lf, lr):
+def slip_angles(r: SXLike, beta: SXLike, V: SXLike, delta: SXLike, lf: SXLike,
+                lr: SXLike) -> tuple[ca.SX, ca.SX]:
     """Front and rear axle slip angles [rad] (atan2 of the axles' lateral and longitudinal
     velocities; the front one relative to the road-wheel angle delta)."""
     alpha_f = ca.atan2(V * ca.sin(beta) + lf * r, V * ca.cos(beta)) - delta
@@ -55,7 +61,9 @@ def slip_angles(r, beta, V, delta, lf, lr):
     return alpha_f, alpha_r
 
 
-def body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr):
+def body_dynamics(r: SXLike, beta: SXLike, V: SXLike, delta: SXLike, Fx_r: SXLike,
+                  Fy_f: SXLike, Fy_r: SXLike, m: SXLike, Iz: SXLike, lf: SXLike,
+                  lr: SXLike) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(r_dot, beta_dot, V_dot) of eq. (r) for given axle forces [N] (Fx,f = 0, so the front
     longitudinal terms drop): shared by the filter's model and the simulated car."""
     r_dot = (lf * Fy_f * ca.cos(delta) - lr * Fy_r) / Iz
@@ -65,7 +73,7 @@ def body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr):
     return r_dot, beta_dot, V_dot
 
 
-def tire_forces(x, vehicle: Vehicle, mu=None) -> TireState:
+def tire_forces(x: ca.SX, vehicle: Vehicle, mu: SXLike | None = None) -> TireState:
     """Slip angles and axle forces at state x (mu defaults to the vehicle's)."""
     r, beta, V, delta, tau = (x[i] for i in range(NX))
     mu = vehicle.mu if mu is None else mu
@@ -82,7 +90,7 @@ def tire_forces(x, vehicle: Vehicle, mu=None) -> TireState:
     return TireState(alpha_f, alpha_r, Fx_r, Fy_f, Fy_r, Fy_max_f, Fy_max_r)
 
 
-def drift_dynamics(x, vehicle: Vehicle, mu=None):
+def drift_dynamics(x: ca.SX, vehicle: Vehicle, mu: SXLike | None = None) -> ca.SX:
     """f(x) of eq. (r) as a 5x1 SX (Fx,f = 0, so the front longitudinal terms drop)."""
     r, beta, V, delta = x[0], x[1], x[2], x[3]
     t = tire_forces(x, vehicle, mu)
@@ -91,7 +99,7 @@ def drift_dynamics(x, vehicle: Vehicle, mu=None):
     return ca.vertcat(r_dot, beta_dot, V_dot, 0, 0)
 
 
-def input_matrix():
+def input_matrix() -> ca.SX:
     """g(x): the inputs integrate into delta and tau (5x2, constant)."""
     g = ca.SX(NX, NU)  # structurally sparse: only the two integrator entries exist
     g[3, 0] = 1
@@ -99,6 +107,6 @@ def input_matrix():
     return g
 
 
-def state_symbol():
+def state_symbol() -> ca.SX:
     """A fresh 5x1 state symbol."""
     return ca.SX.sym("x", NX)

@@ -60,7 +60,7 @@ class PlantParams:
         return [float(getattr(vehicle, k)) for k in VEHICLE_PARAMS] + list(astuple(self))
 
 
-def plant_rhs(x, rate, cmd, p):
+def plant_rhs(x: ca.SX, rate: ca.SX, cmd: ca.SX, p: ca.SX) -> ca.SX:
     """x_dot of the plant. x = [r, beta, V, delta, tau]; rate = the held command rates (ideal
     actuators); cmd = [delta_cmd, tau_cmd] (lagged actuators track it)."""
     P = dict(zip(PARAM_NAMES, (p[i] for i in range(len(PARAM_NAMES)))))

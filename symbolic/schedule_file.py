@@ -7,11 +7,11 @@ from pathlib import Path
 
 from ..vehicles.config import (DEFAULT_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError,
                                check_inputs, schedule_inputs)
-from .schedule_form import CERTIFIED
+from .schedule_form import CERTIFIED, Schedule
 from .tomlfile import toml_table
 
 
-def render_schedule(data: dict) -> str:
+def render_schedule(data: Schedule) -> str:
     """The schedule file's text: deterministic, floats as repr."""
     src = data["source"]
     lines = [f"# MPREl scheduled on speed and friction for {src['vehicle_file']}, written by "
@@ -42,7 +42,7 @@ def schedule_path_for(name: str, out_dir: Path = GENERATED_DIR) -> Path:
     return Path(out_dir) / f"{name}.schedule.toml"
 
 
-def write_schedule(data: dict, out_dir: Path = GENERATED_DIR, name: str | None = None) -> Path:
+def write_schedule(data: Schedule, out_dir: Path = GENERATED_DIR, name: str | None = None) -> Path:
     """Write the schedule file; returns its path."""
     name = name or Path(data["source"]["vehicle_file"]).stem
     path = schedule_path_for(name, out_dir)
@@ -51,7 +51,7 @@ def write_schedule(data: dict, out_dir: Path = GENERATED_DIR, name: str | None =
     return path
 
 
-def load_schedule(path: str | Path | None = None, config: VehicleConfig | None = None) -> dict:
+def load_schedule(path: str | Path | None = None, config: VehicleConfig | None = None) -> Schedule:
     """Read a schedule file (default: the default vehicle's committed one). With ``config``,
     refuse (StaleDerivedDataError) a file whose recorded inputs are not that vehicle file's."""
     path = Path(path) if path else schedule_path_for(DEFAULT_VEHICLE.stem)
@@ -67,7 +67,7 @@ def load_schedule(path: str | Path | None = None, config: VehicleConfig | None =
     return data
 
 
-def summary(data: dict) -> str:
+def summary(data: Schedule) -> str:
     """A few lines for the terminal."""
     acc, rng = data["accuracy"], data["range"]
     pts = data["point"]

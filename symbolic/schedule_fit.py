@@ -16,6 +16,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -25,7 +26,8 @@ from .envelope_fit import load_config, with_mu
 from .mpre import CurveSettings, mpre_curves
 from .mprel import FitSettings, certify, fit_ellipse, segment_min_q
 from .recoverability import RecoverySettings, check_recoverability
-from .schedule_form import CERTIFIED, DEGENERATE, monomials, schedule_status, scheduled_ellipse
+from .schedule_form import (CERTIFIED, DEGENERATE, Schedule, monomials, schedule_status,
+                            scheduled_ellipse)
 from .tomlfile import repo_relative
 
 
@@ -188,7 +190,8 @@ def _range(config: VehicleConfig, s: ScheduleSettings) -> dict:
 
 def compute_schedule(path: Path = DEFAULT_VEHICLE, settings: ScheduleSettings = ScheduleSettings(),
                      curves: CurveSettings = CurveSettings(), fit: FitSettings = FitSettings(),
-                     workers: int | None = None, log=print) -> dict:
+                     workers: int | None = None, log: Callable[[str], None] = print
+                     ) -> Schedule:
     """Grid of MPREl fits, the smooth fit, its shrink d and the certificates: the data file's
     mapping (see :func:`render_schedule`)."""
     workers = workers or min(2, os.cpu_count() or 1)
@@ -278,7 +281,7 @@ def _settings_dict(s: ScheduleSettings) -> dict:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(s).items()}
 
 
-def settings_from(data: dict) -> tuple[ScheduleSettings, CurveSettings, FitSettings]:
+def settings_from(data: Schedule) -> tuple[ScheduleSettings, CurveSettings, FitSettings]:
     """The settings recorded in a schedule file."""
     g = {k: tuple(v) if isinstance(v, list) else v for k, v in data["settings"]["grid"].items()}
     return (ScheduleSettings(**g), CurveSettings(**data["settings"]["curves"]),

@@ -27,8 +27,59 @@ the held ellipse is checked there by simulating the recovery policy
 """
 from __future__ import annotations
 
+from typing import Any, TypedDict, Union
+
 import casadi as ca
 import numpy as np
+
+# A number, a numpy array (broadcasting) or a CasADi expression: the form is evaluated on all.
+Real = Union[float, np.ndarray, ca.SX, ca.MX]
+
+
+class ScheduleRange(TypedDict):
+    """The fitted box and the speed floor's constants (a schedule file's [range])."""
+
+    v_lo: float  # [m/s]
+    v_hi: float  # [m/s]
+    mu_lo: float  # [-]
+    mu_hi: float  # [-]
+    rho_star: float  # [-] lateral-acceleration ratio of the speed floor
+    delta_max: float  # [rad]
+    wheelbase: float  # [m]
+    g: float  # [m/s^2]
+    eps_v: float  # [m/s] smoothing width of the speed hold
+    eps_mu: float  # [-]
+
+
+class ScheduleFit(TypedDict):
+    """The smooth fit's coefficients (a schedule file's [fit]; the form in the module doc)."""
+
+    form: str
+    degree: int
+    v_mid: float
+    v_half: float
+    mu_mid: float
+    mu_half: float
+    monomials: list[list[int]]
+    log_a: list[float]
+    log_c: list[float]
+    atanh_rho: list[float]
+    d: float
+
+
+class Schedule(TypedDict, total=False):
+    """A schedule file as read (``schedule_file.load_schedule``): the form reads ``range`` and
+    ``fit``; the rest records how they were made (accuracy, source, inputs, settings, the grid
+    points and the off-grid checks)."""
+
+    range: ScheduleRange
+    fit: ScheduleFit
+    accuracy: dict[str, Any]
+    source: dict[str, Any]
+    inputs: dict[str, Any]
+    settings: dict[str, Any]
+    point: list[dict[str, Any]]
+    check: list[dict[str, Any]]
 
 # Statuses of a grid point in the schedule file.
 CERTIFIED = "certified"  # MPRE valid; the scheduled ellipse has no MPRE sample inside
@@ -69,7 +120,7 @@ def _smax(x, m, eps, lib):
     return (x + m + lib.sqrt((x - m) * (x - m) + eps * eps)) / 2
 
 
-def v_lo_of(mu, data: dict, lib=None):
+def v_lo_of(mu: Real, data: Schedule, lib=None) -> Real:
     """Lowest speed at which the MPRE construction works at friction mu [m/s]: where the
     kinematic lateral acceleration at full lock V^2 delta_max / L reaches rho_star mu g."""
     rng = data["range"]
@@ -77,7 +128,7 @@ def v_lo_of(mu, data: dict, lib=None):
     return (lib or _NP).sqrt(mu * k)
 
 
-def _held(V, mu, data: dict, lib):
+def _held(V, mu, data: Schedule, lib):
     """(V_e, mu_e): speed and friction held to where the fit is valid.
 
     mu is the host's estimate, a parameter: h is never differentiated in it, so it is clipped
@@ -112,7 +163,7 @@ def _poly(coefs, exps, x, y):
     return total
 
 
-def _abcd(V, mu, data: dict, lib):
+def _abcd(V, mu, data: Schedule, lib):
     fit = data["fit"]
     V_e, mu_e = _held(V, mu, data, lib)
     x = (V_e - fit["v_mid"]) / fit["v_half"]
@@ -127,20 +178,21 @@ def _abcd(V, mu, data: dict, lib):
     return a, b, c, fit["d"] + 0 * a
 
 
-def scheduled_ellipse(V, mu, data: dict):
+def scheduled_ellipse(V: Real, mu: Real, data: Schedule) -> tuple[Real, Real, Real, Real]:
     """(a, b, c, d) of the scheduled ellipse at speed V [m/s] and friction mu [-] (numpy;
     arrays broadcast). ``data`` is :func:`load_schedule`'s mapping."""
     V, mu = np.asarray(V, float), np.asarray(mu, float)
     return _abcd(V, mu, data, _NP)
 
 
-def scheduled_ellipse_sx(V, mu, data: dict):
+def scheduled_ellipse_sx(V: Real, mu: Real, data: Schedule
+                         ) -> tuple[Real, Real, Real, Real]:
     """(a, b, c, d) as CasADi expressions of V and mu (SX or MX symbols, or numbers), built from
     +, -, *, /, sqrt, exp and tanh only: smooth, so CasADi can differentiate h w.r.t. V."""
     return _abcd(V, mu, data, _CA)
 
 
-def mu_hi(V, data: dict):
+def mu_hi(V: Real, data: Schedule) -> np.ndarray:
     """Largest friction at which the schedule's MPRE is valid at speed V [-]:
     min(V^2 delta_max / (rho_star L g), mu_hi of the range), the inverse of :func:`v_lo_of`.
     Above it the speed is held up at v_lo_of(mu) (status STATUS_SPEED_HELD)."""
@@ -150,7 +202,7 @@ def mu_hi(V, data: dict):
                       rng["mu_hi"])
 
 
-def schedule_status(V, mu, data: dict):
+def schedule_status(V: Real, mu: Real, data: Schedule) -> np.ndarray:
     """STATUS_OK, STATUS_SPEED_HELD or STATUS_OUT_OF_RANGE for (V, mu) (numpy, broadcasts)."""
     rng = data["range"]
     V, mu = np.asarray(V, float), np.asarray(mu, float)
@@ -159,7 +211,7 @@ def schedule_status(V, mu, data: dict):
     return np.where(out, STATUS_OUT_OF_RANGE, np.where(held, STATUS_SPEED_HELD, STATUS_OK))
 
 
-def scheduled_function(data: dict, name: str = "scheduled_ellipse") -> ca.Function:
+def scheduled_function(data: Schedule, name: str = "scheduled_ellipse") -> ca.Function:
     """CasADi Function (V, mu) -> (a, b, c, d), SX inside."""
     V, mu = ca.SX.sym("V"), ca.SX.sym("mu")
     return ca.Function(name, [V, mu], list(scheduled_ellipse_sx(V, mu, data)),

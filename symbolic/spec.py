@@ -12,7 +12,7 @@ import casadi as ca
 from ..vehicles.config import VehicleConfig
 from .barrier import LieTerms, ellipse_barrier, lie_terms
 from .model import drift_dynamics, input_matrix, state_symbol
-from .schedule_form import scheduled_ellipse_sx
+from .schedule_form import Schedule, scheduled_ellipse_sx
 
 TERM_NAMES = ("h", "lfh", "lf2h", "lglfh_delta", "lglfh_tau")
 
@@ -25,7 +25,7 @@ class FilterSpec:
     terms: ca.Function  # x[5] -> terms[5] in the order of TERM_NAMES
     dynamics: ca.Function  # x[5] -> f(x)[5]
     lgh: ca.Function  # x[5] -> L_g h [2] (identically zero; kept for the tests)
-    schedule: dict | None = None  # the scheduled filter's data (its Functions take x and mu)
+    schedule: Schedule | None = None  # the scheduled filter's data (its Functions take x and mu)
 
     def to_dict(self) -> dict:
         """Serialisable form: numbers as they are, Functions in CasADi's own serialisation."""
@@ -50,7 +50,7 @@ def build_spec(config: VehicleConfig) -> FilterSpec:
     return FilterSpec(config=config, terms=terms, dynamics=dynamics, lgh=lgh)
 
 
-def scheduled_barrier(x, mu, config: VehicleConfig, schedule: dict):
+def scheduled_barrier(x: ca.SX, mu: ca.SX, config: VehicleConfig, schedule: Schedule) -> ca.SX:
     """h(x, mu) of the scheduled filter written directly: the ellipse (a, b, c, d)(V, mu) of
     ``schedule_form`` at the state's own speed V = x[2], tightened by d_margin."""
     a, b, c, d = scheduled_ellipse_sx(x[2], mu, schedule)
@@ -58,7 +58,8 @@ def scheduled_barrier(x, mu, config: VehicleConfig, schedule: dict):
     return (d - config.d_margin) - (a * beta**2 + b * beta * r + c * r**2)
 
 
-def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict,
+def scheduled_lie_terms(x: ca.SX, mu: ca.SX, f: ca.SX, g: ca.SX, config: VehicleConfig,
+                        schedule: Schedule,
                         speed_channel: bool = True) -> LieTerms:
     """The Lie derivatives of :func:`scheduled_barrier`, by CasADi, in fewer operations.
 
@@ -101,7 +102,7 @@ def scheduled_lie_terms(x, mu, f, g, config: VehicleConfig, schedule: dict,
     return terms
 
 
-def build_scheduled_spec(config: VehicleConfig, schedule: dict,
+def build_scheduled_spec(config: VehicleConfig, schedule: Schedule,
                          speed_channel: bool = True) -> FilterSpec:
     """The filter scheduled on speed and friction: mu is a second input (the host's estimate),
     entering both the model f(x, mu) and the ellipse (a, b, c, d)(V, mu); h depends on V, so
