@@ -1,8 +1,11 @@
 """cffi build script (out-of-line API mode): compile generated filters into an extension.
 
-``setup.py`` names ``ffibuilder`` here in ``cffi_modules``: it builds ``slipguard._generated``
-from every filter committed in ``generated/`` (each under its own prefix, so linking them into
-one module is also a check that they coexist). ``make_ffibuilder`` serves on-demand builds.
+``setup.py`` names ``ffibuilder`` here in ``cffi_modules``: cffi runs this file from the source
+tree (a checkout or an unpacked sdist) and calls it, and it builds ``slipguard._generated`` from
+every filter committed in that tree's ``generated/`` (each under its own prefix, so linking them
+into one module is also a check that they coexist). ``make_ffibuilder`` serves on-demand builds
+(``from_config``) from the installed package as well: it reads only the files it is given, and
+importing this module builds nothing.
 """
 from __future__ import annotations
 
@@ -11,8 +14,9 @@ from pathlib import Path
 
 from cffi import FFI
 
-HERE = Path(__file__).resolve().parent
-GENERATED = HERE.parent / "generated"
+# The source tree's generated/, which the build of the extension reads (setup.py runs this file
+# there); at run time the package finds its generated files through slipguard.generated.
+SOURCE_GENERATED = Path(__file__).resolve().parent.parent / "generated"
 # Same flags as the C harness and the ECU example, so the Python and C answers agree bit for bit.
 COMPILE_ARGS = ["-O2", "-ffp-contract=off", "-fno-fast-math"]
 
@@ -32,12 +36,15 @@ def make_ffibuilder(module_name: str, sources: list[Path]) -> FFI:
     return ffi
 
 
-def committed_sources() -> list[Path]:
+def committed_sources(folder: Path = SOURCE_GENERATED) -> list[Path]:
     """Every build committed in generated/ (each filter, its float twin, the simulated car)."""
-    return sorted(p for p in GENERATED.glob("*.c") if p.with_suffix(".cdef").exists())
+    return sorted(p for p in folder.glob("*.c") if p.with_suffix(".cdef").exists())
 
 
-ffibuilder = make_ffibuilder("slipguard._generated", committed_sources())
+def ffibuilder() -> FFI:
+    """The builder of ``slipguard._generated`` (cffi calls a function named in cffi_modules)."""
+    return make_ffibuilder("slipguard._generated", committed_sources())
+
 
 if __name__ == "__main__":
-    ffibuilder.compile(verbose=True)
+    ffibuilder().compile(verbose=True)

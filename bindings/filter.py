@@ -13,7 +13,7 @@ import numpy as np
 from ..codegen.status import Status, describe
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES
-from ..vehicles.config import REPO_ROOT
+from ..vehicles.config import recorded_path
 from .library import CompiledFilter, build, committed
 
 NTERMS = len(TERM_NAMES)
@@ -217,8 +217,9 @@ class SafetyFilter:
 
     @property
     def vehicle_file(self) -> Path:
-        """The vehicle file this filter was generated from."""
-        return REPO_ROOT / self._c.record["vehicle_file"]
+        """The vehicle file this filter was generated from (the package's own for a committed
+        filter, wherever the package is installed)."""
+        return recorded_path(self._c.record["vehicle_file"])
 
     @property
     def source(self) -> Path:

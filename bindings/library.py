@@ -22,14 +22,11 @@ from typing import Any
 import casadi
 
 from ..codegen.generate import builds_of, generate
-from ..vehicles.config import (Ellipse, envelope_inputs, envelope_path_for, input_differences,
-                               inputs_digest, load_vehicle)
+from ..vehicles.config import (GENERATED_DIR, Ellipse, envelope_inputs, envelope_path_for,
+                               input_differences, inputs_digest, load_vehicle, package_folder)
 from .build_ffi import COMPILE_ARGS, make_ffibuilder
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
-GENERATED = ROOT / "generated"
-CODEGEN = ROOT / "codegen"
 
 
 @dataclass(frozen=True)
@@ -61,9 +58,9 @@ def committed(prefix: str = "slipguard_") -> CompiledFilter:
     # that the package imports (and says what is missing) before it is built
     from slipguard import _generated
 
-    source = GENERATED / f"{prefix}filter.c"
+    source = GENERATED_DIR / f"{prefix}filter.c"
     if not source.exists():
-        raise LookupError(f"no committed filter with prefix {prefix!r} in {GENERATED}")
+        raise LookupError(f"no committed filter with prefix {prefix!r} in {GENERATED_DIR}")
     if not hasattr(_generated.lib, prefix + "filter_step"):
         raise LookupError(f"the installed extension lacks {prefix}filter_step: reinstall "
                           "(make install) after make codegen")
@@ -104,14 +101,29 @@ def compiler_version() -> str:
     return f"{cc}: {out.splitlines()[0] if out else '?'}"
 
 
+# The subpackages below the bindings whose source feeds the C, found through the package.
+_CODE_PACKAGES = ("slipguard.vehicles", "slipguard.symbolic", "slipguard.codegen")
+
+
 def _code_files() -> list[Path]:
     """Every source file whose text feeds a generated and compiled filter: the vehicle-file
     reader (vehicles/), the model, the barrier, the schedule's form and the TOML writer
     (symbolic/), the emitter, templates and status codes (codegen/), and the cffi build script
     with its compile flags. (The pipeline's layers below bindings, whole.)"""
-    return [*sorted((ROOT / "vehicles").glob("*.py")), *sorted((ROOT / "symbolic").glob("*.py")),
-            *sorted(CODEGEN.rglob("*.py")), *sorted((CODEGEN / "templates").glob("*.in")),
+    vehicles, symbolic, codegen = (package_folder(p) for p in _CODE_PACKAGES)
+    return [*sorted(vehicles.glob("*.py")), *sorted(symbolic.glob("*.py")),
+            *sorted(codegen.rglob("*.py")), *sorted((codegen / "templates").glob("*.in")),
             HERE / "build_ffi.py"]
+
+
+def _code_name(path: Path) -> str:
+    """A code file's name in the build key: its subpackage's folder and the path below it
+    ("codegen/templates/filter.c.in"), the same in a checkout and an installed package."""
+    for package in (*_CODE_PACKAGES, "slipguard.bindings"):
+        folder = package_folder(package)
+        if path.is_relative_to(folder):
+            return str(Path(folder.name, path.relative_to(folder)))
+    raise ValueError(f"{path} is in none of {_CODE_PACKAGES}")
 
 
 def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
@@ -145,7 +157,7 @@ def build_key(vehicle_path: Path, envelope_path: Path) -> str:
              _canonical(_toml(envelope_path)), _canonical(COMPILE_ARGS),
              compiler_version().encode(), casadi.__version__.encode()]
     for path in _code_files():
-        parts += [str(path.relative_to(ROOT)).encode(), path.read_bytes()]
+        parts += [_code_name(path).encode(), path.read_bytes()]
     return _digest(*parts)
 
 
