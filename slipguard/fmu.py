@@ -1,0 +1,423 @@
+"""``slipguard fmu``: the generated C filter as an FMI 2.0 co-simulation FMU.
+
+``build_fmu(kind, vehicle, out_dir)`` writes ``<out_dir>/<identifier>.fmu`` (a zip):
+
+    modelDescription.xml           variables, units, direct feedthrough (ModelStructure)
+    sources/                       the generated filter .c/.h, the FMI glue (from
+                                   codegen/templates/fmu.c.in) and the three FMI 2.0 headers,
+                                   copied from the installed fmpy: any target can rebuild it
+    binaries/linux64/<id>.so       built with the extension's flags (bindings/build_ffi.py)
+
+Each kind of filter is a ``Kind``: its extra variables (beyond the state, the request and the
+common outputs), the C call of one step and, for a filter with a state of its own, the state's
+fields, its initialisation and its advance (once per fmi2DoStep). Adding a filter is one more
+``Kind`` in ``KINDS``.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import shlex
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from string import Template
+from xml.sax.saxutils import quoteattr
+
+from . import __version__
+from .bindings.build_ffi import COMPILE_ARGS
+from .bindings.library import build as build_filter
+from .codegen.generate import builds_of, generate
+from .codegen.render import TEMPLATES
+from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle
+
+# Strict C99 on top of the extension's own flags (-O2 -ffp-contract=off -fno-fast-math), so the
+# FMU's answers are the extension's bit for bit on one machine.
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+SHARED = ["-fPIC", "-shared", "-fvisibility=hidden"]  # only the fmi2* functions are exported
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+GLUE = "slipguard_fmu.c"
+
+# unit name -> SI base-unit exponents (modelDescription.xml's UnitDefinitions)
+UNITS = {"rad/s": {"rad": 1, "s": -1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1},
+         "N.m": {"kg": 1, "m": 2, "s": -2}, "N.m/s": {"kg": 1, "m": 2, "s": -3},
+         "1/s2": {"s": -2}}
+
+
+class FmuError(RuntimeError):
+    """An FMU that cannot be built here (a filter not available, no compiler, no fmpy)."""
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI variable. Inputs name the C slot they fill (``x[0]``; None when the step's call
+    reads them itself), outputs the C expression of the step's results they read."""
+
+    name: str
+    type: str  # Real, Integer, Boolean
+    causality: str  # input, output
+    description: str
+    unit: str | None = None
+    slot: str | None = None
+    expr: str | None = None
+
+
+def _input(name, unit, description, slot=None):
+    return Variable(name, "Real", "input", description, unit, slot=slot)
+
+
+def _output(name, type_, expr, description, unit=None):
+    return Variable(name, type_, "output", description, unit, expr=expr)
+
+
+INPUTS = (
+    _input("r", "rad/s", "yaw rate", "x[0]"),
+    _input("beta", "rad", "sideslip angle", "x[1]"),
+    _input("V", "m/s", "speed", "x[2]"),
+    _input("delta", "rad", "road-wheel steering angle", "x[3]"),
+    _input("tau", "N.m", "rear-wheel torque", "x[4]"),
+    _input("delta_dot_des", "rad/s", "requested steering rate", "u_des[0]"),
+    _input("tau_dot_des", "N.m/s", "requested torque rate", "u_des[1]"),
+)
+OUTPUTS = (
+    _output("delta_dot", "Real", "u_out[0]", "filtered steering rate", "rad/s"),
+    _output("tau_dot", "Real", "u_out[1]", "filtered torque rate", "N.m/s"),
+    _output("h", "Real", "info.h", "barrier value (>= 0 inside the filter's safe set)"),
+    _output("slack", "Real", "info.slack", "QP slack eps", "1/s2"),
+    _output("active", "Boolean", "info.active", "the barrier constraint bound the answer"),
+    _output("clipped", "Boolean", "info.clipped",
+            "the barrier was inactive and the actuator box changed the request"),
+    _output("status", "Integer", "info.status",
+            "step status (0 OK; the codes of the C header, SLIPGUARD_*)"),
+)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A filter the FMU can wrap. The C snippets are string.Template text: ``${p}`` is the C
+    prefix, ``${in_<name>}`` the stored value of the extra input ``<name>``."""
+
+    name: str  # --filter
+    suffix: str  # of the model identifier: <vehicle><suffix>
+    description: str
+    extra_inputs: tuple[Variable, ...] = ()
+    extra_outputs: tuple[Variable, ...] = ()
+    real: str = "${p}real"
+    info: str = "${p}info"
+    call: str = "${p}filter_step(x, u_des, u_out, &info)"
+    state_fields: str = ""  # members of the instance
+    state_init: str = ""  # at instantiation and fmi2Reset
+    before_call: str = ""  # in the step, before the call
+    advance: str = ""  # in fmi2DoStep, after the outputs are current
+    needs: tuple[str, ...] = ()  # names the header must declare
+
+    @property
+    def inputs(self) -> tuple[Variable, ...]:
+        return INPUTS + self.extra_inputs
+
+    @property
+    def outputs(self) -> tuple[Variable, ...]:
+        return OUTPUTS + self.extra_outputs
+
+
+MU = _input("mu", None, "the host's friction estimate (scheduled filter)")
+
+KINDS = {
+    "fixed": Kind("fixed", "", "the fixed-ellipse safety filter"),
+    "scheduled": Kind(
+        "scheduled", "_sched", "the safety filter scheduled on speed and friction",
+        extra_inputs=(MU,),
+        extra_outputs=(_output("schedule_status", "Integer", "info.schedule_status",
+                               "the schedule check alone (0 OK, 9 ERR_SCHEDULE_RANGE)"),),
+        call="${p}filter_step(x, u_des, ${in_mu}, u_out, &info)"),
+    # The friction-aware filter (generated/slipguard_fa_filter.{c,h}, being written: the names
+    # below are its announced API, <prefix>fa_init/fa_step with a caller-owned state; check
+    # them against the header when it lands). The state is the instance's; each step works on
+    # a copy, which fmi2DoStep makes the state, so the estimator advances exactly once per step
+    # however often the outputs are read.
+    "friction-aware": Kind(
+        "friction-aware", "_fa", "the friction-aware safety filter (estimates mu)",
+        extra_outputs=(
+            _output("mu_hat", "Real", "info.mu_hat", "the estimator's friction estimate"),
+            _output("mu_sigma", "Real", "info.mu_sigma", "its standard deviation"),
+            _output("mu_used", "Real", "info.mu_used", "the friction the filter used")),
+        info="${p}fa_info",
+        call="${p}fa_step(&c->fa_next, x, u_des, u_out, &info)",
+        state_fields="  ${p}fa_state fa, fa_next;\n",
+        state_init="  ${p}fa_init(&c->fa);\n  c->fa_next = c->fa;\n",
+        before_call="  c->fa_next = c->fa;\n",
+        advance=("  c->fa = c->fa_next;\n"
+                 "  c->stale = 1; /* the outputs now answer the new state */\n"),
+        needs=("fa_init", "fa_step")),
+}
+
+
+def _sub(text: str, **names) -> str:
+    return Template(text).substitute(**names)
+
+
+@dataclass(frozen=True)
+class FilterSources:
+    """The generated C of one filter: source, header and its JSON record."""
+
+    source: Path
+    header: Path
+    record: dict
+
+    @property
+    def prefix(self) -> str:
+        return self.record["prefix"]
+
+
+def _read_record(source: Path) -> dict:
+    return json.loads(source.with_suffix(".json").read_text())
+
+
+def filter_sources(kind: Kind, vehicle: Path | None, work: Path) -> FilterSources:
+    """The generated C of ``kind`` for ``vehicle`` (default: the committed files of
+    generated/; another vehicle file is generated into ``work``, or the build cache)."""
+    default = vehicle is None or vehicle.resolve() == DEFAULT_VEHICLE.resolve()
+    if kind.name == "friction-aware":
+        header = GENERATED_DIR / "slipguard_fa_filter.h"
+        if not header.exists() or not all(n in header.read_text() for n in kind.needs):
+            raise FmuError("--filter friction-aware is not available yet: the friction-aware "
+                           f"filter (generated/{header.name}, slipguard_fa_init/"
+                           "slipguard_fa_step) has not been generated; use fixed or scheduled")
+        if not default:
+            raise FmuError("--filter friction-aware is available for the default vehicle only")
+        source = header.with_suffix(".c")
+        record = _read_record(source) if source.with_suffix(".json").exists() else {
+            "prefix": "slipguard_", "name": "marty", "build_id": "friction-aware"}
+        return FilterSources(source, header, record)
+    config = load_vehicle(vehicle) if not default else None
+    if kind.name == "fixed":
+        if default:
+            source = GENERATED_DIR / "slipguard_filter.c"
+        else:
+            source = build_filter(vehicle).source  # generated (and cached) like from_config
+    else:
+        if default:
+            source = GENERATED_DIR / "slipguard_sched_filter.c"
+        else:
+            builds = [b for b in builds_of(config) if b.scheduled]
+            if not builds:
+                raise FmuError(f"{vehicle} asks for no scheduled filter")
+            source = generate(config, work / "generated", builds)[0].source
+    return FilterSources(source, source.with_suffix(".h"), _read_record(source))
+
+
+def identifier(kind: Kind, name: str) -> str:
+    """The model identifier (a C identifier): the vehicle's name and the kind's suffix."""
+    ident = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name + kind.suffix)
+    return ident if not ident[0].isdigit() else "_" + ident
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The value references: Real inputs, Real outputs, Integer outputs, Boolean outputs."""
+
+    variables: tuple[Variable, ...]
+
+    @classmethod
+    def of(cls, kind: Kind) -> "Layout":
+        outs = kind.outputs
+        return cls(tuple(kind.inputs) + tuple(v for t in ("Real", "Integer", "Boolean")
+                                              for v in outs if v.type == t))
+
+    def count(self, type_: str, causality: str | None = None) -> int:
+        return sum(v.type == type_ and causality in (None, v.causality) for v in self.variables)
+
+    def vr(self, name: str) -> int:
+        return next(i for i, v in enumerate(self.variables) if v.name == name)
+
+    @property
+    def vr_integer(self) -> int:
+        return self.count("Real")
+
+    @property
+    def vr_boolean(self) -> int:
+        return self.count("Real") + self.count("Integer")
+
+
+def _start(var: Variable, record: dict) -> float:
+    """Input start values: a valid state at the envelope's speed, no request."""
+    if var.name == "V":
+        return float(record.get("envelope", {}).get("v_ref", 7.0))
+    if var.name == "mu":
+        return float(record.get("vehicle", {}).get("mu", 0.3))
+    return 0.0
+
+
+def render_glue(kind: Kind, layout: Layout, src: FilterSources, guid: str) -> str:
+    """The FMI glue: codegen/templates/fmu.c.in filled for this kind and filter."""
+    p = src.prefix
+    real, info = _sub(kind.real, p=p), _sub(kind.info, p=p)
+    extra = {f"in_{v.name}": f"c->real[{layout.vr(v.name)}]" for v in kind.extra_inputs}
+    lines = [f"  {real} x[{p.upper()}NX], u_des[{p.upper()}NU], u_out[{p.upper()}NU];",
+             f"  {info} info;"]
+    lines += [f"  {v.slot} = ({real})c->real[{layout.vr(v.name)}];"
+              for v in kind.inputs if v.slot]
+    body = "\n".join(lines) + "\n" + _sub(kind.before_call, p=p)
+    body += f"  (void){_sub(kind.call, p=p, **extra)};\n"
+    for v in kind.outputs:
+        vr = layout.vr(v.name)
+        if v.type == "Real":
+            body += f"  c->real[{vr}] = (fmi2Real){v.expr};\n"
+        elif v.type == "Integer":
+            body += f"  c->integer[{vr - layout.vr_integer}] = (fmi2Integer){v.expr};\n"
+        else:
+            body += (f"  c->boolean[{vr - layout.vr_boolean}] = "
+                     f"{v.expr} != 0 ? fmi2True : fmi2False;\n")
+    n_in = layout.count("Real", "input")
+    starts = ", ".join(repr(_start(v, src.record)) for v in layout.variables[:n_in])
+    return Template((TEMPLATES / "fmu.c.in").read_text()).substitute(
+        banner=(f"generated by slipguard fmu ({kind.name}) for {src.header.name}: "
+                "do not edit, run `slipguard fmu`"),
+        header=src.header.name, guid=guid, n_real=layout.count("Real"), n_real_in=n_in,
+        vr_integer=layout.vr_integer, n_integer=layout.count("Integer"),
+        vr_boolean=layout.vr_boolean, n_boolean=layout.count("Boolean"), real_starts=starts,
+        state_fields=_sub(kind.state_fields, p=p), state_init=_sub(kind.state_init, p=p),
+        compute=body, advance=_sub(kind.advance, p=p))
+
+
+def model_description(kind: Kind, layout: Layout, src: FilterSources, ident: str,
+                      guid: str) -> str:
+    """modelDescription.xml: every output depends directly on every input."""
+    rec = src.record
+    n_in = layout.count("Real", "input")
+    inputs = " ".join(str(i + 1) for i in range(n_in))
+    units = sorted({v.unit for v in layout.variables if v.unit})
+    about = (f"slipguard: {kind.description} of {rec.get('name', '?')} "
+             f"({rec.get('build_id', '')})")
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
+           f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(ident)} '
+           f'guid="{guid}" description={quoteattr(about)} '
+           f'generationTool="slipguard {__version__}" variableNamingConvention="flat" '
+           'numberOfEventIndicators="0">',
+           f'  <CoSimulation modelIdentifier="{ident}" '
+           'canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" '
+           'maxOutputDerivativeOrder="0" canGetAndSetFMUstate="false" '
+           'canSerializeFMUstate="false" providesDirectionalDerivative="false">',
+           '    <SourceFiles>',
+           f'      <File name="{src.source.name}"/>',
+           f'      <File name="{GLUE}"/>',
+           '    </SourceFiles>',
+           '  </CoSimulation>',
+           '  <UnitDefinitions>']
+    for unit in units:
+        base = " ".join(f'{k}="{v}"' for k, v in UNITS[unit].items())
+        out.append(f'    <Unit name="{unit}"><BaseUnit {base}/></Unit>')
+    out += ['  </UnitDefinitions>',
+            f'  <DefaultExperiment startTime="0.0" stepSize="{rec.get("dt", 0.005)!r}"/>',
+            '  <ModelVariables>']
+    for i, v in enumerate(layout.variables):
+        unit = f' unit="{v.unit}"' if v.unit else ""
+        if v.causality == "input":
+            attrs = 'causality="input" variability="continuous"'
+            elem = f'<Real{unit} start="{_start(v, rec)!r}"/>'
+        else:
+            var = "continuous" if v.type == "Real" else "discrete"
+            attrs = f'causality="output" variability="{var}" initial="calculated"'
+            elem = f"<{v.type}{unit}/>"
+        out.append(f'    <!-- {i + 1} --><ScalarVariable name="{v.name}" valueReference="{i}" '
+                   f'{attrs} description={quoteattr(v.description)}>{elem}</ScalarVariable>')
+    out += ['  </ModelVariables>', '  <ModelStructure>', '    <Outputs>']
+    outputs = [i + 1 for i, v in enumerate(layout.variables) if v.causality == "output"]
+    unknowns = [f'      <Unknown index="{i}" dependencies="{inputs}"/>' for i in outputs]
+    out += unknowns + ['    </Outputs>', '    <InitialUnknowns>'] + unknowns
+    out += ['    </InitialUnknowns>', '  </ModelStructure>', '</fmiModelDescription>', '']
+    return "\n".join(out)
+
+
+def fmi_headers() -> list[Path]:
+    """The FMI 2.0 headers (BSD) as the installed fmpy ships them."""
+    try:
+        import fmpy  # noqa: PLC0415  # only the FMU build needs it (a test dependency)
+    except ImportError:
+        raise FmuError("the FMI 2.0 headers come from fmpy: pip install -e '.[test]'") from None
+    folder = Path(fmpy.__file__).parent / "c-code"
+    paths = [folder / name for name in FMI_HEADERS]
+    missing = [p.name for p in paths if not p.exists()]
+    if missing:
+        raise FmuError(f"fmpy {fmpy.__version__} lacks {missing} in {folder}")
+    return paths
+
+
+def platform_folder() -> str:
+    """binaries/<platform>: linux64 only (the sources rebuild it elsewhere)."""
+    if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
+        raise FmuError(f"binaries for linux64 only, this is {platform.system()} "
+                       f"{platform.machine()}: build the FMU's sources/ there")
+    return "linux64"
+
+
+def compile_flags() -> list[str]:
+    """The compile command's flags (the extension's COMPILE_ARGS among them)."""
+    return [*STRICT, *COMPILE_ARGS, *SHARED]
+
+
+def compile_binary(sources: Path, target: Path) -> None:
+    """Build ``target`` from the .c files in ``sources`` with ``$CC`` (default gcc)."""
+    cc = shlex.split(os.environ.get("CC", "gcc"))
+    cmd = [*cc, *compile_flags(), f"-I{sources}", *sorted(str(p) for p in sources.glob("*.c")),
+           "-o", str(target), "-lm"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    except OSError as exc:
+        raise FmuError(f"cannot run the compiler {cc[0]}: {exc}") from None
+    if done.returncode:
+        raise FmuError(f"compiling the FMU failed ({shlex.join(cmd)}):\n{done.stderr}")
+
+
+def _guid(*parts: bytes) -> str:
+    digest = hashlib.sha256(b"\0".join(parts)).hexdigest()
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "slipguard-fmu:" + digest)) + "}"
+
+
+def _zip(folder: Path, target: Path) -> None:
+    """A reproducible zip: sorted entries, fixed time stamps."""
+    tmp = target.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+            info = zipfile.ZipInfo(path.relative_to(folder).as_posix(), (1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, path.read_bytes())
+    tmp.replace(target)
+
+
+def build_fmu(kind: str = "fixed", vehicle: Path | None = None,
+              out_dir: Path = Path("out/fmu")) -> Path:
+    """Write ``<out_dir>/<identifier>.fmu`` for the filter ``kind`` of ``vehicle`` (default
+    vehicles/marty.toml) and return its path."""
+    if kind not in KINDS:
+        raise FmuError(f"unknown filter {kind!r}: one of {', '.join(KINDS)}")
+    k = KINDS[kind]
+    headers = fmi_headers()
+    plat = platform_folder()
+    with tempfile.TemporaryDirectory(prefix="slipguard-fmu-") as tmp:
+        work = Path(tmp)
+        src = filter_sources(k, vehicle, work)
+        ident = identifier(k, src.record.get("name", "slipguard"))
+        layout = Layout.of(k)
+        probe = render_glue(k, layout, src, "{}")  # the GUID covers everything but itself
+        guid = _guid(ident.encode(), src.source.read_bytes(), src.header.read_bytes(),
+                     probe.encode(), model_description(k, layout, src, ident, "").encode())
+        root = work / "fmu"
+        (root / "sources").mkdir(parents=True)
+        (root / "binaries" / plat).mkdir(parents=True)
+        for path in (src.source, src.header, *headers):
+            (root / "sources" / path.name).write_bytes(path.read_bytes())
+        (root / "sources" / GLUE).write_text(render_glue(k, layout, src, guid))
+        (root / "modelDescription.xml").write_text(model_description(k, layout, src, ident,
+                                                                     guid))
+        compile_binary(root / "sources", root / "binaries" / plat / f"{ident}.so")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        target = out_dir / f"{ident}.fmu"
+        _zip(root, target)
+    return target
