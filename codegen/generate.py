@@ -10,6 +10,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..symbolic.schedule_file import load_schedule
+from ..symbolic.backup import build_backup_spec
 from ..symbolic.spec import build_scheduled_spec, build_spec
 from ..vehicles.config import REPO_ROOT, VehicleConfig, load_vehicle
 from .render import Build, render_cdef, render_header, render_record, render_source
@@ -60,7 +61,7 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
     if any(build.scheduled for build in builds):  # refuse stale data before writing anything
         schedule = load_schedule(config.schedule_path, config)
     out_dir.mkdir(parents=True, exist_ok=True)
-    spec = build_spec(config)
+    spec = build_backup_spec(config) if config.variant == "backup" else build_spec(config)
     written = []
     for build in builds:
         if build.scheduled:

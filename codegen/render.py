@@ -18,6 +18,7 @@ from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
 from ..vehicles.config import (REPO_ROOT, TAU_BELOW_SLIP, envelope_inputs, inputs_digest,
                                schedule_inputs)
+from . import backup
 from .emit import c_literal, emit_function
 from .status import STATUS_CODES
 
@@ -279,11 +280,17 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
     real = f"{p}real"
 
     used = _constants_used(spec.terms) | _constants_used(spec.dynamics)
+    if cfg.variant == "backup":  # the rollout's stage and point functions (codegen/backup.py)
+        used = {c for fn in (spec.stage, spec.point, spec.dynamics) for c in _constants_used(fn)}
     constants = [c for c in _named_constants(spec, build) if c[1] in used]
     names = {value: name for name, value, _ in constants}
     terms = emit_function(spec.terms, f"{p}eval_terms", real, single, names)
     dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single, names)
-    qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
+    if cfg.variant == "backup":  # eval_terms is the rollout loop, after eval_dynamics it calls
+        terms, dynamics = dynamics, backup.backup_term_functions(spec, build, names)
+        qp = backup.backup_defines(spec, build) + backup.backup_qp(build)
+    else:
+        qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
     gains = cfg.gains
     sfx = "f" if single else ""
     cases = "\n".join(f"    case {P}{name}: return \"{name}\";" for name, _, _ in STATUS_CODES)
@@ -326,4 +333,6 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "casadi_version": ca.__version__,
         "build_id": build_id(spec, build),
     }
+    if cfg.variant == "backup":  # the rollout's settings (vehicle file, [backup])
+        record["backup"] = spec.backup.as_dict()
     return json.dumps(record, indent=2, sort_keys=True) + "\n"

@@ -60,7 +60,7 @@ def recorded_path(name: str | Path) -> Path:
     return REPO_ROOT / path
 
 
-FILTER_VARIANTS = ("paper", "bounded")
+FILTER_VARIANTS = ("paper", "bounded", "backup")  # backup: vehicles/backup.py, symbolic/backup.py
 
 # Hand-bumped versions of the fitting methods behind the derived data files. Bump one when a
 # change to its method or to its default settings changes what it computes: every derived file
@@ -511,7 +511,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     if dt <= 0:
         raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
     tau_lo = tau_hi = None
-    if variant == "bounded":
+    if variant in ("bounded", "backup"):  # both keep the actuator box inside the QP
         where = f"{path}: [filter]"
         tau_lo = _number(fsec, "tau_lo", where)
         # derived from the friction-limit rule (Vehicle.tau_box_top) unless the file sets a

@@ -1,0 +1,48 @@
+"""The C of the backup variant: the emitted stage and point functions, the rollout loop that
+defines ``<prefix>eval_terms`` (templates/backup.c.in) and its QP (templates/qp_backup.c.in).
+
+Called by ``render.render_source`` for ``variant = "backup"``; everything else of the filter
+(input checks, statuses, the public API) is filter.c.in's, as for the other variants.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from string import Template
+
+from .emit import emit_function
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+# The one line of the bounded QP that forms the constraint's offset from the ECBF terms.
+_BOUNDED_B = "const ${p}real b = t[2] + ${P}P0 * t[0] + ${P}P1 * t[1];"
+_BACKUP_B = "const ${p}real b = t[1] + ${P}BK_ALPHA * t[0];"
+
+
+def backup_term_functions(spec, build, names: dict[float, str]) -> str:
+    """The stage and point functions (CasADi's) and the rollout loop ``<prefix>eval_terms``."""
+    p, P, s = build.prefix, build.prefix.upper(), spec.backup
+    real, single = f"{p}real", build.single
+    sfx = "f" if single else ""
+    stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
+    point = emit_function(spec.point, f"{p}backup_point", real, single, names)
+    loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
+        p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
+        horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}")
+    return stage + "\n" + point + "\n" + loop
+
+
+def backup_qp(build) -> str:
+    """qp_backup.c.in: the bounded QP's algorithm with the backup constraint's offset."""
+    p, P = build.prefix, build.prefix.upper()
+    bounded = (TEMPLATES / "qp_bounded.c.in").read_text()
+    if bounded.count(_BOUNDED_B) != 1:
+        raise RuntimeError("qp_bounded.c.in no longer forms b as qp_backup expects")
+    solver = Template(bounded.replace(_BOUNDED_B, _BACKUP_B)).substitute(p=p, P=P)
+    return Template((TEMPLATES / "qp_backup.c.in").read_text()).substitute(
+        p=p, P=P, bounded_qp=solver)
+
+
+def backup_defines(spec, build) -> str:
+    """The backup constraint's gain (vehicle file, [backup] alpha)."""
+    P = build.prefix.upper()
+    return (f"/* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, "
+            f"[backup]). */\n#define {P}BK_ALPHA {build.lit(spec.backup.alpha)}\n")

@@ -1,0 +1,130 @@
+"""The backup-set barrier: h along a rollout of the smoothed recovery policy, by CasADi.
+
+The recovery policy (the MPRE's, paper section III-B) steers toward -delta_max sgn(r) at the
+steering rate limit and takes the torque to zero at the torque rate limit. Smoothed so that the
+rollout is differentiable:
+    delta_dot_b = R_delta tanh((-delta_max tanh(r / eps_r) - delta) / eps_delta),
+    tau_dot_b   = R_tau tanh(-tau / eps_tau).
+The closed loop x_dot = F(x) = f(x) + g pi(x) is autonomous; one RK4 step of T/N is the stage
+map Phi, the rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
+    h_b(x) = -(1/kappa) ln( sum_(k<N) exp(-kappa h(x_k)) + exp(-kappa h_T(x_N)) ),
+    h = (d - d_margin) - q(beta, r),   h_T = terminal_level - q(beta, r),
+q the ellipse's quadratic form, is a soft-min: h_b <= min <= h_b + ln(N + 1)/kappa, so
+h_b >= 0 puts every rollout point inside the filter's ellipse and the last one inside the
+terminal set. h_b depends on delta and tau (the rollout starts from them), so it has relative
+degree one in u = (delta_dot, tau_dot): L_g h_b = dh_b/d(delta, tau).
+
+What crosses to codegen: ONE stage Function (x, S) -> (Phi(x), dPhi/dx S) with S the 5x3
+sensitivity in the directions [f(x_0), e_delta, e_tau] (one Jacobian-vector product per
+stage: the variational equation of the discrete rollout), and a point Function (x, S) ->
+(h, dh S, h_T, dh_T S). The C template loops over the stages (codegen/templates/backup.c.in).
+``unrolled_terms`` is the same barrier unrolled in CasADi, for the tests only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..vehicles.backup import BackupSettings, load_backup_settings
+from ..vehicles.config import VehicleConfig
+from .barrier import ellipse_barrier
+from .model import NX, drift_dynamics, input_matrix, state_symbol
+from .spec import FilterSpec, build_spec
+
+N_DIRECTIONS = 3  # f(x0), e_delta, e_tau: L_f h_b and L_g h_b
+
+
+def backup_policy(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """(delta_dot, tau_dot) of the smoothed recovery policy at x."""
+    target = -config.envelope.delta_max * ca.tanh(x[0] / s.eps_r)
+    delta_dot = s.delta_rate * ca.tanh((target - x[3]) / s.eps_delta)
+    tau_dot = s.tau_rate * ca.tanh(-x[4] / s.eps_tau)
+    return ca.vertcat(delta_dot, tau_dot)
+
+
+def closed_loop(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """F(x) = f(x) + g pi(x): the model under the recovery policy (mu: the model's friction)."""
+    return drift_dynamics(x, config.vehicle, mu) + input_matrix() @ backup_policy(x, config, s)
+
+
+def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """One RK4 step of T/N of the closed loop: Phi(x)."""
+    h = s.step
+    k1 = closed_loop(x, config, s, mu)
+    k2 = closed_loop(x + h / 2 * k1, config, s, mu)
+    k3 = closed_loop(x + h / 2 * k2, config, s, mu)
+    k4 = closed_loop(x + h * k3, config, s, mu)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def _quad(x, config: VehicleConfig):
+    """q(beta, r) = a beta^2 + b beta r + c r^2 (the ellipse's form, d = 0)."""
+    e = config.ellipse
+    return e.d - ellipse_barrier(x, e)
+
+
+@dataclass
+class BackupSpec(FilterSpec):
+    """A FilterSpec with the rollout's stage and point Functions and its settings."""
+
+    backup: BackupSettings | None = None
+    stage: ca.Function | None = None  # (x[5], S[5x3]) -> (Phi(x)[5], dPhi/dx S [5x3])
+    point: ca.Function | None = None  # (x[5], S[5x3]) -> [h, dh S (3), h_T, dh_T S (3)]
+
+
+def stage_functions(config: VehicleConfig, s: BackupSettings, mu=None):
+    """(stage, point) CasADi Functions of the rollout (see the module's doc)."""
+    x = state_symbol()
+    S = ca.SX.sym("S", NX, N_DIRECTIONS)
+    xn = stage_map(x, config, s, mu)
+    opts = {"cse": True}
+    stage = ca.Function("stage", [x, S], [ca.densify(xn), ca.densify(ca.jtimes(xn, x, S))],
+                        ["x", "S"], ["x_next", "S_next"], opts)
+    q = _quad(x, config)
+    h = (config.ellipse.d - config.d_margin) - q
+    h_t = s.terminal_level - q
+    out = ca.vertcat(h, (ca.jacobian(h, x) @ S).T, h_t, (ca.jacobian(h_t, x) @ S).T)
+    point = ca.Function("point", [x, S], [ca.densify(out)], ["x", "S"], ["p"], opts)
+    return stage, point
+
+
+def soft_min(values, kappa: float):
+    """-(1/kappa) ln sum exp(-kappa v), shifted by the min (as the C computes it)."""
+    m = ca.mmin(values)
+    return m - ca.log(ca.sum1(ca.exp(-kappa * (values - m)))) / kappa
+
+
+def rollout_barrier(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """h_b(x), the rollout unrolled symbolically (tests and the Python reference only)."""
+    d_filter = config.ellipse.d - config.d_margin
+    values = []
+    xk = x
+    for _ in range(s.stages):
+        values.append(d_filter - _quad(xk, config))
+        xk = stage_map(xk, config, s, mu)
+    values.append(s.terminal_level - _quad(xk, config))
+    return soft_min(ca.vertcat(*values), s.kappa), xk
+
+
+def unrolled_terms(config: VehicleConfig, s: BackupSettings | None = None) -> ca.Function:
+    """x -> [h_b, L_f h_b, 0, L_g h_b (2)] with the rollout unrolled and differentiated by
+    CasADi's own AD (what the C's loop must reproduce; never emitted)."""
+    s = load_backup_settings(config) if s is None else s
+    x = state_symbol()
+    hb, _ = rollout_barrier(x, config, s)
+    grad = ca.jacobian(hb, x)
+    lfh = grad @ drift_dynamics(x, config.vehicle)
+    lgh = grad @ input_matrix()
+    out = ca.densify(ca.vertcat(hb, lfh, 0, lgh.T))
+    return ca.Function("unrolled_terms", [x], [out], ["x"], ["terms"], {"cse": True})
+
+
+def build_backup_spec(config: VehicleConfig) -> BackupSpec:
+    """The spec of a backup-variant filter: the plain model's dynamics (and the ellipse terms,
+    for the record) plus the rollout's stage and point Functions."""
+    s = load_backup_settings(config)
+    base = build_spec(config)
+    stage, point = stage_functions(config, s)
+    return BackupSpec(config=config, terms=base.terms, dynamics=base.dynamics, lgh=base.lgh,
+                      backup=s, stage=stage, point=point)
