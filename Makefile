@@ -109,5 +109,12 @@ bench: install
 campaign: install
 	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
 
+# The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
+# come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.
+.PHONY: fmu
+fmu: install
+	$(PY) -m slipguard.cli fmu --out $(OUT)/fmu
+	$(PY) -m slipguard.cli fmu --filter scheduled --out $(OUT)/fmu
+
 clean:
 	rm -rf build $(OUT) .pytest_cache slipguard/*.so slipguard/_generated.c

@@ -4,6 +4,7 @@
     slipguard experiment [--out DIR] [--vehicle FILE]
     slipguard replay LOG.csv [--out DIR] [--vehicle FILE]
     slipguard envelope --out DIR [--vehicle FILE]
+    slipguard fmu [--filter fixed|scheduled|friction-aware] [--vehicle FILE] [--out DIR]
     slipguard campaign [--episodes N] [--seed S] [--workers W] [--dask ADDRESS] [--out DIR]
     slipguard codegen [VEHICLE ...] [--out DIR]                      (make codegen)
     slipguard fit-envelope [VEHICLE ...] [--out DIR] [--sweep-...]   (make envelope)
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from . import campaign, plots, results
+from . import campaign, fmu, plots, results
 from .bindings.filter import SafetyFilter
 from .codegen.generate import generate_file
 from .codegen.plant import generate_plant
@@ -162,6 +163,17 @@ def cmd_codegen(args) -> int:
     return 0
 
 
+def cmd_fmu(args) -> int:
+    """The filter as an FMI 2.0 co-simulation FMU (slipguard.fmu)."""
+    try:
+        path = fmu.build_fmu(args.filter, args.vehicle, args.out)
+    except fmu.FmuError as exc:
+        print(f"slipguard fmu: {exc}", file=sys.stderr)
+        return 2
+    print(f"fmu: {args.filter} filter -> {path}")
+    return 0
+
+
 def cmd_recoverability(args) -> int:
     """Full countersteer from a grid of states inside the ellipse: bounded and recovered."""
     config = load_vehicle(args.vehicle, args.envelope)
@@ -202,7 +214,11 @@ def build_parser() -> argparse.ArgumentParser:
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")
     env.add_argument("--out", type=Path, default=Path("out/envelope"))
     env.set_defaults(run=cmd_envelope)
-    for p in (sim, exp, rep, env):
+    fmu_ = sub.add_parser("fmu", help="the filter as an FMI 2.0 co-simulation FMU (make fmu)")
+    fmu_.add_argument("--filter", choices=list(fmu.KINDS), default="fixed")
+    fmu_.add_argument("--out", type=Path, default=Path("out/fmu"))
+    fmu_.set_defaults(run=cmd_fmu)
+    for p in (sim, exp, rep, env, fmu_):
         p.add_argument("--vehicle", type=Path, help="vehicle file (default: vehicles/marty.toml)")
     _derived_data_commands(sub)
     return parser
