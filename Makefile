@@ -105,9 +105,11 @@ demo: install
 bench: install
 	$(PY) -m slipguard.bench
 
-# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 13 min).
+# The robustness campaign on held-out seed 10000: 1000 constant-friction + 500 friction-drop
+# episodes, each by the oracle and every available filter (wall time: README).
 campaign: install
-	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
+	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
+		--seed 10000 --out $(OUT)/campaign
 
 # The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
 # come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.

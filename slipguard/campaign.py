@@ -1,42 +1,71 @@
-"""Robustness campaign: many random episodes under plant mismatch, filtered and unfiltered.
+"""Robustness campaign: random episodes under plant mismatch, measured against what is possible.
 
-Each episode (reproducible from (seed, index) alone) draws a start inside the safe set, an
-aggressive random driver (a few held asks of handwheel and torque), and a car that differs from
-the filter's model: friction x U(0.8, 1.2), mass and yaw inertia x U(0.9, 1.1), cornering
-stiffnesses x U(0.8, 1.2) each, CG height U(0, 0.5) m for load transfer, actuator lags
-U(0, 60) ms steering and U(0, 40) ms torque, and sensor noise (``SensorNoise`` x U(0.5, 1.5)),
-at 200 Hz. It runs once with the filter and once without, same car, same noise.
+Each episode (reproducible from (set, seed, index) alone) draws a start inside the safe set, an
+aggressive random driver (3-5 held asks of handwheel and torque), and a car that differs from
+the filter's model: friction x U(0.8, 1.2) of the filter's nominal mu, mass and yaw inertia
+x U(0.9, 1.1), cornering stiffnesses x U(0.8, 1.2) each, CG height U(0, 0.5) m for load
+transfer, actuator lags U(0, 60) ms steering and U(0, 40) ms torque, sensor noise
+(``SensorNoise`` x U(0.5, 1.5)) at 200 Hz, and on the filter's sensor path a constant bias
+(U(-0.005, 0.005) rad/s on r, U(-0.02, 0.02) rad on beta) and 1 or 2 ticks of latency
+(``sim.sensors.SensorPath``). The drop set adds a road whose friction drops by U(10, 35) % at a
+time U(2, 5) s, whatever the car is doing then (the plant is a function of time).
 
+Every episode is run by the oracle (``sim.oracle``: full countersteer at the actuator's rate
+limit and zero torque from the start, on the true car and road) and by each named filter on the
+same car, driver, noise, bias and latency:
+
+- ``driver``: the driver alone, no filter;
+- ``fixed``: today's ``SafetyFilter`` (``fixed:M`` the default vehicle file with d_margin M);
+- ``sched-true``: ``ScheduledFilter`` told the true friction at every tick (the drop at once);
+- ``sched:MU`` (e.g. ``sched-0.24``): ``ScheduledFilter`` told a fixed friction MU;
+- ``friction-aware``: ``FrictionAwareFilter`` (issue 12), when the tree has it; reset per run.
+
+A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Seeds below 10 000
+are for tuning; the reported campaign (``make campaign``) uses seed 10 000.
 Episodes run serially, on a ``concurrent.futures`` process pool, or on a Dask cluster
-(``dask.distributed``) by address: the same (seed, index) gives the same numbers everywhere.
+(``dask.distributed``) by address: the same (set, seed, index) gives the same numbers everywhere.
 """
 from __future__ import annotations
 
 import csv
 import json
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
+from .bindings.scheduled import ScheduledFilter
 from .sim.driver import TrackingDriver, phased_ask
-from .sim.loop import SensorNoise, simulate
-from .sim.metrics import summarize
-from .sim.plant import Plant
-from .sim.runs import reference_h
+from .sim.loop import SPIN_BETA, SensorNoise, simulate
+from .sim.metrics import DRIFT_BETA
+from .sim.oracle import oracle_run
+from .sim.plant import PLANT_DT, Plant
+from .sim.sensors import SensorPath
+from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, load_vehicle, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+SETS = ("constant", "drop")
+REPORT_SEED = 10_000  # seeds below this are for tuning
+BIAS_MAX = (0.005, 0.02)  # |bias| on r [rad/s], beta [rad]
+LATENCY_TICKS = (1, 2)
+DROP_FRACTION = (0.10, 0.35)  # the road's friction falls by this fraction...
+DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
+# the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
+MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
+BASE_FILTERS = ("driver", "fixed", "sched-true", "sched-0.24")
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
+_NAMED: dict = {}  # per process: filter name -> filter object
 
 
 def campaign_filter(vehicle_file: str | None):
+    """The fixed filter of a vehicle file (None: the default), built once per process."""
     if vehicle_file not in _FILTERS:
         _FILTERS[vehicle_file] = (SafetyFilter() if vehicle_file is None
                                   else SafetyFilter.from_config(
@@ -53,20 +82,79 @@ def margin_variant(d_margin: float, folder: Path) -> str:
     return str(path)
 
 
+def _friction_aware_class():
+    """``FrictionAwareFilter`` if this tree has it (issue 12's estimator), else None."""
+    try:
+        # optional: the friction-aware filter lands with the estimator, after this campaign
+        from .bindings.friction_aware import FrictionAwareFilter
+    except ImportError:
+        return None
+    return FrictionAwareFilter
+
+
+def available_filters() -> tuple[str, ...]:
+    """The default filter list: the base ones, and the friction-aware one when present."""
+    return BASE_FILTERS + (("friction-aware",) if _friction_aware_class() is not None else ())
+
+
+def margin_folder() -> Path:
+    return Path("out/campaign/vehicles")
+
+
+def named_filter(name: str):
+    """(filter or None, mode) for a filter name; mode is None, 'true' or a fixed friction."""
+    if name == "driver":
+        return None, None
+    if name not in _NAMED:
+        if name == "fixed":
+            _NAMED[name] = campaign_filter(None)
+        elif name.startswith("fixed:"):
+            _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
+        elif name == "sched-true" or name.startswith(("sched-", "sched:")):
+            _NAMED[name] = ScheduledFilter()
+        elif name == "friction-aware":
+            cls = _friction_aware_class()
+            if cls is None:
+                raise ValueError("friction-aware: slipguard.bindings.friction_aware is not in "
+                                 "this tree yet")
+            _NAMED[name] = cls()
+        else:
+            raise ValueError(f"unknown filter {name!r}: driver, fixed, fixed:M, sched-true, "
+                             "sched-MU, friction-aware")
+    mode = None
+    if name == "sched-true":
+        mode = "true"
+    elif name.startswith(("sched-", "sched:")):
+        mode = float(name[6:])
+    return _NAMED[name], mode
+
+
 @dataclass(frozen=True)
 class Episode:
     """One random episode."""
 
+    set: str
     index: int
     x0: tuple[float, ...]
     phases: tuple[tuple[float, float, float], ...]  # (seconds, handwheel rad, torque N m)
     plant: PlantParams
     noise: SensorNoise
+    bias: tuple[float, float, float]  # on the filter's measured r, beta, V
+    latency: int  # ticks: the filter sees the measurement of this many ticks ago
+    mu_ratio: float  # the car's friction over the filter's nominal one
+    t_drop: float | None = None  # s: the road's friction drops at this time (drop set)
+    mu_after: float | None = None  # the friction from t_drop on
+
+    def mu_at(self, t: float) -> float:
+        return self.plant.mu if self.t_drop is None or t < self.t_drop else self.mu_after
 
 
-def draw_episode(f, seed: int, index: int) -> Episode:
-    """Episode ``index`` of campaign ``seed`` for filter f (its ellipse, vehicle, ranges)."""
-    rng = np.random.default_rng([seed, index])
+def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:
+    """Episode ``index`` of set ``set`` of campaign ``seed`` for filter f (its ellipse,
+    vehicle, ranges). The drop set draws from its own stream."""
+    if set not in SETS:
+        raise ValueError(f"set must be one of {SETS}, not {set!r}")
+    rng = np.random.default_rng([seed, index] if set == "constant" else [seed, index, 1])
     e, v = Ellipse(*(f.ellipse[k] for k in "abcd")), f.vehicle
     while True:  # a start inside the set, with a little room
         beta, r = rng.uniform(-0.9, 0.9), rng.uniform(-1.0, 1.0)
@@ -77,97 +165,224 @@ def draw_episode(f, seed: int, index: int) -> Episode:
     phases = tuple((float(rng.uniform(1.5, 4.0)), float(rng.uniform(-3.0, 3.0)),
                     float(rng.uniform(500.0, 900.0))) for _ in range(n_phases))
     mass = rng.uniform(0.9, 1.1)
-    plant = PlantParams(mu=v["mu"] * rng.uniform(0.8, 1.2), mass_scale=mass, Iz_scale=mass,
+    ratio = float(rng.uniform(0.8, 1.2))
+    plant = PlantParams(mu=v["mu"] * ratio, mass_scale=mass, Iz_scale=mass,
                         Cf_scale=rng.uniform(0.8, 1.2), Cr_scale=rng.uniform(0.8, 1.2),
                         h_cg=rng.uniform(0.0, 0.5), T_delta=rng.uniform(0.0, 0.06),
                         T_tau=rng.uniform(0.0, 0.04), delta_max=f.envelope["delta_max"])
     noise = SensorNoise(tuple(s * rng.uniform(0.5, 1.5) for s in SensorNoise().std))
-    return Episode(index, x0, phases, plant, noise)
+    bias = (float(rng.uniform(-BIAS_MAX[0], BIAS_MAX[0])),
+            float(rng.uniform(-BIAS_MAX[1], BIAS_MAX[1])), 0.0)
+    latency = int(rng.integers(LATENCY_TICKS[0], LATENCY_TICKS[1] + 1))
+    t_drop = mu_after = None
+    if set == "drop":
+        t_drop = float(rng.uniform(*DROP_TIME))
+        mu_after = plant.mu * (1.0 - float(rng.uniform(*DROP_FRACTION)))
+    return Episode(set, index, x0, phases, plant, noise, bias, latency, ratio, t_drop, mu_after)
 
 
-def run_episode(seed: int, index: int, vehicle_file: str | None = None) -> dict:
-    """Run episode (seed, index) with and without the filter; a flat dict of results."""
-    f = campaign_filter(vehicle_file)
-    ep = draw_episode(f, seed, index)
-    vehicle = load_vehicle(f.vehicle_file).vehicle
-    plant = Plant(vehicle, ep.plant)
-    out = {"index": index, "mu": ep.plant.mu, "T_delta": ep.plant.T_delta}
-    for tag, filt in (("filtered", f), ("unfiltered", None)):
-        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, plant, filt,
-                       EPISODE_SECONDS, ep.noise, seed=seed * 1_000_003 + index,
-                       actuator_state="command")
-        s = summarize(log, reference_h(f), vehicle.steering_ratio)
-        out[f"{tag}_spun"] = s["spun_out"]
-        out[f"{tag}_min_h"] = s["min_h"]
-        out[f"{tag}_max_abs_beta"] = s["max_abs_beta"]
+def episode_plant(vehicle, ep: Episode):
+    """The car of an episode: a Plant, or a function of time when the road's friction drops
+    (the car before the drop for t < t_drop, after it from t_drop on)."""
+    before = Plant(vehicle, ep.plant)
+    if ep.t_drop is None:
+        return before
+    after = Plant(vehicle, replace(ep.plant, mu=ep.mu_after))
+    return lambda t: before if t < ep.t_drop else after
+
+
+def _run_figures(x: np.ndarray, stopped: bool, e: Ellipse) -> dict:
+    beta = x[:, 1]
+    return {"spun": bool(stopped or np.max(np.abs(beta)) >= SPIN_BETA),
+            "drift_s": float(np.count_nonzero(np.abs(beta) >= DRIFT_BETA) * PLANT_DT),
+            "max_abs_beta": float(np.max(np.abs(beta))),
+            "min_h": float(np.min(e.h(beta, x[:, 0])))}
+
+
+def run_episode(seed: int, index: int, set: str = "constant",
+                filters: tuple[str, ...] = BASE_FILTERS) -> dict:
+    """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results."""
+    f = campaign_filter(None)
+    ep = draw_episode(f, seed, index, set)
+    loaded = load_vehicle(f.vehicle_file)
+    vehicle = loaded.vehicle
+    e = Ellipse(*(f.ellipse[k] for k in "abcd"))
+    plant = episode_plant(vehicle, ep)
+    out = {"set": set, "index": index, "mu": ep.plant.mu, "mu_ratio": ep.mu_ratio,
+           "T_delta": ep.plant.T_delta, "bias_r": ep.bias[0], "bias_beta": ep.bias[1],
+           "latency": ep.latency, "t_drop": ep.t_drop, "mu_after": ep.mu_after}
+    xs = oracle_run(ep.x0, plant, EPISODE_SECONDS, f.limits["delta_rate_max"])
+    oracle = _run_figures(xs, bool(np.max(np.abs(xs[:, 1])) >= SPIN_BETA), e)
+    out["oracle_saved"] = not oracle["spun"]
+    out["oracle_drift_s"] = oracle["drift_s"]
+    noise_seed = seed * 1_000_003 + index if set == "constant" else [seed, index, 1]
+    for name in filters:
+        filt, mode = named_filter(name)
+        if filt is not None and hasattr(filt, "reset"):
+            filt.reset()  # a per-car state (the friction estimate) starts afresh each run
+        wrapped = None if filt is None else SensorPath(filt, ep.bias, ep.latency)
+        mu_estimate = (None if mode is None else ep.mu_at if mode == "true"
+                       else (lambda t, m=mode: m))
+        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, plant, wrapped,
+                       EPISODE_SECONDS, ep.noise, seed=noise_seed, actuator_state="command",
+                       mu_estimate=mu_estimate)
+        for key, value in _run_figures(log.x, log.stopped, e).items():
+            out[f"{name}_{key}"] = value
         if filt is not None:
-            used = log.slack > 1e-12
-            out["slack_used_fraction"] = float(np.mean(used))
-            out["max_slack"] = float(np.max(log.slack))
+            out[f"{name}_max_slack"] = float(np.max(log.slack))
     return out
 
 
-def run_campaign(n: int, seed: int = 0, vehicle_file: str | None = None,
-                 executor: str = "serial", workers: int = 2, progress: bool = False) -> list[dict]:
-    """n episodes; executor 'serial', 'process', or a Dask scheduler address."""
+def run_campaign(n: int, seed: int = 0, set: str = "constant",
+                 filters: tuple[str, ...] = BASE_FILTERS, executor: str = "serial",
+                 workers: int = 2, progress: bool = False) -> list[dict]:
+    """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address."""
+    filters = tuple(filters)
+    for name in filters:
+        named_filter(name)  # build (and cache, compile) in this process before workers start
     indices = list(range(n))
+    args = ([seed] * n, indices, [set] * n, [filters] * n)
+    desc = f"campaign {set}"
     if executor == "serial":
-        results = [run_episode(seed, i, vehicle_file)
-                   for i in tqdm(indices, desc="campaign", disable=not progress)]
+        results = [run_episode(*a) for a in tqdm(list(zip(*args)), desc=desc,
+                                                  disable=not progress)]
     elif executor == "process":
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            jobs = pool.map(run_episode, [seed] * n, indices, [vehicle_file] * n, chunksize=8)
-            results = list(tqdm(jobs, total=n, desc="campaign", disable=not progress))
+            jobs = pool.map(run_episode, *args, chunksize=8)
+            results = list(tqdm(jobs, total=n, desc=desc, disable=not progress))
     else:
         # Dask is an optional extra (pip install .[campaign]): only a --dask run needs it
         from distributed import Client, as_completed
 
         with Client(executor) as client:
-            futures = client.map(run_episode, [seed] * n, indices, [vehicle_file] * n,
-                                 pure=False)
-            for _ in tqdm(as_completed(futures), total=n, desc="campaign", disable=not progress):
+            futures = client.map(run_episode, *args, pure=False)
+            for _ in tqdm(as_completed(futures), total=n, desc=desc, disable=not progress):
                 pass
             results = client.gather(futures)
     return sorted(results, key=lambda r: r["index"])
 
 
-# the car's mu against the filter's 0.3 (cars are drawn in 0.24..0.36): label, [lo, hi)
-CAR_MU_BINS = (("below 0.27", 0.0, 0.27), ("0.27-0.30", 0.27, 0.30), ("0.30 and up", 0.30, 10.0))
+def filters_in(results: list[dict]) -> list[str]:
+    """The filter names a campaign's results hold, in run order."""
+    return [k[: -len("_spun")] for k in results[0] if k.endswith("_spun")]
 
 
-def summary_table(results: list[dict]) -> dict:
-    """Spin-out rates, the distribution of min h, and how the slack was used."""
-    n = len(results)
-    spun_f = sum(r["filtered_spun"] for r in results)
-    spun_u = sum(r["unfiltered_spun"] for r in results)
-    min_h = np.array([r["filtered_min_h"] for r in results])
-    slack_frac = np.array([r["slack_used_fraction"] for r in results])
-    return {
-        "episodes": n,
-        "spun_filtered": spun_f, "spun_unfiltered": spun_u,
-        "spin_rate_filtered": spun_f / n, "spin_rate_unfiltered": spun_u / n,
-        "min_h_quantiles": {q: float(np.quantile(min_h, q)) for q in (0.01, 0.05, 0.5)},
-        "min_h_below_tolerance": int(np.sum(min_h < -0.02)),
-        "episodes_using_slack": int(np.sum(slack_frac > 0)),
-        "mean_slack_step_fraction": float(slack_frac.mean()),
-        "max_slack": float(max(r["max_slack"] for r in results)),
-        "median_max_slack": float(np.median([r["max_slack"] for r in results])),
-        # spin-outs by how much grip the car has against the filter's model (mu = 0.3)
-        "spun_filtered_by_car_mu": {
-            label: [int(sum(r["filtered_spun"] for r in sel)), len(sel)]
-            for label, lo, hi in CAR_MU_BINS
-            for sel in [[r for r in results if lo <= r["mu"] < hi]]},
-    }
+def bin_of(ratio: float) -> str | None:
+    for label, lo, hi in MU_RATIO_BINS:
+        if lo <= ratio < hi:
+            return label
+    return None
+
+
+def _rate(k: int, n: int) -> dict:
+    lo, hi = wilson(k, n)
+    return {"spun": int(k), "of": int(n), "rate": k / n if n else float("nan"),
+            "wilson95": [lo, hi]}
+
+
+def summary_table(results: list[dict], reference: str = "fixed") -> dict:
+    """Per filter: spins among the oracle-saved and among all episodes (Wilson intervals), by
+    friction bin (oracle-saved), and the mean drift time over the episodes neither it nor the
+    reference filter (today's fixed one) spins, beside the reference's on the same episodes."""
+    names = filters_in(results)
+    saved = [r for r in results if r["oracle_saved"]]
+    table = {"episodes": len(results), "oracle_saved": len(saved), "filters": {}}
+    for name in names:
+        row = {"all": _rate(sum(r[f"{name}_spun"] for r in results), len(results)),
+               "saved": _rate(sum(r[f"{name}_spun"] for r in saved), len(saved)),
+               "saved_by_mu_ratio": {}}
+        for label, _, _ in MU_RATIO_BINS:
+            sel = [r for r in saved if bin_of(r["mu_ratio"]) == label]
+            row["saved_by_mu_ratio"][label] = _rate(sum(r[f"{name}_spun"] for r in sel),
+                                                    len(sel))
+        if f"{reference}_spun" in results[0]:
+            both = [r for r in results
+                    if not r[f"{name}_spun"] and not r[f"{reference}_spun"]]
+            row["drift_episodes"] = len(both)
+            row["drift_s"] = (float(np.mean([r[f"{name}_drift_s"] for r in both]))
+                              if both else float("nan"))
+            row["reference_drift_s"] = (float(np.mean([r[f"{reference}_drift_s"]
+                                                       for r in both]))
+                                        if both else float("nan"))
+        table["filters"][name] = row
+    return table
+
+
+# the issue's targets (issue 12) on the held-out episodes
+TARGET_CONSTANT, TARGET_BIN, TARGET_DROP, TARGET_DRIFT = 0.02, 0.05, 0.05, 0.8
+
+
+def targets(tables: dict[str, dict]) -> dict:
+    """For each filter: the issue's targets, met or not, with the numbers. ``tables`` maps a
+    set name to its summary_table."""
+    out = {}
+    const, drop = tables.get("constant"), tables.get("drop")
+    first = const or drop
+    driver_rate = (first["filters"]["driver"]["all"]["rate"]
+                   if "driver" in first["filters"] else float("nan"))
+    for name in first["filters"]:
+        if name == "driver":
+            continue
+        row = {"driver_spins_most": [driver_rate, bool(driver_rate > 0.5)]}
+        if const:
+            f = const["filters"][name]
+            row["constant_saved"] = [f["saved"]["rate"], f["saved"]["rate"] <= TARGET_CONSTANT]
+            worst = max(b["rate"] for b in f["saved_by_mu_ratio"].values() if b["of"])
+            row["worst_bin"] = [worst, worst <= TARGET_BIN]
+            if "drift_s" in f and f["reference_drift_s"] > 0:
+                ratio = f["drift_s"] / f["reference_drift_s"]
+                row["drift_vs_fixed"] = [ratio, bool(ratio >= TARGET_DRIFT)]
+        if drop:
+            f = drop["filters"][name]
+            row["drop_saved"] = [f["saved"]["rate"], f["saved"]["rate"] <= TARGET_DROP]
+        out[name] = row
+    return out
+
+
+def _pct(c: dict) -> str:
+    if not c["of"]:
+        return "–"
+    lo, hi = c["wilson95"]
+    return f"{c['spun']}/{c['of']} ({100 * c['rate']:.1f} %, {100 * lo:.1f}–{100 * hi:.1f})"
+
+
+def markdown(tables: dict[str, dict]) -> str:
+    """The campaign's tables in markdown: one row per filter and set."""
+    lines = ["| set | filter | spun, oracle-saved (95 % Wilson) | spun, all | "
+             + " | ".join(f"saved, μ ratio {label}" for label, _, _ in MU_RATIO_BINS)
+             + " | drift s (fixed's), both unspun |",
+             "|---|---|---|---|" + "---|" * len(MU_RATIO_BINS) + "---|"]
+    for set_name, t in tables.items():
+        for name, f in t["filters"].items():
+            bins = " | ".join(_pct(b) for b in f["saved_by_mu_ratio"].values())
+            drift = (f"{f['drift_s']:.2f} ({f['reference_drift_s']:.2f}), n={f['drift_episodes']}"
+                     if "drift_s" in f and f["drift_episodes"] else "–")
+            lines.append(f"| {set_name} ({t['oracle_saved']}/{t['episodes']} oracle-saved) | "
+                         f"{name} | {_pct(f['saved'])} | {_pct(f['all'])} | {bins} | {drift} |")
+    return "\n".join(lines)
+
+
+def targets_markdown(tables: dict[str, dict]) -> str:
+    rows = targets(tables)
+    keys = ("constant_saved", "worst_bin", "drop_saved", "driver_spins_most", "drift_vs_fixed")
+    heads = ("constant ≤ 2 %", "worst bin ≤ 5 %", "drop ≤ 5 %", "driver alone spins most",
+             "drift ≥ 80 % of fixed")
+    lines = ["| filter | " + " | ".join(heads) + " |", "|---|" + "---|" * len(keys)]
+    for name, row in rows.items():
+        cells = []
+        for k in keys:
+            if k not in row:
+                cells.append("–")
+                continue
+            value, ok = row[k]
+            shown = f"{value:.2f}×" if k == "drift_vs_fixed" else f"{100 * value:.1f} %"
+            cells.append(f"{shown} {'met' if ok else 'missed'}")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def write_report(results: list[dict], out: Path, label: str) -> dict:
-    """Table (JSON, CSV) and a min-h histogram for one campaign."""
-    # matplotlib only to draw the report: campaign workers never import it
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # after the backend is chosen
-
+    """The episodes (JSON, CSV) and the summary of one campaign set."""
     out.mkdir(parents=True, exist_ok=True)
     table = summary_table(results)
     (out / f"{label}.json").write_text(json.dumps({"summary": table, "episodes": results},
@@ -176,17 +391,33 @@ def write_report(results: list[dict], out: Path, label: str) -> dict:
         writer = csv.DictWriter(fh, fieldnames=list(results[0]))
         writer.writeheader()
         writer.writerows(results)
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
-    bins = np.linspace(-3.5, 1.0, 60)
-    ax.hist([r["unfiltered_min_h"] for r in results], bins=bins, alpha=0.6,
-            label=f"no filter ({table['spun_unfiltered']} spun)", color="tab:green")
-    ax.hist([r["filtered_min_h"] for r in results], bins=bins, alpha=0.6,
-            label=f"slipguard ({table['spun_filtered']} spun)", color="tab:blue")
-    ax.axvline(-0.02, color="k", lw=0.8, ls="--")
-    ax.set_xlabel("min h over the episode")
-    ax.set_ylabel("episodes")
-    ax.set_title(f"{label}: {table['episodes']} episodes under model mismatch")
-    ax.legend()
-    fig.savefig(out / f"{label}-min-h.png", dpi=110)
-    plt.close(fig)
     return table
+
+
+def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str = "serial",
+             workers: int = 2, out: Path | None = None, progress: bool = False) -> str:
+    """Run each set (``episodes[set]`` episodes of ``seed``) by the oracle and the filters;
+    write each set's episodes and the summary (JSON, markdown) into ``out``; return the
+    markdown: the table, the targets and the wall time."""
+    import time  # the wall time of the whole run is part of the report
+
+    t0 = time.perf_counter()
+    tables = {}
+    for name in sets:
+        n = episodes[name]
+        print(f"campaign {name}: {n} episodes, seed {seed}, filters {', '.join(filters)}, "
+              f"on {executor}", flush=True)
+        results = run_campaign(n, seed, name, tuple(filters), executor, workers, progress)
+        tables[name] = (write_report(results, out, f"campaign-{name}") if out is not None
+                        else summary_table(results))
+    wall = time.perf_counter() - t0
+    text = (markdown(tables) + "\n\n" + targets_markdown(tables)
+            + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}, "
+              f"{executor} ({workers} workers): {wall:.0f} s wall time\n")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "campaign-summary.json").write_text(json.dumps(
+            {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall},
+            indent=1) + "\n")
+        (out / "campaign-summary.md").write_text(text)
+    return text

@@ -5,7 +5,8 @@
     slipguard replay LOG.csv [--out DIR] [--vehicle FILE]
     slipguard envelope --out DIR [--vehicle FILE]
     slipguard fmu [--filter fixed|scheduled|friction-aware] [--vehicle FILE] [--out DIR]
-    slipguard campaign [--episodes N] [--seed S] [--workers W] [--dask ADDRESS] [--out DIR]
+    slipguard campaign [--set constant|drop|both] [--filters F,...] [--episodes N]
+                       [--drop-episodes N] [--seed S] [--workers W] [--dask ADDRESS] [--out DIR]
     slipguard codegen [VEHICLE ...] [--out DIR]                      (make codegen)
     slipguard fit-envelope [VEHICLE ...] [--out DIR] [--sweep-...]   (make envelope)
     slipguard fit-schedule [VEHICLE] [--out DIR] [--workers N]       (make schedule)
@@ -14,7 +15,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -80,20 +80,11 @@ def cmd_replay(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-
     executor = args.dask or ("process" if args.workers > 1 else "serial")
-    tables = {}
-    for margin in args.margins:
-        vehicle = None if margin is None else campaign.margin_variant(margin,
-                                                                     args.out / "vehicles")
-        f = campaign.campaign_filter(vehicle)  # build (and cache) before the workers start
-        label = f"campaign-d_margin-{f.d_margin:g}"
-        print(f"{label}: {args.episodes} episodes, seed {args.seed}, on {executor}")
-        results = campaign.run_campaign(args.episodes, args.seed, vehicle, executor, args.workers,
-                               progress=True)
-        tables[label] = campaign.write_report(results, args.out, label)
-        print(json.dumps(tables[label], indent=1))
-    (args.out / "campaign-summary.json").write_text(json.dumps(tables, indent=1) + "\n")
+    filters = args.filters.split(",") if args.filters else campaign.available_filters()
+    sets = campaign.SETS if args.set == "both" else (args.set,)
+    print(campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
+                            args.seed, filters, executor, args.workers, args.out, progress=True))
     return 0
 
 
@@ -202,13 +193,16 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(run=cmd_replay)
     camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
     camp.add_argument("--episodes", type=int, default=1000)
-    camp.add_argument("--seed", type=int, default=0)
+    camp.add_argument("--seed", type=int, default=0, help="below 10000: tuning; make "
+                      "campaign reports seed 10000")
     camp.add_argument("--workers", type=int, default=2, help="processes (1: serial)")
     camp.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
-    camp.add_argument("--margins", type=lambda s: [None if v == "default" else float(v)
-                                                   for v in s.split(",")],
-                      default=[0.0, None, 0.5, 0.65],
-                      help="d_margin values to compare ('default' = the vehicle file's)")
+    camp.add_argument("--set", choices=("constant", "drop", "both"), default="both",
+                      help="constant friction, the friction-drop set, or both")
+    camp.add_argument("--drop-episodes", type=int, default=500,
+                      help="episodes of the drop set (--episodes: of the constant set)")
+    camp.add_argument("--filters", help="comma list of driver, fixed, fixed:D_MARGIN, "
+                      "sched-true, sched-MU, friction-aware (default: all available)")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.set_defaults(run=cmd_campaign, vehicle=None)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import math
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -34,6 +33,7 @@ from slipguard.sim.experiment import FIGURE8_TRANSITIONS, run_experiment
 from slipguard.sim.metrics import H_TOLERANCE as H_TOL, summarize
 from slipguard.sim.runs import reference_h, run_scenario
 from slipguard.sim.scenarios import SCENARIO_NAMES
+from slipguard.stats import wilson
 from slipguard.vehicles.config import write_vehicle_variant
 
 GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 5e-7, 1e-6),
@@ -129,16 +129,6 @@ def search(workers: int = 2) -> None:
                   f"| {n_ok}/{len(failed)} | {f8} | {'; '.join(why) or '-'}", flush=True)
 
 
-def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k/n."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
 def _held_out_figure8(seed: int) -> dict:
     f = SafetyFilter()
     filtered, unfiltered = run_experiment(f, seed=seed)
@@ -185,20 +175,21 @@ def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
           f"replay spun {sum(r['replay_spun'] for r in rows)}/{len(rows)}; "
           f"{t_fig8:.0f} s")
     t1 = time.perf_counter()
-    results = run_campaign(episodes, campaign_seed, executor="process" if workers > 1 else
-                           "serial", workers=workers)
+    results = run_campaign(episodes, campaign_seed, filters=("driver", "fixed"),
+                           executor="process" if workers > 1 else "serial", workers=workers)
     t_campaign = time.perf_counter() - t1
     table = summary_table(results)
     n = table["episodes"]
-    print(f"\ncampaign seed {campaign_seed}, {n} episodes (each with and without the filter):")
-    for label, k in (("filtered", table["spun_filtered"]),
-                     ("unfiltered", table["spun_unfiltered"])):
-        lo, hi = wilson(k, n)
-        print(f"  spun, {label:<10} {k:>5}/{n} = {k / n:.3f}  (95 % Wilson {lo:.3f}-{hi:.3f})")
-    print(f"  min h < -0.02 (filtered): {table['min_h_below_tolerance']}/{n}; min h 5 % / 50 % "
-          f"quantile {table['min_h_quantiles'][0.05]:.2f} / {table['min_h_quantiles'][0.5]:.2f}")
-    print("  spun filtered by car mu: " + ", ".join(
-        f"{label} {k}/{m}" for label, (k, m) in table["spun_filtered_by_car_mu"].items()))
+    print(f"\ncampaign seed {campaign_seed}, {n} constant-friction episodes (each by the oracle, "
+          f"with and without the filter; {table['oracle_saved']} oracle-saved):")
+    for label, name in (("filtered", "fixed"), ("unfiltered", "driver")):
+        c = table["filters"][name]["all"]
+        lo, hi = c["wilson95"]
+        print(f"  spun, {label:<10} {c['spun']:>5}/{n} = {c['rate']:.3f}  (95 % Wilson "
+              f"{lo:.3f}-{hi:.3f})")
+    print("  spun filtered by car mu / filter mu (oracle-saved): " + ", ".join(
+        f"{label} {c['spun']}/{c['of']}"
+        for label, c in table["filters"]["fixed"]["saved_by_mu_ratio"].items()))
     print(f"  {t_campaign:.0f} s; total wall time {time.perf_counter() - t0:.0f} s")
     return {"figure8": rows, "campaign": table}
 

@@ -1,23 +1,50 @@
-"""The robustness campaign: the filter cuts spin-outs on fixed-seed episodes, and the same seed
-gives the same numbers serially, on processes and on Dask."""
+"""The robustness campaign: the filter cuts spin-outs on fixed-seed episodes, the same seed
+gives the same numbers serially, on processes and on Dask, and the campaign's pieces (the
+oracle, the friction drop, the sensor path's bias and latency, the friction bins) do what they
+say."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from slipguard.campaign import run_campaign, summary_table
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.campaign import (MU_RATIO_BINS, bin_of, campaign_filter, draw_episode,
+                                episode_plant, run_campaign, summary_table, targets)
+from slipguard.sim.loop import SPIN_BETA
+from slipguard.sim.oracle import oracle_run, oracle_saves
+from slipguard.sim.plant import PLANT_DT, Plant
+from slipguard.sim.sensors import SensorPath
+from slipguard.stats import wilson
+from slipguard.symbolic.plant import PlantParams
+from slipguard.vehicles.config import load_vehicle
 
-N, SEED = 48, 5  # 48 episodes serially: ~4 s on one core
+N, SEED = 48, 5  # 48 episodes serially (oracle, driver alone, fixed filter): ~8 s on one core
 N_EXECUTORS = 6  # the executor comparisons rerun the first few of them
+FILTERS = ("driver", "fixed")
 
 
 @pytest.fixture(scope="module")
 def serial():
-    return run_campaign(N, SEED)
+    return run_campaign(N, SEED, filters=FILTERS)
+
+
+@pytest.fixture(scope="module")
+def car():
+    f = campaign_filter(None)
+    return f, load_vehicle(f.vehicle_file).vehicle
 
 
 @pytest.mark.slow
 def test_process_pool_matches_serial(serial):
-    assert run_campaign(N_EXECUTORS, SEED, executor="process", workers=2) == serial[:N_EXECUTORS]
+    assert run_campaign(N_EXECUTORS, SEED, filters=FILTERS, executor="process",
+                        workers=2) == serial[:N_EXECUTORS]
+
+
+@pytest.mark.slow
+def test_drop_set_process_pool_matches_serial():
+    one = run_campaign(4, SEED, "drop", filters=("fixed", "sched-true"))
+    assert run_campaign(4, SEED, "drop", filters=("fixed", "sched-true"), executor="process",
+                        workers=2) == one
 
 
 @pytest.mark.slow
@@ -25,21 +52,149 @@ def test_dask_cluster_matches_serial(serial):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        assert (run_campaign(N_EXECUTORS, SEED, executor=cluster.scheduler_address)
-                == serial[:N_EXECUTORS])
+        assert (run_campaign(N_EXECUTORS, SEED, filters=FILTERS,
+                             executor=cluster.scheduler_address) == serial[:N_EXECUTORS])
 
 
 def test_summary_counts(serial):
     table = summary_table(serial)
     assert table["episodes"] == N
-    assert 0 <= table["spun_filtered"] <= table["episodes"]
-    assert table["spun_unfiltered"] >= 1  # the random drivers are aggressive
+    saved = table["oracle_saved"]
+    assert 0 < saved <= N
+    for name in FILTERS:
+        row = table["filters"][name]
+        assert row["all"]["of"] == N and row["saved"]["of"] == saved  # exact: integer
+        assert row["saved"]["spun"] <= row["all"]["spun"]
+        assert sum(b["of"] for b in row["saved_by_mu_ratio"].values()) == saved  # exact: integer
+        assert sum(b["spun"] for b in row["saved_by_mu_ratio"].values()) == row["saved"]["spun"]
+    assert table["filters"]["driver"]["all"]["spun"] >= 1  # the random drivers are aggressive
 
 
 def test_filter_cuts_spins_to_a_third(serial):
-    """The README's claim in kind (full campaign: 182 filtered against 977 unfiltered spins of
-    1000): on these 48 fixed-seed episodes the filtered spins are at most a third of the
-    unfiltered ones (measured: 9 against 46)."""
-    table = summary_table(serial)
-    assert table["spun_unfiltered"] >= N // 2  # the drivers do spin the car alone
-    assert 3 * table["spun_filtered"] <= table["spun_unfiltered"], table
+    """The README's claim in kind: on these 48 fixed-seed episodes (now with sensor bias and
+    latency) the filtered spins are at most a third of the unfiltered ones."""
+    table = summary_table(serial)["filters"]
+    assert table["driver"]["all"]["spun"] >= N // 2  # the drivers do spin the car alone
+    assert 3 * table["fixed"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
+
+
+def test_bins_count_correctly():
+    assert [bin_of(x) for x in (0.8, 0.85, 0.8999, 0.9, 0.99, 1.0, 1.1, 1.2)] == [
+        "0.8-0.9", "0.8-0.9", "0.8-0.9", "0.9-1.0", "0.9-1.0", "1.0-1.2", "1.0-1.2", "1.0-1.2"]
+    assert bin_of(0.79) is None and bin_of(1.21) is None
+    # hand-made results: 2 episodes per bin, one oracle-hopeless; the fixed filter spins one
+    rows = []
+    for i, ratio in enumerate((0.81, 0.89, 0.91, 0.95, 1.05, 1.2)):
+        rows.append({"index": i, "mu_ratio": ratio, "oracle_saved": i != 1,
+                     "driver_spun": True, "driver_drift_s": 1.0,
+                     "fixed_spun": i == 3, "fixed_drift_s": 4.0})
+    t = summary_table(rows)
+    bins = t["filters"]["fixed"]["saved_by_mu_ratio"]
+    assert [(bins[label]["spun"], bins[label]["of"]) for label, _, _ in MU_RATIO_BINS] == [
+        (0, 1), (1, 2), (0, 2)]
+    assert t["filters"]["fixed"]["all"]["spun"] == 1 and t["oracle_saved"] == 5
+    assert t["filters"]["driver"]["drift_episodes"] == 0  # the driver spins every episode
+    assert t["filters"]["fixed"]["drift_episodes"] == 5  # the reference is the fixed filter
+    assert t["filters"]["fixed"]["drift_s"] == pytest.approx(4.0)
+    ok = targets({"constant": t})["fixed"]
+    assert ok["constant_saved"][1] is False and ok["worst_bin"][0] == pytest.approx(0.5)
+    assert ok["driver_spins_most"] == [1.0, True]  # exact: integer ratio
+
+
+def test_wilson_is_the_studies_one():
+    lo, hi = wilson(182, 1000)
+    assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
+
+
+def test_oracle_saves_a_recoverable_start_and_not_a_hopeless_one(car):
+    f, vehicle = car
+    plant = Plant(vehicle, PlantParams(mu=f.vehicle["mu"], delta_max=f.envelope["delta_max"]))
+    rate = f.limits["delta_rate_max"]
+    # a mild slide inside the set, wrong-way steer and drive torque: countersteer recovers it
+    easy = (0.4, -0.3, 7.0, 0.1, 300.0)
+    assert oracle_saves(easy, plant, 4.0, rate)
+    xs = oracle_run(easy, plant, 4.0, rate)
+    assert abs(xs[-1, 1]) < 0.3  # it settled, not just survived
+    # already at 1.1 rad of sideslip, yawing hard into the spin, steered the wrong way
+    hopeless = (2.5, 1.1, 8.0, -0.5, 900.0)
+    assert not oracle_saves(hopeless, plant, 4.0, rate)
+    assert np.max(np.abs(oracle_run(hopeless, plant, 4.0, rate)[:, 1])) >= SPIN_BETA
+
+
+def test_oracle_steers_at_the_rate_limit(car):
+    f, vehicle = car
+    plant = Plant(vehicle, PlantParams(mu=f.vehicle["mu"], delta_max=f.envelope["delta_max"]))
+    rate = 2.0  # slow enough that the limit binds for many ticks
+    xs = oracle_run((0.5, -0.2, 7.0, 0.0, 0.0), plant, 0.1, rate)  # r > 0: steer to -delta_max
+    # ideal actuators: the angle follows the command, which moves rate * dt per tick
+    assert xs[1:6, 3] == pytest.approx(-rate * PLANT_DT * np.arange(1, 6), abs=1e-9)
+
+
+def test_drop_happens_at_the_drawn_time(car):
+    f, vehicle = car
+    ep = draw_episode(f, SEED, 3, "drop")
+    assert 2.0 <= ep.t_drop <= 5.0
+    assert 0.65 * ep.plant.mu - 1e-12 <= ep.mu_after <= 0.90 * ep.plant.mu + 1e-12
+    plant = episode_plant(vehicle, ep)
+    tick = np.ceil(ep.t_drop / PLANT_DT)  # the first tick at or after the drop
+    before, after = (tick - 1) * PLANT_DT, tick * PLANT_DT
+    assert plant(before).params.mu == pytest.approx(ep.plant.mu)
+    assert plant(after).params.mu == pytest.approx(ep.mu_after)
+    assert plant(0.0) is plant(before) and plant(after) is plant(7.9)
+    assert ep.mu_at(before) == pytest.approx(ep.plant.mu)
+    assert ep.mu_at(after) == pytest.approx(ep.mu_after)
+    # the constant set never drops; the drop set's car is otherwise drawn like any other
+    assert draw_episode(f, SEED, 3).t_drop is None
+    assert isinstance(episode_plant(vehicle, draw_episode(f, SEED, 3)), Plant)
+
+
+def test_draws_within_their_ranges(car):
+    f, _ = car
+    for i in range(40):
+        ep = draw_episode(f, SEED, i, "drop" if i % 2 else "constant")
+        assert abs(ep.bias[0]) <= 0.005 and abs(ep.bias[1]) <= 0.02
+        assert ep.bias[2] == 0.0  # exact: pass-through
+        assert ep.latency in (1, 2)
+        assert 0.8 <= ep.mu_ratio <= 1.2
+        assert ep.plant.mu == pytest.approx(f.vehicle["mu"] * ep.mu_ratio)
+
+
+class _Recorder:
+    """A stand-in filter that records what it is given."""
+
+    dt = PLANT_DT
+
+    def __init__(self):
+        self.seen = []
+
+    def step(self, x, u_des, **kw):
+        self.seen.append((np.array(x), kw))
+        return np.asarray(u_des), None
+
+
+@pytest.mark.parametrize("latency", [1, 2])
+def test_bias_and_latency_applied_as_drawn(latency):
+    inner = _Recorder()
+    path = SensorPath(inner, bias=(0.005, -0.02, 0.0), latency=latency)
+    meas = [np.array([0.1 * k, 0.01 * k, 7.0 + k, -0.1 * k, 100.0 * k]) for k in range(6)]
+    for m in meas:
+        path.step(m, np.zeros(2), mu=0.3)
+    for k, (seen, kw) in enumerate(inner.seen):
+        old = meas[max(0, k - latency)]
+        assert seen[:3] == pytest.approx(old[:3] + np.array([0.005, -0.02, 0.0]))
+        assert seen[3:] == pytest.approx(meas[k][3:])  # the host's own commands, not delayed
+        assert kw == {"mu": 0.3}  # exact: pass-through
+
+
+def test_sensor_path_in_the_campaign_loop(car):
+    """A run with the campaign's sensor path matches the bare filter fed the delayed, biased
+    measurement by hand (the same noise seed)."""
+    f, vehicle = car
+    bare = SafetyFilter()
+    x = np.array([0.3, -0.2, 7.0, 0.0, 300.0])
+    wrapped = SensorPath(bare, bias=(0.0, 0.02, 0.0), latency=2)
+    for k in range(3):
+        u, _ = wrapped.step(x + k * 0.01, np.array([0.0, 100.0]))
+    ref, _ = bare.step(np.concatenate([x[:3] + 0.01 + np.array([0.0, 0.02, 0.0]),
+                                       (x + 0.02)[3:]]), np.array([0.0, 100.0]))
+    assert u == pytest.approx(ref)
