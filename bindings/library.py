@@ -43,7 +43,7 @@ class CompiledFilter:
         """The C prefix, e.g. 'slipguard_'."""
         return self.record["prefix"]
 
-    def function(self, name: str):
+    def function(self, name: str) -> Any:
         """The C function ``<prefix><name>``."""
         return getattr(self.lib, self.prefix + name)
 

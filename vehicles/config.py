@@ -239,7 +239,8 @@ class Ellipse:
     d: float = 1.0
     placeholder: bool = False  # a stand-in, before a fit replaces it
 
-    def h(self, beta, r, d_margin: float = 0.0):
+    def h(self, beta: float | np.ndarray, r: float | np.ndarray,
+          d_margin: float = 0.0) -> float | np.ndarray:
         """Barrier value(s) at (beta, r) (numbers or numpy arrays), tightened by d_margin."""
         return (self.d - d_margin) - (self.a * beta**2 + self.b * beta * r + self.c * r**2)
 
