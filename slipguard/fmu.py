@@ -392,9 +392,10 @@ def _zip(folder: Path, target: Path) -> None:
 
 
 def build_fmu(kind: str = "fixed", vehicle: Path | None = None,
-              out_dir: Path = Path("out/fmu")) -> Path:
+              out_dir: Path = Path("out/fmu"), sources: FilterSources | None = None) -> Path:
     """Write ``<out_dir>/<identifier>.fmu`` for the filter ``kind`` of ``vehicle`` (default
-    vehicles/marty.toml) and return its path."""
+    vehicles/marty.toml) and return its path. ``sources``: the generated C to wrap instead of
+    the one ``filter_sources`` finds (the tests wrap a stand-in this way)."""
     if kind not in KINDS:
         raise FmuError(f"unknown filter {kind!r}: one of {', '.join(KINDS)}")
     k = KINDS[kind]
@@ -402,7 +403,7 @@ def build_fmu(kind: str = "fixed", vehicle: Path | None = None,
     plat = platform_folder()
     with tempfile.TemporaryDirectory(prefix="slipguard-fmu-") as tmp:
         work = Path(tmp)
-        src = filter_sources(k, vehicle, work)
+        src = sources or filter_sources(k, vehicle, work)
         ident = identifier(k, src.record.get("name", "slipguard"))
         layout = Layout.of(k)
         probe = render_glue(k, layout, src, "{}")  # the GUID covers everything but itself

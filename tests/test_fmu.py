@@ -1,0 +1,376 @@
+"""The filter as an FMI 2.0 co-simulation FMU (slipguard.fmu, `slipguard fmu`, `make fmu`).
+
+FMPy validates each FMU and steps it the way a host at the control period does: set the inputs
+at t, read the outputs (direct feedthrough: the filter's answer to those inputs), doStep. The
+answers must be `SafetyFilter.step`'s (and `ScheduledFilter.step`'s) bit for bit: the same C,
+compiled on this machine with the extension's flags.
+"""
+from __future__ import annotations
+
+import shlex
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import random_states
+
+import slipguard
+from slipguard import cli, fmu
+from slipguard.codegen.status import FILTERED, Status
+from slipguard.replay import filter_log, read_log
+from slipguard.vehicles.config import GENERATED_DIR, REPO_ROOT
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+DRIVE = REPO_ROOT / "examples" / "ecu" / "drive.csv"
+REAL_OUT = ("delta_dot", "tau_dot", "h", "slack")
+FA_AVAILABLE = (GENERATED_DIR / "slipguard_fa_filter.h").exists()
+
+
+def bits(a) -> np.ndarray:
+    """The bit patterns of float64 values (NaN and signed zeros compared exactly)."""
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+class Host:
+    """An FMPy co-simulation host stepping one FMU at the filter's control period."""
+
+    def __init__(self, path: Path, folder: Path):
+        self.md = fmpy.read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
+        unzipped = fmpy.extract(str(path), unzipdir=str(folder))
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier,
+                               instanceName=path.stem)
+        self.slave.instantiate()
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+        self.dt = float(self.md.defaultExperiment.stepSize)
+        self.t = 0.0
+        self.integers = [n for n in ("status", "schedule_status") if n in self.vr]
+
+    def set(self, values: dict[str, float]) -> None:
+        self.slave.setReal([self.vr[n] for n in values], [float(v) for v in values.values()])
+
+    def outputs(self) -> dict:
+        out = dict(zip(REAL_OUT, self.slave.getReal([self.vr[n] for n in REAL_OUT])))
+        out.update(zip(self.integers, self.slave.getInteger([self.vr[n] for n in
+                                                             self.integers])))
+        out.update(zip(("active", "clipped"),
+                       self.slave.getBoolean([self.vr["active"], self.vr["clipped"]])))
+        return out
+
+    def step(self, x, u, mu=None) -> dict:
+        """Inputs at t, the outputs at t, then one communication step."""
+        values = dict(zip(self.inputs[:7], [*x, *u]))
+        if mu is not None:
+            values["mu"] = mu
+        self.set(values)
+        out = self.outputs()
+        self.slave.doStep(currentCommunicationPoint=self.t, communicationStepSize=self.dt)
+        self.t += self.dt
+        return out
+
+    def close(self) -> None:
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> dict[str, Path]:
+    out = tmp_path_factory.mktemp("fmu")
+    return {kind: fmu.build_fmu(kind, out_dir=out) for kind in ("fixed", "scheduled")}
+
+
+@pytest.fixture(scope="module")
+def hosts(built, tmp_path_factory):
+    made = {kind: Host(path, tmp_path_factory.mktemp(f"unzip-{kind}"))
+            for kind, path in built.items()}
+    yield made
+    for host in made.values():
+        host.close()
+
+
+def reference(f, x, u, mu=None) -> dict:
+    u_out, info = f.step(x, u) if mu is None else f.step(x, u, mu=mu)
+    ref = {"delta_dot": u_out[0], "tau_dot": u_out[1], "h": info.h, "slack": info.slack,
+           "status": int(info.status), "active": bool(info.active),
+           "clipped": bool(info.clipped)}
+    if mu is not None:
+        ref["schedule_status"] = int(info.schedule_status)
+    return ref
+
+
+def assert_same(got: dict, ref: dict, where: str) -> None:
+    reals = [k for k in ref if k in REAL_OUT]
+    assert np.array_equal(bits([got[k] for k in reals]),  # exact: same-machine
+                          bits([ref[k] for k in reals])), (where, got, ref)
+    flags = [k for k in ref if k not in REAL_OUT]  # statuses and booleans
+    assert [got[k] for k in flags] == [ref[k] for k in flags], (where, got, ref)  # exact: integer
+
+
+def test_fmpy_validates(built):
+    for path in built.values():
+        assert validate_fmu(str(path)) == [], path
+
+
+@pytest.mark.parametrize("kind, ident, filter_c", [
+    ("fixed", "marty", "slipguard_filter"), ("scheduled", "marty_sched", "slipguard_sched_filter")])
+def test_contents_and_variables(built, kind, ident, filter_c):
+    path = built[kind]
+    assert path.name == f"{ident}.fmu"
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+        assert names == {"modelDescription.xml", f"binaries/linux64/{ident}.so",
+                         f"sources/{filter_c}.c", f"sources/{filter_c}.h",
+                         "sources/slipguard_fmu.c",
+                         *(f"sources/{h}" for h in fmu.FMI_HEADERS)}
+        # the filter's sources are the committed ones, untouched
+        for ext in (".c", ".h"):
+            committed = (GENERATED_DIR / f"{filter_c}{ext}").read_bytes()
+            assert zf.read(f"sources/{filter_c}{ext}") == committed  # exact: codegen-text
+    md = fmpy.read_model_description(str(path), validate=True)
+    assert md.fmiVersion == "2.0"  # exact: codegen-text
+    assert md.coSimulation.modelIdentifier == ident  # exact: codegen-text
+    assert md.modelExchange is None
+    sources = md.buildConfigurations[0].sourceFileSets[0].sourceFiles  # <SourceFiles>
+    assert sources == [f"{filter_c}.c", "slipguard_fmu.c"]
+    got = {v.name: (v.causality, v.type, v.unit) for v in md.modelVariables}
+    want = {"r": ("input", "Real", "rad/s"), "beta": ("input", "Real", "rad"),
+            "V": ("input", "Real", "m/s"), "delta": ("input", "Real", "rad"),
+            "tau": ("input", "Real", "N.m"), "delta_dot_des": ("input", "Real", "rad/s"),
+            "tau_dot_des": ("input", "Real", "N.m/s"),
+            "delta_dot": ("output", "Real", "rad/s"), "tau_dot": ("output", "Real", "N.m/s"),
+            "h": ("output", "Real", None), "slack": ("output", "Real", "1/s2"),
+            "active": ("output", "Boolean", None), "clipped": ("output", "Boolean", None),
+            "status": ("output", "Integer", None)}
+    if kind == "scheduled":
+        want |= {"mu": ("input", "Real", None), "schedule_status": ("output", "Integer", None)}
+    assert got == want  # exact: codegen-text (names, causalities, types, units)
+    # direct feedthrough: every output depends on every input
+    inputs = {i + 1 for i, v in enumerate(md.modelVariables) if v.causality == "input"}
+    assert len(md.outputs) == len(want) - len(inputs)
+    for unknown in md.outputs:
+        deps = {md.modelVariables.index(d) + 1 for d in unknown.dependencies}
+        assert deps == inputs  # exact: integer (indices)
+
+
+def _requests(rng, n: int) -> np.ndarray:
+    return np.column_stack([rng.uniform(-4.0, 4.0, n), rng.uniform(-30000.0, 30000.0, n)])
+
+
+def test_random_states_bit_identical_to_safety_filter(hosts, default_filter):
+    rng = np.random.default_rng(20261215)
+    X, U = random_states(rng, 300, default_filter), _requests(rng, 300)
+    host = hosts["fixed"]
+    statuses = set()
+    for i, (x, u) in enumerate(zip(X, U)):
+        ref = reference(default_filter, x, u)
+        assert_same(host.step(x, u), ref, f"row {i}")
+        statuses.add(ref["status"])
+    assert Status.OK in statuses  # the draw exercises the filter, not only its refusals
+
+
+def test_random_states_bit_identical_to_scheduled_filter(hosts):
+    g = slipguard.ScheduledFilter()
+    rng = np.random.default_rng(7)
+    X, U = random_states(rng, 300, g), _requests(rng, 300)
+    mus = rng.uniform(0.15, 1.05, 300)  # a few outside the fitted 0.2-1.0
+    host = hosts["scheduled"]
+    for i, (x, u, mu) in enumerate(zip(X, U, mus)):
+        assert_same(host.step(x, u, mu), reference(g, x, u, mu), f"row {i}")
+
+
+def test_drive_log_bit_identical_to_replay(built, default_filter, tmp_path):
+    """The ECU's drive log through the FMU: the commands of `slipguard replay`."""
+    data = read_log(DRIVE)
+    replay = filter_log(default_filter, data)
+    host = Host(built["fixed"], tmp_path)
+    try:
+        outs = [host.step(row[1:6], row[6:8]) for row in data]
+    finally:
+        host.close()
+    u = np.array([[o["delta_dot"], o["tau_dot"]] for o in outs])
+    status = np.array([o["status"] for o in outs])
+    judged = np.isin(status, [int(s) for s in FILTERED])
+    dt = default_filter.dt
+    commands = np.column_stack([
+        data[:, 0], u, np.where(judged, data[:, 4] + u[:, 0] * dt, data[:, 4]),
+        np.where(judged, data[:, 5] + u[:, 1] * dt, data[:, 5]), status,
+        [o["h"] for o in outs], [o["active"] for o in outs]])
+    assert host.dt == dt
+    assert np.array_equal(bits(commands), bits(replay))  # exact: same-machine
+
+
+BAD = [  # (what, x, u_des, status)
+    ("NaN state", [np.nan, 0.0, 7.0, 0.0, 300.0], [0.5, 100.0], Status.ERR_STATE_NONFINITE),
+    ("Inf state", [0.1, 0.0, np.inf, 0.0, 300.0], [0.5, 100.0], Status.ERR_STATE_NONFINITE),
+    ("slow", [0.1, 0.0, 0.5, 0.0, 300.0], [0.5, 100.0], Status.ERR_SPEED_LOW),
+    ("sideslip", [0.1, 1.6, 7.0, 0.0, 300.0], [0.5, 100.0], Status.ERR_SIDESLIP_RANGE),
+    ("fast", [0.1, 0.0, 99.0, 0.0, 300.0], [0.5, 100.0], Status.ERR_STATE_RANGE),
+    ("NaN request", [0.44, -0.44, 7.0, -0.3, 364.0], [np.nan, 3000.0],
+     Status.ERR_REQUEST_NONFINITE),
+    ("huge request", [0.44, -0.44, 7.0, -0.3, 364.0], [50.0, -1e9], Status.ERR_REQUEST_RANGE),
+]
+
+
+@pytest.mark.parametrize("what, x, u, status", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_as_in_c(hosts, default_filter, what, x, u, status):
+    got = hosts["fixed"].step(x, u)
+    assert got["status"] == status, what
+    assert np.isfinite([got[k] for k in REAL_OUT]).all(), got
+    assert_same(got, reference(default_filter, np.array(x), np.array(u)), what)
+
+
+@pytest.mark.parametrize("mu", [np.nan, 0.05, 3.0])
+def test_bad_friction_as_in_c(hosts, mu):
+    g = slipguard.ScheduledFilter()
+    x, u = np.array([0.44, -0.44, 7.0, -0.3, 364.0]), np.array([0.5, 3000.0])
+    got = hosts["scheduled"].step(x, u, mu)
+    assert got["schedule_status"] == Status.ERR_SCHEDULE_RANGE
+    assert np.isfinite([got[k] for k in REAL_OUT]).all(), got
+    assert_same(got, reference(g, x, u, mu), f"mu={mu}")
+
+
+def test_direct_feedthrough_no_step_needed(hosts, default_filter):
+    """Outputs read right after setting inputs answer those inputs, before any doStep, and
+    every change of an input shows at once."""
+    host = hosts["fixed"]
+    x, u = np.array([0.44, -0.44, 7.0, -0.30, 364.0]), np.array([0.5, 3000.0])
+    host.set(dict(zip(host.inputs, [*x, *u])))
+    assert_same(host.outputs(), reference(default_filter, x, u), "set")
+    assert_same(host.outputs(), reference(default_filter, x, u), "read twice")
+    x2 = x.copy()
+    x2[1] = -0.7  # deeper in the slide: the barrier acts
+    host.set({"beta": x2[1]})
+    ref = reference(default_filter, x2, u)
+    assert ref["active"]
+    assert_same(host.outputs(), ref, "one input changed")
+
+
+def test_setting_an_output_is_refused(hosts):
+    host = hosts["fixed"]
+    with pytest.raises(Exception):
+        host.slave.setReal([host.vr["delta_dot"]], [1.0])
+
+
+def test_glue_is_strict_c99(built, tmp_path):
+    """The FMU's sources rebuild on their own under the C harness's strictest flags (and with
+    clang when it is there): what an integrator's target build needs."""
+    with zipfile.ZipFile(built["scheduled"]) as zf:
+        zf.extractall(tmp_path)
+    strict = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wshadow",
+              "-ffp-contract=off", "-O2", "-fPIC", "-shared"]
+    for cc in [c for c in ("gcc", "clang") if shutil.which(c)]:
+        cmd = [cc, *strict, "-Isources", *sorted(str(p.relative_to(tmp_path)) for p in
+                                                  (tmp_path / "sources").glob("*.c")),
+               "-o", f"rebuilt-{cc}.so", "-lm"]
+        done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+        assert done.returncode == 0, (shlex.join(cmd), done.stderr)
+
+
+def test_binary_built_with_the_extensions_flags():
+    from slipguard.bindings.build_ffi import COMPILE_ARGS  # the flags the bit-equality needs
+
+    flags = fmu.compile_flags()
+    assert all(a in flags for a in COMPILE_ARGS)
+    assert {"-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"} <= set(flags)
+
+
+@pytest.mark.slow
+def test_reproducible(built, tmp_path):
+    """The same inputs give the same FMU, byte for byte (GUID included)."""
+    again = fmu.build_fmu("fixed", out_dir=tmp_path)
+    assert again.read_bytes() == built["fixed"].read_bytes()
+
+
+def test_cli_writes_the_fmu(tmp_path, capsys):
+    assert cli.main(["fmu", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "marty.fmu").exists()
+    assert "marty.fmu" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(FA_AVAILABLE, reason="the friction-aware filter exists")
+def test_friction_aware_says_it_is_not_available_yet(tmp_path, capsys):
+    assert cli.main(["fmu", "--filter", "friction-aware", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "not available yet" in err and "slipguard_fa_filter.h" in err
+    assert not list(tmp_path.glob("*.fmu"))
+
+
+@pytest.mark.skipif(not FA_AVAILABLE, reason="generated/slipguard_fa_filter.h not there yet")
+def test_friction_aware_fmu(tmp_path):
+    path = fmu.build_fmu("friction-aware", out_dir=tmp_path)
+    assert validate_fmu(str(path)) == []
+    md = fmpy.read_model_description(str(path))
+    names = {v.name for v in md.modelVariables}
+    assert {"mu_hat", "mu_sigma", "mu_used"} <= names
+
+
+STAND_IN_H = """#ifndef SLIPGUARD_FA_FILTER_H
+#define SLIPGUARD_FA_FILTER_H
+typedef double slipguard_real;
+#define SLIPGUARD_NX 5
+#define SLIPGUARD_NU 2
+typedef struct slipguard_fa_state { long steps; } slipguard_fa_state;
+typedef struct slipguard_fa_info {
+  slipguard_real h, slack, mu_hat, mu_sigma, mu_used;
+  int active, clipped, status;
+} slipguard_fa_info;
+void slipguard_fa_init(slipguard_fa_state *s);
+int slipguard_fa_step(slipguard_fa_state *s, const slipguard_real x[5],
+                      const slipguard_real u_des[2], slipguard_real u_out[2],
+                      slipguard_fa_info *info);
+#endif
+"""
+STAND_IN_C = """#include "slipguard_fa_filter.h"
+void slipguard_fa_init(slipguard_fa_state *s) { s->steps = 0; }
+int slipguard_fa_step(slipguard_fa_state *s, const slipguard_real x[5],
+                      const slipguard_real u_des[2], slipguard_real u_out[2],
+                      slipguard_fa_info *info) {
+  s->steps += 1; /* the estimator's state: how often it advanced */
+  u_out[0] = u_des[0];
+  u_out[1] = u_des[1];
+  info->h = x[0];
+  info->slack = 0.0;
+  info->mu_hat = (slipguard_real)s->steps;
+  info->mu_sigma = 0.1;
+  info->mu_used = 0.3;
+  info->active = info->clipped = info->status = 0;
+  return 0;
+}
+"""
+
+
+def test_a_filter_with_state_advances_once_per_step(tmp_path):
+    """The friction-aware kind's machinery on a stand-in with the announced API
+    (slipguard_fa_init/fa_step, a caller-owned state): reading the outputs any number of
+    times runs the step on a copy; only fmi2DoStep moves the state on."""
+    (tmp_path / "slipguard_fa_filter.h").write_text(STAND_IN_H)
+    (tmp_path / "slipguard_fa_filter.c").write_text(STAND_IN_C)
+    src = fmu.FilterSources(tmp_path / "slipguard_fa_filter.c",
+                            tmp_path / "slipguard_fa_filter.h",
+                            {"prefix": "slipguard_", "name": "standin", "dt": 0.005})
+    path = fmu.build_fmu("friction-aware", out_dir=tmp_path / "out", sources=src)
+    assert path.name == "standin_fa.fmu"
+    assert validate_fmu(str(path)) == []
+    host = Host(path, tmp_path / "unzipped")
+    vr = [host.vr[n] for n in ("mu_hat", "mu_sigma", "mu_used")]
+    try:
+        seen = []
+        for _ in range(3):
+            host.set({"r": 0.25, "delta_dot_des": 0.5})
+            seen += [host.slave.getReal(vr)[0], host.slave.getReal(vr)[0]]
+            host.slave.doStep(currentCommunicationPoint=host.t, communicationStepSize=host.dt)
+            host.t += host.dt
+        seen.append(host.slave.getReal(vr)[0])  # after a step, no new inputs: the next answer
+    finally:
+        host.close()
+    assert seen == [1, 1, 2, 2, 3, 3, 4]  # exact: integer (step counts)
