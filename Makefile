@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope schedule test test-quick demo bench campaign clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test test-quick demo bench bench-peers campaign clean tools ctest fuzz
 
 all: install
 
@@ -105,18 +105,17 @@ demo: install
 bench: install
 	$(PY) -m slipguard.bench
 
-# The robustness campaign on held-out seed 10000: 1000 constant-friction + 500 friction-drop
-# episodes, each by the oracle and every available filter (wall time: README).
-campaign: install
-	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
-		--seed 10000 --out $(OUT)/campaign
+# slipguard beside OSQP, DAQP, Clarabel and CBFpy (JAX) on the same problem and states; installs
+# pyproject's optional peers extra into the venv when missing (about 600 MB, once).
+bench-peers: install
+	@$(PY) -c "import osqp, daqp, cbfpy, qpax, jax" 2>/dev/null || $(PY) -c "import tomllib; \
+	  print(*tomllib.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']['peers'])" \
+	  | xargs $(PY) -m pip install -q
+	$(PY) -m slipguard.bench_peers
 
-# The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
-# come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.
-.PHONY: fmu
-fmu: install
-	$(PY) -m slipguard.cli fmu --out $(OUT)/fmu
-	$(PY) -m slipguard.cli fmu --filter scheduled --out $(OUT)/fmu
+# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 13 min).
+campaign: install
+	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
 
 clean:
 	rm -rf build $(OUT) .pytest_cache slipguard/*.so slipguard/_generated.c

@@ -1,0 +1,54 @@
+"""make bench-peers' problems are the filter's (never its timings): CBFpy's JAX model gives the
+filter's terms, and DAQP, OSQP and CBFpy answer the shipped filter's QP. Skipped without the
+optional peers extra (pyproject.toml)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+for _name in ("osqp", "daqp", "cbfpy", "qpax", "jax"):
+    pytest.importorskip(_name)
+
+from slipguard import bench, bench_peers, reference  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def states(default_filter):
+    X, U = bench.bench_states(default_filter, 12, seed=3)
+    u, info = default_filter.step_batch(X, U)
+    return X, U, np.column_stack([u, info["slack"]]), info["active"] == 1
+
+
+def _rel(got, shipped, f):
+    w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
+    return np.abs(got - shipped) / (np.abs(shipped) + np.sqrt(w[0] / w))
+
+
+def test_cbfpy_terms_are_the_filters(default_filter, states):
+    X = states[0]
+    err_a, err_b = bench_peers.cbfpy_terms_error(default_filter, X)
+    assert err_a < 1e-10 and err_b < 1e-10
+
+
+def test_daqp_and_osqp_solve_the_filters_qp(default_filter, states):
+    X, U, shipped, active = states
+    assert active.any() and (~active).any()
+    problems = [reference.clarabel_problem(default_filter, x, u) for x, u in zip(X, U)]
+    daqp = np.array([np.append(*back(bench_peers.daqp_solve(bench_peers.daqp_problem(p))))
+                     for p, back in problems])
+    assert _rel(daqp, shipped, default_filter).max() < 1e-6
+    osqp_once = np.array([np.append(*back(bench_peers.osqp_solve(p))) for p, back in problems])
+    warm = bench_peers.OsqpUpdated(problems[0][0])
+    osqp_warm = np.array([np.append(*back(warm(warm.item(p)))) for p, back in problems])
+    for got in (osqp_once, osqp_warm):  # OSQP's default tolerances are 1e-3
+        assert _rel(got, shipped, default_filter).max() < 0.3
+
+
+def test_cbfpy_solves_the_filters_qp(default_filter, states):
+    X, U, shipped, active = states
+    exact = bench_peers.cbfpy_filter(default_filter, exact=True)
+    got = np.array([np.append(*exact(x, u)) for x, u in zip(X, U)])
+    assert np.median(_rel(got, shipped, default_filter)) < 1e-6
+    relaxed = bench_peers.cbfpy_filter(default_filter, exact=False)
+    got = np.array([np.append(*relaxed(x, u)) for x, u in zip(X[~active], U[~active])])
+    assert _rel(got, shipped[~active], default_filter).max() < 1e-2  # where the two coincide
