@@ -113,9 +113,18 @@ bench-peers: install
 	  | xargs $(PY) -m pip install -q
 	$(PY) -m slipguard.bench_peers
 
-# The robustness campaign: 1000 episodes under plant mismatch, four margins (about 13 min).
+# The robustness campaign on held-out seed 10000: 1000 constant-friction + 500 friction-drop
+# episodes, each by the oracle and every available filter (wall time: README).
 campaign: install
-	$(PY) -m slipguard.cli campaign --episodes 1000 --out $(OUT)/campaign
+	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
+		--seed 10000 --out $(OUT)/campaign
+
+# The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
+# come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.
+.PHONY: fmu
+fmu: install
+	$(PY) -m slipguard.cli fmu --out $(OUT)/fmu
+	$(PY) -m slipguard.cli fmu --filter scheduled --out $(OUT)/fmu
 
 clean:
 	rm -rf build $(OUT) .pytest_cache slipguard/*.so slipguard/_generated.c
