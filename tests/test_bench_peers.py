@@ -1,6 +1,7 @@
-"""make bench-peers' problems are the filter's (never its timings): CBFpy's JAX model gives the
-filter's terms, and DAQP, OSQP and CBFpy answer the shipped filter's QP. Skipped without the
-optional peers extra (pyproject.toml)."""
+"""make bench-peers' QP is the filter's (never its timings): DAQP and OSQP, given it, answer the
+shipped filter's output. Skipped without the optional peers extra (pyproject.toml). CBFpy's side
+(its JAX terms, its answers) is checked by the bench's own agreement table, not here: its jit
+compiles cost over 5 s."""
 from __future__ import annotations
 
 import numpy as np
@@ -24,12 +25,6 @@ def _rel(got, shipped, f):
     return np.abs(got - shipped) / (np.abs(shipped) + np.sqrt(w[0] / w))
 
 
-def test_cbfpy_terms_are_the_filters(default_filter, states):
-    X = states[0]
-    err_a, err_b = bench_peers.cbfpy_terms_error(default_filter, X)
-    assert err_a < 1e-10 and err_b < 1e-10
-
-
 def test_daqp_and_osqp_solve_the_filters_qp(default_filter, states):
     X, U, shipped, active = states
     assert active.any() and (~active).any()
@@ -42,13 +37,3 @@ def test_daqp_and_osqp_solve_the_filters_qp(default_filter, states):
     osqp_warm = np.array([np.append(*back(warm(warm.item(p)))) for p, back in problems])
     for got in (osqp_once, osqp_warm):  # OSQP's default tolerances are 1e-3
         assert _rel(got, shipped, default_filter).max() < 0.3
-
-
-def test_cbfpy_solves_the_filters_qp(default_filter, states):
-    X, U, shipped, active = states
-    exact = bench_peers.cbfpy_filter(default_filter, exact=True)
-    got = np.array([np.append(*exact(x, u)) for x, u in zip(X, U)])
-    assert np.median(_rel(got, shipped, default_filter)) < 1e-6
-    relaxed = bench_peers.cbfpy_filter(default_filter, exact=False)
-    got = np.array([np.append(*relaxed(x, u)) for x, u in zip(X[~active], U[~active])])
-    assert _rel(got, shipped[~active], default_filter).max() < 1e-2  # where the two coincide
