@@ -13,6 +13,7 @@ from ..symbolic.schedule_file import load_schedule
 from ..symbolic.backup import build_backup_spec
 from ..symbolic.spec import build_scheduled_spec, build_spec
 from ..vehicles.config import REPO_ROOT, VehicleConfig, load_vehicle
+from .friction_aware import generate_friction_aware
 from .render import Build, render_cdef, render_header, render_record, render_source
 
 # Generated code depends on CasADi's differentiation and simplification: pin it exactly.
@@ -76,6 +77,10 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
         files.cdef.write_text(render_cdef(build))
         files.record.write_text(render_record(spec, build))
         written.append(files)
+    # the friction estimator and the friction-aware filter (reads the scheduled record above)
+    if config.friction_aware and any(b.scheduled for b in builds):
+        written += [GeneratedFiles(*f) for f in
+                    generate_friction_aware(config, out_dir, _display_path(config.path))]
     return written
 
 

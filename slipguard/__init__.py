@@ -4,8 +4,9 @@
 the same QP with Clarabel; ``Status`` names the step status codes.
 """
 from .bindings.filter import SafetyFilter, StepInfo
+from .bindings.friction_aware import FrictionAwareFilter
 from .bindings.scheduled import ScheduledFilter
 from .codegen.status import Status
 
-__all__ = ["SafetyFilter", "ScheduledFilter", "StepInfo", "Status"]
+__all__ = ["SafetyFilter", "ScheduledFilter", "FrictionAwareFilter", "StepInfo", "Status"]
 __version__ = "0.1.0"

@@ -296,6 +296,7 @@ class VehicleConfig:
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
     d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
     scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
+    friction_aware: bool = False  # also the friction estimator and '<prefix>fa_' (needs scheduled)
 
     @property
     def schedule_path(self) -> Path:
@@ -367,7 +368,7 @@ def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
     Written only when the text changes (an identical file keeps its cached build)."""
     text = source.read_text()
     keys = {"prefix": prefix, **({"name": name} if name else {}), "single_precision": False,
-            "scheduled": False, **keys}
+            "scheduled": False, "friction_aware": False, **keys}
     for key, value in keys.items():
         text, found = re.subn(rf"(?m)^{key} = \S+", f"{key} = {_toml_scalar(value)}", text,
                               count=1)
@@ -540,7 +541,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
             f"{path}: [codegen] key 'prefix' must be a lower-case C identifier ending in '_' "
             f"(got {prefix!r})")
     flags = {}
-    for key in ("single_precision", "scheduled"):
+    for key in ("single_precision", "scheduled", "friction_aware"):
         flags[key] = _section(data, "codegen", path).get(key, False)
         if not isinstance(flags[key], bool):
             raise VehicleFileError(f"{path}: [codegen] key '{key}' must be true or false")
@@ -557,4 +558,5 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
                          single_precision=flags["single_precision"],
-                         scheduled=flags["scheduled"], d_margin=d_margin)
+                         scheduled=flags["scheduled"], d_margin=d_margin,
+                         friction_aware=flags["friction_aware"])
