@@ -88,6 +88,12 @@ def test_strict_c99_libm_only_prefixed(source, tmp_path):
     prefix = source.name.removesuffix("filter.c").removesuffix("plant.c")
     obj = compile_c([source], tmp_path / "filter.o", [GENERATED_DIR], link=False)
     undefined, external, everything = symbols(obj)
+    # a build that links others (the friction-aware filter: its record's "links") may call
+    # their prefixed functions, and nothing else outside libm
+    import json
+    record = source.with_suffix(".json")
+    links = json.loads(record.read_text()).get("links", []) if record.exists() else []
+    undefined = {n for n in undefined if not any(n.startswith(k) for k in links)}
     assert undefined <= LIBM, f"calls outside libm: {sorted(undefined - LIBM)}"
     assert all(name.startswith(prefix) for name in external), sorted(external)
     # .data (D/d), .bss (B/b), common (C) and .tbss/.tdata would all show here
