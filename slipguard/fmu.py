@@ -100,7 +100,8 @@ OUTPUTS = (
 @dataclass(frozen=True)
 class Kind:
     """A filter the FMU can wrap. The C snippets are string.Template text: ``${p}`` is the C
-    prefix, ``${in_<name>}`` the stored value of the extra input ``<name>``."""
+    prefix, ``${in_<name>}`` the stored value of the extra input ``<name>``, ``${mu0}`` the
+    vehicle file's friction (a stateful filter's start)."""
 
     name: str  # --filter
     suffix: str  # of the model identifier: <vehicle><suffix>
@@ -135,25 +136,30 @@ KINDS = {
         extra_outputs=(_output("schedule_status", "Integer", "info.schedule_status",
                                "the schedule check alone (0 OK, 9 ERR_SCHEDULE_RANGE)"),),
         call="${p}filter_step(x, u_des, ${in_mu}, u_out, &info)"),
-    # The friction-aware filter (generated/slipguard_fa_filter.{c,h}, being written: the names
-    # below are its announced API, <prefix>fa_init/fa_step with a caller-owned state; check
-    # them against the header when it lands). The state is the instance's; each step works on
-    # a copy, which fmi2DoStep makes the state, so the estimator advances exactly once per step
-    # however often the outputs are read.
+    # The friction-aware filter (generated/slipguard_fa_filter.{c,h}, prefix slipguard_fa_: the
+    # estimator slipguard_est_ and the scheduled filter it links). Its state is the caller's,
+    # here the instance's, with the host's tick counter (one tick per fmi2DoStep, 1 at the
+    # first step after instantiation or reset). Each step works on a copy of the state, which
+    # fmi2DoStep makes the state: the estimator advances exactly once per step however often
+    # the outputs are read.
     "friction-aware": Kind(
         "friction-aware", "_fa", "the friction-aware safety filter (estimates mu)",
         extra_outputs=(
             _output("mu_hat", "Real", "info.mu_hat", "the estimator's friction estimate"),
             _output("mu_sigma", "Real", "info.mu_sigma", "its standard deviation"),
-            _output("mu_used", "Real", "info.mu_used", "the friction the filter used")),
-        info="${p}fa_info",
-        call="${p}fa_step(&c->fa_next, x, u_des, u_out, &info)",
-        state_fields="  ${p}fa_state fa, fa_next;\n",
-        state_init="  ${p}fa_init(&c->fa);\n  c->fa_next = c->fa;\n",
+            _output("mu_used", "Real", "info.mu_used", "the friction the filter used"),
+            _output("schedule_status", "Integer", "info.schedule_status",
+                    "the schedule check alone (0 OK, 9 ERR_SCHEDULE_RANGE)"),
+            _output("est_status", "Integer", "info.est_status",
+                    "the estimator's status (EST_* codes of slipguard_est_filter.h)")),
+        call="${p}step(&c->fa_next, x, u_des, c->tick, u_out, &info)",
+        state_fields="  ${p}state fa, fa_next;\n  long tick;\n",
+        state_init=("  (void)${p}init(&c->fa, ${mu0});\n  c->fa_next = c->fa;\n"
+                    "  c->tick = 1; /* the first step's, as FrictionAwareFilter counts */\n"),
         before_call="  c->fa_next = c->fa;\n",
-        advance=("  c->fa = c->fa_next;\n"
+        advance=("  c->fa = c->fa_next;\n  c->tick += 1;\n"
                  "  c->stale = 1; /* the outputs now answer the new state */\n"),
-        needs=("fa_init", "fa_step")),
+        needs=("slipguard_fa_init", "slipguard_fa_step")),
 }
 
 
@@ -163,7 +169,8 @@ def _sub(text: str, **names) -> str:
 
 @dataclass(frozen=True)
 class FilterSources:
-    """The generated C of one filter: source, header and its JSON record."""
+    """The generated C of one filter: its source and header, its JSON record, and the filters
+    it links (the record's ``links``: prefixes of generated files beside it)."""
 
     source: Path
     header: Path
@@ -172,6 +179,21 @@ class FilterSources:
     @property
     def prefix(self) -> str:
         return self.record["prefix"]
+
+    @property
+    def linked(self) -> tuple[Path, ...]:
+        """The .c and .h of every linked filter."""
+        folder = self.source.parent
+        return tuple(folder / f"{link}filter{ext}" for link in self.record.get("links", ())
+                     for ext in (".c", ".h"))
+
+    @property
+    def c_files(self) -> tuple[Path, ...]:
+        return (self.source, *(p for p in self.linked if p.suffix == ".c"))
+
+    @property
+    def files(self) -> tuple[Path, ...]:
+        return (self.source, self.header, *self.linked)
 
 
 def _read_record(source: Path) -> dict:
@@ -191,9 +213,12 @@ def filter_sources(kind: Kind, vehicle: Path | None, work: Path) -> FilterSource
         if not default:
             raise FmuError("--filter friction-aware is available for the default vehicle only")
         source = header.with_suffix(".c")
-        record = _read_record(source) if source.with_suffix(".json").exists() else {
-            "prefix": "slipguard_", "name": "marty", "build_id": "friction-aware"}
-        return FilterSources(source, header, record)
+        found = FilterSources(source, header, _read_record(source))
+        missing = [p.name for p in found.files if not p.exists()]
+        if missing:
+            raise FmuError(f"--filter friction-aware: {', '.join(missing)} missing in "
+                           "generated/ (run make codegen)")
+        return found
     config = load_vehicle(vehicle) if not default else None
     if kind.name == "fixed":
         if default:
@@ -256,14 +281,16 @@ def _start(var: Variable, record: dict) -> float:
 def render_glue(kind: Kind, layout: Layout, src: FilterSources, guid: str) -> str:
     """The FMI glue: codegen/templates/fmu.c.in filled for this kind and filter."""
     p = src.prefix
-    real, info = _sub(kind.real, p=p), _sub(kind.info, p=p)
+    # ${mu0}: the friction a filter with a state of its own starts from (the vehicle file's)
+    names = {"p": p, "mu0": repr(float(src.record.get("vehicle", {}).get("mu", 0.3)))}
+    real, info = _sub(kind.real, **names), _sub(kind.info, **names)
     extra = {f"in_{v.name}": f"c->real[{layout.vr(v.name)}]" for v in kind.extra_inputs}
-    lines = [f"  {real} x[{p.upper()}NX], u_des[{p.upper()}NU], u_out[{p.upper()}NU];",
+    lines = [f"  {real} x[5], u_des[2], u_out[2]; /* the step's x[5], u_des[2], u_out[2] */",
              f"  {info} info;"]
     lines += [f"  {v.slot} = ({real})c->real[{layout.vr(v.name)}];"
               for v in kind.inputs if v.slot]
-    body = "\n".join(lines) + "\n" + _sub(kind.before_call, p=p)
-    body += f"  (void){_sub(kind.call, p=p, **extra)};\n"
+    body = "\n".join(lines) + "\n" + _sub(kind.before_call, **names)
+    body += f"  (void){_sub(kind.call, **names, **extra)};\n"
     for v in kind.outputs:
         vr = layout.vr(v.name)
         if v.type == "Real":
@@ -281,8 +308,9 @@ def render_glue(kind: Kind, layout: Layout, src: FilterSources, guid: str) -> st
         header=src.header.name, guid=guid, n_real=layout.count("Real"), n_real_in=n_in,
         vr_integer=layout.vr_integer, n_integer=layout.count("Integer"),
         vr_boolean=layout.vr_boolean, n_boolean=layout.count("Boolean"), real_starts=starts,
-        state_fields=_sub(kind.state_fields, p=p), state_init=_sub(kind.state_init, p=p),
-        compute=body, advance=_sub(kind.advance, p=p))
+        state_fields=_sub(kind.state_fields, **names),
+        state_init=_sub(kind.state_init, **names), compute=body,
+        advance=_sub(kind.advance, **names))
 
 
 def model_description(kind: Kind, layout: Layout, src: FilterSources, ident: str,
@@ -304,7 +332,7 @@ def model_description(kind: Kind, layout: Layout, src: FilterSources, ident: str
            'maxOutputDerivativeOrder="0" canGetAndSetFMUstate="false" '
            'canSerializeFMUstate="false" providesDirectionalDerivative="false">',
            '    <SourceFiles>',
-           f'      <File name="{src.source.name}"/>',
+           *(f'      <File name="{c.name}"/>' for c in src.c_files),
            f'      <File name="{GLUE}"/>',
            '    </SourceFiles>',
            '  </CoSimulation>',
@@ -407,12 +435,12 @@ def build_fmu(kind: str = "fixed", vehicle: Path | None = None,
         ident = identifier(k, src.record.get("name", "slipguard"))
         layout = Layout.of(k)
         probe = render_glue(k, layout, src, "{}")  # the GUID covers everything but itself
-        guid = _guid(ident.encode(), src.source.read_bytes(), src.header.read_bytes(),
+        guid = _guid(ident.encode(), *(path.read_bytes() for path in src.files),
                      probe.encode(), model_description(k, layout, src, ident, "").encode())
         root = work / "fmu"
         (root / "sources").mkdir(parents=True)
         (root / "binaries" / plat).mkdir(parents=True)
-        for path in (src.source, src.header, *headers):
+        for path in (*src.files, *headers):
             (root / "sources" / path.name).write_bytes(path.read_bytes())
         (root / "sources" / GLUE).write_text(render_glue(k, layout, src, guid))
         (root / "modelDescription.xml").write_text(model_description(k, layout, src, ident,

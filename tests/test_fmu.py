@@ -305,59 +305,51 @@ def test_friction_aware_says_it_is_not_available_yet(tmp_path, capsys):
     assert not list(tmp_path.glob("*.fmu"))
 
 
-@pytest.mark.skipif(not FA_AVAILABLE, reason="generated/slipguard_fa_filter.h not there yet")
-def test_friction_aware_fmu(tmp_path):
-    path = fmu.build_fmu("friction-aware", out_dir=tmp_path)
-    assert validate_fmu(str(path)) == []
-    md = fmpy.read_model_description(str(path))
-    names = {v.name for v in md.modelVariables}
-    assert {"mu_hat", "mu_sigma", "mu_used"} <= names
-
-
 STAND_IN_H = """#ifndef SLIPGUARD_FA_FILTER_H
 #define SLIPGUARD_FA_FILTER_H
-typedef double slipguard_real;
-#define SLIPGUARD_NX 5
-#define SLIPGUARD_NU 2
+typedef double slipguard_fa_real;
 typedef struct slipguard_fa_state { long steps; } slipguard_fa_state;
 typedef struct slipguard_fa_info {
-  slipguard_real h, slack, mu_hat, mu_sigma, mu_used;
-  int active, clipped, status;
+  slipguard_fa_real h, slack, mu_hat, mu_sigma, mu_used;
+  int active, clipped, status, schedule_status, est_status;
 } slipguard_fa_info;
-void slipguard_fa_init(slipguard_fa_state *s);
-int slipguard_fa_step(slipguard_fa_state *s, const slipguard_real x[5],
-                      const slipguard_real u_des[2], slipguard_real u_out[2],
+int slipguard_fa_init(slipguard_fa_state *s, slipguard_fa_real mu0);
+int slipguard_fa_step(slipguard_fa_state *s, const slipguard_fa_real x[5],
+                      const slipguard_fa_real u_des[2], long tick, slipguard_fa_real u_out[2],
                       slipguard_fa_info *info);
 #endif
 """
 STAND_IN_C = """#include "slipguard_fa_filter.h"
-void slipguard_fa_init(slipguard_fa_state *s) { s->steps = 0; }
-int slipguard_fa_step(slipguard_fa_state *s, const slipguard_real x[5],
-                      const slipguard_real u_des[2], slipguard_real u_out[2],
+int slipguard_fa_init(slipguard_fa_state *s, slipguard_fa_real mu0) {
+  s->steps = 0;
+  return mu0 > 0.0 ? 0 : 1;
+}
+int slipguard_fa_step(slipguard_fa_state *s, const slipguard_fa_real x[5],
+                      const slipguard_fa_real u_des[2], long tick, slipguard_fa_real u_out[2],
                       slipguard_fa_info *info) {
   s->steps += 1; /* the estimator's state: how often it advanced */
   u_out[0] = u_des[0];
   u_out[1] = u_des[1];
   info->h = x[0];
   info->slack = 0.0;
-  info->mu_hat = (slipguard_real)s->steps;
-  info->mu_sigma = 0.1;
+  info->mu_hat = (slipguard_fa_real)s->steps;
+  info->mu_sigma = (slipguard_fa_real)tick;
   info->mu_used = 0.3;
-  info->active = info->clipped = info->status = 0;
+  info->active = info->clipped = info->status = info->schedule_status = info->est_status = 0;
   return 0;
 }
 """
 
 
 def test_a_filter_with_state_advances_once_per_step(tmp_path):
-    """The friction-aware kind's machinery on a stand-in with the announced API
-    (slipguard_fa_init/fa_step, a caller-owned state): reading the outputs any number of
-    times runs the step on a copy; only fmi2DoStep moves the state on."""
+    """The friction-aware kind's machinery on a stand-in with its API (slipguard_fa_init/
+    fa_step, a caller-owned state, the tick): reading the outputs any number of times runs the
+    step on a copy; only fmi2DoStep moves the state and the tick on."""
     (tmp_path / "slipguard_fa_filter.h").write_text(STAND_IN_H)
     (tmp_path / "slipguard_fa_filter.c").write_text(STAND_IN_C)
     src = fmu.FilterSources(tmp_path / "slipguard_fa_filter.c",
                             tmp_path / "slipguard_fa_filter.h",
-                            {"prefix": "slipguard_", "name": "standin", "dt": 0.005})
+                            {"prefix": "slipguard_fa_", "name": "standin", "dt": 0.005})
     path = fmu.build_fmu("friction-aware", out_dir=tmp_path / "out", sources=src)
     assert path.name == "standin_fa.fmu"
     assert validate_fmu(str(path)) == []
@@ -367,10 +359,59 @@ def test_a_filter_with_state_advances_once_per_step(tmp_path):
         seen = []
         for _ in range(3):
             host.set({"r": 0.25, "delta_dot_des": 0.5})
-            seen += [host.slave.getReal(vr)[0], host.slave.getReal(vr)[0]]
+            seen += [host.slave.getReal(vr)[:2], host.slave.getReal(vr)[:2]]
             host.slave.doStep(currentCommunicationPoint=host.t, communicationStepSize=host.dt)
             host.t += host.dt
-        seen.append(host.slave.getReal(vr)[0])  # after a step, no new inputs: the next answer
+        seen.append(host.slave.getReal(vr)[:2])  # after a step, no new inputs: the next answer
+        host.slave.reset()
+        seen.append(host.slave.getReal(vr)[:2])  # reset: the state and the tick start again
     finally:
         host.close()
-    assert seen == [1, 1, 2, 2, 3, 3, 4]  # exact: integer (step counts)
+    want = [[1, 1], [1, 1], [2, 2], [2, 2], [3, 3], [3, 3], [4, 4], [1, 1]]  # (advances, tick)
+    assert seen == want  # exact: integer
+
+
+FA_OUT = ("mu_hat", "mu_sigma", "mu_used")
+
+
+@pytest.mark.skipif(not FA_AVAILABLE, reason="generated/slipguard_fa_filter.h not there yet")
+def test_friction_aware_fmu_on_the_drive_log(tmp_path):
+    """The friction-aware FMU validates, carries the estimator's and the scheduled filter's
+    sources, and on the drive log answers as FrictionAwareFilter.step does, bit for bit, its
+    estimator advancing once per doStep (the outputs read twice per step)."""
+    fa_cls = getattr(slipguard, "FrictionAwareFilter", None)
+    path = fmu.build_fmu("friction-aware", out_dir=tmp_path)
+    assert path.name == "marty_fa.fmu"
+    assert validate_fmu(str(path)) == []
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+    assert {f"sources/slipguard_{k}_filter.{e}" for k in ("fa", "est", "sched")
+            for e in ("c", "h")} <= names
+    host = Host(path, tmp_path / "unzipped")
+    assert set(FA_OUT) <= set(host.vr)
+    if fa_cls is None:
+        host.close()
+        pytest.skip("slipguard.FrictionAwareFilter not there yet")
+    ref_filter = fa_cls()
+    data = read_log(DRIVE)[:1500]
+    vr = [host.vr[n] for n in FA_OUT]
+    ints = [host.vr[n] for n in ("schedule_status", "est_status")]
+    try:
+        for i, row in enumerate(data):
+            x, u = row[1:6], row[6:8]
+            host.set(dict(zip(host.inputs, [*x, *u])))
+            first = host.outputs(), host.slave.getReal(vr), host.slave.getInteger(ints)
+            got = host.outputs(), host.slave.getReal(vr), host.slave.getInteger(ints)
+            assert np.array_equal(bits(first[1]), bits(got[1]))  # exact: same-machine
+            host.slave.doStep(currentCommunicationPoint=host.t, communicationStepSize=host.dt)
+            host.t += host.dt
+            u_ref, info = ref_filter.step(x, u)
+            ref = {"delta_dot": u_ref[0], "tau_dot": u_ref[1], "h": info.h,
+                   "slack": info.slack, "status": int(info.status),
+                   "active": bool(info.active), "clipped": bool(info.clipped)}
+            assert_same(got[0], ref, f"row {i}")
+            assert np.array_equal(bits(got[1]),  # exact: same-machine
+                                  bits([getattr(info, n) for n in FA_OUT])), (i, got, info)
+            assert got[2] == [int(info.schedule_status), int(info.est_status)]  # exact: integer
+    finally:
+        host.close()
