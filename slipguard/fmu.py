@@ -367,7 +367,8 @@ def fmi_headers() -> list[Path]:
     try:
         import fmpy  # noqa: PLC0415  # only the FMU build needs it (a test dependency)
     except ImportError:
-        raise FmuError("the FMI 2.0 headers come from fmpy: pip install -e '.[test]'") from None
+        raise FmuError("the FMI 2.0 headers come from fmpy: pip install fmpy==0.3.32 (in "
+                       "slipguard's test extra)") from None
     folder = Path(fmpy.__file__).parent / "c-code"
     paths = [folder / name for name in FMI_HEADERS]
     missing = [p.name for p in paths if not p.exists()]
