@@ -167,7 +167,7 @@ def test_the_wheel_is_the_whole_product(tmp_path):
     assert Path(built["vehicle_file"]) == tmp_path / "cars" / "copied.toml"
     assert Path(built["source"]).is_relative_to(tmp_path / "cache")
     # the copy is the default car under another prefix: the same numbers, bit for bit
-    assert built["u"] == used["filters"]["SafetyFilter"]["u"]
+    assert built["u"] == used["filters"]["SafetyFilter"]["u"]  # exact: same-machine (the wheel's build of the same C, same flags)
 
     out = tmp_path / "sim"
     _run([venv / "bin" / "slipguard", "simulate", "--scenario", "initiation", "--out", out],
