@@ -10,7 +10,7 @@ import numpy as np
 
 from ..bindings.friction_aware import FrictionAwareFilter
 from ..vehicles.config import load_vehicle
-from .loop import Log, SensorNoise, simulate
+from .loop import SPIN_BETA, Log, SensorNoise, simulate
 from .scheduled import DRIVER, MU_DRY, MU_WET, T_DROP, _plant, _summary, equilibrium_at, \
     scheduled_reference
 
@@ -90,3 +90,95 @@ def run_grip(mu: float = 0.6, duration: float = 4.0, noise: SensorNoise | None =
     log = simulate(x0, lambda t, x: (0.5, 150.0), DRIVER, plant, rec, duration, noise=noise,
                    seed=seed)
     return log, np.array(rec.rows)
+
+
+def run_mu_drop_told(noise: SensorNoise | None = None, seed: int = 0, delay: float = 0.0,
+                     duration: float = 10.0, g=None) -> dict:
+    """The same mu-drop episode (same start, driver, road, sensor noise and seed) with the
+    scheduled filter *told* the road's friction ``delay`` s late (0: the true mu instantly):
+    what a perfect estimator would give. Returns the summary row."""
+    from ..bindings.scheduled import ScheduledFilter
+
+    vehicle = load_vehicle().vehicle
+    r, delta, tau = equilibrium_at(vehicle, -0.44, 8.0, MU_DRY)
+    x0 = np.array([r, -0.44, 8.0, delta, tau])
+    hw = delta * vehicle.steering_ratio
+    g = g or ScheduledFilter()
+    dmax = g.envelope["delta_max"]
+    dry, wet = _plant(vehicle, MU_DRY, dmax), _plant(vehicle, MU_WET, dmax)
+
+    def road(t):
+        return MU_DRY if t < T_DROP else MU_WET
+
+    log = simulate(x0, lambda t, x: (hw, tau), DRIVER, lambda t: dry if t < T_DROP else wet, g,
+                   duration, noise=noise, seed=seed, mu_estimate=lambda t: road(t - delay))
+    return _summary(log, scheduled_reference(g, road), "mu-drop-0.6-to-0.3",
+                    f"scheduled-told-{delay:g}s")
+
+
+SEEDS = tuple(range(1, 21))  # the noisy mu-drop episodes: seeds 1..20
+
+
+def noisy_mu_drop(seeds=SEEDS) -> list[dict]:
+    """Per seed, the figure-8's sensor noise (SensorNoise()): the friction-aware filter
+    (spun, max |beta|, min h, time to 10 %, coverage) and the scheduled filter told the true mu
+    instantly on the same episode (spun, max |beta|, min h)."""
+    rows = []
+    noise = SensorNoise()
+    for seed in seeds:
+        log, trace, mu_true, row = run_mu_drop_estimated(noise=noise, seed=seed)
+        spin = np.flatnonzero(np.abs(log.x[:, 1]) >= SPIN_BETA)
+        k = spin[0] if len(spin) else None
+        told = run_mu_drop_told(noise=noise, seed=seed)
+        covered, excited = coverage(trace, mu_true)
+        rows.append({"seed": seed, "spun": row["spun_out"], "max_abs_beta": row["max_abs_beta"],
+                     "t_spin_s": float(log.t[k]) if k is not None else math.nan,
+                     "mu_hat_at_spin": float(trace[k, 0]) if k is not None else math.nan,
+                     "min_h": row["min_h"], "t10_s": row["mu_within_10pct_s"],
+                     "covered": covered, "excited": excited, "told_spun": told["spun_out"],
+                     "told_max_abs_beta": told["max_abs_beta"], "told_min_h": told["min_h"]})
+    return rows
+
+
+def main() -> None:
+    """``python -m slipguard.sim.friction_aware``: the figures of docs/estimator.md."""
+    _, trace, mu_true, row = run_mu_drop_estimated()
+    told = run_mu_drop_told()
+    print("mu drop 0.6 -> 0.3 at 8 m/s, noise-free (estimator reset to 0.6, 1 s warm-up):")
+    print(f"  friction-aware: spun {row['spun_out']}, max |beta| {row['max_abs_beta']:.3f} rad, "
+          f"min h {row['min_h']:.3f}, mu_hat within 10 % after {row['mu_within_10pct_s']:.3f} s")
+    print(f"  scheduled told the true mu instantly: spun {told['spun_out']}, max |beta| "
+          f"{told['max_abs_beta']:.3f} rad, min h {told['min_h']:.3f}")
+    rows = noisy_mu_drop()
+    print(f"mu drop under the figure-8's sensor noise, seeds {SEEDS[0]}..{SEEDS[-1]}:")
+    print("  seed  spun  max|beta|   min_h   t10_s  covered/excited | told: spun  max|beta|   "
+          "min_h")
+    for r in rows:
+        print(f"  {r['seed']:4d}  {str(r['spun']):5s} {r['max_abs_beta']:8.3f} {r['min_h']:8.3f} "
+              f"{r['t10_s']:7.3f} {r['covered']:6d}/{r['excited']:<6d} |       "
+              f"{str(r['told_spun']):5s} {r['told_max_abs_beta']:8.3f} {r['told_min_h']:8.3f}")
+    cov, exc = sum(r["covered"] for r in rows), sum(r["excited"] for r in rows)
+    t10 = np.array([r["t10_s"] for r in rows])
+    print(f"  coverage |mu_hat - mu| <= 2 sigma: {cov}/{exc} excited steps = {100 * cov / exc:.1f} %")
+    print(f"  time to within 10 %: median {np.nanmedian(t10):.3f} s, <= 0.1 s in "
+          f"{int(np.sum(t10 <= 0.1 + 1e-9))} of {len(rows)} seeds, never in "
+          f"{int(np.sum(np.isnan(t10)))}")
+    print(f"  spun (|beta| >= 1.2 rad): friction-aware {sum(r['spun'] for r in rows)} of "
+          f"{len(rows)} (seeds {[r['seed'] for r in rows if r['spun']]}); scheduled told the "
+          f"true mu instantly {sum(r['told_spun'] for r in rows)} of {len(rows)} (seeds "
+          f"{[r['seed'] for r in rows if r['told_spun']]})")
+    for r in (r for r in rows if r["spun"]):
+        print(f"  seed {r['seed']}: |beta| >= 1.2 at t = {r['t_spin_s']:.3f} s ({r['t_spin_s'] - T_DROP:.2f} s "
+              f"after the drop), mu_hat then {r['mu_hat_at_spin']:.3f} (true {MU_WET})")
+    for mu in (0.6, 0.3):
+        _, gt = run_grip(mu=mu)
+        print(f"grip driving on mu {mu} (7 m/s, 4 s, noise-free, reset to mu0 = {mu}): excited "
+              f"{int(gt[:, 3].sum())} of {len(gt)} steps, sigma {gt[0, 1]:.3f} -> {gt[-1, 1]:.3f}, "
+              f"mu_used {gt[0, 2]:.3f} -> {gt[-1, 2]:.3f} (max {gt[:, 2].max():.3f})")
+        _, gt = run_grip(mu=mu, noise=SensorNoise(), seed=1)
+        print(f"  with the figure-8 noise (seed 1): excited {int(gt[:, 3].sum())} of {len(gt)}, "
+              f"sigma -> {gt[-1, 1]:.3f}, mu_used max {gt[:, 2].max():.3f}")
+
+
+if __name__ == "__main__":
+    main()
