@@ -191,7 +191,7 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
       mu_args         ", mu_used" to the emitted term functions
       mu_result       what terms/dynamics return: mu_status
       mu_merge        status = mu_status when no other check failed
-      mu_store*, mu_null  info->schedule_status (on every path, ERR_NULL included)
+      mu_store*, mu_null  out->schedule_status (on every path, ERR_NULL included)
       mu_batch_*      the per-row mu array of filter_step_batch
       mu_check        the check_mu function itself (templates/sched_mu.c.in)
       tau_hi_expr     the box top mu_used * TAU_PER_MU (0.999 of the friction limit at mu)
@@ -207,11 +207,11 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
         mu_prepare=f"\n  mu_status = {p}check_mu(x, mu, mu_used);", mu_args=", mu_used",
         mu_result="mu_status",
         # the schedule's status only where no other check failed; always in its own field
-        mu_merge=f"\n  if (status == {P}OK) status = mu_status;",
-        mu_store="\n  info->schedule_status = mu_status;",
-        mu_store_in="\n    info->schedule_status = mu_status;",
-        mu_null=f"\n    info->schedule_status = {P}ERR_NULL;",
-        mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == 0",
+        mu_merge=f"\n  if (status == {P}OK) {{\n    status = mu_status;\n  }}",
+        mu_store="\n  out->schedule_status = mu_status;",
+        mu_store_in="\n    out->schedule_status = mu_status;",
+        mu_null=f"\n    out->schedule_status = {P}ERR_NULL;",
+        mu_batch_param=f", const {p}real *mu", mu_batch_null=" || mu == NULL",
         mu_batch_arg=", mu[i]",
         mu_check=Template((TEMPLATES / "sched_mu.c.in").read_text()).substitute(p=p, P=P),
         # the torque that saturates the rear tire moves with the friction estimate

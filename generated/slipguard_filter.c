@@ -5,6 +5,7 @@
  * the prefix 'slipguard_', every internal one is static. Units: SI (rad, rad/s, m/s, N m, s).
  */
 #include <math.h>
+#include <stddef.h> /* NULL */
 
 #include "slipguard_filter.h"
 
@@ -502,10 +503,16 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
 static int slipguard_check_state(const slipguard_real x[SLIPGUARD_NX]) {
   int i;
   for (i = 0; i < SLIPGUARD_NX; ++i) {
-    if (!isfinite(x[i])) return SLIPGUARD_ERR_STATE_NONFINITE;
+    if (!isfinite(x[i])) {
+      return SLIPGUARD_ERR_STATE_NONFINITE;
+    }
   }
-  if (x[2] < SLIPGUARD_V_MIN) return SLIPGUARD_ERR_SPEED_LOW;
-  if (SLIPGUARD_FABS(x[1]) >= SLIPGUARD_BETA_LIMIT) return SLIPGUARD_ERR_SIDESLIP_RANGE;
+  if (x[2] < SLIPGUARD_V_MIN) {
+    return SLIPGUARD_ERR_SPEED_LOW;
+  }
+  if (SLIPGUARD_FABS(x[1]) >= SLIPGUARD_BETA_LIMIT) {
+    return SLIPGUARD_ERR_SIDESLIP_RANGE;
+  }
   if (x[2] > SLIPGUARD_V_MAX || SLIPGUARD_FABS(x[0]) > SLIPGUARD_R_MAX || SLIPGUARD_FABS(x[3]) > SLIPGUARD_DELTA_ABS_MAX ||
       x[4] < SLIPGUARD_TAU_MIN || x[4] > SLIPGUARD_TAU_MAX) {
     return SLIPGUARD_ERR_STATE_RANGE;
@@ -525,7 +532,9 @@ static int slipguard_sanitize_request(const slipguard_real u_des[SLIPGUARD_NU], 
       status = SLIPGUARD_ERR_REQUEST_NONFINITE;
     } else if (SLIPGUARD_FABS(u_des[i]) > limit[i]) {
       u[i] = SLIPGUARD_COPYSIGN(limit[i], u_des[i]);
-      if (status == SLIPGUARD_OK) status = SLIPGUARD_ERR_REQUEST_RANGE;
+      if (status == SLIPGUARD_OK) {
+        status = SLIPGUARD_ERR_REQUEST_RANGE;
+      }
     } else {
       u[i] = u_des[i];
     }
@@ -572,7 +581,9 @@ static slipguard_real slipguard_qp_phi(slipguard_real lam, const slipguard_real 
                            const slipguard_real lo[SLIPGUARD_NU], const slipguard_real hi[SLIPGUARD_NU]) {
   slipguard_real phi = b + lam / SLIPGUARD_W_EPS;
   int i;
-  for (i = 0; i < SLIPGUARD_NU; ++i) phi += A[i] * slipguard_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  for (i = 0; i < SLIPGUARD_NU; ++i) {
+    phi += A[i] * slipguard_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  }
   return phi;
 }
 
@@ -590,7 +601,9 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   hi[1] = (tau_hi - x[4]) / SLIPGUARD_DT;
   phi_prev = slipguard_qp_phi(SLIPGUARD_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_ZERO) {
-    for (i = 0; i < SLIPGUARD_NU; ++i) z[i] = slipguard_clip(zd[i], lo[i], hi[i]);
+    for (i = 0; i < SLIPGUARD_NU; ++i) {
+      z[i] = slipguard_clip(zd[i], lo[i], hi[i]);
+    }
     *slack = SLIPGUARD_ZERO;
     *active = 0;
     *clipped = z[0] != zd[0] || z[1] != zd[1];
@@ -601,13 +614,21 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
       const slipguard_real to_lo = (lo[i] - zd[i]) * w[i] / A[i];
       const slipguard_real to_hi = (hi[i] - zd[i]) * w[i] / A[i];
       /* A kink beyond every finite multiplier (A_i tiny, e.g. subnormal) is never reached. */
-      if (to_lo > SLIPGUARD_ZERO && isfinite(to_lo)) kinks[n_kinks++] = to_lo;
-      if (to_hi > SLIPGUARD_ZERO && isfinite(to_hi)) kinks[n_kinks++] = to_hi;
+      if (to_lo > SLIPGUARD_ZERO && isfinite(to_lo)) {
+        kinks[n_kinks] = to_lo;
+        ++n_kinks;
+      }
+      if (to_hi > SLIPGUARD_ZERO && isfinite(to_hi)) {
+        kinks[n_kinks] = to_hi;
+        ++n_kinks;
+      }
     }
   }
   for (i = 1; i < n_kinks; ++i) { /* insertion sort of at most four values */
     const slipguard_real v = kinks[i];
-    for (j = i; j > 0 && kinks[j - 1] > v; --j) kinks[j] = kinks[j - 1];
+    for (j = i; j > 0 && kinks[j - 1] > v; --j) {
+      kinks[j] = kinks[j - 1];
+    }
     kinks[j] = v;
   }
   lam_prev = SLIPGUARD_ZERO;
@@ -626,7 +647,9 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
     /* Past the last kink every component that moves is at a bound: phi' = 1/w_eps. */
     lam = lam_prev - phi_prev * SLIPGUARD_W_EPS;
   }
-  for (i = 0; i < SLIPGUARD_NU; ++i) z[i] = slipguard_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  for (i = 0; i < SLIPGUARD_NU; ++i) {
+    z[i] = slipguard_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  }
   *slack = lam / SLIPGUARD_W_EPS;
   *active = 1;
   *clipped = 0;
@@ -636,10 +659,14 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
 
 int slipguard_terms(const slipguard_real x[SLIPGUARD_NX], slipguard_real terms[SLIPGUARD_NTERMS]) {
   int status, i;
-  if (x == 0 || terms == 0) return SLIPGUARD_ERR_NULL;
+  if (x == NULL || terms == NULL) {
+    return SLIPGUARD_ERR_NULL;
+  }
   status = slipguard_check_state(x);
   if (status != SLIPGUARD_OK) {
-    for (i = 0; i < SLIPGUARD_NTERMS; ++i) terms[i] = SLIPGUARD_ZERO;
+    for (i = 0; i < SLIPGUARD_NTERMS; ++i) {
+      terms[i] = SLIPGUARD_ZERO;
+    }
     return status;
   }
   slipguard_eval_terms(x, terms);
@@ -648,10 +675,14 @@ int slipguard_terms(const slipguard_real x[SLIPGUARD_NX], slipguard_real terms[S
 
 int slipguard_dynamics(const slipguard_real x[SLIPGUARD_NX], slipguard_real f[SLIPGUARD_NX]) {
   int status, i;
-  if (x == 0 || f == 0) return SLIPGUARD_ERR_NULL;
+  if (x == NULL || f == NULL) {
+    return SLIPGUARD_ERR_NULL;
+  }
   status = slipguard_check_state(x);
   if (status != SLIPGUARD_OK) {
-    for (i = 0; i < SLIPGUARD_NX; ++i) f[i] = SLIPGUARD_ZERO;
+    for (i = 0; i < SLIPGUARD_NX; ++i) {
+      f[i] = SLIPGUARD_ZERO;
+    }
     return status;
   }
   slipguard_eval_dynamics(x, f);
@@ -661,12 +692,18 @@ int slipguard_dynamics(const slipguard_real x[SLIPGUARD_NX], slipguard_real f[SL
 int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU],
                     slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
   slipguard_info scratch;
+  slipguard_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_real u_req[SLIPGUARD_NU], t[SLIPGUARD_NTERMS], slack = SLIPGUARD_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
-  if (info == 0) info = &scratch;
-  if (x == 0 || u_des == 0 || u_out == 0) {
-    if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_ZERO;
-    slipguard_clear_info(info, SLIPGUARD_ERR_NULL);
+  if (info != NULL) {
+    out = info;
+  }
+  if (x == NULL || u_des == NULL || u_out == NULL) {
+    if (u_out != NULL) {
+      u_out[0] = SLIPGUARD_ZERO;
+      u_out[1] = SLIPGUARD_ZERO;
+    }
+    slipguard_clear_info(out, SLIPGUARD_ERR_NULL);
     return SLIPGUARD_ERR_NULL;
   }
   request_status = slipguard_sanitize_request(u_des, u_req);
@@ -674,38 +711,44 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
   if (status == SLIPGUARD_OK) {
     slipguard_eval_terms(x, t);
     for (i = 0; i < SLIPGUARD_NTERMS; ++i) {
-      if (!isfinite(t[i])) status = SLIPGUARD_ERR_NUMERIC;
+      if (!isfinite(t[i])) {
+        status = SLIPGUARD_ERR_NUMERIC;
+      }
     }
   }
   if (status == SLIPGUARD_OK) {
     slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, u_out, &slack, &active, &clipped);
     /* defence in depth: never hand a non-finite command on */
-    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_ERR_NUMERIC;
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
+      status = SLIPGUARD_ERR_NUMERIC;
+    }
   }
   if (status != SLIPGUARD_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_clear_info(info, status);
+    slipguard_clear_info(out, status);
     return status;
   }
   status = request_status;
-  info->h = t[0];
-  info->lfh = t[1];
-  info->lf2h = t[2];
-  info->lglfh[0] = t[3];
-  info->lglfh[1] = t[4];
-  info->slack = slack;
-  info->active = active;
-  info->clipped = clipped;
-  info->status = status;
+  out->h = t[0];
+  out->lfh = t[1];
+  out->lf2h = t[2];
+  out->lglfh[0] = t[3];
+  out->lglfh[1] = t[4];
+  out->slack = slack;
+  out->active = active;
+  out->clipped = clipped;
+  out->status = status;
   return status;
 }
 
 long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguard_real *u_des,
                            slipguard_real *u_out, slipguard_info *info) {
   long i, failed = 0;
-  if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0) return -1;
+  if (n < 0 || x == NULL || u_des == NULL || u_out == NULL || info == NULL) {
+    return -1;
+  }
   for (i = 0; i < n; ++i) {
     if (slipguard_filter_step(x + SLIPGUARD_NX * i, u_des + SLIPGUARD_NU * i, u_out + SLIPGUARD_NU * i,
                         info + i) != SLIPGUARD_OK) {

@@ -5,6 +5,7 @@
  * the prefix 'slipguard_paper_', every internal one is static. Units: SI (rad, rad/s, m/s, N m, s).
  */
 #include <math.h>
+#include <stddef.h> /* NULL */
 
 #include "slipguard_paper_filter.h"
 
@@ -498,10 +499,16 @@ static void slipguard_paper_eval_dynamics(const slipguard_paper_real *in0, slipg
 static int slipguard_paper_check_state(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]) {
   int i;
   for (i = 0; i < SLIPGUARD_PAPER_NX; ++i) {
-    if (!isfinite(x[i])) return SLIPGUARD_PAPER_ERR_STATE_NONFINITE;
+    if (!isfinite(x[i])) {
+      return SLIPGUARD_PAPER_ERR_STATE_NONFINITE;
+    }
   }
-  if (x[2] < SLIPGUARD_PAPER_V_MIN) return SLIPGUARD_PAPER_ERR_SPEED_LOW;
-  if (SLIPGUARD_PAPER_FABS(x[1]) >= SLIPGUARD_PAPER_BETA_LIMIT) return SLIPGUARD_PAPER_ERR_SIDESLIP_RANGE;
+  if (x[2] < SLIPGUARD_PAPER_V_MIN) {
+    return SLIPGUARD_PAPER_ERR_SPEED_LOW;
+  }
+  if (SLIPGUARD_PAPER_FABS(x[1]) >= SLIPGUARD_PAPER_BETA_LIMIT) {
+    return SLIPGUARD_PAPER_ERR_SIDESLIP_RANGE;
+  }
   if (x[2] > SLIPGUARD_PAPER_V_MAX || SLIPGUARD_PAPER_FABS(x[0]) > SLIPGUARD_PAPER_R_MAX || SLIPGUARD_PAPER_FABS(x[3]) > SLIPGUARD_PAPER_DELTA_ABS_MAX ||
       x[4] < SLIPGUARD_PAPER_TAU_MIN || x[4] > SLIPGUARD_PAPER_TAU_MAX) {
     return SLIPGUARD_PAPER_ERR_STATE_RANGE;
@@ -521,7 +528,9 @@ static int slipguard_paper_sanitize_request(const slipguard_paper_real u_des[SLI
       status = SLIPGUARD_PAPER_ERR_REQUEST_NONFINITE;
     } else if (SLIPGUARD_PAPER_FABS(u_des[i]) > limit[i]) {
       u[i] = SLIPGUARD_PAPER_COPYSIGN(limit[i], u_des[i]);
-      if (status == SLIPGUARD_PAPER_OK) status = SLIPGUARD_PAPER_ERR_REQUEST_RANGE;
+      if (status == SLIPGUARD_PAPER_OK) {
+        status = SLIPGUARD_PAPER_ERR_REQUEST_RANGE;
+      }
     } else {
       u[i] = u_des[i];
     }
@@ -579,10 +588,14 @@ static void slipguard_paper_solve_qp(const slipguard_paper_real t[SLIPGUARD_PAPE
 
 int slipguard_paper_terms(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], slipguard_paper_real terms[SLIPGUARD_PAPER_NTERMS]) {
   int status, i;
-  if (x == 0 || terms == 0) return SLIPGUARD_PAPER_ERR_NULL;
+  if (x == NULL || terms == NULL) {
+    return SLIPGUARD_PAPER_ERR_NULL;
+  }
   status = slipguard_paper_check_state(x);
   if (status != SLIPGUARD_PAPER_OK) {
-    for (i = 0; i < SLIPGUARD_PAPER_NTERMS; ++i) terms[i] = SLIPGUARD_PAPER_ZERO;
+    for (i = 0; i < SLIPGUARD_PAPER_NTERMS; ++i) {
+      terms[i] = SLIPGUARD_PAPER_ZERO;
+    }
     return status;
   }
   slipguard_paper_eval_terms(x, terms);
@@ -591,10 +604,14 @@ int slipguard_paper_terms(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], slip
 
 int slipguard_paper_dynamics(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], slipguard_paper_real f[SLIPGUARD_PAPER_NX]) {
   int status, i;
-  if (x == 0 || f == 0) return SLIPGUARD_PAPER_ERR_NULL;
+  if (x == NULL || f == NULL) {
+    return SLIPGUARD_PAPER_ERR_NULL;
+  }
   status = slipguard_paper_check_state(x);
   if (status != SLIPGUARD_PAPER_OK) {
-    for (i = 0; i < SLIPGUARD_PAPER_NX; ++i) f[i] = SLIPGUARD_PAPER_ZERO;
+    for (i = 0; i < SLIPGUARD_PAPER_NX; ++i) {
+      f[i] = SLIPGUARD_PAPER_ZERO;
+    }
     return status;
   }
   slipguard_paper_eval_dynamics(x, f);
@@ -604,12 +621,18 @@ int slipguard_paper_dynamics(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], s
 int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], const slipguard_paper_real u_des[SLIPGUARD_PAPER_NU],
                     slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
   slipguard_paper_info scratch;
+  slipguard_paper_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack = SLIPGUARD_PAPER_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
-  if (info == 0) info = &scratch;
-  if (x == 0 || u_des == 0 || u_out == 0) {
-    if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_PAPER_ZERO;
-    slipguard_paper_clear_info(info, SLIPGUARD_PAPER_ERR_NULL);
+  if (info != NULL) {
+    out = info;
+  }
+  if (x == NULL || u_des == NULL || u_out == NULL) {
+    if (u_out != NULL) {
+      u_out[0] = SLIPGUARD_PAPER_ZERO;
+      u_out[1] = SLIPGUARD_PAPER_ZERO;
+    }
+    slipguard_paper_clear_info(out, SLIPGUARD_PAPER_ERR_NULL);
     return SLIPGUARD_PAPER_ERR_NULL;
   }
   request_status = slipguard_paper_sanitize_request(u_des, u_req);
@@ -617,38 +640,44 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
   if (status == SLIPGUARD_PAPER_OK) {
     slipguard_paper_eval_terms(x, t);
     for (i = 0; i < SLIPGUARD_PAPER_NTERMS; ++i) {
-      if (!isfinite(t[i])) status = SLIPGUARD_PAPER_ERR_NUMERIC;
+      if (!isfinite(t[i])) {
+        status = SLIPGUARD_PAPER_ERR_NUMERIC;
+      }
     }
   }
   if (status == SLIPGUARD_PAPER_OK) {
     slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active, &clipped);
     /* defence in depth: never hand a non-finite command on */
-    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_PAPER_ERR_NUMERIC;
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
+      status = SLIPGUARD_PAPER_ERR_NUMERIC;
+    }
   }
   if (status != SLIPGUARD_PAPER_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_paper_clear_info(info, status);
+    slipguard_paper_clear_info(out, status);
     return status;
   }
   status = request_status;
-  info->h = t[0];
-  info->lfh = t[1];
-  info->lf2h = t[2];
-  info->lglfh[0] = t[3];
-  info->lglfh[1] = t[4];
-  info->slack = slack;
-  info->active = active;
-  info->clipped = clipped;
-  info->status = status;
+  out->h = t[0];
+  out->lfh = t[1];
+  out->lf2h = t[2];
+  out->lglfh[0] = t[3];
+  out->lglfh[1] = t[4];
+  out->slack = slack;
+  out->active = active;
+  out->clipped = clipped;
+  out->status = status;
   return status;
 }
 
 long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, const slipguard_paper_real *u_des,
                            slipguard_paper_real *u_out, slipguard_paper_info *info) {
   long i, failed = 0;
-  if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0) return -1;
+  if (n < 0 || x == NULL || u_des == NULL || u_out == NULL || info == NULL) {
+    return -1;
+  }
   for (i = 0; i < n; ++i) {
     if (slipguard_paper_filter_step(x + SLIPGUARD_PAPER_NX * i, u_des + SLIPGUARD_PAPER_NU * i, u_out + SLIPGUARD_PAPER_NU * i,
                         info + i) != SLIPGUARD_PAPER_OK) {

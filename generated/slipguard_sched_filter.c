@@ -5,6 +5,7 @@
  * the prefix 'slipguard_sched_', every internal one is static. Units: SI (rad, rad/s, m/s, N m, s).
  */
 #include <math.h>
+#include <stddef.h> /* NULL */
 
 #include "slipguard_sched_filter.h"
 
@@ -863,10 +864,16 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
 static int slipguard_sched_check_state(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]) {
   int i;
   for (i = 0; i < SLIPGUARD_SCHED_NX; ++i) {
-    if (!isfinite(x[i])) return SLIPGUARD_SCHED_ERR_STATE_NONFINITE;
+    if (!isfinite(x[i])) {
+      return SLIPGUARD_SCHED_ERR_STATE_NONFINITE;
+    }
   }
-  if (x[2] < SLIPGUARD_SCHED_V_MIN) return SLIPGUARD_SCHED_ERR_SPEED_LOW;
-  if (SLIPGUARD_SCHED_FABS(x[1]) >= SLIPGUARD_SCHED_BETA_LIMIT) return SLIPGUARD_SCHED_ERR_SIDESLIP_RANGE;
+  if (x[2] < SLIPGUARD_SCHED_V_MIN) {
+    return SLIPGUARD_SCHED_ERR_SPEED_LOW;
+  }
+  if (SLIPGUARD_SCHED_FABS(x[1]) >= SLIPGUARD_SCHED_BETA_LIMIT) {
+    return SLIPGUARD_SCHED_ERR_SIDESLIP_RANGE;
+  }
   if (x[2] > SLIPGUARD_SCHED_V_MAX || SLIPGUARD_SCHED_FABS(x[0]) > SLIPGUARD_SCHED_R_MAX || SLIPGUARD_SCHED_FABS(x[3]) > SLIPGUARD_SCHED_DELTA_ABS_MAX ||
       x[4] < SLIPGUARD_SCHED_TAU_MIN || x[4] > SLIPGUARD_SCHED_TAU_MAX) {
     return SLIPGUARD_SCHED_ERR_STATE_RANGE;
@@ -886,7 +893,9 @@ static int slipguard_sched_sanitize_request(const slipguard_sched_real u_des[SLI
       status = SLIPGUARD_SCHED_ERR_REQUEST_NONFINITE;
     } else if (SLIPGUARD_SCHED_FABS(u_des[i]) > limit[i]) {
       u[i] = SLIPGUARD_SCHED_COPYSIGN(limit[i], u_des[i]);
-      if (status == SLIPGUARD_SCHED_OK) status = SLIPGUARD_SCHED_ERR_REQUEST_RANGE;
+      if (status == SLIPGUARD_SCHED_OK) {
+        status = SLIPGUARD_SCHED_ERR_REQUEST_RANGE;
+      }
     } else {
       u[i] = u_des[i];
     }
@@ -926,8 +935,12 @@ static int slipguard_sched_check_mu(const slipguard_sched_real x[SLIPGUARD_SCHED
   } else if (mu > SLIPGUARD_SCHED_SCHED_MU_HI) {
     mu_used[0] = SLIPGUARD_SCHED_SCHED_MU_HI;
     status = SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE;
+  } else {
+    /* inside the fitted friction range: mu is used as it is */
   }
-  if (x[2] < SLIPGUARD_SCHED_SCHED_V_LO || x[2] > SLIPGUARD_SCHED_SCHED_V_HI) status = SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE;
+  if (x[2] < SLIPGUARD_SCHED_SCHED_V_LO || x[2] > SLIPGUARD_SCHED_SCHED_V_HI) {
+    status = SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE;
+  }
   return status;
 }
 
@@ -958,7 +971,9 @@ static slipguard_sched_real slipguard_sched_qp_phi(slipguard_sched_real lam, con
                            const slipguard_sched_real lo[SLIPGUARD_SCHED_NU], const slipguard_sched_real hi[SLIPGUARD_SCHED_NU]) {
   slipguard_sched_real phi = b + lam / SLIPGUARD_SCHED_W_EPS;
   int i;
-  for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) phi += A[i] * slipguard_sched_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {
+    phi += A[i] * slipguard_sched_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  }
   return phi;
 }
 
@@ -976,7 +991,9 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
   hi[1] = (tau_hi - x[4]) / SLIPGUARD_SCHED_DT;
   phi_prev = slipguard_sched_qp_phi(SLIPGUARD_SCHED_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_SCHED_ZERO) {
-    for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) z[i] = slipguard_sched_clip(zd[i], lo[i], hi[i]);
+    for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {
+      z[i] = slipguard_sched_clip(zd[i], lo[i], hi[i]);
+    }
     *slack = SLIPGUARD_SCHED_ZERO;
     *active = 0;
     *clipped = z[0] != zd[0] || z[1] != zd[1];
@@ -987,13 +1004,21 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
       const slipguard_sched_real to_lo = (lo[i] - zd[i]) * w[i] / A[i];
       const slipguard_sched_real to_hi = (hi[i] - zd[i]) * w[i] / A[i];
       /* A kink beyond every finite multiplier (A_i tiny, e.g. subnormal) is never reached. */
-      if (to_lo > SLIPGUARD_SCHED_ZERO && isfinite(to_lo)) kinks[n_kinks++] = to_lo;
-      if (to_hi > SLIPGUARD_SCHED_ZERO && isfinite(to_hi)) kinks[n_kinks++] = to_hi;
+      if (to_lo > SLIPGUARD_SCHED_ZERO && isfinite(to_lo)) {
+        kinks[n_kinks] = to_lo;
+        ++n_kinks;
+      }
+      if (to_hi > SLIPGUARD_SCHED_ZERO && isfinite(to_hi)) {
+        kinks[n_kinks] = to_hi;
+        ++n_kinks;
+      }
     }
   }
   for (i = 1; i < n_kinks; ++i) { /* insertion sort of at most four values */
     const slipguard_sched_real v = kinks[i];
-    for (j = i; j > 0 && kinks[j - 1] > v; --j) kinks[j] = kinks[j - 1];
+    for (j = i; j > 0 && kinks[j - 1] > v; --j) {
+      kinks[j] = kinks[j - 1];
+    }
     kinks[j] = v;
   }
   lam_prev = SLIPGUARD_SCHED_ZERO;
@@ -1012,7 +1037,9 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
     /* Past the last kink every component that moves is at a bound: phi' = 1/w_eps. */
     lam = lam_prev - phi_prev * SLIPGUARD_SCHED_W_EPS;
   }
-  for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) z[i] = slipguard_sched_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {
+    z[i] = slipguard_sched_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
+  }
   *slack = lam / SLIPGUARD_SCHED_W_EPS;
   *active = 1;
   *clipped = 0;
@@ -1024,10 +1051,14 @@ int slipguard_sched_terms(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], slip
   int status, i;
   slipguard_sched_real mu_used[1];
   int mu_status;
-  if (x == 0 || terms == 0) return SLIPGUARD_SCHED_ERR_NULL;
+  if (x == NULL || terms == NULL) {
+    return SLIPGUARD_SCHED_ERR_NULL;
+  }
   status = slipguard_sched_check_state(x);
   if (status != SLIPGUARD_SCHED_OK) {
-    for (i = 0; i < SLIPGUARD_SCHED_NTERMS; ++i) terms[i] = SLIPGUARD_SCHED_ZERO;
+    for (i = 0; i < SLIPGUARD_SCHED_NTERMS; ++i) {
+      terms[i] = SLIPGUARD_SCHED_ZERO;
+    }
     return status;
   }
   mu_status = slipguard_sched_check_mu(x, mu, mu_used);
@@ -1039,10 +1070,14 @@ int slipguard_sched_dynamics(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], s
   int status, i;
   slipguard_sched_real mu_used[1];
   int mu_status;
-  if (x == 0 || f == 0) return SLIPGUARD_SCHED_ERR_NULL;
+  if (x == NULL || f == NULL) {
+    return SLIPGUARD_SCHED_ERR_NULL;
+  }
   status = slipguard_sched_check_state(x);
   if (status != SLIPGUARD_SCHED_OK) {
-    for (i = 0; i < SLIPGUARD_SCHED_NX; ++i) f[i] = SLIPGUARD_SCHED_ZERO;
+    for (i = 0; i < SLIPGUARD_SCHED_NX; ++i) {
+      f[i] = SLIPGUARD_SCHED_ZERO;
+    }
     return status;
   }
   mu_status = slipguard_sched_check_mu(x, mu, mu_used);
@@ -1053,15 +1088,21 @@ int slipguard_sched_dynamics(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], s
 int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu,
                     slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
   slipguard_sched_info scratch;
+  slipguard_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_sched_real u_req[SLIPGUARD_SCHED_NU], t[SLIPGUARD_SCHED_NTERMS], slack = SLIPGUARD_SCHED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   slipguard_sched_real mu_used[1];
   int mu_status;
-  if (info == 0) info = &scratch;
-  if (x == 0 || u_des == 0 || u_out == 0) {
-    if (u_out != 0) u_out[0] = u_out[1] = SLIPGUARD_SCHED_ZERO;
-    slipguard_sched_clear_info(info, SLIPGUARD_SCHED_ERR_NULL);
-    info->schedule_status = SLIPGUARD_SCHED_ERR_NULL;
+  if (info != NULL) {
+    out = info;
+  }
+  if (x == NULL || u_des == NULL || u_out == NULL) {
+    if (u_out != NULL) {
+      u_out[0] = SLIPGUARD_SCHED_ZERO;
+      u_out[1] = SLIPGUARD_SCHED_ZERO;
+    }
+    slipguard_sched_clear_info(out, SLIPGUARD_SCHED_ERR_NULL);
+    out->schedule_status = SLIPGUARD_SCHED_ERR_NULL;
     return SLIPGUARD_SCHED_ERR_NULL;
   }
   request_status = slipguard_sched_sanitize_request(u_des, u_req);
@@ -1070,41 +1111,49 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
   if (status == SLIPGUARD_SCHED_OK) {
     slipguard_sched_eval_terms(x, mu_used, t);
     for (i = 0; i < SLIPGUARD_SCHED_NTERMS; ++i) {
-      if (!isfinite(t[i])) status = SLIPGUARD_SCHED_ERR_NUMERIC;
+      if (!isfinite(t[i])) {
+        status = SLIPGUARD_SCHED_ERR_NUMERIC;
+      }
     }
   }
   if (status == SLIPGUARD_SCHED_OK) {
     slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped);
     /* defence in depth: never hand a non-finite command on */
-    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) status = SLIPGUARD_SCHED_ERR_NUMERIC;
+    if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
+      status = SLIPGUARD_SCHED_ERR_NUMERIC;
+    }
   }
   if (status != SLIPGUARD_SCHED_OK) {
     /* No basis to judge: hand the (sanitised) request through; the status tells the host. */
     u_out[0] = u_req[0];
     u_out[1] = u_req[1];
-    slipguard_sched_clear_info(info, status);
-    info->schedule_status = mu_status;
+    slipguard_sched_clear_info(out, status);
+    out->schedule_status = mu_status;
     return status;
   }
   status = request_status;
-  if (status == SLIPGUARD_SCHED_OK) status = mu_status;
-  info->h = t[0];
-  info->lfh = t[1];
-  info->lf2h = t[2];
-  info->lglfh[0] = t[3];
-  info->lglfh[1] = t[4];
-  info->slack = slack;
-  info->active = active;
-  info->clipped = clipped;
-  info->status = status;
-  info->schedule_status = mu_status;
+  if (status == SLIPGUARD_SCHED_OK) {
+    status = mu_status;
+  }
+  out->h = t[0];
+  out->lfh = t[1];
+  out->lf2h = t[2];
+  out->lglfh[0] = t[3];
+  out->lglfh[1] = t[4];
+  out->slack = slack;
+  out->active = active;
+  out->clipped = clipped;
+  out->status = status;
+  out->schedule_status = mu_status;
   return status;
 }
 
 long slipguard_sched_filter_step_batch(long n, const slipguard_sched_real *x, const slipguard_sched_real *u_des, const slipguard_sched_real *mu,
                            slipguard_sched_real *u_out, slipguard_sched_info *info) {
   long i, failed = 0;
-  if (n < 0 || x == 0 || u_des == 0 || u_out == 0 || info == 0 || mu == 0) return -1;
+  if (n < 0 || x == NULL || u_des == NULL || u_out == NULL || info == NULL || mu == NULL) {
+    return -1;
+  }
   for (i = 0; i < n; ++i) {
     if (slipguard_sched_filter_step(x + SLIPGUARD_SCHED_NX * i, u_des + SLIPGUARD_SCHED_NU * i, mu[i], u_out + SLIPGUARD_SCHED_NU * i,
                         info + i) != SLIPGUARD_SCHED_OK) {
