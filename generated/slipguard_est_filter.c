@@ -2146,16 +2146,16 @@ int slipguard_est_step(slipguard_est_state *s, const slipguard_est_real x[5], lo
   }
   for (i = 0; i < 5; ++i) {
     if (!isfinite(x[i])) {
-      s->excited = 0;
-      slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_NONFINITE, out);
+      slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_NONFINITE, out); /* s untouched, bit for bit */
+      out->excited = 0;
       return SLIPGUARD_EST_EST_MEAS_NONFINITE;
     }
   }
   if (x[2] < SLIPGUARD_EST_V_MIN || x[2] > SLIPGUARD_EST_V_MAX || SLIPGUARD_EST_FABS(x[1]) >= SLIPGUARD_EST_BETA_LIMIT ||
       SLIPGUARD_EST_FABS(x[0]) > SLIPGUARD_EST_R_MAX || SLIPGUARD_EST_FABS(x[3]) > SLIPGUARD_EST_DELTA_ABS_MAX || x[4] < SLIPGUARD_EST_TAU_MIN ||
       x[4] > SLIPGUARD_EST_TAU_MAX) {
-    s->excited = 0;
-    slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_RANGE, out);
+    slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_RANGE, out); /* s untouched, bit for bit */
+    out->excited = 0;
     return SLIPGUARD_EST_EST_MEAS_RANGE;
   }
   for (i = 0; i < 3; ++i) m[i] = x[i];
@@ -2171,8 +2171,9 @@ int slipguard_est_step(slipguard_est_state *s, const slipguard_est_real x[5], lo
   /* the tick: one period after the last accepted call, a short gap (predicted through, the
    * measurement then used) or anything else (a repeat, time going back, a long gap: restart
    * from this measurement, mu kept, its variance reset) */
-  gap = tick - s->last_tick;
-  if (tick < s->last_tick || gap < 1 || gap > SLIPGUARD_EST_MAX_GAP) {
+  /* (the difference in unsigned arithmetic: tick - last_tick may overflow a long) */
+  if (tick <= s->last_tick ||
+      (unsigned long)tick - (unsigned long)s->last_tick > (unsigned long)SLIPGUARD_EST_MAX_GAP) {
     const slipguard_est_real keep = s->z[3];
     slipguard_est_start(s, m, tick);
     s->z[3] = keep;
@@ -2181,14 +2182,15 @@ int slipguard_est_step(slipguard_est_state *s, const slipguard_est_real x[5], lo
     slipguard_est_report(s, SLIPGUARD_EST_EST_TICK_RESET, out);
     return SLIPGUARD_EST_EST_TICK_RESET;
   }
+  gap = tick - s->last_tick; /* 1..MAX_GAP */
   if (gap > 1) status = SLIPGUARD_EST_EST_TICK_GAP;
   saved = *s;
   for (; gap > 1 && ok; --gap) ok = slipguard_est_period(s, m, u, 0, &sens, &excited, &jumped);
   if (ok) ok = slipguard_est_period(s, m, u, 1, &sens, &excited, &jumped);
   if (!ok) {
     *s = saved; /* untouched */
-    s->excited = 0;
     slipguard_est_report(s, SLIPGUARD_EST_EST_NUMERIC, out);
+    out->excited = 0;
     return SLIPGUARD_EST_EST_NUMERIC;
   }
   s->last_tick = tick;

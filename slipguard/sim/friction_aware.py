@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..bindings.friction_aware import FrictionAwareFilter
+from ..bindings.scheduled import ScheduledFilter
 from ..vehicles.config import load_vehicle
 from .loop import SPIN_BETA, Log, SensorNoise, simulate
 from .scheduled import DRIVER, MU_DRY, MU_WET, T_DROP, _plant, _summary, equilibrium_at, \
@@ -97,8 +98,6 @@ def run_mu_drop_told(noise: SensorNoise | None = None, seed: int = 0, delay: flo
     """The same mu-drop episode (same start, driver, road, sensor noise and seed) with the
     scheduled filter *told* the road's friction ``delay`` s late (0: the true mu instantly):
     what a perfect estimator would give. Returns the summary row."""
-    from ..bindings.scheduled import ScheduledFilter
-
     vehicle = load_vehicle().vehicle
     r, delta, tau = equilibrium_at(vehicle, -0.44, 8.0, MU_DRY)
     x0 = np.array([r, -0.44, 8.0, delta, tau])
