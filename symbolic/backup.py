@@ -3,8 +3,8 @@
 The recovery policy (the MPRE's, paper section III-B) steers toward -delta_max sgn(r) at the
 steering rate limit and takes the torque to zero at the torque rate limit. Smoothed so that the
 rollout is differentiable:
-    delta_dot_b = R_delta tanh((-delta_max tanh(r / eps_r) - delta) / eps_delta),
-    tau_dot_b   = R_tau tanh(-tau / eps_tau).
+    delta_dot_b = R_delta s((-delta_max s(r / eps_r) - delta) / eps_delta),
+    tau_dot_b   = R_tau s(-tau / eps_tau),        s(z) = z / sqrt(1 + z^2).
 The closed loop x_dot = F(x) = f(x) + g pi(x) is autonomous; one RK4 step of T/N is the stage
 map Phi, the rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
     h_b(x) = -(1/kappa) ln( sum_(k<N) exp(-kappa h(x_k)) + exp(-kappa h_T(x_N)) ),
@@ -35,11 +35,17 @@ from .spec import FilterSpec, build_spec
 N_DIRECTIONS = 3  # f(x0), e_delta, e_tau: L_f h_b and L_g h_b
 
 
+def smooth_sign(z):
+    """z / sqrt(1 + z^2): a smooth sgn (odd, slope 1 at 0, within 1/(2 z^2) of sgn z for
+    large |z|) with one sqrt instead of tanh's libm call: 12 per stage are saved."""
+    return z / ca.sqrt(1 + z * z)
+
+
 def backup_policy(x, config: VehicleConfig, s: BackupSettings, mu=None):
     """(delta_dot, tau_dot) of the smoothed recovery policy at x."""
-    target = -config.envelope.delta_max * ca.tanh(x[0] / s.eps_r)
-    delta_dot = s.delta_rate * ca.tanh((target - x[3]) / s.eps_delta)
-    tau_dot = s.tau_rate * ca.tanh(-x[4] / s.eps_tau)
+    target = -config.envelope.delta_max * smooth_sign(x[0] / s.eps_r)
+    delta_dot = s.delta_rate * smooth_sign((target - x[3]) / s.eps_delta)
+    tau_dot = s.tau_rate * smooth_sign(-x[4] / s.eps_tau)
     return ca.vertcat(delta_dot, tau_dot)
 
 
