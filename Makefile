@@ -43,10 +43,10 @@ codegen-check: codegen
 	@git diff --exit-code --stat -- generated/ || \
 	  (echo "generated/ differs from what make codegen writes: commit the regenerated files"; exit 1)
 
-# clang and valgrind for the C checks: installed with apt-get when missing and we are root
-# (as in CI); otherwise said and skipped.
+# clang, valgrind and cppcheck (its MISRA addon) for the C checks: installed with apt-get when
+# missing and we are root (as in CI); otherwise said and skipped.
 tools:
-	@for tool in clang valgrind; do \
+	@for tool in clang valgrind cppcheck; do \
 	  if ! command -v $$tool >/dev/null; then \
 	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	      echo "tools: $$tool missing, installing it with apt-get"; \
