@@ -205,6 +205,13 @@ class SafetyFilter:
         return None if bounds is None else MappingProxyType(bounds)
 
     @property
+    def backup(self) -> MappingProxyType | None:
+        """The rollout's settings of a backup-variant filter (vehicle file, [backup]); None
+        for the other variants."""
+        settings = self._c.record.get("backup")
+        return None if settings is None else MappingProxyType(settings)
+
+    @property
     def dt(self) -> float:
         """Control period the filter was generated for [s]."""
         return self._c.record["dt"]

@@ -40,6 +40,8 @@ def qp_data(f, x, u_des, mu=None):
     g = f.gains
     A = np.array([lglfh[0], lglfh[1], 1.0])
     b = lf2h + g["alpha0"] * g["alpha1"] * h + (g["alpha0"] + g["alpha1"]) * lfh
+    if f.variant == "backup":  # h = h_b, relative degree one: L_f h_b + alpha h_b (lf2h = 0)
+        b = lfh + f.backup["alpha"] * h
     w = np.array([g["w_delta"], g["w_tau"], g["w_eps"]])
     zd = np.array([u_des[0], u_des[1], 0.0])
     lo, hi = np.full(2, -np.inf), np.full(2, np.inf)

@@ -1,0 +1,151 @@
+"""The backup variant (symbolic/backup.py, templates/backup.c.in): the C loop's barrier and
+gradient against CasADi's AD of the unrolled rollout and against finite differences, the
+rollout's integration error against the filter's model, the QP against Clarabel, bad input."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from conftest import QP_RTOL, random_states
+from slipguard import SafetyFilter, Status
+from slipguard.bindings.library import committed
+from slipguard.reference import solve_clarabel
+from slipguard.symbolic.backup import closed_loop, stage_map, unrolled_terms
+from slipguard.symbolic.model import state_symbol
+from slipguard.vehicles.backup import load_backup_settings
+from slipguard.vehicles.config import VEHICLES_DIR, load_vehicle
+
+BACKUP_VEHICLE = VEHICLES_DIR / "marty-backup.toml"
+# drift equilibrium, drift initiation's settled state, the transition's start, random
+NAMED = np.array([[0.44, -0.44, 6.5, -0.30, 415.0], [0.96, -0.61, 7.0, -0.30, 700.0],
+                  [0.15, -0.98, 7.0, -0.50, 700.0]])
+
+
+@pytest.fixture(scope="module")
+def backup_filter():
+    return SafetyFilter(committed("slipguard_backup_"))
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_vehicle(BACKUP_VEHICLE)
+
+
+def _states(n, seed, f):
+    rng = np.random.default_rng(seed)
+    X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
+                         rng.uniform(3.0, 14.0, n), rng.uniform(-0.71, 0.71, n),
+                         rng.uniform(0.0, 850.0, n)])
+    return np.vstack([NAMED, X])
+
+
+def test_loop_matches_casadi_ad_of_the_unrolled_rollout(backup_filter, config):
+    """[h_b, L_f h_b, 0, L_g h_b] of the C loop (one JVP per stage) against ca.jacobian of the
+    rollout unrolled symbolically: the same function, to rounding."""
+    terms = unrolled_terms(config)
+    for x in _states(40, 1, backup_filter):
+        h, lfh, lf2h, lg = backup_filter.terms(x)
+        got = np.array([h, lfh, *lg])
+        ref = np.array(terms(x)).ravel()[[0, 1, 3, 4]]
+        assert lf2h == 0.0  # exact: the variant reports no second derivative
+        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12 * (1 + np.abs(ref).max()))
+
+
+def test_gradient_matches_finite_differences(backup_filter):
+    """L_g h_b = dh_b/d(delta, tau) and L_f h_b = dh_b/dx . f(x) against central differences
+    of the C's own h_b."""
+    hb = lambda x: backup_filter.terms(x)[0]  # noqa: E731
+    worst = 0.0
+    for x in _states(20, 2, backup_filter):
+        _, lfh, _, lg = backup_filter.terms(x)
+        f = backup_filter.dynamics(x)
+        fd = []
+        # small steps: the tire is C^1 only, a branch switch within the step costs O(step)
+        for direction, step in ((f, 1e-7), (np.eye(5)[3], 1e-7), (np.eye(5)[4], 1e-4)):
+            fd.append((hb(x + step * direction) - hb(x - step * direction)) / (2 * step))
+        got = np.array([lfh, *lg])
+        scale = np.abs(np.array(fd)) + np.array([1e-4, 1e-4, 1e-7])
+        worst = max(worst, float(np.max(np.abs(got - fd) / scale)))
+    print(f"finite differences: worst relative error {worst:.2g}")
+    assert worst < 1e-3
+
+
+def test_rollout_error_against_the_filters_model(config):
+    """The 30-stage RK4 rollout (0.05 s steps) against the filter's model under the same policy
+    integrated with RK4 at 1 ms: the stated error bound on (r, beta) along the horizon."""
+    s = load_backup_settings(config)
+    x = state_symbol()
+    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
+    h = 1e-3
+    F = ca.Function("F", [x], [closed_loop(x, config, s)])
+    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
+    per = round(s.step / h)
+    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
+        s.stages * per)
+    worst = 0.0
+    for x0 in _states(12, 3, None):
+        a = np.array(coarse(x0))
+        b = np.array(fine(x0))[:, per - 1::per]
+        worst = max(worst, float(np.abs(a[:2] - b[:2]).max()))
+    print(f"rollout error (r, beta) vs 1 ms RK4: {worst:.3g}")
+    assert worst < 0.05  # measured 0.032 rad (README text of the backup variant)
+
+
+def test_qp_matches_clarabel(backup_filter):
+    """The closed form on one constraint + box + slack against Clarabel's solve of the same QP."""
+    f = backup_filter
+    rng = np.random.default_rng(11)
+    n = 150
+    X = np.vstack([NAMED, random_states(rng, n, f)])
+    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
+    u_c, info = f.step_batch(X, U)
+    ok = info["status"] == Status.OK
+    ref = np.array([np.append(*solve_clarabel(f, x, u)) for x, u in zip(X[ok], U[ok])])
+    got = np.column_stack([u_c[ok], info["slack"][ok]])
+    w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
+    floor = QP_RTOL * np.sqrt(w[0]) / np.sqrt(w)
+    bad = np.abs(got - ref) > QP_RTOL * np.abs(ref) + floor
+    assert ok.sum() > 0.9 * len(X)
+    assert 0.1 < info["active"][ok].mean() < 0.95
+    assert not bad.any(), np.column_stack([got, ref])[bad.any(axis=1)][:5]
+
+
+def test_bad_input_rules(backup_filter):
+    f = backup_filter
+    x = NAMED[0]
+    cases = [(np.array([np.nan, *x[1:]]), [0.1, 100.0], Status.ERR_STATE_NONFINITE),
+             (np.array([x[0], x[1], 0.5, x[3], x[4]]), [0.1, 100.0], Status.ERR_SPEED_LOW),
+             (np.array([x[0], 1.6, *x[2:]]), [0.1, 100.0], Status.ERR_SIDESLIP_RANGE),
+             (np.array([*x[:4], 5000.0]), [0.1, 100.0], Status.ERR_STATE_RANGE),
+             (x, [np.inf, 100.0], Status.ERR_REQUEST_NONFINITE),
+             (x, [50.0, 100.0], Status.ERR_REQUEST_RANGE)]
+    for xs, u, status in cases:
+        out, info = f.step(xs, np.array(u))
+        assert info.status == status
+        assert np.all(np.isfinite(out))
+
+
+@pytest.mark.slow
+def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(config):
+    """The terminal condition: from {q <= terminal_level} (delta at the policy's target, tau =
+    0, V 3..12 m/s) the policy keeps q below d - d_margin for 5 s (or until V < v_min)."""
+    s = load_backup_settings(config)
+    e = config.ellipse
+    x = state_symbol()
+    h = 2e-3
+    F = ca.Function("F", [x], [closed_loop(x, config, s)])
+    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
+    roll = ca.Function("st", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(2500)
+    worst = 0.0
+    for V in (3.0, 7.0, 12.0):
+        for th in np.linspace(0.0, 2 * np.pi, 24, endpoint=False):
+            d = np.array([np.cos(th), np.sin(th)])
+            beta, r = np.sqrt(s.terminal_level / (d @ e.matrix @ d)) * d
+            target = -config.envelope.delta_max * (r / s.eps_r) / np.sqrt(1 + (r / s.eps_r) ** 2)
+            tr = np.array(roll([r, beta, V, target, 0.0]))
+            moving = tr[2] > config.limits.v_min
+            q = e.a * tr[1] ** 2 + e.b * tr[1] * tr[0] + e.c * tr[0] ** 2
+            worst = max(worst, float(q[moving].max()))
+    print(f"terminal set {s.terminal_level}: largest q reached {worst:.4f}")
+    assert worst < e.d - config.d_margin
