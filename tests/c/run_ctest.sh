@@ -9,7 +9,8 @@
 #   - bad-input cases, two filters linked side by side vs alone,
 #   - the golden vectors (tests/golden/*.csv) of every committed filter and the simulated car,
 #   - the fuzz harness under AddressSanitizer + UndefinedBehaviorSanitizer (FUZZ_N inputs, each
-#     through the default, float and scheduled filters).
+#     through the default, float and scheduled filters), and tests/c/fuzz_est.c (FUZZ_N steps of
+#     the friction estimator's double and float builds and the friction-aware filter).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 FUZZ_N=${FUZZ_N:-100000}
@@ -51,5 +52,11 @@ for cc in "${compilers[@]}"; do
     "$GEN/slipguard_sched_filter.c" -lm -o "$o/fuzz"
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$o/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+  # the friction estimator (double, float) and the friction-aware filter: FUZZ_N random steps
+  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz_est.c "$GEN/slipguard_est_filter.c" \
+    "$GEN/slipguard_f32_est_filter.c" "$GEN/slipguard_fa_filter.c" "$GEN/slipguard_sched_filter.c" \
+    -lm -o "$o/fuzz_est"
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "$o/fuzz_est" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
 done
 echo "ctest: ${#compilers[@]} compiler(s) (${compilers[*]}): all passed"

@@ -1,0 +1,183 @@
+/* Fuzz the friction estimator (double and float builds) and the friction-aware filter over
+ * random sequences: a car wandering through its range (drifts, grip, the torque limit), jumps
+ * beyond it, NaN, +-Inf, huge and subnormal entries, and random ticks (the next one, short and
+ * long gaps, repeats, going back, the extremes of long), with re-inits at random mu0. After
+ * every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped call left
+ * the state untouched, the state is finite, mu_hat in [MU_MIN, MU_MAX], P symmetric to rounding
+ * and positive definite (a Cholesky factorisation succeeds), every output finite; the
+ * friction-aware step equals the scheduled filter called at its mu_used, mu_used in [MU_FLOOR,
+ * SCHED_MU_HI], its info finite. Usage: fuzz_est N SEED. Run under ASan+UBSan by the tests. */
+#include <float.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "slipguard_est_filter.h"
+#include "slipguard_f32_est_filter.h"
+#include "slipguard_fa_filter.h"
+#include "slipguard_sched_filter.h"
+
+static int failed_shown = 0;
+
+/* xorshift64*, as tests/c/fuzz.c: a failure is reproducible from its seed */
+static unsigned long long rng_state = 0x9E3779B97F4A7C15ULL;
+static unsigned long long next_u64(void) {
+  rng_state ^= rng_state >> 12;
+  rng_state ^= rng_state << 25;
+  rng_state ^= rng_state >> 27;
+  return rng_state * 2685821657736338717ULL;
+}
+static double uniform(double lo, double hi) {
+  return lo + (hi - lo) * ((double)(next_u64() >> 11) / 9007199254740992.0);
+}
+
+#define ES(name) slipguard_est_##name
+#define ES_M(name) SLIPGUARD_EST_##name
+#define ES_REAL double
+#define ES_NAME "est (double)"
+#include "fuzz_est_body.h"
+#undef ES
+#undef ES_M
+#undef ES_REAL
+#undef ES_NAME
+#define ES(name) slipguard_f32_est_##name
+#define ES_M(name) SLIPGUARD_F32_EST_##name
+#define ES_REAL float
+#define ES_NAME "est (float)"
+#include "fuzz_est_body.h"
+
+/* the car: a random walk over (and sometimes past) the range, with a drift's large r, beta */
+static const double lo[5] = {-3.0, -1.3, 1.0, -0.75, -2000.0};
+static const double hi[5] = {3.0, 1.3, 20.0, 0.75, 2000.0};
+static const double walk[5] = {0.05, 0.02, 0.1, 0.01, 50.0};
+
+static double special(int k) {
+  const double sign = (next_u64() & 1) ? 1.0 : -1.0;
+  switch (next_u64() % 9) {
+    case 0: return (double)NAN;
+    case 1: return sign * (double)INFINITY;
+    case 2: return sign * 1e300;
+    case 3: return sign * DBL_MIN / 4.0;
+    case 4: return sign * (double)FLT_MAX;
+    case 5: return k == 2 ? nextafter(SLIPGUARD_EST_V_MIN, 0.0) : sign * 0.0;
+    case 6: return k == 1 ? sign * SLIPGUARD_EST_BETA_LIMIT : sign * hi[k] * 1.5;
+    case 7: return k == 3 ? sign * SLIPGUARD_EST_DELTA_ABS_MAX : sign * uniform(0.0, 2.0 * hi[k]);
+    default: return uniform(lo[k], hi[k]);
+  }
+}
+
+static long next_tick(long last) {
+  const unsigned long long pick = next_u64() % 1000;
+  if (pick < 900) return last < LONG_MAX ? last + 1 : LONG_MIN;
+  if (pick < 950) return last <= LONG_MAX - 30 ? last + 2 + (long)(next_u64() % 25) : 0;
+  if (pick < 965) return last;
+  if (pick < 980) return last >= LONG_MIN + 10 ? last - 1 - (long)(next_u64() % 5) : 0;
+  if (pick < 990) return (next_u64() & 1) ? LONG_MAX : LONG_MIN;
+  return (long)(next_u64() >> 1) * ((next_u64() & 1) ? 1 : -1);
+}
+
+static double draw_mu0(void) {
+  switch (next_u64() % 6) {
+    case 0: return (double)NAN;
+    case 1: return uniform(-1.0, 3.0);
+    default: return uniform(0.2, 1.0);
+  }
+}
+
+static long fa_check(slipguard_fa_state *s, const double x[5], const double u_des[2], long tick,
+                     long counts[16]) {
+  double u_out[2], u_ref[2];
+  slipguard_fa_info info;
+  slipguard_sched_info ref;
+  int status, ref_status;
+  long failed = 0;
+  status = slipguard_fa_step(s, x, u_des, tick, u_out, &info);
+  if (status >= 0 && status < 16) ++counts[status];
+  ref_status = slipguard_sched_filter_step(x, u_des, info.mu_used, u_ref, &ref);
+  if (status != info.status || status != ref_status) failed += 1;
+  if (memcmp(u_out, u_ref, sizeof u_out) != 0 || memcmp(&info.h, &ref.h, sizeof ref.h) != 0 ||
+      memcmp(&info.slack, &ref.slack, sizeof ref.slack) != 0 ||
+      info.schedule_status != ref.schedule_status)
+    failed += 1; /* the scheduled filter at mu_used, nothing else */
+  if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(info.h) || !isfinite(info.lfh) ||
+      !isfinite(info.lf2h) || !isfinite(info.lglfh[0]) || !isfinite(info.lglfh[1]) ||
+      !isfinite(info.slack) || !isfinite(info.mu_hat) || !isfinite(info.mu_sigma) ||
+      !isfinite(info.sensitivity))
+    failed += 1;
+  if (!(info.mu_used >= SLIPGUARD_FA_MU_FLOOR && info.mu_used <= SLIPGUARD_SCHED_SCHED_MU_HI))
+    failed += 1;
+  if (info.est_status < 0 || info.est_status > 7) failed += 1;
+  if (failed && failed_shown < 10) {
+    ++failed_shown;
+    printf("fa: %ld failed checks, status %d (scheduled at mu_used: %d), est_status %d\n", failed,
+           status, ref_status, info.est_status);
+  }
+  return failed;
+}
+
+int main(int argc, char **argv) {
+  long n, i, failed = 0, cd[16] = {0}, cf[16] = {0}, cfa[16] = {0}, inits = 0;
+  long tick_d = 0, tick_f = 0, tick_a = 0;
+  double car[5] = {0.5, -0.4, 8.0, 0.1, 300.0};
+  slipguard_est_state sd;
+  slipguard_f32_est_state sf;
+  slipguard_fa_state sa;
+  int k, s;
+  if (argc != 3) {
+    printf("usage: fuzz_est N SEED\n");
+    return 2;
+  }
+  n = atol(argv[1]);
+  rng_state ^= (unsigned long long)atol(argv[2]) * 0xD1B54A32D192ED03ULL;
+  slipguard_est_init(&sd, 0.6);
+  slipguard_f32_est_init(&sf, 0.6f);
+  slipguard_fa_init(&sa, 0.6);
+  for (i = 0; i < n; ++i) {
+    double x[5], u_des[2];
+    const unsigned long long pick = next_u64() % 1000;
+    if (pick < 2) { /* re-init, sometimes with a mu0 out of range */
+      const double mu0 = draw_mu0();
+      slipguard_est_init(&sd, mu0);
+      slipguard_f32_est_init(&sf, (float)mu0);
+      slipguard_fa_init(&sa, mu0);
+      ++inits;
+    }
+    if (pick >= 2 && pick < 10) /* a new car somewhere in the range */
+      for (k = 0; k < 5; ++k) car[k] = uniform(lo[k], hi[k]);
+    for (k = 0; k < 5; ++k) {
+      car[k] += walk[k] * uniform(-1.0, 1.0);
+      if (car[k] < lo[k]) car[k] = lo[k];
+      if (car[k] > hi[k]) car[k] = hi[k];
+      x[k] = car[k];
+    }
+    if (next_u64() % 100 < 8) x[next_u64() % 5] = special((int)(next_u64() % 5));
+    u_des[0] = uniform(-10.0, 10.0);
+    u_des[1] = next_u64() % 50 ? uniform(-6e4, 6e4) : (double)NAN;
+    tick_d = next_tick(sd.started ? sd.last_tick : tick_d);
+    tick_f = next_tick(sf.started ? sf.last_tick : tick_f);
+    tick_a = next_tick(sa.est.started ? sa.est.last_tick : tick_a);
+    failed += slipguard_est_fuzz_step(&sd, x, tick_d, cd);
+    failed += slipguard_f32_est_fuzz_step(&sf, x, tick_f, cf);
+    failed += fa_check(&sa, x, u_des, tick_a, cfa);
+    if (next_u64() % 1000 == 0) { /* NULL pointers */
+      slipguard_est_out out;
+      if (slipguard_est_step(0, x, 1, &out) != SLIPGUARD_EST_EST_ERR_NULL ||
+          out.status != SLIPGUARD_EST_EST_ERR_NULL || slipguard_est_step(&sd, 0, 1, &out) !=
+          SLIPGUARD_EST_EST_ERR_NULL)
+        failed += 1;
+      ++cd[SLIPGUARD_EST_EST_ERR_NULL];
+    }
+  }
+  printf("statuses (estimator, double):");
+  for (s = 0; s < 8; ++s) printf(" %s=%ld", slipguard_est_status_name(s), cd[s]);
+  printf("\nstatuses (estimator, float): ");
+  for (s = 0; s < 8; ++s) printf(" %s=%ld", slipguard_f32_est_status_name(s), cf[s]);
+  printf("\nexcited / jumped: double %ld / %ld, float %ld / %ld; re-inits %ld\n", cd[8], cd[9],
+         cf[8], cf[9], inits);
+  printf("statuses (friction-aware):   ");
+  for (s = 0; s < 10; ++s) printf(" %s=%ld", slipguard_sched_status_name(s), cfa[s]);
+  printf("\nfuzz_est: %ld steps x 3 builds, %ld failed\n", n, failed);
+  return failed != 0;
+}
