@@ -4,54 +4,67 @@
  * (slipguard_sched_) in one step. C99, libm only, no heap, no global mutable state (the caller owns
  * slipguard_fa_state). Link slipguard_est_filter.c and slipguard_sched_filter.c with this file.
  */
+#include <stddef.h> /* NULL */
+
 #include "slipguard_fa_filter.h"
 
 static slipguard_fa_real slipguard_fa_mu_rule(const slipguard_est_out *e) {
   slipguard_fa_real excess = e->mu_sigma - SLIPGUARD_FA_SIGMA_OK, mu;
-  if (!(excess > 0.0)) excess = 0.0;
+  if (!(excess > 0.0)) {
+    excess = 0.0;
+  }
   mu = e->mu_hat - SLIPGUARD_FA_K_SIGMA * excess;
-  if (!(mu >= SLIPGUARD_FA_MU_FLOOR)) mu = SLIPGUARD_FA_MU_FLOOR; /* also a NaN */
-  if (mu > SLIPGUARD_SCHED_SCHED_MU_HI) mu = SLIPGUARD_SCHED_SCHED_MU_HI;
+  if (!(mu >= SLIPGUARD_FA_MU_FLOOR)) { /* also a NaN */
+    mu = SLIPGUARD_FA_MU_FLOOR;
+  }
+  if (mu > SLIPGUARD_SCHED_SCHED_MU_HI) {
+    mu = SLIPGUARD_SCHED_SCHED_MU_HI;
+  }
   return mu;
 }
 
 int slipguard_fa_init(slipguard_fa_state *s, slipguard_fa_real mu0) {
-  if (s == 0) return SLIPGUARD_SCHED_ERR_NULL;
+  if (s == NULL) {
+    return SLIPGUARD_SCHED_ERR_NULL;
+  }
   return slipguard_est_init(&s->est, mu0) == SLIPGUARD_EST_EST_OK ? SLIPGUARD_SCHED_OK : SLIPGUARD_SCHED_ERR_NULL;
 }
 
 int slipguard_fa_step(slipguard_fa_state *s, const slipguard_fa_real x[5], const slipguard_fa_real u_des[2], long tick,
              slipguard_fa_real u_out[2], slipguard_fa_info *info) {
   slipguard_fa_info scratch;
+  slipguard_fa_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_est_out e;
   slipguard_sched_info f;
   slipguard_fa_real mu_used;
   int status;
-  if (info == 0) info = &scratch;
-  slipguard_est_step(s == 0 ? 0 : &s->est, x, tick, &e);
+  if (info != NULL) {
+    out = info;
+  }
+  slipguard_est_step(s == NULL ? NULL : &s->est, x, tick, &e);
   mu_used = slipguard_fa_mu_rule(&e);
-  if (s == 0) {
-    status = slipguard_sched_filter_step(0, u_des, mu_used, u_out, &f);
+  if (s == NULL) {
+    status = slipguard_sched_filter_step(NULL, u_des, mu_used, u_out, &f);
   } else {
     status = slipguard_sched_filter_step(x, u_des, mu_used, u_out, &f);
   }
-  info->h = f.h;
-  info->lfh = f.lfh;
-  info->lf2h = f.lf2h;
-  info->lglfh[0] = f.lglfh[0];
-  info->lglfh[1] = f.lglfh[1];
-  info->slack = f.slack;
-  info->active = f.active;
-  info->clipped = f.clipped;
-  info->status = status;
-  info->schedule_status = f.schedule_status;
-  info->mu_hat = e.mu_hat;
-  info->mu_sigma = e.mu_sigma;
-  info->mu_used = mu_used;
-  info->sensitivity = e.sensitivity;
-  info->excited = e.excited;
-  info->jumped = e.jumped;
-  info->est_status = e.status;
+  out->h = f.h;
+  out->lfh = f.lfh;
+  out->lf2h = f.lf2h;
+  out->lglfh[0] = f.lglfh[0];
+  out->lglfh[1] = f.lglfh[1];
+  out->slack = f.slack;
+  out->active = f.active;
+  out->clipped = f.clipped;
+  out->status = status;
+  out->schedule_status = f.schedule_status;
+  out->mu_hat = e.mu_hat;
+  out->mu_sigma = e.mu_sigma;
+  out->mu_used = mu_used;
+  out->sensitivity = e.sensitivity;
+  out->excited = e.excited;
+  out->jumped = e.jumped;
+  out->est_status = e.status;
   return status;
 }
 
