@@ -52,6 +52,11 @@ for cc in "${compilers[@]}"; do
     "$GEN/slipguard_sched_filter.c" -lm -o "$o/fuzz"
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$o/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+  # the backup build (a 30-stage rollout per step) on its own, with a tenth of the inputs
+  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz_backup.c "$GEN/slipguard_backup_filter.c" -lm \
+    -o "$o/fuzz_backup"
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "$o/fuzz_backup" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
   # the friction estimator (double, float) and the friction-aware filter: FUZZ_N random steps
   $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz_est.c "$GEN/slipguard_est_filter.c" \
     "$GEN/slipguard_f32_est_filter.c" "$GEN/slipguard_fa_filter.c" "$GEN/slipguard_sched_filter.c" \
