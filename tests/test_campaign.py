@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from slipguard.bindings.filter import SafetyFilter
-from slipguard.campaign import (MU_RATIO_BINS, bin_of, campaign_filter, draw_episode,
-                                episode_plant, run_campaign, summary_table, targets)
+from slipguard.campaign import (MU_RATIO_BINS, _friction_aware_class, available_filters,
+                                bin_of, campaign_filter, draw_episode, episode_plant,
+                                run_campaign, run_episode, summary_table, targets)
+from slipguard.cli import build_parser
 from slipguard.sim.loop import SPIN_BETA
 from slipguard.sim.oracle import oracle_run, oracle_saves
 from slipguard.sim.plant import PLANT_DT, Plant
@@ -42,9 +44,9 @@ def test_process_pool_matches_serial(serial):
 
 @pytest.mark.slow
 def test_drop_set_process_pool_matches_serial():
-    one = run_campaign(4, SEED, "drop", filters=("fixed", "sched-true"))
-    assert run_campaign(4, SEED, "drop", filters=("fixed", "sched-true"), executor="process",
-                        workers=2) == one
+    names = available_filters()  # the friction-aware filter too when the tree has it
+    one = run_campaign(4, SEED, "drop", filters=names)
+    assert run_campaign(4, SEED, "drop", filters=names, executor="process", workers=2) == one
 
 
 @pytest.mark.slow
@@ -198,3 +200,20 @@ def test_sensor_path_in_the_campaign_loop(car):
     ref, _ = bare.step(np.concatenate([x[:3] + 0.01 + np.array([0.0, 0.02, 0.0]),
                                        (x + 0.02)[3:]]), np.array([0.0, 100.0]))
     assert u == pytest.approx(ref)
+
+
+def test_cli_options_reach_the_campaign():
+    args = build_parser().parse_args(["campaign", "--set", "drop", "--filters",
+                                      "driver,fixed:0.5,sched-0.24", "--drop-episodes", "7"])
+    assert (args.set, args.filters, args.drop_episodes) == ("drop", "driver,fixed:0.5,sched-0.24",
+                                                            7)  # exact: parsed
+
+
+def test_friction_aware_by_name_when_present():
+    if _friction_aware_class() is None:
+        assert "friction-aware" not in available_filters()
+        pytest.skip("FrictionAwareFilter is not in this tree")
+    assert "friction-aware" in available_filters()
+    one = run_episode(SEED, 0, "drop", ("friction-aware",))
+    again = run_episode(SEED, 0, "drop", ("friction-aware",))
+    assert one == again  # exact: same-machine (reset() between runs: the same numbers)
