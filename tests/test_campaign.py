@@ -74,7 +74,8 @@ def test_summary_counts(serial):
 
 def test_filter_cuts_spins_to_a_third(serial):
     """The README's claim in kind: on these 48 fixed-seed episodes (now with sensor bias and
-    latency) the filtered spins are at most a third of the unfiltered ones."""
+    latency) the filtered spins are at most a third of the unfiltered ones (measured: 9 against
+    46; the oracle saves all 48)."""
     table = summary_table(serial)["filters"]
     assert table["driver"]["all"]["spun"] >= N // 2  # the drivers do spin the car alone
     assert 3 * table["fixed"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
