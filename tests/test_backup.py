@@ -48,7 +48,7 @@ def test_loop_matches_casadi_ad_of_the_unrolled_rollout(backup_filter, config):
         h, lfh, lf2h, lg = backup_filter.terms(x)
         got = np.array([h, lfh, *lg])
         ref = np.array(terms(x)).ravel()[[0, 1, 3, 4]]
-        assert lf2h == 0.0  # exact: the variant reports no second derivative
+        assert lf2h == 0.0  # exact: pass-through (the C writes a literal 0: relative degree one)
         np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12 * (1 + np.abs(ref).max()))
 
 
