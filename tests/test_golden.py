@@ -54,6 +54,15 @@ def test_golden_files_cover_the_cases(golden):
         assert np.isnan(data["real"]).any() and np.isfinite(data["real"]).mean() > 0.9
         return
     ints = dict(zip(data["int_names"], data["int"].T))
+    if name in vectors.STATEFUL:  # one sequence: every estimator status but NULL and NUMERIC
+        assert inputs[0, 0] == 1  # exact: parsed (it starts with an init)
+        est = ints["status" if name == "slipguard_est_filter" else "est_status"]
+        assert set(est) == {0, 2, 3, 4, 5, 6}
+        assert set(ints["excited"]) == {0, 1} and set(ints["jumped"]) == {0, 1}
+        assert np.isfinite(data["real"]).all()
+        if name == "slipguard_fa_filter":
+            assert set(ints["active"]) == {0, 1} and {0, 6, 7} <= set(ints["status"])
+        return
     assert set(ints["status"]) >= {0, 2, 3, 4, 5, 6, 7}
     assert set(ints["active"]) == {0, 1}
     assert set(ints["clipped"]) == ({0} if name == "slipguard_paper_filter" else {0, 1})

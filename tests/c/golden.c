@@ -20,6 +20,8 @@
 #include "slipguard_paper_filter.h"
 #include "slipguard_sched_filter.h"
 #include "slipguard_plant.h"
+#include "slipguard_est_filter.h"
+#include "slipguard_fa_filter.h"
 
 #define MAXCOL 64
 #define LINE 8192
@@ -70,6 +72,54 @@ static int run_slipguard_sched_(const double *in, double *r, long *k) {
   return ret != info.status;
 }
 
+/* The stateful builds: the file is one sequence, read in order; in[0] != 0: init(in[1]) first. */
+static int run_slipguard_est_(const double *in, double *r, long *k) {
+  static slipguard_est_state s;
+  slipguard_est_out out;
+  int ret;
+  if (in[0] != 0.0) slipguard_est_init(&s, in[1]);
+  ret = slipguard_est_step(&s, in + 2, (long)in[7], &out);
+  r[0] = out.mu_hat;
+  r[1] = out.mu_sigma;
+  r[2] = out.sensitivity;
+  r[3] = s.z[0];
+  r[4] = s.z[1];
+  r[5] = s.z[2];
+  k[0] = out.excited;
+  k[1] = out.jumped;
+  k[2] = out.status;
+  return ret != out.status;
+}
+
+static int run_slipguard_fa_(const double *in, double *r, long *k) {
+  static slipguard_fa_state s;
+  slipguard_fa_info info;
+  double o[2];
+  int ret;
+  if (in[0] != 0.0) slipguard_fa_init(&s, in[1]);
+  ret = slipguard_fa_step(&s, in + 2, in + 7, (long)in[9], o, &info);
+  r[0] = o[0];
+  r[1] = o[1];
+  r[2] = info.h;
+  r[3] = info.lfh;
+  r[4] = info.lf2h;
+  r[5] = info.lglfh[0];
+  r[6] = info.lglfh[1];
+  r[7] = info.slack;
+  r[8] = info.mu_hat;
+  r[9] = info.mu_sigma;
+  r[10] = info.mu_used;
+  r[11] = info.sensitivity;
+  k[0] = info.active;
+  k[1] = info.clipped;
+  k[2] = info.status;
+  k[3] = info.schedule_status;
+  k[4] = info.excited;
+  k[5] = info.jumped;
+  k[6] = info.est_status;
+  return ret != info.status;
+}
+
 static int run_plant(const double *in, double *r, long *k) {
   (void)k;
   slipguard_plant_step(in, in + 5, in + 7, r);
@@ -87,6 +137,8 @@ static const struct kind KINDS[] = {
     {"slipguard_paper_", 7, 8, 3, run_slipguard_paper_},
     {"slipguard_sched_", 8, 8, 4, run_slipguard_sched_},
     {"plant", 27, 5, 0, run_plant},
+    {"slipguard_est_", 8, 6, 3, run_slipguard_est_},
+    {"slipguard_fa_", 10, 12, 7, run_slipguard_fa_},
 };
 
 static int matches(double got, double want, double rtol, double scale) {

@@ -36,13 +36,23 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 RTOL = {"double": 1e-12, "float": 1e-5}
 NAMES = ("slipguard_filter", "slipguard_f32_filter", "slipguard_paper_filter",
-         "slipguard_sched_filter", "slipguard_plant")
+         "slipguard_sched_filter", "slipguard_plant", "slipguard_est_filter",
+         "slipguard_fa_filter")
+# the stateful builds (the estimator, the friction-aware filter): each file is one sequence of
+# steps, read top to bottom; a row with in:reinit = 1 calls init(mu0) first (the first row does)
+STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter")
 SEEDS = {name: 1000 + i for i, name in enumerate(NAMES)}
 
 X_NAMES = ("r", "beta", "V", "delta", "tau")
 FILTER_REAL = (("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
                ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0))
 FILTER_INT = ("active", "clipped", "status")
+EST_REAL = (("mu_hat", 1.0), ("mu_sigma", 1.0), ("sensitivity", 1.0), ("z_r", 1.0),
+            ("z_beta", 1.0), ("z_V", 10.0))
+EST_INT = ("excited", "jumped", "status")
+FA_REAL = FILTER_REAL + (("mu_hat", 1.0), ("mu_sigma", 1.0), ("mu_used", 1.0),
+                         ("sensitivity", 1.0))
+FA_INT = ("active", "clipped", "status", "schedule_status", "excited", "jumped", "est_status")
 PLANT_REAL = (("r_next", 1.0), ("beta_next", 1.0), ("V_next", 10.0), ("delta_next", 1.0),
               ("tau_next", 1e3))
 
@@ -161,6 +171,56 @@ def _plant_cases(rng: np.random.Generator) -> list[list[float]]:
     return [[float(v) for v in row] for row in rows]
 
 
+def _est_cases(rng: np.random.Generator, with_request: bool) -> list[list[float]]:
+    """One sequence of steps (reinit, mu0, x[5], [u_des[2]], tick): a drift that wanders (the
+    estimator excited), grip driving (not excited), every bad-measurement class, repeated,
+    backward and gapped ticks, re-inits with mu0 in and out of range."""
+    nan, inf = math.nan, math.inf
+    rows: list[list[float]] = []
+    tick = 0
+
+    def add(x, reinit=0, mu0=0.0, dtick=1, u=None):
+        nonlocal tick
+        tick += dtick
+        u = u if u is not None else [rng.uniform(-3.0, 3.0), rng.uniform(-2e4, 2e4)]
+        rows.append([float(reinit), float(mu0), *x] + (list(u) if with_request else [])
+                    + [float(tick)])
+
+    drift = np.array([0.6, -0.44, 8.0, -0.1, 430.0])
+    add(drift, reinit=1, mu0=0.6)
+    for k in range(120):  # a wandering drift
+        add(drift + np.array([0.2 * math.sin(k / 9), 0.1 * math.sin(k / 13), 0.3 * math.sin(k / 20),
+                              0.05 * math.sin(k / 7), 80 * math.sin(k / 11)])
+            + rng.normal(size=5) * [0.01, 0.005, 0.05, 0.002, 5.0])
+    for k in range(20):  # the road gets slippery: the same commands, a faster yaw
+        add(drift + np.array([0.4, -0.1, -0.2, 0.0, 0.0]) + rng.normal(size=5) * [0.01, 0.005,
+                                                                                 0.05, 0.002, 5.0])
+    good = drift + [0.4, -0.1, -0.2, 0.0, 0.0]
+    for k, v in ((0, nan), (1, inf), (2, -inf), (3, nan), (4, 1e300), (2, 0.5), (2, 41.0),
+                 (1, math.pi / 2), (0, 4.5), (3, 0.8), (4, -2500.0)):
+        x = good.copy()
+        x[k] = v
+        add(x)  # skipped: the next good row is a gap
+    add(good)
+    add(good, dtick=0)  # repeated: reset
+    add(good, dtick=-3)  # backwards: reset
+    add(good, dtick=1)
+    add(good, dtick=4)  # a gap, predicted through
+    add(good, dtick=20)
+    add(good, dtick=21)  # too long: reset
+    for k in range(60):  # grip driving: not excited, sigma grows
+        add(np.array([0.1, 0.01, 7.0, 0.02, 150.0]) + rng.normal(size=5) * [0.01, 0.005, 0.05,
+                                                                           0.002, 5.0])
+    for mu0 in (0.45, nan, 5.0):
+        add(drift, reinit=1, mu0=mu0)
+        for k in range(15):
+            add(drift + rng.normal(size=5) * [0.05, 0.02, 0.1, 0.01, 20.0])
+    if with_request:  # bad requests on a good state (the filter's status; the estimate goes on)
+        for u in ([nan, 0.0], [0.0, inf], [1e300, 0.0], [20.0, 0.0], [0.0, -1e6]):
+            add(drift, u=u)
+    return [[float(v) for v in row] for row in rows]
+
+
 # ---- the runners: the Python API on one row -----------------------------------------------
 
 def _filter_runner(f, scheduled: bool):
@@ -194,6 +254,49 @@ def _f32_runner():
         real = [out[0], out[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
                 info.slack]
         return [float(v) for v in real], [info.active, info.clipped, info.status]
+    return run
+
+
+def _est_runner():
+    from slipguard import _generated as G
+
+    ffi, lib = G.ffi, G.lib
+    state, out = ffi.new("slipguard_est_state *"), ffi.new("slipguard_est_out *")
+    x = ffi.new("double[5]")
+
+    def run(row):
+        if row[0]:
+            lib.slipguard_est_init(state, row[1])
+        for k in range(5):
+            x[k] = row[2 + k]
+        ret = lib.slipguard_est_step(state, x, int(row[7]), out)
+        assert ret == out.status
+        real = [out.mu_hat, out.mu_sigma, out.sensitivity, state.z[0], state.z[1], state.z[2]]
+        return [float(v) for v in real], [out.excited, out.jumped, out.status]
+    return run
+
+
+def _fa_runner():
+    from slipguard import _generated as G
+
+    ffi, lib = G.ffi, G.lib
+    state, info = ffi.new("slipguard_fa_state *"), ffi.new("slipguard_fa_info *")
+    x, u, o = ffi.new("double[5]"), ffi.new("double[2]"), ffi.new("double[2]")
+
+    def run(row):
+        if row[0]:
+            lib.slipguard_fa_init(state, row[1])
+        for k in range(5):
+            x[k] = row[2 + k]
+        for k in range(2):
+            u[k] = row[7 + k]
+        ret = lib.slipguard_fa_step(state, x, u, int(row[9]), o, info)
+        assert ret == info.status
+        real = [o[0], o[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
+                info.slack, info.mu_hat, info.mu_sigma, info.mu_used, info.sensitivity]
+        return [float(v) for v in real], [info.active, info.clipped, info.status,
+                                          info.schedule_status, info.excited, info.jumped,
+                                          info.est_status]
     return run
 
 
@@ -231,6 +334,13 @@ def spec(name: str):
                                                                        for n in PARAM_NAMES]
         return ("plant", "double", ins, PLANT_REAL, (), _plant_cases, _plant_runner)
     prefix = name[:-len("filter")]
+    est_ins = ["reinit", "mu0"] + [f"x_{n}" for n in X_NAMES]
+    if name == "slipguard_est_filter":
+        return (prefix, "double", est_ins + ["tick"], EST_REAL, EST_INT,
+                lambda rng: _est_cases(rng, False), _est_runner)
+    if name == "slipguard_fa_filter":
+        return (prefix, "double", est_ins + ["u_delta_dot", "u_tau_dot", "tick"], FA_REAL, FA_INT,
+                lambda rng: _est_cases(rng, True), _fa_runner)
     if name == "slipguard_f32_filter":
         limits = slipguard.SafetyFilter().limits  # the same vehicle file as the double build
 
