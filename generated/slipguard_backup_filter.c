@@ -2709,7 +2709,9 @@ static void slipguard_backup_eval_terms(const slipguard_backup_real x[SLIPGUARD_
   slipguard_backup_real v[SLIPGUARD_BACKUP_BK_N + 1], dv[3 * (SLIPGUARD_BACKUP_BK_N + 1)], m, sum, wk, d0, d1, d2;
   int k, i;
   slipguard_backup_eval_dynamics(x, xn);
-  for (i = 0; i < SLIPGUARD_BACKUP_BK_NS; ++i) S[i] = SLIPGUARD_BACKUP_ZERO;
+  for (i = 0; i < SLIPGUARD_BACKUP_BK_NS; ++i) {
+    S[i] = SLIPGUARD_BACKUP_ZERO;
+  }
   for (i = 0; i < SLIPGUARD_BACKUP_NX; ++i) {
     xk[i] = x[i];
     S[i] = xn[i];  /* direction 0: f(x_0) */
@@ -2720,20 +2722,33 @@ static void slipguard_backup_eval_terms(const slipguard_backup_real x[SLIPGUARD_
     slipguard_backup_backup_point(xk, S, pt);
     if (k < SLIPGUARD_BACKUP_BK_N) {
       v[k] = pt[0];
-      for (i = 0; i < 3; ++i) dv[3 * k + i] = pt[1 + i];
+      for (i = 0; i < 3; ++i) {
+        dv[3 * k + i] = pt[1 + i];
+      }
       slipguard_backup_backup_stage(xk, S, xn, Sn);
-      for (i = 0; i < SLIPGUARD_BACKUP_NX; ++i) xk[i] = xn[i];
-      for (i = 0; i < SLIPGUARD_BACKUP_BK_NS; ++i) S[i] = Sn[i];
+      for (i = 0; i < SLIPGUARD_BACKUP_NX; ++i) {
+        xk[i] = xn[i];
+      }
+      for (i = 0; i < SLIPGUARD_BACKUP_BK_NS; ++i) {
+        S[i] = Sn[i];
+      }
     } else {  /* the terminal condition on the last point */
       v[k] = pt[4];
-      for (i = 0; i < 3; ++i) dv[3 * k + i] = pt[5 + i];
+      for (i = 0; i < 3; ++i) {
+        dv[3 * k + i] = pt[5 + i];
+      }
     }
   }
   m = v[0];
   for (k = 1; k <= SLIPGUARD_BACKUP_BK_N; ++k) {
-    if (v[k] < m) m = v[k];
+    if (v[k] < m) {
+      m = v[k];
+    }
   }
-  sum = d0 = d1 = d2 = SLIPGUARD_BACKUP_ZERO;
+  sum = SLIPGUARD_BACKUP_ZERO;
+  d0 = SLIPGUARD_BACKUP_ZERO;
+  d1 = SLIPGUARD_BACKUP_ZERO;
+  d2 = SLIPGUARD_BACKUP_ZERO;
   for (k = 0; k <= SLIPGUARD_BACKUP_BK_N; ++k) {
     wk = exp(-SLIPGUARD_BACKUP_BK_KAPPA * (v[k] - m));
     sum += wk;

@@ -7,6 +7,8 @@
  */
 #include <math.h>
 
+#include <stddef.h> /* NULL */
+
 #include "slipguard_est_filter.h"
 
 #define SLIPGUARD_EST_ZERO 0.0
@@ -1932,7 +1934,9 @@ static void slipguard_est_eval_predict(const slipguard_est_real *in0, const slip
 static int slipguard_est_finite4(const slipguard_est_real *v, int n) {
   int i;
   for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) return 0;
+    if (!isfinite(v[i])) {
+      return 0;
+    }
   }
   return 1;
 }
@@ -1943,13 +1947,19 @@ static int slipguard_est_cholesky(slipguard_est_real *a, int n) {
   int i, j, k;
   for (j = 0; j < n; ++j) {
     slipguard_est_real d = a[j * n + j];
-    for (k = 0; k < j; ++k) d -= a[j * n + k] * a[j * n + k];
-    if (!(d > SLIPGUARD_EST_ZERO) || !isfinite(d)) return 0;
+    for (k = 0; k < j; ++k) {
+      d -= a[j * n + k] * a[j * n + k];
+    }
+    if (!(d > SLIPGUARD_EST_ZERO) || !isfinite(d)) {
+      return 0;
+    }
     d = SLIPGUARD_EST_SQRT(d);
     a[j * n + j] = d;
     for (i = j + 1; i < n; ++i) {
       slipguard_est_real s = a[i * n + j];
-      for (k = 0; k < j; ++k) s -= a[i * n + k] * a[j * n + k];
+      for (k = 0; k < j; ++k) {
+        s -= a[i * n + k] * a[j * n + k];
+      }
       a[i * n + j] = s / d;
     }
   }
@@ -1967,22 +1977,38 @@ static void slipguard_est_condition(slipguard_est_real P[16]) {
       P[i * 4 + j] = m;
       P[j * 4 + i] = m;
     }
-    if (!(P[i * 4 + i] >= slipguard_est_P_FLOOR[i])) P[i * 4 + i] = slipguard_est_P_FLOOR[i];
+    if (!(P[i * 4 + i] >= slipguard_est_P_FLOOR[i])) {
+      P[i * 4 + i] = slipguard_est_P_FLOOR[i];
+    }
   }
-  if (P[15] > SLIPGUARD_EST_P_MU_MAX) P[15] = SLIPGUARD_EST_P_MU_MAX;
-  for (i = 0; i < 16; ++i) c[i] = P[i];
-  if (!slipguard_est_cholesky(c, 4)) {
-    for (i = 0; i < 4; ++i)
-      for (j = 0; j < 4; ++j)
-        if (i != j) P[i * 4 + j] = SLIPGUARD_EST_ZERO;
+  if (P[15] > SLIPGUARD_EST_P_MU_MAX) {
+    P[15] = SLIPGUARD_EST_P_MU_MAX;
+  }
+  for (i = 0; i < 16; ++i) {
+    c[i] = P[i];
+  }
+  if (slipguard_est_cholesky(c, 4) == 0) {
+    for (i = 0; i < 4; ++i) {
+      for (j = 0; j < 4; ++j) {
+        if (i != j) {
+          P[i * 4 + j] = SLIPGUARD_EST_ZERO;
+        }
+      }
+    }
   }
 }
 
 static void slipguard_est_start(slipguard_est_state *s, const slipguard_est_real m[3], long tick) {
   int i;
-  for (i = 0; i < 3; ++i) s->z[i] = m[i];
-  for (i = 0; i < 16; ++i) s->P[i] = SLIPGUARD_EST_ZERO;
-  for (i = 0; i < 3; ++i) s->P[i * 4 + i] = slipguard_est_R_DIAG[i];
+  for (i = 0; i < 3; ++i) {
+    s->z[i] = m[i];
+  }
+  for (i = 0; i < 16; ++i) {
+    s->P[i] = SLIPGUARD_EST_ZERO;
+  }
+  for (i = 0; i < 3; ++i) {
+    s->P[i * 4 + i] = slipguard_est_R_DIAG[i];
+  }
   s->P[15] = SLIPGUARD_EST_P_MU0;
   s->z[3] = s->mu0;
   s->jump = SLIPGUARD_EST_ZERO;
@@ -1998,72 +2024,109 @@ static int slipguard_est_period(slipguard_est_state *s, const slipguard_est_real
   slipguard_est_real sq = SLIPGUARD_EST_ZERO, q_mu, jump = s->jump;
   int i, j, k, exc;
   slipguard_est_eval_predict(s->z, u, zn, F);
-  if (!slipguard_est_finite4(zn, 4) || !slipguard_est_finite4(F, 16)) return 0;
+  if (!slipguard_est_finite4(zn, 4) || !slipguard_est_finite4(F, 16)) {
+    return 0;
+  }
   /* excitation: how much one period's predicted measurement moves per unit mu, in noise units */
   for (i = 0; i < 3; ++i) {
     const slipguard_est_real v = F[i * 4 + 3] / slipguard_est_MEAS_STD[i];
     sq += v * v;
   }
   *sens = SLIPGUARD_EST_SQRT(sq);
-  exc = *sens > SLIPGUARD_EST_EXCITE_THRESHOLD;
+  if (*sens > SLIPGUARD_EST_EXCITE_THRESHOLD) {
+    exc = 1;
+  } else {
+    exc = 0;
+  }
   *excited = exc;
   *jumped = 0;
-  q_mu = exc ? SLIPGUARD_EST_Q_MU : SLIPGUARD_EST_Q_MU_IDLE;
-  for (i = 0; i < 4; ++i)
+  q_mu = (exc != 0) ? SLIPGUARD_EST_Q_MU : SLIPGUARD_EST_Q_MU_IDLE;
+  for (i = 0; i < 4; ++i) {
     for (j = 0; j < 4; ++j) {
       slipguard_est_real acc = SLIPGUARD_EST_ZERO;
-      for (k = 0; k < 4; ++k) acc += F[i * 4 + k] * s->P[k * 4 + j];
+      for (k = 0; k < 4; ++k) {
+        acc += F[i * 4 + k] * s->P[k * 4 + j];
+      }
       FP[i * 4 + j] = acc;
     }
-  for (i = 0; i < 4; ++i)
+  }
+  for (i = 0; i < 4; ++i) {
     for (j = 0; j < 4; ++j) {
       slipguard_est_real acc = SLIPGUARD_EST_ZERO;
-      for (k = 0; k < 4; ++k) acc += FP[i * 4 + k] * F[j * 4 + k];
+      for (k = 0; k < 4; ++k) {
+        acc += FP[i * 4 + k] * F[j * 4 + k];
+      }
       P[i * 4 + j] = acc;
     }
-  for (i = 0; i < 3; ++i) P[i * 4 + i] += slipguard_est_Q_DIAG[i];
+  }
+  for (i = 0; i < 3; ++i) {
+    P[i * 4 + i] += slipguard_est_Q_DIAG[i];
+  }
   P[15] += q_mu;
   slipguard_est_condition(P);
-  for (i = 0; i < 4; ++i) z[i] = zn[i];
-  if (update) {
+  for (i = 0; i < 4; ++i) {
+    z[i] = zn[i];
+  }
+  if (update != 0) {
     int pass;
     for (pass = 0; pass < 2; ++pass) {
       /* S = P[0:3,0:3] + R, K = P[:,0:3] S^-1 (by its Cholesky factor L) */
-      for (i = 0; i < 3; ++i)
-        for (j = 0; j < 3; ++j) S[i * 3 + j] = P[i * 4 + j] + (i == j ? slipguard_est_R_DIAG[i] : SLIPGUARD_EST_ZERO);
-      for (i = 0; i < 9; ++i) L[i] = S[i];
-      if (!slipguard_est_cholesky(L, 3)) return 0;
+      for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+          S[i * 3 + j] = P[i * 4 + j] + (i == j ? slipguard_est_R_DIAG[i] : SLIPGUARD_EST_ZERO);
+        }
+      }
+      for (i = 0; i < 9; ++i) {
+        L[i] = S[i];
+      }
+      if (slipguard_est_cholesky(L, 3) == 0) {
+        return 0;
+      }
       for (i = 0; i < 4; ++i) {
         slipguard_est_real w[3];
         /* solve S k = P[i,0:3]' (S symmetric): forward then back substitution */
         for (j = 0; j < 3; ++j) {
           slipguard_est_real acc = P[i * 4 + j];
-          for (k = 0; k < j; ++k) acc -= L[j * 3 + k] * w[k];
+          for (k = 0; k < j; ++k) {
+            acc -= L[j * 3 + k] * w[k];
+          }
           w[j] = acc / L[j * 3 + j];
         }
         for (j = 2; j >= 0; --j) {
           slipguard_est_real acc = w[j];
-          for (k = j + 1; k < 3; ++k) acc -= L[k * 3 + j] * K[i * 3 + k];
+          for (k = j + 1; k < 3; ++k) {
+            acc -= L[k * 3 + j] * K[i * 3 + k];
+          }
           K[i * 3 + j] = acc / L[j * 3 + j];
         }
       }
-      for (i = 0; i < 3; ++i) y[i] = m[i] - zn[i];
+      for (i = 0; i < 3; ++i) {
+        y[i] = m[i] - zn[i];
+      }
       if (!exc) {
-        K[9] = K[10] = K[11] = SLIPGUARD_EST_ZERO; /* mu not observable: do not move it (Schmidt) */
+        K[9] = SLIPGUARD_EST_ZERO; /* mu not observable: do not move it (Schmidt) */
+        K[10] = SLIPGUARD_EST_ZERO;
+        K[11] = SLIPGUARD_EST_ZERO;
         break;
       }
-      if (pass == 1) break;
+      if (pass == 1) {
+        break;
+      }
       {
         /* change detector: the mu-direction innovation, normalised, averaged (EMA); past the
          * level the mu variance is inflated once and the gain recomputed */
         slipguard_est_real num = SLIPGUARD_EST_ZERO, den = SLIPGUARD_EST_ZERO;
         for (i = 0; i < 3; ++i) {
           num += K[9 + i] * y[i];
-          for (j = 0; j < 3; ++j) den += K[9 + i] * S[i * 3 + j] * K[9 + j];
+          for (j = 0; j < 3; ++j) {
+            den += K[9 + i] * S[i * 3 + j] * K[9 + j];
+          }
         }
         jump = (SLIPGUARD_EST_ONE - SLIPGUARD_EST_JUMP_ALPHA) * jump +
                (den > SLIPGUARD_EST_ZERO ? SLIPGUARD_EST_JUMP_ALPHA * num / SLIPGUARD_EST_SQRT(den) : SLIPGUARD_EST_ZERO);
-        if (SLIPGUARD_EST_FABS(jump) <= SLIPGUARD_EST_JUMP_LEVEL) break;
+        if (SLIPGUARD_EST_FABS(jump) <= SLIPGUARD_EST_JUMP_LEVEL) {
+          break;
+        }
         jump = SLIPGUARD_EST_ZERO;
         *jumped = 1;
         P[15] += SLIPGUARD_EST_P_MU_JUMP;
@@ -2071,31 +2134,54 @@ static int slipguard_est_period(slipguard_est_state *s, const slipguard_est_real
       }
     }
     for (i = 0; i < 4; ++i) {
-      for (k = 0; k < 3; ++k) z[i] += K[i * 3 + k] * y[k];
+      for (k = 0; k < 3; ++k) {
+        z[i] += K[i * 3 + k] * y[k];
+      }
     }
     /* Joseph form: P = (I - K H) P (I - K H)' + K R K', H = [I3 0] */
-    for (i = 0; i < 4; ++i)
-      for (j = 0; j < 4; ++j) A[i * 4 + j] = (i == j ? SLIPGUARD_EST_ONE : SLIPGUARD_EST_ZERO) - (j < 3 ? K[i * 3 + j] : SLIPGUARD_EST_ZERO);
-    for (i = 0; i < 4; ++i)
+    for (i = 0; i < 4; ++i) {
+      for (j = 0; j < 4; ++j) {
+        A[i * 4 + j] = (i == j ? SLIPGUARD_EST_ONE : SLIPGUARD_EST_ZERO) - (j < 3 ? K[i * 3 + j] : SLIPGUARD_EST_ZERO);
+      }
+    }
+    for (i = 0; i < 4; ++i) {
       for (j = 0; j < 4; ++j) {
         slipguard_est_real acc = SLIPGUARD_EST_ZERO;
-        for (k = 0; k < 4; ++k) acc += A[i * 4 + k] * P[k * 4 + j];
+        for (k = 0; k < 4; ++k) {
+          acc += A[i * 4 + k] * P[k * 4 + j];
+        }
         AP[i * 4 + j] = acc;
       }
-    for (i = 0; i < 4; ++i)
+    }
+    for (i = 0; i < 4; ++i) {
       for (j = 0; j < 4; ++j) {
         slipguard_est_real acc = SLIPGUARD_EST_ZERO;
-        for (k = 0; k < 4; ++k) acc += AP[i * 4 + k] * A[j * 4 + k];
-        for (k = 0; k < 3; ++k) acc += K[i * 3 + k] * slipguard_est_R_DIAG[k] * K[j * 3 + k];
+        for (k = 0; k < 4; ++k) {
+          acc += AP[i * 4 + k] * A[j * 4 + k];
+        }
+        for (k = 0; k < 3; ++k) {
+          acc += K[i * 3 + k] * slipguard_est_R_DIAG[k] * K[j * 3 + k];
+        }
         P[i * 4 + j] = acc;
       }
+    }
     slipguard_est_condition(P);
   }
-  if (z[3] < SLIPGUARD_EST_MU_MIN) z[3] = SLIPGUARD_EST_MU_MIN;
-  if (z[3] > SLIPGUARD_EST_MU_MAX) z[3] = SLIPGUARD_EST_MU_MAX;
-  if (!slipguard_est_finite4(z, 4) || !slipguard_est_finite4(P, 16) || !isfinite(jump)) return 0;
-  for (i = 0; i < 4; ++i) s->z[i] = z[i];
-  for (i = 0; i < 16; ++i) s->P[i] = P[i];
+  if (z[3] < SLIPGUARD_EST_MU_MIN) {
+    z[3] = SLIPGUARD_EST_MU_MIN;
+  }
+  if (z[3] > SLIPGUARD_EST_MU_MAX) {
+    z[3] = SLIPGUARD_EST_MU_MAX;
+  }
+  if (!slipguard_est_finite4(z, 4) || !slipguard_est_finite4(P, 16) || !isfinite(jump)) {
+    return 0;
+  }
+  for (i = 0; i < 4; ++i) {
+    s->z[i] = z[i];
+  }
+  for (i = 0; i < 16; ++i) {
+    s->P[i] = P[i];
+  }
   s->jump = jump;
   return 1;
 }
@@ -2104,12 +2190,21 @@ static int slipguard_est_period(slipguard_est_state *s, const slipguard_est_real
 
 int slipguard_est_init(slipguard_est_state *s, slipguard_est_real mu0) {
   int i;
-  if (s == 0) return SLIPGUARD_EST_EST_ERR_NULL;
-  if (!isfinite(mu0) || mu0 < SLIPGUARD_EST_MU_MIN || mu0 > SLIPGUARD_EST_MU_MAX) mu0 = SLIPGUARD_EST_MU0_DEFAULT;
-  s->mu0 = mu0;
-  for (i = 0; i < 4; ++i) s->z[i] = SLIPGUARD_EST_ZERO;
-  for (i = 0; i < 16; ++i) s->P[i] = SLIPGUARD_EST_ZERO;
-  s->z[3] = mu0;
+  slipguard_est_real mu_start = mu0; /* the caller's, or the default for one out of range */
+  if (s == NULL) {
+    return SLIPGUARD_EST_EST_ERR_NULL;
+  }
+  if (!isfinite(mu0) || mu0 < SLIPGUARD_EST_MU_MIN || mu0 > SLIPGUARD_EST_MU_MAX) {
+    mu_start = SLIPGUARD_EST_MU0_DEFAULT;
+  }
+  s->mu0 = mu_start;
+  for (i = 0; i < 4; ++i) {
+    s->z[i] = SLIPGUARD_EST_ZERO;
+  }
+  for (i = 0; i < 16; ++i) {
+    s->P[i] = SLIPGUARD_EST_ZERO;
+  }
+  s->z[3] = mu_start;
   s->P[15] = SLIPGUARD_EST_P_MU0;
   s->jump = SLIPGUARD_EST_ZERO;
   s->last_tick = 0;
@@ -2130,42 +2225,47 @@ static void slipguard_est_report(const slipguard_est_state *s, int status, slipg
 
 int slipguard_est_step(slipguard_est_state *s, const slipguard_est_real x[5], long tick, slipguard_est_out *out) {
   slipguard_est_out scratch;
+  slipguard_est_out *res = &scratch; /* where the output goes: the caller's, or scratch for NULL */
   slipguard_est_real m[3], u[2], sens = SLIPGUARD_EST_ZERO;
   slipguard_est_state saved;
   int i, status = SLIPGUARD_EST_EST_OK, excited = 0, jumped = 0, ok = 1;
   long gap;
-  if (out == 0) out = &scratch;
-  if (s == 0 || x == 0) {
-    out->mu_hat = SLIPGUARD_EST_MU_FLOOR;
-    out->mu_sigma = SLIPGUARD_EST_SQRT(SLIPGUARD_EST_P_MU_MAX);
-    out->sensitivity = SLIPGUARD_EST_ZERO;
-    out->excited = 0;
-    out->jumped = 0;
-    out->status = SLIPGUARD_EST_EST_ERR_NULL;
+  if (out != NULL) {
+    res = out;
+  }
+  if (s == NULL || x == NULL) {
+    res->mu_hat = SLIPGUARD_EST_MU_FLOOR;
+    res->mu_sigma = SLIPGUARD_EST_SQRT(SLIPGUARD_EST_P_MU_MAX);
+    res->sensitivity = SLIPGUARD_EST_ZERO;
+    res->excited = 0;
+    res->jumped = 0;
+    res->status = SLIPGUARD_EST_EST_ERR_NULL;
     return SLIPGUARD_EST_EST_ERR_NULL;
   }
   for (i = 0; i < 5; ++i) {
     if (!isfinite(x[i])) {
-      slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_NONFINITE, out); /* s untouched, bit for bit */
-      out->excited = 0;
+      slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_NONFINITE, res); /* s untouched, bit for bit */
+      res->excited = 0;
       return SLIPGUARD_EST_EST_MEAS_NONFINITE;
     }
   }
   if (x[2] < SLIPGUARD_EST_V_MIN || x[2] > SLIPGUARD_EST_V_MAX || SLIPGUARD_EST_FABS(x[1]) >= SLIPGUARD_EST_BETA_LIMIT ||
       SLIPGUARD_EST_FABS(x[0]) > SLIPGUARD_EST_R_MAX || SLIPGUARD_EST_FABS(x[3]) > SLIPGUARD_EST_DELTA_ABS_MAX || x[4] < SLIPGUARD_EST_TAU_MIN ||
       x[4] > SLIPGUARD_EST_TAU_MAX) {
-    slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_RANGE, out); /* s untouched, bit for bit */
-    out->excited = 0;
+    slipguard_est_report(s, SLIPGUARD_EST_EST_MEAS_RANGE, res); /* s untouched, bit for bit */
+    res->excited = 0;
     return SLIPGUARD_EST_EST_MEAS_RANGE;
   }
-  for (i = 0; i < 3; ++i) m[i] = x[i];
+  for (i = 0; i < 3; ++i) {
+    m[i] = x[i];
+  }
   u[0] = x[3];
   u[1] = x[4];
   if (!s->started) {
     slipguard_est_start(s, m, tick);
     s->excited = 0;
     s->sens = SLIPGUARD_EST_ZERO;
-    slipguard_est_report(s, SLIPGUARD_EST_EST_STARTED, out);
+    slipguard_est_report(s, SLIPGUARD_EST_EST_STARTED, res);
     return SLIPGUARD_EST_EST_STARTED;
   }
   /* the tick: one period after the last accepted call, a short gap (predicted through, the
@@ -2179,25 +2279,31 @@ int slipguard_est_step(slipguard_est_state *s, const slipguard_est_real x[5], lo
     s->z[3] = keep;
     s->excited = 0;
     s->sens = SLIPGUARD_EST_ZERO;
-    slipguard_est_report(s, SLIPGUARD_EST_EST_TICK_RESET, out);
+    slipguard_est_report(s, SLIPGUARD_EST_EST_TICK_RESET, res);
     return SLIPGUARD_EST_EST_TICK_RESET;
   }
   gap = tick - s->last_tick; /* 1..MAX_GAP */
-  if (gap > 1) status = SLIPGUARD_EST_EST_TICK_GAP;
+  if (gap > 1) {
+    status = SLIPGUARD_EST_EST_TICK_GAP;
+  }
   saved = *s;
-  for (; gap > 1 && ok; --gap) ok = slipguard_est_period(s, m, u, 0, &sens, &excited, &jumped);
-  if (ok) ok = slipguard_est_period(s, m, u, 1, &sens, &excited, &jumped);
-  if (!ok) {
+  for (; (gap > 1) && (ok != 0); --gap) {
+    ok = slipguard_est_period(s, m, u, 0, &sens, &excited, &jumped);
+  }
+  if (ok != 0) {
+    ok = slipguard_est_period(s, m, u, 1, &sens, &excited, &jumped);
+  }
+  if (ok == 0) {
     *s = saved; /* untouched */
-    slipguard_est_report(s, SLIPGUARD_EST_EST_NUMERIC, out);
-    out->excited = 0;
+    slipguard_est_report(s, SLIPGUARD_EST_EST_NUMERIC, res);
+    res->excited = 0;
     return SLIPGUARD_EST_EST_NUMERIC;
   }
   s->last_tick = tick;
   s->excited = excited;
   s->sens = sens;
-  slipguard_est_report(s, status, out);
-  out->jumped = jumped;
+  slipguard_est_report(s, status, res);
+  res->jumped = jumped;
   return status;
 }
 

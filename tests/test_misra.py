@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -43,15 +44,16 @@ def deviations() -> dict[str, str]:
 @pytest.fixture(scope="module")
 def findings() -> dict[str, list[tuple[str, str]]]:
     """source name -> [(rule, 'file:line: text')], from one cppcheck run per file."""
-    out = {}
-    for source in SOURCES:
+    def check(source):
         run = subprocess.run(["cppcheck", "--addon=misra", "--std=c99", f"-I{GENERATED_DIR}",
                               "--quiet", str(source)], capture_output=True, text=True,
                              timeout=600)
         hits = re.findall(r"^(\S+:\d+):\d+: style: misra violation.*\[misra-c2012-([\d.]+)\]",
                           run.stderr, re.M)
-        out[source.name] = [(rule, where) for where, rule in hits]
-    return out
+        return source.name, [(rule, where) for where, rule in hits]
+
+    with ThreadPoolExecutor(2) as pool:  # one cppcheck per core
+        return dict(pool.map(check, SOURCES))
 
 
 def test_the_documented_cppcheck_is_the_one_run():
@@ -60,12 +62,14 @@ def test_the_documented_cppcheck_is_the_one_run():
     assert f"Cppcheck {documented}" in version, (version, documented)
 
 
+@pytest.mark.slow
 def test_no_mandatory_or_required_rule_is_broken(findings):
     bad = [f"{where}: rule {rule} ({category(rule)})" for name, hits in findings.items()
            for rule, where in hits if category(rule) != "advisory"]
     assert not bad, "MISRA C:2012 mandatory/required findings:\n" + "\n".join(bad)
 
 
+@pytest.mark.slow
 def test_every_advisory_finding_is_a_documented_deviation(findings):
     listed = deviations()
     assert listed and all(reason for reason in listed.values())
@@ -78,7 +82,9 @@ def test_the_checker_sees_a_violation(tmp_path):
     """The addon really runs: a file with a required-rule violation (15.6: a body without
     braces; 11.9: 0 as a null pointer) is reported."""
     bad = tmp_path / "bad.c"
-    bad.write_text("int f(const int *p) {\n  if (p == 0) return 1;\n  return 0;\n}\n")
+    bad.write_text("int f(const int *p);\nint f(const int *p) {\n  int s = 0, i;\n"
+                   "  for (i = 0; i < 2; ++i) s += i;\n  if (p == 0) {\n    return 1;\n  }\n"
+                   "  return s;\n}\n")
     run = subprocess.run(["cppcheck", "--addon=misra", "--std=c99", "--quiet", str(bad)],
                          capture_output=True, text=True, timeout=120)
     rules = set(re.findall(r"\[misra-c2012-([\d.]+)\]", run.stderr))
