@@ -6,9 +6,14 @@ call of ``<prefix>filter_step`` is dumped on its own (``--dump-after``), libm in
 symbols bound at load (``LD_BIND_NOW``) so that the first call does not pay for lazy binding.
 ``fuzz_corpus`` gives the inputs of the C fuzz harness (bad ones included) to count them over.
 Stack use comes from gcc's ``-fstack-usage`` for every function of the generated file.
+The stateful builds (the estimator, ``kind`` "estimator", and the friction-aware filter,
+"friction_aware", which links the builds its record's "links" names) are initialised once
+(``<prefix>init`` at the first row's mu) and then stepped once per row with the tick increasing
+by one; their step is ``<prefix>step``.
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -24,6 +29,29 @@ from .vehicles.config import GENERATED_DIR, REPO_ROOT
 FUZZ_DIR = REPO_ROOT / "tests" / "c"  # fuzz.c, whose generator fuzz_corpus draws with
 COUNT_C = FUZZ_DIR / "count_step.c"
 SCHED_MU = 0.3  # the friction a scheduled build is counted at unless the rows carry their own
+
+
+def build_record(prefix: str) -> dict:
+    """The generated build's JSON record (``generated/<prefix>filter.json``)."""
+    return json.loads((GENERATED_DIR / f"{prefix}filter.json").read_text())
+
+
+def step_name(prefix: str) -> str:
+    """The per-period function of a build: ``<prefix>step`` for the stateful builds."""
+    stateful = build_record(prefix).get("kind") in ("estimator", "friction_aware")
+    return prefix + ("step" if stateful else "filter_step")
+
+
+def harness_args(prefix: str) -> list[str]:
+    """The defines and C sources a harness (count_step.c, bench_step.c) needs for a build: its
+    header and prefix, its kind's call (-DSG_SCHEDULED, -DSG_FA, -DSG_EST) and the build's
+    file with those it links."""
+    record = build_record(prefix)
+    kind = {"estimator": ["-DSG_EST"], "friction_aware": ["-DSG_FA"]}.get(
+        record.get("kind"), ["-DSG_SCHEDULED"] if prefix.endswith("sched_") else [])
+    sources = [prefix, *record.get("links", [])]
+    return [f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}", *kind,
+            *(str(GENERATED_DIR / f"{p}filter.c") for p in sources)]
 
 
 def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
@@ -54,26 +82,25 @@ def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, mu: np.ndarray | floa
                 chunk: int = 20_000) -> tuple[np.ndarray, np.ndarray] | None:
     """(instructions, status) of each ``<prefix>filter_step`` call on the rows of (X, U) (a
     scheduled build at friction mu: a scalar or one per row), the status as the C returned it
-    (a ``slipguard.Status`` value); None without valgrind. Rows go through callgrind ``chunk``
-    at a time (each call leaves a dump file of a few kB)."""
+    (a ``slipguard.Status`` value; the estimator's, an ``EstStatus``); None without valgrind.
+    Rows go through callgrind ``chunk`` at a time (each call leaves a dump file of a few kB; a
+    stateful build is initialised at the start of each chunk)."""
     if shutil.which("valgrind") is None:
         return None
-    source = GENERATED_DIR / f"{prefix}filter.c"
+    step = step_name(prefix)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         exe = tmp / "count_step"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}",
-                        f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
-                        *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
-                        str(COUNT_C), str(source), "-lm", "-o", str(exe)], check=True)
+        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(COUNT_C),
+                        *harness_args(prefix), "-lm", "-o", str(exe)], check=True)
         rows = np.column_stack([X, U, np.broadcast_to(mu, len(X))]).astype(np.float64)
         counts, status = [], []
         for start in range(0, len(rows), chunk):  # one callgrind run (and its dumps) at a time
             data, out = tmp / "states.bin", tmp / "cg.out"
             rows[start:start + chunk].tofile(data)
             run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                                  "--dump-line=no", f"--toggle-collect={prefix}filter_step",
-                                  f"--dump-after={prefix}filter_step", str(exe), str(data)],
+                                  "--dump-line=no", f"--toggle-collect={step}",
+                                  f"--dump-after={step}", str(exe), str(data)],
                                  check=True, capture_output=True, text=True,
                                  env={**os.environ, "LD_BIND_NOW": "1"})
             status += [int(v) for v in run.stdout.split()]
@@ -111,8 +138,13 @@ _STEP_CALLEES = ("check_state", "sanitize_request", "eval_terms", "solve_qp", "q
 
 def step_stack_bound(prefix: str) -> tuple[int, dict[str, int]]:
     """An upper bound on the stack of one ``filter_step`` call: its frame plus the frames of
-    every function it may call, as if all were live at once (libm excluded); and all frames."""
+    every function it may call, as if all were live at once (libm excluded); and all frames.
+    A stateful build: every frame of its file, plus the bound of each build it links."""
     usage = stack_usage(prefix)
+    record = build_record(prefix)
+    if record.get("kind") in ("estimator", "friction_aware"):
+        return (sum(usage.values()) + sum(step_stack_bound(p)[0] for p in record.get("links", [])),
+                usage)
     callees = sum(size for name, size in usage.items()
                   if any(name.split(".")[0] == prefix + c for c in _STEP_CALLEES))
     return usage[f"{prefix}filter_step"] + callees, usage

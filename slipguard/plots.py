@@ -145,3 +145,29 @@ def phase_overlay(logs: dict, ellipse, title: str, path: Path,
     ax.set_title(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def mu_estimate(t: np.ndarray, trace: np.ndarray, mu_true: np.ndarray, title: str, path: Path):
+    """The friction estimator over a run: mu_hat with its +- sigma band, the mu the filter used
+    and the true mu (top); whether the step was excited (bottom). ``trace`` has the rows of
+    ``sim.friction_aware.Recorder``: mu_hat, sigma, mu_used, excited, est_status."""
+    mu_hat, sigma, mu_used, excited = trace[:, 0], trace[:, 1], trace[:, 2], trace[:, 3]
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": (4, 1)})
+    axes[0].fill_between(t, mu_hat - sigma, mu_hat + sigma, color="tab:blue", alpha=0.25,
+                         label="mu_hat +- sigma_hat")
+    axes[0].plot(t, mu_hat, color="tab:blue", lw=1.2, label="mu_hat")
+    axes[0].plot(t, mu_used, color="tab:orange", lw=1, ls="--", label="mu_used (filtered at)")
+    axes[0].plot(t, mu_true, color="k", lw=1.5, label="true mu")
+    axes[0].set_ylim(0.0, max(1.0, float(np.max(mu_true)) + 0.2))
+    axes[0].set_ylabel("friction mu [-]")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].step(t, excited, where="post", color="tab:green")
+    axes[1].set_ylabel("excited")
+    axes[1].set_yticks([0, 1])
+    axes[1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,18 +1,30 @@
 """The mu-drop scenario (``scheduled.run_mu_drop``: a drift at 8 m/s on mu 0.6, the road to 0.3
 at t = 3 s) with the friction estimator in the loop instead of a scripted estimate delay:
 ``slipguard.FrictionAwareFilter`` measures the car and picks the friction it filters at
-(docs/estimator.md). Also the grip-driving check (the tires in their linear range)."""
+(docs/estimator.md). Also the grip-driving check (the tires in their linear range), and
+``friction_aware_report``: every closed-loop run (the paper's scenarios, the figure-8 emulation,
+the accelerating drifts, the mu drop) with the fixed, the scheduled and the friction-aware
+filter side by side (``make demo``, step 3c)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
+from pathlib import Path
+
+from .. import plots
+from ..bindings.filter import SafetyFilter
 from ..bindings.friction_aware import FrictionAwareFilter
 from ..bindings.scheduled import ScheduledFilter
 from ..vehicles.config import load_vehicle
+from .experiment import MismatchedCar, run_experiment
 from .loop import SPIN_BETA, Log, SensorNoise, simulate
-from .scheduled import DRIVER, MU_DRY, MU_WET, T_DROP, _plant, _summary, equilibrium_at, \
+from .metrics import summarize
+from .runs import reference_h, run_scenario
+from .scenarios import SCENARIO_NAMES
+from .scheduled import DRIVER, MU_DRY, MU_WET, T_DROP, WithFixedEstimate, _plant, _summary, \
+    equilibrium_at, fixed_filter_for_mu, run_accelerate, run_accelerate_scripted, run_mu_drop, \
     scheduled_reference
 
 WARMUP_TICKS = 200  # 1 s of the steady dry drift shown to the estimator before t = 0
@@ -113,6 +125,89 @@ def run_mu_drop_told(noise: SensorNoise | None = None, seed: int = 0, delay: flo
                    duration, noise=noise, seed=seed, mu_estimate=lambda t: road(t - delay))
     return _summary(log, scheduled_reference(g, road), "mu-drop-0.6-to-0.3",
                     f"scheduled-told-{delay:g}s")
+
+
+def _scenario_rows(f, g, fa, name: str, clockwise: bool) -> list[dict]:
+    """One paper scenario with the fixed filter, the scheduled filter told mu = 0.3 (the
+    scenarios' car's) and the friction-aware filter (reset to its default mu0 first)."""
+    fa.reset()
+    rows = [run_scenario(filt, name, clockwise)[1]
+            for filt in (f, WithFixedEstimate(g, 0.3), Recorder(fa))]
+    return rows
+
+
+def _figure8(filt, seed: int) -> tuple[Log, dict]:
+    """The figure-8 emulation (its filtered run) with filt; reference as the scheduled runs'."""
+    log, _ = run_experiment(filt, seed=seed)
+    row = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
+    row.update(run="figure8" if seed == 1 else f"figure8-seed{seed}", filter=filt.variant)
+    return log, row
+
+
+def figure8_rows(f, g, fa, seed: int = 1) -> tuple[list[dict], Log, np.ndarray]:
+    """The figure-8 emulation (sensor noise seed ``seed``; make demo's is 1) with the fixed,
+    the scheduled (told mu = 0.3; the car has 0.27) and the friction-aware filter (reset to its
+    default mu0): rows, and the friction-aware run's log and estimator trace."""
+    rows = [_figure8(f, seed)[1], _figure8(WithFixedEstimate(g, 0.3), seed)[1]]
+    fa.reset()
+    rec = Recorder(fa)
+    log, row = _figure8(rec, seed)
+    return rows + [row], log, np.array(rec.rows)
+
+
+def friction_aware_report(out: Path | None = None, seeds=(1,)) -> list[dict]:
+    """Every closed-loop run with the fixed filter (``SafetyFilter``), the scheduled filter
+    told mu (``ScheduledFilter``, as ``scheduled_report``) and the friction-aware filter
+    (``FrictionAwareFilter``, reset before each run: to its default mu0, the vehicle file's 0.3,
+    except in the mu drop, reset to 0.6 with 1 s of the dry drift, ``run_mu_drop_estimated``):
+    the paper's scenarios (CCW and CW), the figure-8 emulation (``seeds``), the accelerating
+    drift (drift driver, scripted greedy ask) and the mu drop 0.6 -> 0.3. Table rows (the
+    unfiltered car where the scenario runs it anyway); figures of mu_hat +- sigma against the
+    true mu into out if given."""
+    f, g, fa = SafetyFilter(), ScheduledFilter(), FrictionAwareFilter()
+    rows: list[dict] = []
+    for name in SCENARIO_NAMES:
+        for clockwise in (False, True):
+            rows += _scenario_rows(f, g, fa, name, clockwise)
+    traces = {}
+    for seed in seeds:
+        part, log, trace = figure8_rows(f, g, fa, seed)
+        rows += part
+        traces[part[-1]["run"]] = (log, trace, np.full(len(log.t), MismatchedCar().mu))
+    for run in (run_accelerate, run_accelerate_scripted):
+        _, part = run(f, g)
+        fa.reset()
+        _, fa_part = run(Recorder(fa), g)
+        rows += part[:2] + [r for r in fa_part if r["filter"] == "friction-aware"] + part[2:]
+    _, part = run_mu_drop(g, fixed_filter_for_mu(MU_DRY))
+    told = run_mu_drop_told()
+    log, trace, mu_true, row = run_mu_drop_estimated()
+    rows += part[:1] + [told] + part[1:2] + [row] + part[2:]
+    traces["mu-drop-0.6-to-0.3"] = (log, trace, mu_true)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        for label, (log, trace, mu) in traces.items():
+            plots.mu_estimate(log.t, trace, mu, f"{label}: friction-aware filter's estimate",
+                              out / f"{label}-mu.png")
+    return rows
+
+
+def requirement_lines(rows: list[dict], v_ref: float) -> list[str]:
+    """The issue's checks on the friction-aware rows: the transition does not spin; initiation
+    and equilibrium hold |beta| >= 0.3 for >= 2 s with V < 1.5 v_ref."""
+    lines = []
+    for r in (r for r in rows if r["filter"] == "friction-aware"):
+        if r["run"].startswith("transition"):
+            ok = not r["spun_out"]
+            what = f"spun {'yes' if r['spun_out'] else 'no'}, max |beta| {r['max_abs_beta']:.2f}"
+        elif r["run"].startswith(("initiation", "equilibrium")):
+            ok = r["drift_held_s"] >= 2.0 and r["max_V"] < 1.5 * v_ref and not r["spun_out"]
+            what = (f"drift held {r['drift_held_s']:.2f} s (>= 2), max V {r['max_V']:.2f} m/s "
+                    f"(< {1.5 * v_ref:.1f})")
+        else:
+            continue
+        lines.append(f"{r['run']:<22}friction-aware: {what}: {'met' if ok else 'NOT MET'}")
+    return lines
 
 
 SEEDS = tuple(range(1, 21))  # the noisy mu-drop episodes: seeds 1..20

@@ -2,7 +2,10 @@
  * valgrind's callgrind to count instructions per call (--dump-after=<prefix>filter_step), and
  * prints each call's status, one line per row, so the counts can be told apart by input class.
  * Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix> (and -DSG_SCHEDULED for a
- * scheduled filter, called at the row's mu; the other builds ignore it).
+ * scheduled filter, called at the row's mu; the other builds ignore it). With -DSG_FA (the
+ * friction-aware filter, linked with the builds it names) or -DSG_EST (the estimator alone) the
+ * build is stateful: its state is initialised once, at the first row's mu, and <prefix>step is
+ * called once per row with the tick increasing by one from 1.
  *
  * Built with -DSG_FUZZ_CORPUS instead (with -Itests/c, linked with slipguard_filter.c and
  * slipguard_f32_filter.c), it counts nothing: "count_step N SEED FILE" writes to FILE the first
@@ -50,14 +53,34 @@ int main(int argc, char **argv) {
 int main(int argc, char **argv) {
   FILE *fh;
   double row[8];
+#if defined(SG_FA) || defined(SG_EST)
+  SG(state) state;
+  long tick = 0;
+#endif
   if (argc != 2 || !(fh = fopen(argv[1], "rb"))) return 2;
   while (fread(row, sizeof(double), 8, fh) == 8) {
     SG(real) x[5], u[2], out[2];
+#ifdef SG_EST
+    SG(out) info;
+#else
     SG(info) info;
+#endif
     int i, status;
     for (i = 0; i < 5; ++i) x[i] = (SG(real))row[i];
     for (i = 0; i < 2; ++i) u[i] = (SG(real))row[5 + i];
+#if defined(SG_FA) || defined(SG_EST)
+    if (tick == 0) SG(init)(&state, (SG(real))row[7]);
+    ++tick;
+#endif
+#if defined(SG_FA)
+    status = SG(step)(&state, x, u, tick, out, &info);
+#elif defined(SG_EST)
+    (void)u;
+    (void)out;
+    status = SG(step)(&state, x, tick, &info);
+#else
     status = SG(filter_step)(x, u SG_MU_ARG, out, &info);
+#endif
     printf("%d\n", status);
   }
   fclose(fh);
