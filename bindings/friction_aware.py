@@ -8,6 +8,9 @@ owns) and a tick counter: one call is one control period.
 """
 from __future__ import annotations
 
+import importlib.util
+import sys
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -16,7 +19,8 @@ from ..codegen.estimator_render import EstStatus
 from ..codegen.status import Status
 from .filter import NU, NX, _matrix, _vector, info_dtype
 from ..vehicles.config import GENERATED_DIR
-from .library import CompiledFilter, _record, committed
+from .build_ffi import make_ffibuilder
+from .library import CompiledFilter, _envelope_for, _record, build_key, cache_dir, committed
 from .scheduled import ScheduledFilter
 
 _STATUS = {int(s): s for s in Status}
@@ -33,6 +37,23 @@ def _committed_fa(prefix: str) -> CompiledFilter:
         raise LookupError(f"no friction-aware build {prefix!r} installed: make codegen, make "
                           "install")
     return CompiledFilter(_generated.ffi, _generated.lib, _record(source), source)
+
+
+def _compile(sources: list[Path], module_name: str):
+    """(ffi, lib) of the cffi extension ``module_name`` built from ``sources`` (each with its
+    .h and .cdef) in their folder, reusing an earlier build of that name
+    (``library.compile_generated``, several sources linked into one module)."""
+    folder = sources[0].parent
+    built = list(folder.glob(f"{module_name}*.so"))
+    if not built:
+        built = [Path(make_ffibuilder(module_name, sources).compile(tmpdir=str(folder)))]
+    if module_name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(module_name, built[0])
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        sys.modules[module_name] = module
+    module = sys.modules[module_name]
+    return module.ffi, module.lib
 
 
 class FAInfo:
@@ -66,12 +87,17 @@ class FAInfo:
 class FrictionAwareFilter:
     """The compiled friction-aware filter of the default vehicle (prefix slipguard_fa_)."""
 
-    def __init__(self, mu0: float | None = None, compiled=None):
+    def __init__(self, mu0: float | None = None, compiled=None,
+                 scheduled: ScheduledFilter | None = None):
         self._c = compiled if compiled is not None else _committed_fa("slipguard_fa_")
         rec = self._c.record
         if rec.get("kind") != "friction_aware":
             raise ValueError(f"{self._c.prefix}: not a friction-aware build")
-        self._sched = ScheduledFilter(committed(rec["filter_prefix"]))
+        self._sched = (scheduled if scheduled is not None
+                       else ScheduledFilter(committed(rec["filter_prefix"])))
+        if self._sched.prefix != rec["filter_prefix"]:
+            raise ValueError(f"{self._c.prefix}: runs {rec['filter_prefix']}, not "
+                             f"{self._sched.prefix}")
         ffi, p = self._c.ffi, self._c.prefix
         self._ffi = ffi
         self._step = self._c.function("step")
@@ -84,11 +110,37 @@ class FrictionAwareFilter:
         self.reset(mu0)
 
     @classmethod
-    def from_config(cls, path, **_):
-        raise NotImplementedError(
-            "FrictionAwareFilter.from_config is not implemented yet: only the committed build "
-            "of the default vehicle (vehicles/marty.toml, [codegen] friction_aware = true) "
-            "exists; generate another car with make codegen and make install")
+    def from_config(cls, path, envelope_path=None, cache=None,
+                    mu0: float | None = None) -> "FrictionAwareFilter":
+        """Generate, compile (cached) and load the friction-aware filter of a vehicle file
+        with ``[codegen] scheduled = true`` and ``friction_aware = true``: its scheduled filter,
+        its double-precision estimator and the friction-aware step, linked into one cffi
+        module in the cache (``$SLIPGUARD_CACHE`` or ``cache``), keyed as ``SafetyFilter.
+        from_config``'s build is (``library.build_key``). The scheduled build reads the
+        committed schedule of the file's ``[vehicle] name`` and is refused when its recorded
+        inputs are not the file's (the gains and d_margin are not schedule inputs)."""
+        from ..codegen.generate import generate
+        from ..codegen.render import Build
+        from ..vehicles.config import load_vehicle
+
+        path, root = Path(path), Path(cache) if cache else cache_dir()
+        envelope = Path(envelope_path) if envelope_path else _envelope_for(path, root)
+        config = load_vehicle(path, envelope)
+        if not (config.scheduled and config.friction_aware):
+            raise ValueError(f"{path}: a friction-aware filter needs [codegen] scheduled = true "
+                             "and friction_aware = true")
+        key = build_key(path, config.envelope_path)
+        folder = root / f"{config.name}-fa-{key}"
+        # the scheduled build only; generate adds the estimator(s) and the friction-aware step
+        files = generate(config, folder, [Build(config.prefix + "sched_", scheduled=True)])
+        p = config.prefix
+        sources = [folder / f"{p}{b}filter.c" for b in ("sched_", "est_", "fa_")]
+        missing = [s for s in sources if s not in {f.source for f in files}]
+        if missing:
+            raise RuntimeError(f"{path}: codegen did not write {missing}")
+        ffi, lib = _compile(sources, f"_slipguard_{p}fa_{key}")
+        sched = ScheduledFilter(CompiledFilter(ffi, lib, _record(sources[0]), sources[0]))
+        return cls(mu0, CompiledFilter(ffi, lib, _record(sources[2]), sources[2]), sched)
 
     # ---- state ----------------------------------------------------------------------------
     def reset(self, mu0: float | None = None) -> None:

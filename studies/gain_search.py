@@ -1,6 +1,6 @@
 """``python -m studies.gain_search``: the documented search that chose the default filter's
 gains, and ``python -m studies.gain_search --held-out``: today's gains on data the search never
-saw.
+saw, and ``python -m studies.gain_search --plateau``: is the default point on a plateau?
 
 Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped bounded filter with
 those gains (a copy of the default vehicle file with the four keys set, generated and compiled
@@ -16,6 +16,21 @@ Held out. The compiled default filter (the vehicle file's gains, no retuning) on
 noise seeds from HELD_OUT_SEED = 10 000 on (disjoint from 1-4) and on campaign episodes of
 campaign seed 10 000 (the README's campaign is seed 0, the tests' seed 5); prints a row per
 figure-8 seed and the campaign's spins with 95 % Wilson intervals.
+
+Plateau (issue 12: "every +-1-step neighbour of the chosen point passes the nominal scenarios
+too, on a grid whose steps are >= 25 % of each value"). The grid of ``plateau_grid``: steps of
+PLATEAU_STEP = 25 % of each of the four committed values (the vehicle file's, read from the
+compiled default filter), so the 8 one-parameter neighbours are each gain times 0.75 and 1.25
+(alpha0 0.375/0.625, alpha1 6/10, w_tau 3.75e-7/6.25e-7, d_margin 0.2625/0.4375). The centre
+and each neighbour run the nominal scenarios (the paper's three, CCW, driver T = 0.1 s; the
+search's ``scenario_failure``) with (a) the fixed bounded filter (``tuned_filter``) and (b) the
+friction-aware filter with those gains (``fa_filter``: a vehicle-file copy, name and so
+envelope and schedule the committed ones, through ``FrictionAwareFilter.from_config``; reset
+to mu0 = the vehicle file's 0.3 before each run). Prints a row per neighbour and filter and
+whether the target holds. The search's own GRID is not this grid: its steps around the
+default are -30/+40 % (alpha0), -25/+50 % (alpha1), -60/+100 % (w_tau) and -14 % (d_margin,
+whose 0.35 is the grid's top), so the default has 7 one-parameter neighbours there, which is
+what the issue's "5 of the 7 neighbours" counts (docs/gain-search.txt).
 """
 from __future__ import annotations
 
@@ -27,6 +42,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from slipguard.bindings.filter import SafetyFilter
+from slipguard.bindings.friction_aware import FrictionAwareFilter
 from slipguard.campaign import run_campaign, summary_table
 from slipguard.sim.driver import TrackingDriver
 from slipguard.sim.experiment import FIGURE8_TRANSITIONS, run_experiment
@@ -41,6 +57,8 @@ GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 
 SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests use 1)
 HELD_OUT_SEED = 10_000  # held-out figure-8 seeds and the held-out campaign seed start here
 CACHE = Path(tempfile.gettempdir()) / "slipguard-gain-search"  # the candidates' builds
+GAIN_KEYS = ("alpha0", "alpha1", "w_tau", "d_margin")
+PLATEAU_STEP = 0.25  # the plateau grid's step, a fraction of each value (issue 12: >= 25 %)
 
 
 def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
@@ -48,11 +66,92 @@ def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
     """The shipped bounded filter of the default vehicle with these gains: a copy of its
     vehicle file with the four keys set, generated and compiled by ``from_config`` (cached;
     the ellipse is the committed one, its fit inputs being unchanged)."""
-    tag = f"a{alpha0:g}_b{alpha1:g}_w{w_tau:g}_d{d_margin:g}".replace(".", "p").replace("-", "m")
+    tag = _tag(alpha0, alpha1, w_tau, d_margin)
     path = write_vehicle_variant(cache / f"marty-tune-{tag}.toml", "slipguard_tune_",
                                  name=f"marty-tune-{tag}", alpha0=alpha0, alpha1=alpha1,
                                  w_tau=w_tau, d_margin=d_margin)
     return SafetyFilter.from_config(path, cache=cache / "build")
+
+
+def _tag(alpha0: float, alpha1: float, w_tau: float, d_margin: float) -> str:
+    return f"a{alpha0:g}_b{alpha1:g}_w{w_tau:g}_d{d_margin:g}".replace(".", "p").replace("-", "m")
+
+
+def fa_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
+              cache: Path = CACHE) -> FrictionAwareFilter:
+    """The friction-aware filter of the default vehicle with these gains: a copy of its vehicle
+    file with the four keys set and the scheduled and friction-aware builds on, generated and
+    compiled by ``FrictionAwareFilter.from_config`` (cached). The copy keeps the vehicle's name,
+    so its envelope and schedule are the committed ones (their fit inputs are unchanged: the
+    gains are none of them); its C prefix is its own."""
+    path = write_vehicle_variant(cache / f"marty-fa-{_tag(alpha0, alpha1, w_tau, d_margin)}.toml",
+                                 "slipguard_plat_", alpha0=alpha0, alpha1=alpha1, w_tau=w_tau,
+                                 d_margin=d_margin, scheduled=True, friction_aware=True)
+    return FrictionAwareFilter.from_config(path, cache=cache / "build")
+
+
+def default_gains() -> dict[str, float]:
+    """The committed gains (the vehicle file's, as compiled into the default filter)."""
+    f = SafetyFilter()
+    return {"alpha0": f.gains["alpha0"], "alpha1": f.gains["alpha1"], "w_tau": f.gains["w_tau"],
+            "d_margin": f.d_margin}
+
+
+def plateau_grid(centre: dict[str, float], step: float = PLATEAU_STEP) -> list[tuple]:
+    """[(label, point)]: the centre, then its 8 one-parameter +-1-step neighbours on the grid
+    with steps of ``step`` times each value (point: (alpha0, alpha1, w_tau, d_margin); values
+    rounded to 12 significant digits, so 0.35 * 0.75 is 0.2625)."""
+    rows = [("default", tuple(centre[k] for k in GAIN_KEYS))]
+    for key in GAIN_KEYS:
+        for sign in (-1, 1):
+            value = float(f"{centre[key] * (1 + sign * step):.12g}")
+            point = tuple(value if k == key else centre[k] for k in GAIN_KEYS)
+            rows.append((f"{key} {value:g} ({'-' if sign < 0 else '+'}{step:.0%})", point))
+    return rows
+
+
+def nominal_failures(f, reset=None) -> dict[str, str]:
+    """{scenario: why it failed ("" if it passed)} over the paper's three scenarios, CCW, at
+    the stated driver (T = 0.1 s); ``reset()`` is called before each run."""
+    failed = {}
+    for name in SCENARIO_NAMES:
+        if reset is not None:
+            reset()
+        _, s = run_scenario(f, name, driver=TrackingDriver(T_steer=0.1, T_torque=0.1))
+        failed[name] = scenario_failure(s)
+    return failed
+
+
+def _plateau_row(row: tuple) -> tuple:
+    label, point = row
+    fixed = nominal_failures(tuned_filter(*point))
+    fa = fa_filter(*point)
+    return label, point, fixed, nominal_failures(fa, fa.reset)
+
+
+def plateau(workers: int = 2) -> list[dict]:
+    """The plateau check (see the module docstring): one row per point and filter."""
+    t0 = time.perf_counter()
+    grid = plateau_grid(default_gains())
+    print(f"plateau: steps of {PLATEAU_STEP:.0%} of each default value; nominal scenarios "
+          f"({', '.join(SCENARIO_NAMES)}; CCW, driver T = 0.1 s)")
+    print(f"{'neighbour':<24} {'filter':<15} {'verdict':<7} why")
+    rows = []
+    with ProcessPoolExecutor(workers) as pool:
+        for label, point, *failed in pool.map(_plateau_row, grid):
+            for kind, runs in zip(("fixed", "friction-aware"), failed):
+                why = "; ".join(f"{n}: {w}" for n, w in runs.items() if w)
+                rows.append({"neighbour": label, "point": point, "filter": kind,
+                             "passed": not why, "why": runs})
+                print(f"{label:<24} {kind:<15} {'pass' if not why else 'FAIL':<7} "
+                      f"{why or '-'}", flush=True)
+    for kind in ("fixed", "friction-aware"):
+        ns = [r for r in rows if r["filter"] == kind and r["neighbour"] != "default"]
+        bad = sum(not r["passed"] for r in ns)
+        print(f"{kind}: {bad} of {len(ns)} neighbours fail; plateau target "
+              f"{'met' if not bad else 'NOT met'}")
+    print(f"{time.perf_counter() - t0:.0f} s")
+    return rows
 
 
 def scenario_failure(s: dict) -> str:
@@ -204,8 +303,13 @@ def main(argv: list[str] | None = None) -> None:
                         help="held-out figure-8 noise seeds, from 10000 (default 50)")
     parser.add_argument("--episodes", type=int, default=1000,
                         help="held-out campaign episodes of campaign seed 10000 (default 1000)")
+    parser.add_argument("--plateau", action="store_true",
+                        help="run the default gains' 8 neighbours (steps of 25 %%) on the "
+                             "nominal scenarios, fixed and friction-aware filters")
     args = parser.parse_args(argv)
-    if args.held_out:
+    if args.plateau:
+        plateau(args.workers)
+    elif args.held_out:
         held_out(args.seeds, args.episodes, args.workers)
     else:
         search(args.workers)

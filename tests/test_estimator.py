@@ -453,3 +453,27 @@ def test_info_fields(fa):
     _, infos = fa.step_batch(np.tile(GOOD, (2, 1)), np.zeros((2, 2)))
     for name in ("mu_hat", "mu_sigma", "mu_used", "excited", "est_status"):
         assert name in infos.dtype.names
+
+
+def test_from_config_builds_a_gains_copy_that_answers_as_the_committed_build(tmp_path, fa):
+    """A copy of the vehicle file (own prefix, scheduled + friction-aware on, same name: the
+    committed envelope and schedule) builds into the cache and steps as the committed one."""
+    from slipguard.vehicles.config import write_vehicle_variant
+
+    path = write_vehicle_variant(tmp_path / "marty-copy.toml", "slipguard_copy_",
+                                 scheduled=True, friction_aware=True)
+    g = slipguard.FrictionAwareFilter.from_config(path, cache=tmp_path / "cache")
+    assert g.prefix == "slipguard_copy_fa_" and g.scheduled.prefix == "slipguard_copy_sched_"
+    fa.reset()
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x = [0.6 + 0.05 * rng.normal(), -0.45 + 0.03 * rng.normal(), 7.0, 0.1, 300.0]
+        u = [rng.normal(), 100.0 * rng.normal()]
+        (a, ia), (b, ib) = g.step(x, u), fa.step(x, u)
+        np.testing.assert_array_equal(a, b)  # exact: same-machine
+        assert (ia.mu_hat, ia.mu_used, ia.status) == (ib.mu_hat, ib.mu_used, ib.status)  # exact: same-machine
+    fa.reset()
+    with pytest.raises(ValueError, match="friction_aware"):
+        slipguard.FrictionAwareFilter.from_config(
+            write_vehicle_variant(tmp_path / "plain.toml", "slipguard_plain_"),
+            cache=tmp_path / "cache")

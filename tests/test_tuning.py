@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from studies.gain_search import (HELD_OUT_SEED, SEARCH_SEEDS, figure8_failure, scenario_failure,
-                                 wilson)
+from studies.gain_search import (GAIN_KEYS, HELD_OUT_SEED, PLATEAU_STEP, SEARCH_SEEDS,
+                                 figure8_failure, plateau_grid, scenario_failure, wilson)
 
 
 def _run(**changes):
@@ -36,3 +36,19 @@ def test_wilson_interval():
     assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
     assert wilson(0, 50)[0] == 0.0 and wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)  # exact: pass-through
     assert wilson(50, 50)[1] == pytest.approx(1.0)
+
+
+def test_plateau_grid_is_the_centre_and_its_eight_25_percent_neighbours():
+    centre = {"alpha0": 0.5, "alpha1": 8.0, "w_tau": 5e-7, "d_margin": 0.35}
+    grid = plateau_grid(centre)
+    assert PLATEAU_STEP >= 0.25 and len(grid) == 9
+    assert grid[0][1] == pytest.approx(tuple(centre[k] for k in GAIN_KEYS))
+    expected = {"alpha0": (0.375, 0.625), "alpha1": (6.0, 10.0), "w_tau": (3.75e-7, 6.25e-7),
+                "d_margin": (0.2625, 0.4375)}
+    for i, key in enumerate(GAIN_KEYS):
+        for j, value in enumerate(expected[key]):
+            label, point = grid[1 + 2 * i + j]
+            assert label.startswith(key)
+            # one parameter moved by one step, the other three at the centre
+            want = tuple(value if k == key else centre[k] for k in GAIN_KEYS)
+            assert point == pytest.approx(want, rel=1e-12)
