@@ -169,10 +169,27 @@ def undefined(tools: str, obj: Path) -> list[str]:
     return sorted(line.split()[-1] for line in out.splitlines() if line.strip())
 
 
+# The entry point of each build whose stack is reported as "step", and the builds whose step a
+# build calls in other objects (the friction-aware filter calls the estimator and the
+# scheduled filter): their worst chains are added to its own.
+ENTRY = {"est_filter": "est_step", "fa_filter": "fa_step"}
+LINKS = {"slipguard_fa_filter": ("slipguard_est_filter", "slipguard_sched_filter")}
+
+
+def _step_stack(name: str, prefix: str, stacks: dict[str, int]) -> int:
+    entry = next((prefix[: -len(k) + len("filter")] + v for k, v in ENTRY.items()
+                  if name.endswith(k)), prefix + "filter_step")
+    return stacks[entry]
+
+
 def sizes_table(tools: str, dirs: list[str]) -> int:
     rows, failures = [], []
     for d in dirs:
         target = Path(d).name
+        step_of: dict[str, int] = {}
+        for obj in sorted(Path(d).glob("*.o")):
+            stacks, _ = stack(obj.with_suffix(".ci"))
+            step_of[obj.stem] = _step_stack(obj.stem, obj.stem[: -len("filter")], stacks)
         for obj in sorted(Path(d).glob("*.o")):
             name = obj.stem
             prefix = name[: -len("filter")]
@@ -187,7 +204,9 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
             if "sp-" in target and [c for c in calls if c.startswith("__aeabi_d")]:
                 failures.append(f"{target} {name}: software double on a single-precision FPU")
             rows.append((target, name, sec[".text"], sec[".rodata"], sec[".data"], sec[".bss"],
-                         stacks[prefix + "filter_step"], max(stacks.values()),
+                         step_of[name] + max((step_of[k] for k in LINKS.get(name, ())
+                                              if k in step_of), default=0),
+                         max(stacks.values()),
                          " ".join(c for c in calls if c not in soft) +
                          (" + " + " ".join(soft) if soft else "")))
     head = ("target (-mcpu/-mfpu)", "filter", ".text", ".rodata", ".data", ".bss",
@@ -199,8 +218,10 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
     print("bytes as size -A prints them; .rodata: every .rodata.* section (.rodata.str1.4 is "
           "the build id and the status names); most floating-point constants are literal "
           "pools in .text (vldr [pc]) or immediates. stack: the frames (-fstack-usage, "
-          "-fcallgraph-info=su) along the worst call chain from <prefix>filter_step (step) "
-          "and from any exported function (any), without libm's own. calls out: what the "
+          "-fcallgraph-info=su) along the worst call chain from <prefix>filter_step (step; "
+          "est_step for the estimator, fa_step for the friction-aware filter, plus the worst "
+          "of the estimator's and the scheduled filter's steps it calls) and from any exported "
+          "function of the object (any), without libm's own. calls out: what the "
           "integrator's libm and libc must provide.")
     for f in failures:
         print("FAIL " + f)
@@ -214,6 +235,11 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
 
 RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 4e-15 (x86-64 glibc's FMA paths)
 RTOL_FLOAT = 1e-5    # the golden vectors' float rule; seen: bit-identical
+# The estimator's and the friction-aware filter's golden files are one stateful sequence: the
+# EKF carries each step's last-bit libm difference (x86-64 glibc's FMA paths) into the next, so
+# across platforms they are compared at this tolerance (seen: <= ~1e-10 relative, statuses equal)
+RTOL_STATEFUL = 1e-8
+STATEFUL = ("slipguard_est_filter", "slipguard_f32_est_filter", "slipguard_fa_filter")
 BUILDS = {"filter": RTOL_DOUBLE, "f32": RTOL_FLOAT, "paper": RTOL_DOUBLE, "sched": RTOL_DOUBLE}
 GOLDEN = {"filter": "slipguard_filter", "f32": "slipguard_f32_filter",
           "paper": "slipguard_paper_filter", "sched": "slipguard_sched_filter"}
@@ -281,7 +307,8 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
     if golden is not None and (arm / "golden").exists():
         for vec in sorted(golden.glob("*.csv")):
             out = tmp / f"golden-{vec.stem}.txt"
-            rc = run("arm", "golden", [str(vec)], out)
+            extra = [repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else []
+            rc = run("arm", "golden", [str(vec), *extra], out)
             report(f"tests/c/golden.c on ARM, {vec.name}", rc == 0,
                    out.read_text().strip().splitlines()[-1])
     # float against double on the ARM, on the same (float-rounded) inputs

@@ -176,13 +176,19 @@ int main(int argc, char **argv) {
   long rows = 0, expected_rows = 0, bad_rows = 0, bad_values = 0, lineno = 3, identical = 0,
        n_values = 0;
   int n, i;
-  if (argc != 2 || (fh = fopen(argv[1], "r")) == NULL) {
-    printf("usage: golden FILE\n");
+  /* golden FILE [RTOL]: RTOL replaces the file's tolerance, for a run against another
+   * platform's libm (a stateful sequence carries last-bit differences forward) */
+  if ((argc != 2 && argc != 3) || (fh = fopen(argv[1], "r")) == NULL) {
+    printf("usage: golden FILE [RTOL]\n");
     return 2;
   }
   if (!fgets(line, sizeof line, fh) ||
       sscanf(line, "# kind=%63s rtol=%lf rows=%ld", kind_name, &rtol, &expected_rows) != 3) {
     printf("golden: %s: first line is not '# kind=... rtol=... rows=...'\n", argv[1]);
+    return 2;
+  }
+  if (argc == 3 && (sscanf(argv[2], "%lf", &rtol) != 1 || !(rtol > 0.0))) {
+    printf("golden: RTOL must be a positive number\n");
     return 2;
   }
   for (i = 0; i < (int)(sizeof KINDS / sizeof KINDS[0]); ++i)
