@@ -31,6 +31,7 @@ from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
+from .codegen.estimator_render import EstStatus
 from .codegen.status import Status
 from .reference import (TOLERANCE, clarabel_problem, default_settings, reference_settings,
                         solve_clarabel, solve_clarabel_default)
@@ -39,6 +40,7 @@ from .vehicles.config import GENERATED_DIR, REPO_ROOT
 BENCH_C = REPO_ROOT / "tests" / "c" / "bench_step.c"
 SCHED_MU = costs.SCHED_MU  # 0.3, the friction bench_step.c also calls the scheduled build at
 CLARABEL_DEFAULT = "Clarabel, default settings"
+FA_LINE = "friction-aware C step"
 CLARABEL_TIGHT = f"Clarabel, tol {TOLERANCE:.0e} (reference)"
 
 
@@ -63,11 +65,8 @@ class CLoop:
     def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_"):
         self._tmp = tempfile.TemporaryDirectory()
         exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}",
-                        f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}",
-                        *(["-DSG_SCHEDULED"] if prefix.endswith("sched_") else []),
-                        str(BENCH_C), str(GENERATED_DIR / f"{prefix}filter.c"), "-lm", "-o",
-                        str(exe)], check=True)
+        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(BENCH_C),
+                        *costs.harness_args(prefix), "-lm", "-o", str(exe)], check=True)
         np.column_stack([X, U]).astype(np.float64).tofile(data)
         self._proc = subprocess.Popen([str(exe), str(data)], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, text=True, bufsize=1)
@@ -122,9 +121,9 @@ def _shown(ns: float) -> str:
     return f"{ns:.0f} ns" if ns < 1e4 else f"{ns / 1e3:.1f} us"
 
 
-def _status_summary(status) -> str:
+def _status_summary(status, codes=Status) -> str:
     values, counts = np.unique(np.asarray(status, dtype=int), return_counts=True)
-    return ", ".join(f"{Status(int(v)).name} {c}" for v, c in zip(values, counts))
+    return ", ".join(f"{codes(int(v)).name} {c}" for v, c in zip(values, counts))
 
 
 def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0) -> dict[str, list]:
@@ -134,10 +133,12 @@ def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0) -> dict[str, li
     problems_tight = [clarabel_problem(f, x, u, settings=reference_settings())[0]
                       for x, u in zip(X, U)]
     rows = list(zip(X, U))
-    loops = {"fixed": CLoop(X, U, "slipguard_"), "sched": CLoop(X, U, "slipguard_sched_")}
+    loops = {"fixed": CLoop(X, U, "slipguard_"), "sched": CLoop(X, U, "slipguard_sched_"),
+             "fa": CLoop(X, U, "slipguard_fa_")}
     lines = {
         "C step (C loop)": lambda: loops["fixed"].round(c_passes),
         f"scheduled C step (mu {SCHED_MU})": lambda: loops["sched"].round(c_passes),
+        FA_LINE: lambda: loops["fa"].round(c_passes),
         "f.step (Python)": lambda: python_step_round(f, rows),
         "f.step_batch per row": lambda: batch_round(f, X, U, c_passes),
         CLARABEL_DEFAULT: lambda: clarabel_round(problems_default),
@@ -224,6 +225,9 @@ def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
     sched_name = f"scheduled C step (mu {SCHED_MU})"
     print(f"scheduled / fixed C step: {medians[sched_name] / medians['C step (C loop)']:.2f} "
           f"(target <= 1.5)")
+    print(f"friction-aware / scheduled C step: {medians[FA_LINE] / medians[sched_name]:.2f} "
+          f"(friction-aware: estimator + scheduled filter, stateful, initialised once at mu0 = "
+          f"{SCHED_MU}, one tick per call)")
     print("(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
           "step_batch <= 400 ns per row)")
 
@@ -270,6 +274,8 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
           f"{'fuzz: worst':>12}{'/ states med':>13}{'status of the worst':>22}{'stack bytes':>13}")
     for prefix in prefixes:
         stack, _ = costs.step_stack_bound(prefix)
+        # the estimator alone returns its own codes; the friction-aware filter the filter's
+        codes = EstStatus if costs.build_record(prefix).get("kind") == "estimator" else Status
         valid, bad = counted[prefix]
         if valid is None:
             print(f"{prefix:<18}{'(no valgrind)':>15}{stack:>79}")
@@ -281,16 +287,20 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
             fz, fz_status = bad
             worst = int(np.argmax(fz))
             line += (f"{fz.max():>12}{fz.max() / med:>13.2f}"
-                     f"{Status(int(fz_status[worst])).name:>22}")
+                     f"{codes(int(fz_status[worst])).name:>22}")
         print(f"{line}{stack:>13}" if bad is not None else f"{line}{stack:>47}")
         if np.any(status != Status.OK):
-            _say(f"  {prefix} on the states: {_status_summary(status)}")
+            _say(f"  {prefix} on the states: {_status_summary(status, codes)}")
         if bad is not None:
-            _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1])}")
+            _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1], codes)}")
     fixed, sched = counted.get("slipguard_"), counted.get("slipguard_sched_")
     if fixed and sched and fixed[0] is not None and sched[0] is not None:
         print(f"scheduled / fixed instructions (medians over the states): "
               f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5)")
+    fa = counted.get("slipguard_fa_")
+    if fa and sched and fa[0] is not None and sched[0] is not None:
+        print(f"friction-aware / scheduled instructions (medians over the states): "
+              f"{np.median(fa[0][0]) / np.median(sched[0][0]):.2f} (target <= 2)")
     print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
 
 

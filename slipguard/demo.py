@@ -5,7 +5,8 @@
 3. the paper's three scenarios, both directions, with and without the filter, and the
    figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
    (printed, CSV, JSON) and the drive log; then the scheduled filter's two scenarios (an
-   accelerating drift, a friction drop) beside the fixed filters;
+   accelerating drift, a friction drop) beside the fixed filters; then (3c) every closed-loop
+   run with the friction-aware filter (the estimator in the loop) beside both;
 4. the benchmark against Clarabel and the deterministic costs.
 Everything goes under one output folder.
 """
@@ -21,6 +22,7 @@ from . import bench, results
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
 from .cli import cmd_envelope
+from .sim.friction_aware import friction_aware_report, requirement_lines
 from .sim.report import full_report
 from .sim.scheduled import mu_drop_delay_sweep, scheduled_report
 from .vehicles.config import DEFAULT_VEHICLE
@@ -76,6 +78,11 @@ def main(argv: list[str] | None = None) -> None:
     for row in mu_drop_delay_sweep(ScheduledFilter()):
         print(f"{row['run']:<34}scheduled: spun {'yes' if row['spun_out'] else 'no'}, "
               f"min h {row['min_h']:.3f}")
+    print("\n== 3c. the friction-aware filter (estimator in the loop) beside fixed and scheduled")
+    fa_rows = friction_aware_report(args.out / "friction_aware")
+    results.print_table(fa_rows)
+    print("\n".join(requirement_lines(fa_rows, f.envelope["v_ref"])))
+    results.write(fa_rows, args.out / "friction_aware", stem="friction_aware")
     results.write(rows + extra, args.out, stem="results")
     print("\n== 4. benchmark")
     bench.run()

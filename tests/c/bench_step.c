@@ -4,7 +4,9 @@
  * "P" read from stdin (P >= 1): one untimed pass over all n states (to warm the caches), then P
  * timed passes, and one line printed (and flushed): the mean ns per call over those P * n calls.
  * Exits at end of input. Built with -DSG_HEADER='"<prefix>filter.h"' -DSG_PREFIX=<prefix>
- * (default slipguard_), and -DSG_SCHEDULED for a scheduled filter (called at mu = 0.3). */
+ * (default slipguard_), and -DSG_SCHEDULED for a scheduled filter (called at mu = 0.3), or
+ * -DSG_FA for the friction-aware filter (linked with the builds it names): its state is
+ * initialised once (mu0 = 0.3) and every call, over all passes, steps it with the next tick. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,12 +35,20 @@ static double now_ns(void) {
 
 static double sink = 0.0;
 
+#ifdef SG_FA
+static SG(state) fa_state;
+static long fa_tick = 0;
+#define SG_CALL(x, u_des, u, info) SG(step)(&fa_state, x, u_des, ++fa_tick, u, info)
+#else
+#define SG_CALL(x, u_des, u, info) SG(filter_step)(x, u_des SG_MU_ARG, u, info)
+#endif
+
 static void pass(const double *rows, long n) {
   long i;
   for (i = 0; i < n; ++i) {
     double u[2];
     SG(info) info;
-    SG(filter_step)(rows + 7 * i, rows + 7 * i + 5 SG_MU_ARG, u, &info);
+    SG_CALL(rows + 7 * i, rows + 7 * i + 5, u, &info);
     sink += u[0];
   }
 }
@@ -58,6 +68,9 @@ int main(int argc, char **argv) {
   if (!rows || n < 1 || fread(rows, sizeof(double), (size_t)n * 7, fh) != (size_t)n * 7)
     return 2;
   fclose(fh);
+#ifdef SG_FA
+  SG(init)(&fa_state, 0.3);
+#endif
   while (fgets(line, sizeof line, stdin)) {
     double t0, t1;
     passes = atol(line);
