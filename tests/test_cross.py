@@ -51,15 +51,26 @@ def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
             assert (t, f) in targets
     assert ("cortex-m7-fpv5-sp-d16", "slipguard_f32_filter") in targets
     assert ("cortex-r5-vfpv3-d16", "slipguard_f32_filter") in targets
+    for t in ("cortex-m7-fpv5-d16", "cortex-r5-vfpv3-d16"):
+        for f in ("slipguard_backup_filter", "slipguard_est_filter", "slipguard_fa_filter"):
+            assert (t, f) in targets
     for target, name, text, rodata, data, bss, step, any_call, *calls in rows:
         assert int(text) > 0 and int(data) == 0 and int(bss) == 0, (target, name)
-        assert 0 < int(step) <= int(any_call) <= 2048, (target, name)  # bytes
+        # stack bytes: the fixed filters within 2 KB; the estimator, the backup rollout and
+        # the friction-aware filter's step (which adds the estimator's and the scheduled
+        # filter's steps it calls, hence above its own functions' "any") within 16 KB
+        bound = 2048 if name in ("slipguard_filter", "slipguard_paper_filter",
+                                 "slipguard_sched_filter", "slipguard_f32_filter") else 16384
+        assert 0 < int(step) <= bound and 0 < int(any_call) <= bound, (target, name)
+        if name != "slipguard_fa_filter":
+            assert int(step) <= int(any_call), (target, name)
         assert not any(c.startswith(("malloc", "free", "printf", "__aeabi_d")) for c in calls
                        if "_f32_" in name), (target, name, calls)
     assert f"cross: {len(rows)} objects, all with .data = .bss = 0" in r.stdout
-    # the float build on a single-precision FPU: float libm only, no software double
-    sp = [row for row in rows if row[0] == "cortex-m7-fpv5-sp-d16"][0]
-    assert all(c.endswith("f") for c in sp[8:]), sp
+    # the float builds on a single-precision FPU: float libm only (and memcpy/memset, which
+    # the compiler emits for struct copies), no software double
+    for sp in (row for row in rows if row[0] == "cortex-m7-fpv5-sp-d16"):
+        assert all(c.endswith("f") or c in ("memcpy", "memset") for c in sp[8:]), sp
 
 
 @needs_tools
