@@ -16,10 +16,12 @@ from types import MappingProxyType
 import numpy as np
 
 from ..codegen.estimator_render import EstStatus
+from ..codegen.generate import generate
+from ..codegen.render import Build
 from ..codegen.status import Status
-from .filter import NU, NX, _matrix, _vector, info_dtype
-from ..vehicles.config import GENERATED_DIR
+from ..vehicles.config import GENERATED_DIR, load_vehicle
 from .build_ffi import make_ffibuilder
+from .filter import NU, NX, _matrix, _vector, info_dtype
 from .library import CompiledFilter, _envelope_for, _record, build_key, cache_dir, committed
 from .scheduled import ScheduledFilter
 
@@ -119,10 +121,6 @@ class FrictionAwareFilter:
         from_config``'s build is (``library.build_key``). The scheduled build reads the
         committed schedule of the file's ``[vehicle] name`` and is refused when its recorded
         inputs are not the file's (the gains and d_margin are not schedule inputs)."""
-        from ..codegen.generate import generate
-        from ..codegen.render import Build
-        from ..vehicles.config import load_vehicle
-
         path, root = Path(path), Path(cache) if cache else cache_dir()
         envelope = Path(envelope_path) if envelope_path else _envelope_for(path, root)
         config = load_vehicle(path, envelope)
