@@ -22,8 +22,9 @@ from typing import Any
 import casadi
 
 from ..codegen.generate import builds_of, generate
-from ..vehicles.config import (GENERATED_DIR, Ellipse, envelope_inputs, envelope_path_for,
-                               input_differences, inputs_digest, load_vehicle, package_folder)
+from ..vehicles.config import (Ellipse, envelope_path_for, GENERATED_DIR, load_vehicle,
+                               package_folder)
+from ..vehicles.provenance import envelope_inputs, input_differences, inputs_digest
 from .build_ffi import COMPILE_ARGS, make_ffibuilder
 
 HERE = Path(__file__).resolve().parent

@@ -17,7 +17,8 @@ import numpy as np
 from ..codegen.status import Status, describe
 from ..symbolic.schedule_file import load_schedule, schedule_path_for
 from ..symbolic.schedule_form import scheduled_ellipse
-from ..vehicles.config import Envelope, Vehicle, check_inputs, schedule_inputs
+from ..vehicles.config import Envelope, Vehicle
+from ..vehicles.provenance import check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
 from .library import committed
 

@@ -16,8 +16,8 @@ import casadi as ca
 
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
-from ..vehicles.config import (REPO_ROOT, TAU_BELOW_SLIP, envelope_inputs, inputs_digest,
-                               schedule_inputs)
+from ..vehicles.config import REPO_ROOT, TAU_BELOW_SLIP
+from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs
 from . import backup
 from .emit import c_literal, emit_function
 from .status import STATUS_CODES

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..vehicles.config import GENERATED_DIR, envelope_inputs, envelope_path_for
+from ..vehicles.config import envelope_path_for, GENERATED_DIR
+from ..vehicles.provenance import envelope_inputs
 from .envelope_fit import EnvelopeResult
 from .mpre import CurveSettings
 from .mprel import FitSettings

@@ -5,8 +5,8 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from ..vehicles.config import (DEFAULT_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError,
-                               check_inputs, schedule_inputs)
+from ..vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError
+from ..vehicles.provenance import check_inputs, schedule_inputs
 from .schedule_form import CERTIFIED, Schedule
 from .tomlfile import toml_table
 

@@ -21,7 +21,8 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from ..vehicles.config import DEFAULT_VEHICLE, Ellipse, VehicleConfig, schedule_inputs
+from ..vehicles.config import DEFAULT_VEHICLE, Ellipse, VehicleConfig
+from ..vehicles.provenance import schedule_inputs
 from .envelope_fit import load_config, with_mu
 from .mpre import CurveSettings, mpre_curves
 from .mprel import FitSettings, certify, fit_ellipse, segment_min_q

@@ -16,8 +16,8 @@ from slipguard.symbolic.envelope_file import read_settings, render_envelope
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config, with_mu
 from slipguard.symbolic.mprel import H_TOL, edge_nodes
 from slipguard.symbolic.recoverability import RecoverySettings, check_recoverability
-from slipguard.vehicles.config import (GENERATED_DIR, VEHICLES_DIR, envelope_inputs,
-                                       input_differences, load_ellipse, load_vehicle)
+from slipguard.vehicles.config import GENERATED_DIR, load_ellipse, load_vehicle, VEHICLES_DIR
+from slipguard.vehicles.provenance import envelope_inputs, input_differences
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
 PAPER = VEHICLES_DIR / "marty-paper.toml"

@@ -48,6 +48,10 @@ def _imports(module: str, path: Path):  # noqa: C901
     inside = {id(n) for fn in ast.walk(tree) if isinstance(fn, (ast.FunctionDef,
                                                                  ast.AsyncFunctionDef))
               for n in ast.walk(fn) if isinstance(n, (ast.Import, ast.ImportFrom))}
+    # imports under `if TYPE_CHECKING:` only annotate: never run, so they tie no circle
+    inside |= {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+               and isinstance(block.test, ast.Name) and block.test.id == "TYPE_CHECKING"
+               for n in ast.walk(block) if isinstance(n, (ast.Import, ast.ImportFrom))}
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]

@@ -13,10 +13,10 @@ from slipguard.bindings.library import _envelope_for, build_key
 from slipguard.codegen.generate import generate
 from slipguard.symbolic.envelope_fit import load_config
 from slipguard.symbolic.schedule_file import load_schedule
-from slipguard.vehicles.config import (DEFAULT_VEHICLE, ENVELOPE_FIT_VERSION, GENERATED_DIR,
-                                       REPO_ROOT, VEHICLES_DIR, StaleDerivedDataError,
-                                       VehicleFileError, envelope_inputs, inputs_digest,
-                                       load_vehicle, vehicle_files)
+from slipguard.vehicles.config import (DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, REPO_ROOT,
+                                       vehicle_files, VehicleFileError, VEHICLES_DIR)
+from slipguard.vehicles.errors import StaleDerivedDataError
+from slipguard.vehicles.provenance import ENVELOPE_FIT_VERSION, envelope_inputs, inputs_digest
 
 BASE = DEFAULT_VEHICLE.read_text()
 ENVELOPE = GENERATED_DIR / "marty.envelope.toml"

@@ -16,8 +16,8 @@ from slipguard.symbolic.schedule_form import (CERTIFIED, DEGENERATE, STATUS_OK, 
                                               STATUS_SPEED_HELD, mu_hi, schedule_status,
                                               scheduled_ellipse, scheduled_ellipse_sx,
                                               scheduled_function, v_lo_of)
-from slipguard.vehicles.config import (GENERATED_DIR, VEHICLES_DIR, input_differences, load_vehicle,
-                                       schedule_inputs)
+from slipguard.vehicles.config import GENERATED_DIR, load_vehicle, VEHICLES_DIR
+from slipguard.vehicles.provenance import input_differences, schedule_inputs
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
 SCHEDULE = GENERATED_DIR / "marty.schedule.toml"

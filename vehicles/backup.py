@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .config import VehicleConfig, VehicleFileError, _checked, _number, _read_toml, _section
+from .config import VehicleConfig, VehicleFileError, _checked, _read_toml, _section
 
 
 @dataclass(frozen=True)
