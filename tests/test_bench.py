@@ -105,7 +105,8 @@ def test_small_run_prints_every_line(capsys):
     out = capsys.readouterr().out
     assert set(medians) == {"C step (C loop)", f"scheduled C step (mu {bench.SCHED_MU})",
                             "f.step (Python)", "f.step_batch per row", bench.CLARABEL_DEFAULT,
-                            bench.CLARABEL_TIGHT}
-    for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_"):
+                            bench.CLARABEL_TIGHT, bench.FA_LINE}
+    for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_",
+                   "slipguard_fa_", "slipguard_backup_"):
         assert re.search(rf"^{prefix}\s+\d+", out, re.M), prefix
     assert "first 200 inputs of the C fuzz harness" in out
