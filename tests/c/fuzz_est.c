@@ -21,17 +21,9 @@
 
 static int failed_shown = 0;
 
-/* xorshift64*, as tests/c/fuzz.c: a failure is reproducible from its seed */
-static unsigned long long rng_state = 0x9E3779B97F4A7C15ULL;
-static unsigned long long next_u64(void) {
-  rng_state ^= rng_state >> 12;
-  rng_state ^= rng_state << 25;
-  rng_state ^= rng_state >> 27;
-  return rng_state * 2685821657736338717ULL;
-}
-static double uniform(double lo, double hi) {
-  return lo + (hi - lo) * ((double)(next_u64() >> 11) / 9007199254740992.0);
-}
+/* the generator of tests/c/fuzz.c (fuzz_draw.h), its own stream */
+#define FUZZ_RNG_INIT 0x9E3779B97F4A7C15ULL
+#include "fuzz_draw.h"
 
 #define ES(name) slipguard_est_##name
 #define ES_M(name) SLIPGUARD_EST_##name
