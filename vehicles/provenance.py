@@ -7,12 +7,12 @@ import hashlib
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from .errors import StaleDerivedDataError
 
-if TYPE_CHECKING:  # the types only annotate: config imports this module
-    from .config import Envelope, Vehicle
+# The vehicle and envelope arguments are config.Vehicle and config.Envelope (read by attribute
+# only; config imports this module, so the types are not imported here).
 
 # Hand-bumped versions of the fitting methods behind the derived data files. Bump one when a
 # change to its method or to its default settings changes what it computes: every derived file
@@ -30,7 +30,7 @@ MODEL_KEYS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu", "g", "gamma")
 INPUT_REL_TOL = 1e-12
 
 
-def envelope_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+def envelope_inputs(vehicle: Any, envelope: Any) -> dict[str, Any]:
     """Every input value of an envelope fit, as its file stores them in ``[inputs]``: the
     fit's version, the model parameters and the envelope settings of the vehicle file."""
     return {"fit_version": ENVELOPE_FIT_VERSION,
@@ -39,7 +39,7 @@ def envelope_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
                          "delta_max": envelope.delta_max}}
 
 
-def schedule_inputs(vehicle: Vehicle, envelope: Envelope) -> dict[str, Any]:
+def schedule_inputs(vehicle: Any, envelope: Any) -> dict[str, Any]:
     """Every input value of a schedule fit (``[inputs]`` of its file). The fit replaces the
     vehicle file's mu and v_ref by its grid, so those two are not inputs."""
     return {"fit_version": SCHEDULE_FIT_VERSION,
