@@ -95,7 +95,7 @@ cross-status:
 test: tools install ctest cross-status
 	$(PY) -m pytest -q tests
 
-# The inner loop: the Python tests not marked slow, without the C harness (about 25 s).
+# The inner loop: the Python tests not marked slow, without the C harness (about 40 s).
 test-quick: install
 	$(PY) -m pytest -q -m "not slow" tests
 
