@@ -1,7 +1,9 @@
 """slipguard: a control-barrier-function safety filter for driving at the limit of grip.
 
-``SafetyFilter()`` is the compiled default filter; ``slipguard.reference.solve_clarabel`` solves
-the same QP with Clarabel; ``Status`` names the step status codes.
+``SafetyFilter()`` is the compiled default filter, ``ScheduledFilter()`` the one scheduled on
+speed and the host's friction estimate, ``FrictionAwareFilter()`` the one that estimates the
+friction itself; ``slipguard.reference.solve_clarabel`` solves the same QP with Clarabel;
+``Status`` names the step status codes.
 """
 from .bindings.filter import SafetyFilter, StepInfo
 from .bindings.friction_aware import FrictionAwareFilter
