@@ -301,7 +301,9 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
     if fa and sched and fa[0] is not None and sched[0] is not None:
         print(f"friction-aware / scheduled instructions (medians over the states): "
               f"{np.median(fa[0][0]) / np.median(sched[0][0]):.2f} (target <= 2)")
-    print("(goal: <= 3000 instructions per step, worst within 1.5x of the median)")
+    print("(goals: the one-step filters <= 3000 instructions per step, the backup variant "
+          "<= 250 000; worst within 1.5x of the median over valid states; the friction-aware "
+          "step <= 2x the scheduled one)")
 
 
 def main(argv: list[str] | None = None) -> None:
