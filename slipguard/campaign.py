@@ -18,7 +18,9 @@ same car, driver, noise, bias and latency:
 - ``fixed``: today's ``SafetyFilter`` (``fixed:M`` the default vehicle file with d_margin M);
 - ``sched-true``: ``ScheduledFilter`` told the true friction at every tick (the drop at once);
 - ``sched:MU`` (e.g. ``sched-0.24``): ``ScheduledFilter`` told a fixed friction MU;
-- ``friction-aware``: ``FrictionAwareFilter`` (issue 12), when the tree has it; reset per run.
+- ``friction-aware``: ``FrictionAwareFilter`` (issue 12), when the tree has it; reset per run;
+- ``backup``: the backup variant (``vehicles/marty-backup.toml``): the committed build, else
+  ``SafetyFilter.from_config``.
 
 A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Seeds below 10 000
 are for tuning; the reported campaign (``make campaign``) uses seed 10 000.
@@ -37,6 +39,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
+from .bindings.library import committed
 from .bindings.scheduled import ScheduledFilter
 from .sim.driver import TrackingDriver, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
@@ -59,6 +62,7 @@ DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
 MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
 BASE_FILTERS = ("driver", "fixed", "sched-true", "sched-0.24")
+BACKUP_VEHICLE, BACKUP_PREFIX = "vehicles/marty-backup.toml", "slipguard_backup_"
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
 _NAMED: dict = {}  # per process: filter name -> filter object
@@ -118,9 +122,14 @@ def named_filter(name: str):
                 raise ValueError("friction-aware: slipguard.bindings.friction_aware is not in "
                                  "this tree yet")
             _NAMED[name] = cls()
+        elif name == "backup":
+            try:  # the build in the extension, else generated and compiled (cached)
+                _NAMED[name] = SafetyFilter(committed(BACKUP_PREFIX))
+            except LookupError:
+                _NAMED[name] = SafetyFilter.from_config(BACKUP_VEHICLE)
         else:
             raise ValueError(f"unknown filter {name!r}: driver, fixed, fixed:M, sched-true, "
-                             "sched-MU, friction-aware")
+                             "sched-MU, friction-aware, backup")
     mode = None
     if name == "sched-true":
         mode = "true"

@@ -75,6 +75,11 @@ def test_golden_files_cover_the_cases(golden):
         # a bad request and a bad schedule in one row: both reported
         both = (ints["schedule_status"] == 9) & np.isin(ints["status"], [6, 7])
         assert both.sum() >= 10
+    if name == "slipguard_backup_filter":  # relative degree one: lf2h is 0, h_b crosses 0
+        lf2h = data["real"][:, data["real_names"].index("lf2h")]
+        assert not lf2h.any()  # exact: structural-zero
+        h = data["real"][:, data["real_names"].index("h")]
+        assert (h < 0).any() and (h > 0).any()
 
 
 def test_comparison_rule_catches_a_moved_value():

@@ -22,6 +22,7 @@
 #include "slipguard_plant.h"
 #include "slipguard_est_filter.h"
 #include "slipguard_fa_filter.h"
+#include "slipguard_backup_filter.h"
 
 #define MAXCOL 64
 #define LINE 8192
@@ -52,6 +53,7 @@
 FIXED_RUNNER(slipguard_, slipguard_real)
 FIXED_RUNNER(slipguard_f32_, slipguard_f32_real)
 FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
+FIXED_RUNNER(slipguard_backup_, slipguard_backup_real) /* stateless: h is h_b, lf2h is 0 */
 
 static int run_slipguard_sched_(const double *in, double *r, long *k) {
   slipguard_sched_real o[2];
@@ -139,6 +141,7 @@ static const struct kind KINDS[] = {
     {"plant", 27, 5, 0, run_plant},
     {"slipguard_est_", 8, 6, 3, run_slipguard_est_},
     {"slipguard_fa_", 10, 12, 7, run_slipguard_fa_},
+    {"slipguard_backup_", 7, 8, 3, run_slipguard_backup_},
 };
 
 static int matches(double got, double want, double rtol, double scale) {

@@ -44,7 +44,8 @@ for cc in "${compilers[@]}"; do
   echo "ctest [$cc] two filters: linked together, each answers as alone ($(wc -l < "$o/two_both.txt") answers)"
   $cc $STRICT -O2 -I"$GEN" tests/c/golden.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
     "$GEN/slipguard_paper_filter.c" "$GEN/slipguard_sched_filter.c" "$GEN/slipguard_plant.c" \
-    "$GEN/slipguard_est_filter.c" "$GEN/slipguard_fa_filter.c" -lm -o "$o/golden"
+    "$GEN/slipguard_est_filter.c" "$GEN/slipguard_fa_filter.c" "$GEN/slipguard_backup_filter.c" \
+    -lm -o "$o/golden"
   for vectors in tests/golden/*.csv; do
     "$o/golden" "$vectors" | sed "s/^/ctest [$cc] /"
   done

@@ -1,9 +1,12 @@
 """Golden vectors: a few hundred inputs and outputs per committed filter and the simulated car.
 
 ``.venv/bin/python tests/golden/vectors.py`` (re)writes ``tests/golden/<name>.csv`` for
-slipguard_filter, slipguard_f32_filter, slipguard_paper_filter, slipguard_sched_filter and
-slipguard_plant from the Python API (``SafetyFilter``, ``ScheduledFilter``, ``Plant``; the float
-build through its cffi functions, it has no Python class). Inputs come from fixed seeds and a
+slipguard_filter, slipguard_f32_filter, slipguard_paper_filter, slipguard_sched_filter,
+slipguard_plant, slipguard_est_filter, slipguard_fa_filter and slipguard_backup_filter (the
+backup variant, ``SafetyFilter(committed("slipguard_backup_"))``: stateless, the same kinds of
+rows as the default filter, 326 at about 25 µs a step; its h is h_b and its lf2h 0) from the
+Python API (``SafetyFilter``, ``ScheduledFilter``, ``Plant``; the float build through its cffi
+functions, it has no Python class). Inputs come from fixed seeds and a
 fixed list of special cases, so the same code gives the same files. They are the baseline later
 refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh) checks the C step
 against them and ``tests/test_golden.py`` the Python API.
@@ -37,7 +40,7 @@ HERE = Path(__file__).resolve().parent
 RTOL = {"double": 1e-12, "float": 1e-5}
 NAMES = ("slipguard_filter", "slipguard_f32_filter", "slipguard_paper_filter",
          "slipguard_sched_filter", "slipguard_plant", "slipguard_est_filter",
-         "slipguard_fa_filter")
+         "slipguard_fa_filter", "slipguard_backup_filter")
 # the stateful builds (the estimator, the friction-aware filter): each file is one sequence of
 # steps, read top to bottom; a row with in:reinit = 1 calls init(mu0) first (the first row does)
 STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter")
