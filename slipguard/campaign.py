@@ -49,7 +49,8 @@ from .sim.plant import PLANT_DT, Plant
 from .sim.sensors import SensorPath
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import Ellipse, envelope_path_for, load_vehicle, write_vehicle_variant
+from .vehicles.config import (VEHICLES_DIR, Ellipse, envelope_path_for, load_vehicle,
+                               write_vehicle_variant)
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -62,7 +63,7 @@ DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
 MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
 BASE_FILTERS = ("driver", "fixed", "sched-true", "sched-0.24")
-BACKUP_VEHICLE, BACKUP_PREFIX = "vehicles/marty-backup.toml", "slipguard_backup_"
+BACKUP_VEHICLE, BACKUP_PREFIX = VEHICLES_DIR / "marty-backup.toml", "slipguard_backup_"
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
 _NAMED: dict = {}  # per process: filter name -> filter object
