@@ -9,10 +9,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..symbolic.schedule_file import load_schedule
 from ..symbolic.backup import build_backup_spec
+from ..symbolic.schedule_file import load_schedule
 from ..symbolic.spec import build_scheduled_spec, build_spec
-from ..vehicles.config import REPO_ROOT, VehicleConfig, load_vehicle
+from ..symbolic.tomlfile import repo_relative
+from ..vehicles.config import VehicleConfig, load_vehicle
 from .friction_aware import generate_friction_aware
 from .render import Build, render_cdef, render_header, render_record, render_source
 
@@ -31,11 +32,10 @@ class GeneratedFiles:
 
 
 def _display_path(path: Path) -> str:
-    path = path.resolve()
-    try:
-        return str(path.relative_to(REPO_ROOT))
-    except ValueError:
-        return path.name
+    """The vehicle file as the banner names it: relative to the repository, or its bare name
+    outside it (no machine's folders in generated text)."""
+    shown = Path(repo_relative(path))
+    return shown.name if shown.is_absolute() else str(shown)
 
 
 def builds_of(config: VehicleConfig) -> list[Build]:

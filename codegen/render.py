@@ -16,7 +16,8 @@ import casadi as ca
 
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES, FilterSpec
-from ..vehicles.config import REPO_ROOT, TAU_BELOW_SLIP
+from ..symbolic.tomlfile import repo_relative
+from ..vehicles.config import TAU_BELOW_SLIP
 from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs
 from . import backup
 from .emit import c_literal, emit_function
@@ -305,17 +306,11 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         **_mu_fields(build, cfg.variant != "paper"))
 
 
-def _vehicle_file(path: Path) -> str:
-    """The vehicle file as recorded: relative to the repository when inside it (deterministic)."""
-    path = path.resolve()
-    return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
-
-
 def render_record(spec: FilterSpec, build: Build) -> str:
     """JSON record of the numbers a filter was generated with (read by the Python wrapper)."""
     cfg = spec.config
     record = {
-        "prefix": build.prefix, "real": build.ctype, "vehicle_file": _vehicle_file(cfg.path), "variant": cfg.variant, "name": cfg.name,
+        "prefix": build.prefix, "real": build.ctype, "vehicle_file": repo_relative(cfg.path), "variant": cfg.variant, "name": cfg.name,
         "vehicle": {k: v for k, v in asdict(cfg.vehicle).items()},
         "envelope": asdict(cfg.envelope), "gains": asdict(cfg.gains), "dt": cfg.dt,
         "limits": asdict(cfg.limits),

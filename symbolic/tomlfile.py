@@ -9,12 +9,10 @@ from ..vehicles.config import REPO_ROOT
 
 
 def repo_relative(path) -> str:
-    """``path`` relative to the repository when inside it (what the data files record), else
-    as given."""
-    try:
-        return str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
+    """``path`` relative to the repository when inside it (what the data files and the
+    generated records name: the same text on every machine), else its absolute path."""
+    path = Path(path).resolve()
+    return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
 
 
 def toml_value(v) -> str:
