@@ -18,7 +18,7 @@ same car, driver, noise, bias and latency:
 - ``fixed``: today's ``SafetyFilter`` (``fixed:M`` the default vehicle file with d_margin M);
 - ``sched-true``: ``ScheduledFilter`` told the true friction at every tick (the drop at once);
 - ``sched:MU`` (e.g. ``sched-0.24``): ``ScheduledFilter`` told a fixed friction MU;
-- ``friction-aware``: ``FrictionAwareFilter`` (issue 12), when the tree has it; reset per run;
+- ``friction-aware``: ``FrictionAwareFilter``, reset per run;
 - ``backup``: the backup variant (``vehicles/marty-backup.toml``): the committed build, else
   ``SafetyFilter.from_config``.
 
@@ -39,6 +39,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
+from .bindings.friction_aware import FrictionAwareFilter
 from .bindings.library import committed
 from .bindings.scheduled import ScheduledFilter
 from .sim.driver import TrackingDriver, phased_ask
@@ -87,19 +88,9 @@ def margin_variant(d_margin: float, folder: Path) -> str:
     return str(path)
 
 
-def _friction_aware_class():
-    """``FrictionAwareFilter`` if this tree has it (issue 12's estimator), else None."""
-    try:
-        # optional: the friction-aware filter lands with the estimator, after this campaign
-        from .bindings.friction_aware import FrictionAwareFilter
-    except ImportError:
-        return None
-    return FrictionAwareFilter
-
-
 def available_filters() -> tuple[str, ...]:
-    """The default filter list: the base ones, and the friction-aware one when present."""
-    return BASE_FILTERS + (("friction-aware",) if _friction_aware_class() is not None else ())
+    """The default filter list: the base ones and the friction-aware one (not the backup)."""
+    return BASE_FILTERS + ("friction-aware",)
 
 
 def margin_folder() -> Path:
@@ -118,11 +109,7 @@ def named_filter(name: str):
         elif name == "sched-true" or name.startswith(("sched-", "sched:")):
             _NAMED[name] = ScheduledFilter()
         elif name == "friction-aware":
-            cls = _friction_aware_class()
-            if cls is None:
-                raise ValueError("friction-aware: slipguard.bindings.friction_aware is not in "
-                                 "this tree yet")
-            _NAMED[name] = cls()
+            _NAMED[name] = FrictionAwareFilter()
         elif name == "backup":
             try:  # the build in the extension, else generated and compiled (cached)
                 _NAMED[name] = SafetyFilter(committed(BACKUP_PREFIX))
@@ -318,7 +305,7 @@ def summary_table(results: list[dict], reference: str = "fixed") -> dict:
     return table
 
 
-# the issue's targets (issue 12) on the held-out episodes
+# the friction-aware filter's targets on the held-out episodes (README, "Robustness campaign")
 TARGET_CONSTANT, TARGET_BIN, TARGET_DROP, TARGET_DRIFT = 0.02, 0.05, 0.05, 0.8
 
 

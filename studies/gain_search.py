@@ -17,7 +17,7 @@ noise seeds from HELD_OUT_SEED = 10 000 on (disjoint from 1-4) and on campaign e
 campaign seed 10 000 (the README's campaign is seed 0, the tests' seed 5); prints a row per
 figure-8 seed and the campaign's spins with 95 % Wilson intervals.
 
-Plateau (issue 12: "every +-1-step neighbour of the chosen point passes the nominal scenarios
+Plateau (the friction-aware filter's target: "every +-1-step neighbour of the chosen point passes the nominal scenarios
 too, on a grid whose steps are >= 25 % of each value"). The grid of ``plateau_grid``: steps of
 PLATEAU_STEP = 25 % of each of the four committed values (the vehicle file's, read from the
 compiled default filter), so the 8 one-parameter neighbours are each gain times 0.75 and 1.25
@@ -58,7 +58,7 @@ SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests
 HELD_OUT_SEED = 10_000  # held-out figure-8 seeds and the held-out campaign seed start here
 CACHE = Path(tempfile.gettempdir()) / "slipguard-gain-search"  # the candidates' builds
 GAIN_KEYS = ("alpha0", "alpha1", "w_tau", "d_margin")
-PLATEAU_STEP = 0.25  # the plateau grid's step, a fraction of each value (issue 12: >= 25 %)
+PLATEAU_STEP = 0.25  # the plateau grid's step, a fraction of each value (the target asks >= 25 %)
 
 
 def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,

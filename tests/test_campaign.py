@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from slipguard.bindings.filter import SafetyFilter
-from slipguard.campaign import (MU_RATIO_BINS, _friction_aware_class, available_filters,
+from slipguard.campaign import (MU_RATIO_BINS, available_filters,
                                 bin_of, campaign_filter, draw_episode, episode_plant,
                                 run_campaign, run_episode, summary_table, targets)
 from slipguard.cli import build_parser
@@ -210,10 +210,7 @@ def test_cli_options_reach_the_campaign():
                                                             7)  # exact: parsed
 
 
-def test_friction_aware_by_name_when_present():
-    if _friction_aware_class() is None:
-        assert "friction-aware" not in available_filters()
-        pytest.skip("FrictionAwareFilter is not in this tree")
+def test_friction_aware_by_name():
     assert "friction-aware" in available_filters()
     one = run_episode(SEED, 0, "drop", ("friction-aware",))
     again = run_episode(SEED, 0, "drop", ("friction-aware",))
