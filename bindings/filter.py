@@ -10,6 +10,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ..codegen.backup import ACTIVE_RECOVERY
 from ..codegen.status import Status, describe
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES
@@ -23,19 +24,24 @@ class StepInfo:
     """What one filter step reports; units as in the C header.
 
     h [-], lfh [1/s], lf2h [1/s^2], lglfh (2,) [per rad/s, per N m/s], slack [1/s^2],
-    active (the barrier constraint bound the answer), clipped (the barrier was inactive and the
-    actuator box changed the request; always False for the paper's variant), status (a
+    active (the barrier constraint bound the answer, or the backup variant recovered),
+    recovery (backup variant: the constraint could not be met in the actuator box, or h_b < 0,
+    and the output is the recovery policy; C's active == ACTIVE_RECOVERY), clipped (the barrier
+    was inactive and the actuator box changed the request; always False for the paper's
+    variant), status (a
     ``slipguard.Status``), schedule_status (scheduled filter only: the schedule check on its
     own, ``Status.OK`` or ``Status.ERR_SCHEDULE_RANGE``; None for a fixed filter).
     """
 
-    __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "clipped", "status",
-                 "schedule_status")
+    __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "recovery", "clipped",
+                 "status", "schedule_status")
 
     def __init__(self, h, lfh, lf2h, lglfh, slack, active, clipped, status,
                  schedule_status=None):
+        """``active`` is C's int: 0, 1, or ACTIVE_RECOVERY (the backup variant's recovery)."""
         self.h, self.lfh, self.lf2h, self._lglfh = h, lfh, lf2h, lglfh
-        self.slack, self.active, self.clipped, self.status = slack, active, clipped, status
+        self.slack, self.clipped, self.status = slack, clipped, status
+        self.active, self.recovery = active != 0, active == ACTIVE_RECOVERY
         self.schedule_status = schedule_status
 
     @property
@@ -53,7 +59,7 @@ class StepInfo:
                  else f", schedule_status={self.schedule_status!r}")
         return (f"StepInfo(h={self.h!r}, lfh={self.lfh!r}, lf2h={self.lf2h!r}, "
                 f"lglfh={list(self._lglfh)!r}, slack={self.slack!r}, active={self.active!r}, "
-                f"clipped={self.clipped!r}, status={self.status!r}{sched})")
+                f"recovery={self.recovery!r}, clipped={self.clipped!r}, status={self.status!r}{sched})")
 
 
 class FilterCallError(RuntimeError):
@@ -273,7 +279,7 @@ class SafetyFilter:
             uc = self._c_view(u_des, NU, "u_des")
         self._step(xc, uc, self._out_c, self._info_c)
         h, lfh, lf2h, lglfh, slack, active, clipped, status = self._info_buf.item()
-        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
+        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
                                               clipped == 1, _STATUS[status])
 
     def step_batch(self, X, U) -> tuple[np.ndarray, np.ndarray]:

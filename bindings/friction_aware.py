@@ -15,6 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ..codegen.backup import ACTIVE_RECOVERY
 from ..codegen.estimator_render import EstStatus
 from ..codegen.generate import generate
 from ..codegen.render import Build
@@ -63,7 +64,7 @@ class FAInfo:
     slack, active, clipped, status, schedule_status) and the estimator's (mu_hat, mu_sigma,
     mu_used, sensitivity, excited, jumped, est_status: a ``EstStatus``)."""
 
-    __slots__ = ("h", "lfh", "lf2h", "lglfh", "slack", "active", "clipped", "status",
+    __slots__ = ("h", "lfh", "lf2h", "lglfh", "slack", "active", "recovery", "clipped", "status",
                  "schedule_status", "mu_hat", "mu_sigma", "mu_used", "sensitivity", "excited",
                  "jumped", "est_status")
 
@@ -72,8 +73,9 @@ class FAInfo:
          self.mu_hat, self.mu_sigma, self.mu_used, self.sensitivity, excited, jumped,
          est) = row
         self.lglfh = np.array(lglfh)
-        self.active, self.clipped, self.excited, self.jumped = (active == 1, clipped == 1,
+        self.active, self.clipped, self.excited, self.jumped = (active != 0, clipped == 1,
                                                                 excited == 1, jumped == 1)
+        self.recovery = active == ACTIVE_RECOVERY  # a backup inner filter's recovery
         self.status, self.schedule_status, self.est_status = (_STATUS[status], _STATUS[sched],
                                                               _EST[est])
 

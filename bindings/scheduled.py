@@ -61,7 +61,7 @@ class ScheduledFilter(SafetyFilter):
         fb = self._ffi.from_buffer
         self._step(fb("double[]", xa), fb("double[]", ua), float(mu), self._out_c, self._info_c)
         h, lfh, lf2h, lglfh, slack, active, clipped, status, sched = self._info_buf.item()
-        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active == 1,
+        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
                                               clipped == 1, _STATUS[status], _STATUS[sched])
 
     def step_batch(self, X, U, mu) -> tuple[np.ndarray, np.ndarray]:

@@ -15,28 +15,38 @@ TEMPLATES = Path(__file__).resolve().parent / "templates"
 # The one line of the bounded QP that forms the constraint's offset from the ECBF terms.
 _BOUNDED_B = "const ${p}real b = t[2] + ${P}P0 * t[0] + ${P}P1 * t[1];"
 _BACKUP_B = "const ${p}real b = t[1] + ${P}BK_ALPHA * t[0];"
+# The bounded QP's entry point, renamed: qp_backup.c.in's solve_qp wraps it with the recovery.
+_BOUNDED_ENTRY = "static void ${p}solve_qp("
+_BACKUP_ENTRY = "static void ${p}solve_qp_box("
+# active = this when the filter commands the recovery policy (header and info doc)
+ACTIVE_RECOVERY = 2
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:
-    """The stage and point functions (CasADi's) and the rollout loop ``<prefix>eval_terms``."""
+    """The stage, point and policy functions (CasADi's) and the rollout loop
+    ``<prefix>eval_terms``."""
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
     stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
     point = emit_function(spec.point, f"{p}backup_point", real, single, names)
+    policy = emit_function(spec.policy, f"{p}backup_policy", real, single, names)
     loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
         horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}")
-    return stage + "\n" + point + "\n" + loop
+    return stage + "\n" + point + "\n" + policy + "\n" + loop
 
 
 def backup_qp(build) -> str:
-    """qp_backup.c.in: the bounded QP's algorithm with the backup constraint's offset."""
+    """qp_backup.c.in: the bounded QP's algorithm with the backup constraint's offset, wrapped
+    by the recovery rule."""
     p, P = build.prefix, build.prefix.upper()
     bounded = (TEMPLATES / "qp_bounded.c.in").read_text()
-    if bounded.count(_BOUNDED_B) != 1:
-        raise RuntimeError("qp_bounded.c.in no longer forms b as qp_backup expects")
-    solver = Template(bounded.replace(_BOUNDED_B, _BACKUP_B)).substitute(p=p, P=P)
+    if bounded.count(_BOUNDED_B) != 1 or bounded.count(_BOUNDED_ENTRY) != 1:
+        raise RuntimeError("qp_bounded.c.in no longer forms b or names solve_qp as qp_backup "
+                           "expects")
+    bounded = bounded.replace(_BOUNDED_B, _BACKUP_B).replace(_BOUNDED_ENTRY, _BACKUP_ENTRY)
+    solver = Template(bounded).substitute(p=p, P=P)
     return Template((TEMPLATES / "qp_backup.c.in").read_text()).substitute(
         p=p, P=P, bounded_qp=solver)
 

@@ -136,7 +136,7 @@ def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
 
 # The generated C's own version: bump it by hand when the emitted code's behaviour or API
 # changes, so that a build identity names the generator that wrote it.
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3
 
 
 def build_id(spec: FilterSpec, build: Build) -> str:
@@ -156,6 +156,16 @@ def build_id(spec: FilterSpec, build: Build) -> str:
             f"generator={GENERATOR_VERSION} casadi={ca.__version__}")
 
 
+def _recovery_define(spec: FilterSpec, build: Build) -> list[str]:
+    """The backup variant's value of info.active when it commands its recovery policy."""
+    if spec.config.variant != "backup":
+        return []
+    return ["", "/* Backup variant: info.active is 0 (constraint inactive), 1 (active) or this: "
+            "the constraint", " * could not be met in the actuator box, or h_b < 0, and the "
+            "output is the recovery policy. */",
+            f"#define {build.prefix.upper()}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}"]
+
+
 def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
     """The public header ``<prefix>filter.h``."""
     p = build.prefix
@@ -165,7 +175,7 @@ def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
              f"#define {p.upper()}BUILD_ID \"{build_id(spec, build)}\"", ""]
     body = "\n".join(ident + _declarations(p, build.ctype, with_comments=True,
                                            scheduled=build.scheduled)
-                     + [""] + _limit_defines(spec, build))
+                     + [""] + _limit_defines(spec, build) + _recovery_define(spec, build))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
     return (f"/* {banner} */\n#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\n"
@@ -282,7 +292,8 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
 
     used = _constants_used(spec.terms) | _constants_used(spec.dynamics)
     if cfg.variant == "backup":  # the rollout's stage and point functions (codegen/backup.py)
-        used = {c for fn in (spec.stage, spec.point, spec.dynamics) for c in _constants_used(fn)}
+        used = {c for fn in (spec.stage, spec.point, spec.policy, spec.dynamics)
+                for c in _constants_used(fn)}
     constants = [c for c in _named_constants(spec, build) if c[1] in used]
     names = {value: name for name, value, _ in constants}
     terms = emit_function(spec.terms, f"{p}eval_terms", real, single, names)

@@ -2689,6 +2689,41 @@ static void slipguard_backup_backup_point(const slipguard_backup_real *in0, cons
   out0[7] = w5;
 }
 
+static void slipguard_backup_backup_policy(const slipguard_backup_real *in0, slipguard_backup_real *out0) {
+  slipguard_backup_real w0, w1, w2, w3, w4, w5;
+  w0 = 3.0;
+  w1 = (-0.71);
+  w2 = in0[0];
+  w3 = 0.1;
+  w2 = w2/w3;
+  w4 = 1.0;
+  w5 = w2*w2;
+  w5 = w4+w5;
+  w5 = sqrt(w5);
+  w2 = w2/w5;
+  w1 = w1*w2;
+  w2 = in0[3];
+  w1 = w1-w2;
+  w1 = w1/w3;
+  w3 = w1*w1;
+  w3 = w4+w3;
+  w3 = sqrt(w3);
+  w1 = w1/w3;
+  w0 = w0*w1;
+  out0[0] = w0;
+  w0 = 10000.0;
+  w1 = in0[4];
+  w3 = 200.0;
+  w1 = w1/w3;
+  w3 = w1*w1;
+  w4 = w4+w3;
+  w4 = sqrt(w4);
+  w1 = w1/w4;
+  w0 = w0*w1;
+  w0 = (-w0);
+  out0[1] = w0;
+}
+
 /* ---- The backup-set barrier: the rollout of the recovery policy as a C loop. ----
  * Rollout (symbolic/backup.py): x_0 = x, x_(k+1) = Phi(x_k), one RK4 step of 0.05 s of
  * the model under the smoothed recovery policy, SLIPGUARD_BACKUP_BK_N stages (1.5 s). Along it the
@@ -2863,7 +2898,16 @@ static slipguard_backup_real slipguard_backup_qp_phi(slipguard_backup_real lam, 
   return phi;
 }
 
-static void slipguard_backup_solve_qp(const slipguard_backup_real t[SLIPGUARD_BACKUP_NTERMS], const slipguard_backup_real x[SLIPGUARD_BACKUP_NX],
+/* The box on z = (delta_dot, tau_dot) of the comment above, for the state x. */
+static void slipguard_backup_qp_box(const slipguard_backup_real x[SLIPGUARD_BACKUP_NX], slipguard_backup_real tau_hi, slipguard_backup_real lo[SLIPGUARD_BACKUP_NU],
+                       slipguard_backup_real hi[SLIPGUARD_BACKUP_NU]) {
+  lo[0] = (-SLIPGUARD_BACKUP_DELTA_MAX - x[3]) / SLIPGUARD_BACKUP_DT;
+  hi[0] = (SLIPGUARD_BACKUP_DELTA_MAX - x[3]) / SLIPGUARD_BACKUP_DT;
+  lo[1] = (SLIPGUARD_BACKUP_TAU_LO - x[4]) / SLIPGUARD_BACKUP_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_BACKUP_DT;
+}
+
+static void slipguard_backup_solve_qp_box(const slipguard_backup_real t[SLIPGUARD_BACKUP_NTERMS], const slipguard_backup_real x[SLIPGUARD_BACKUP_NX],
                          const slipguard_backup_real zd[SLIPGUARD_BACKUP_NU], slipguard_backup_real tau_hi, slipguard_backup_real z[SLIPGUARD_BACKUP_NU],
                          slipguard_backup_real *slack, int *active, int *clipped) {
   const slipguard_backup_real A[SLIPGUARD_BACKUP_NU] = {t[3], t[4]};
@@ -2871,10 +2915,7 @@ static void slipguard_backup_solve_qp(const slipguard_backup_real t[SLIPGUARD_BA
   const slipguard_backup_real b = t[1] + SLIPGUARD_BACKUP_BK_ALPHA * t[0];
   slipguard_backup_real lo[SLIPGUARD_BACKUP_NU], hi[SLIPGUARD_BACKUP_NU], kinks[2 * SLIPGUARD_BACKUP_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
-  lo[0] = (-SLIPGUARD_BACKUP_DELTA_MAX - x[3]) / SLIPGUARD_BACKUP_DT;
-  hi[0] = (SLIPGUARD_BACKUP_DELTA_MAX - x[3]) / SLIPGUARD_BACKUP_DT;
-  lo[1] = (SLIPGUARD_BACKUP_TAU_LO - x[4]) / SLIPGUARD_BACKUP_DT;
-  hi[1] = (tau_hi - x[4]) / SLIPGUARD_BACKUP_DT;
+  slipguard_backup_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_backup_qp_phi(SLIPGUARD_BACKUP_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_BACKUP_ZERO) {
     for (i = 0; i < SLIPGUARD_BACKUP_NU; ++i) {
@@ -2931,6 +2972,35 @@ static void slipguard_backup_solve_qp(const slipguard_backup_real t[SLIPGUARD_BA
   *clipped = 0;
 }
 
+/*
+ * Recovery. h_b >= 0 certifies that the recovery policy, applied from x, keeps the model in
+ * the set; the QP keeps h_b there while some input of the box can. When none can (the best
+ * input of the box, each rate at the bound its L_g h_b entry favours, still leaves
+ * L_f h_b + L_g h_b u + alpha h_b < 0) or h_b < 0 already, the certificate is all that is
+ * left: the filter commands the policy itself, u_b(x) (slipguard_backup_backup_policy, CasADi's), kept in
+ * the box (it only leaves it from a measured angle or torque beyond its range).
+ * active = SLIPGUARD_BACKUP_ACTIVE_RECOVERY then; slack stays the QP's (how far the constraint fell short).
+ */
+static void slipguard_backup_solve_qp(const slipguard_backup_real t[SLIPGUARD_BACKUP_NTERMS], const slipguard_backup_real x[SLIPGUARD_BACKUP_NX],
+                         const slipguard_backup_real zd[SLIPGUARD_BACKUP_NU], slipguard_backup_real tau_hi, slipguard_backup_real z[SLIPGUARD_BACKUP_NU],
+                         slipguard_backup_real *slack, int *active, int *clipped) {
+  const slipguard_backup_real b = t[1] + SLIPGUARD_BACKUP_BK_ALPHA * t[0];
+  slipguard_backup_real lo[SLIPGUARD_BACKUP_NU], hi[SLIPGUARD_BACKUP_NU], best = b, ub[SLIPGUARD_BACKUP_NU];
+  int i;
+  slipguard_backup_solve_qp_box(t, x, zd, tau_hi, z, slack, active, clipped);
+  slipguard_backup_qp_box(x, tau_hi, lo, hi);
+  for (i = 0; i < SLIPGUARD_BACKUP_NU; ++i) {
+    best += t[3 + i] * (t[3 + i] > SLIPGUARD_BACKUP_ZERO ? hi[i] : lo[i]);
+  }
+  if (t[0] < SLIPGUARD_BACKUP_ZERO || best < SLIPGUARD_BACKUP_ZERO) {
+    slipguard_backup_backup_policy(x, ub);
+    for (i = 0; i < SLIPGUARD_BACKUP_NU; ++i) {
+      z[i] = slipguard_backup_clip(ub[i], lo[i], hi[i]);
+    }
+    *active = SLIPGUARD_BACKUP_ACTIVE_RECOVERY;
+    *clipped = 0;
+  }
+}
 
 /* ---- Public API (see slipguard_backup_filter.h). ---- */
 

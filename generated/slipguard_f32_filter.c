@@ -587,6 +587,15 @@ static slipguard_f32_real slipguard_f32_qp_phi(slipguard_f32_real lam, const sli
   return phi;
 }
 
+/* The box on z = (delta_dot, tau_dot) of the comment above, for the state x. */
+static void slipguard_f32_qp_box(const slipguard_f32_real x[SLIPGUARD_F32_NX], slipguard_f32_real tau_hi, slipguard_f32_real lo[SLIPGUARD_F32_NU],
+                       slipguard_f32_real hi[SLIPGUARD_F32_NU]) {
+  lo[0] = (-SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
+  hi[0] = (SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
+  lo[1] = (SLIPGUARD_F32_TAU_LO - x[4]) / SLIPGUARD_F32_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_F32_DT;
+}
+
 static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
                          const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
                          slipguard_f32_real *slack, int *active, int *clipped) {
@@ -595,10 +604,7 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
   const slipguard_f32_real b = t[2] + SLIPGUARD_F32_P0 * t[0] + SLIPGUARD_F32_P1 * t[1];
   slipguard_f32_real lo[SLIPGUARD_F32_NU], hi[SLIPGUARD_F32_NU], kinks[2 * SLIPGUARD_F32_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
-  lo[0] = (-SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
-  hi[0] = (SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
-  lo[1] = (SLIPGUARD_F32_TAU_LO - x[4]) / SLIPGUARD_F32_DT;
-  hi[1] = (tau_hi - x[4]) / SLIPGUARD_F32_DT;
+  slipguard_f32_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_f32_qp_phi(SLIPGUARD_F32_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_F32_ZERO) {
     for (i = 0; i < SLIPGUARD_F32_NU; ++i) {

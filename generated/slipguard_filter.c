@@ -587,6 +587,15 @@ static slipguard_real slipguard_qp_phi(slipguard_real lam, const slipguard_real 
   return phi;
 }
 
+/* The box on z = (delta_dot, tau_dot) of the comment above, for the state x. */
+static void slipguard_qp_box(const slipguard_real x[SLIPGUARD_NX], slipguard_real tau_hi, slipguard_real lo[SLIPGUARD_NU],
+                       slipguard_real hi[SLIPGUARD_NU]) {
+  lo[0] = (-SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
+  hi[0] = (SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
+  lo[1] = (SLIPGUARD_TAU_LO - x[4]) / SLIPGUARD_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_DT;
+}
+
 static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const slipguard_real x[SLIPGUARD_NX],
                          const slipguard_real zd[SLIPGUARD_NU], slipguard_real tau_hi, slipguard_real z[SLIPGUARD_NU],
                          slipguard_real *slack, int *active, int *clipped) {
@@ -595,10 +604,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   const slipguard_real b = t[2] + SLIPGUARD_P0 * t[0] + SLIPGUARD_P1 * t[1];
   slipguard_real lo[SLIPGUARD_NU], hi[SLIPGUARD_NU], kinks[2 * SLIPGUARD_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
-  lo[0] = (-SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
-  hi[0] = (SLIPGUARD_DELTA_MAX - x[3]) / SLIPGUARD_DT;
-  lo[1] = (SLIPGUARD_TAU_LO - x[4]) / SLIPGUARD_DT;
-  hi[1] = (tau_hi - x[4]) / SLIPGUARD_DT;
+  slipguard_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_qp_phi(SLIPGUARD_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_ZERO) {
     for (i = 0; i < SLIPGUARD_NU; ++i) {

@@ -977,6 +977,15 @@ static slipguard_sched_real slipguard_sched_qp_phi(slipguard_sched_real lam, con
   return phi;
 }
 
+/* The box on z = (delta_dot, tau_dot) of the comment above, for the state x. */
+static void slipguard_sched_qp_box(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], slipguard_sched_real tau_hi, slipguard_sched_real lo[SLIPGUARD_SCHED_NU],
+                       slipguard_sched_real hi[SLIPGUARD_SCHED_NU]) {
+  lo[0] = (-SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
+  hi[0] = (SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
+  lo[1] = (SLIPGUARD_SCHED_TAU_LO - x[4]) / SLIPGUARD_SCHED_DT;
+  hi[1] = (tau_hi - x[4]) / SLIPGUARD_SCHED_DT;
+}
+
 static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS], const slipguard_sched_real x[SLIPGUARD_SCHED_NX],
                          const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real tau_hi, slipguard_sched_real z[SLIPGUARD_SCHED_NU],
                          slipguard_sched_real *slack, int *active, int *clipped) {
@@ -985,10 +994,7 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
   const slipguard_sched_real b = t[2] + SLIPGUARD_SCHED_P0 * t[0] + SLIPGUARD_SCHED_P1 * t[1];
   slipguard_sched_real lo[SLIPGUARD_SCHED_NU], hi[SLIPGUARD_SCHED_NU], kinks[2 * SLIPGUARD_SCHED_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
-  lo[0] = (-SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
-  hi[0] = (SLIPGUARD_SCHED_DELTA_MAX - x[3]) / SLIPGUARD_SCHED_DT;
-  lo[1] = (SLIPGUARD_SCHED_TAU_LO - x[4]) / SLIPGUARD_SCHED_DT;
-  hi[1] = (tau_hi - x[4]) / SLIPGUARD_SCHED_DT;
+  slipguard_sched_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_sched_qp_phi(SLIPGUARD_SCHED_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_SCHED_ZERO) {
     for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {

@@ -14,6 +14,11 @@ h_b >= 0 puts every rollout point inside the filter's ellipse and the last one i
 terminal set. h_b depends on delta and tau (the rollout starts from them), so it has relative
 degree one in u = (delta_dot, tau_dot): L_g h_b = dh_b/d(delta, tau).
 
+Recovery: h_b >= 0 certifies that the policy, applied from x, keeps the model inside the set.
+Where the filter cannot keep that (h_b < 0 already, or no input in the actuator box satisfies
+the constraint) it applies the policy itself, the command h_b was computed for: the
+backup-set filter's own fallback. So codegen also gets the policy as a Function.
+
 What crosses to codegen: ONE stage Function (x, S) -> (Phi(x), dPhi/dx S) with S the 5x3
 sensitivity in the directions [f(x_0), e_delta, e_tau] (one Jacobian-vector product per
 stage: the variational equation of the discrete rollout), and a point Function (x, S) ->
@@ -77,6 +82,7 @@ class BackupSpec(FilterSpec):
     backup: BackupSettings | None = None
     stage: ca.Function | None = None  # (x[5], S[5x3]) -> (Phi(x)[5], dPhi/dx S [5x3])
     point: ca.Function | None = None  # (x[5], S[5x3]) -> [h, dh S (3), h_T, dh_T S (3)]
+    policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
 
 def stage_functions(config: VehicleConfig, s: BackupSettings, mu=None):
@@ -93,6 +99,14 @@ def stage_functions(config: VehicleConfig, s: BackupSettings, mu=None):
     out = ca.vertcat(h, (ca.jacobian(h, x) @ S).T, h_t, (ca.jacobian(h_t, x) @ S).T)
     point = ca.Function("point", [x, S], [ca.densify(out)], ["x", "S"], ["p"], opts)
     return stage, point
+
+
+def policy_function(config: VehicleConfig, s: BackupSettings) -> ca.Function:
+    """x -> (delta_dot [rad/s], tau_dot [N m/s]) of the smoothed recovery policy: what the
+    filter commands when it recovers (the rollout's own policy)."""
+    x = state_symbol()
+    return ca.Function("policy", [x], [ca.densify(backup_policy(x, config, s))], ["x"],
+                       ["u_b"], {"cse": True})
 
 
 def soft_min(values, kappa: float):
@@ -133,4 +147,4 @@ def build_backup_spec(config: VehicleConfig) -> BackupSpec:
     base = build_spec(config)
     stage, point = stage_functions(config, s)
     return BackupSpec(config=config, terms=base.terms, dynamics=base.dynamics, lgh=base.lgh,
-                      backup=s, stage=stage, point=point)
+                      backup=s, stage=stage, point=point, policy=policy_function(config, s))
