@@ -88,12 +88,17 @@ class FAInfo:
                 + ")")
 
 
+DEFAULT_PREFIX = "slipguard_fa_"
+
+
 class FrictionAwareFilter:
-    """The compiled friction-aware filter of the default vehicle (prefix slipguard_fa_)."""
+    """A compiled friction-aware filter: by default the default vehicle's (prefix
+    slipguard_fa_); ``prefix`` names another committed one (``"slipguard_backup_fa_"``: the
+    backup variant's rollout at mu_used)."""
 
     def __init__(self, mu0: float | None = None, compiled=None,
-                 scheduled: ScheduledFilter | None = None):
-        self._c = compiled if compiled is not None else _committed_fa("slipguard_fa_")
+                 scheduled: ScheduledFilter | None = None, prefix: str = DEFAULT_PREFIX):
+        self._c = compiled if compiled is not None else _committed_fa(prefix)
         rec = self._c.record
         if rec.get("kind") != "friction_aware":
             raise ValueError(f"{self._c.prefix}: not a friction-aware build")

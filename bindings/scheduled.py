@@ -30,13 +30,15 @@ class ScheduledFilter(SafetyFilter):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
         if not self._c.record.get("scheduled"):
             raise ValueError(f"{self.prefix}: not a scheduled build")
-        path = schedule_path_for(self.name)
-        self._schedule = load_schedule(path)
-        # the schedule file must still be the one of the car this C was generated for
-        rec = self._c.record
-        check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
-                                                           Envelope(**rec["envelope"])),
-                     self.vehicle_file, "make schedule, then make codegen and make install")
+        self._schedule = None  # the backup variant schedules no ellipse: its rollout takes mu
+        if self.variant != "backup":
+            path = schedule_path_for(self.name)
+            self._schedule = load_schedule(path)
+            # the schedule file must still be the one of the car this C was generated for
+            rec = self._c.record
+            check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
+                                                               Envelope(**rec["envelope"])),
+                         self.vehicle_file, "make schedule, then make codegen and make install")
 
     @property
     def schedule_range(self) -> MappingProxyType:
@@ -45,7 +47,10 @@ class ScheduledFilter(SafetyFilter):
 
     def ellipse_at(self, V: float, mu: float | None = None) -> dict:
         """(a, b, c, d) of the scheduled ellipse at speed V [m/s], friction mu (default: the
-        vehicle file's), as the C code evaluates it (before d_margin)."""
+        vehicle file's), as the C code evaluates it (before d_margin). The backup variant's:
+        the vehicle file's ellipse at every V and mu (only its rollout's model takes mu)."""
+        if self._schedule is None:
+            return {k: float(self._c.record["ellipse"][k]) for k in "abcd"}
         mu = self.vehicle["mu"] if mu is None else mu
         a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, self._schedule))
         return {"a": a, "b": b, "c": c, "d": d}

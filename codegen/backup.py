@@ -31,9 +31,15 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
     point = emit_function(spec.point, f"{p}backup_point", real, single, names)
     policy = emit_function(spec.policy, f"{p}backup_policy", real, single, names)
+    mu = dict(mu_param="", mu_arg="", mu_doc="")
+    if build.scheduled:  # the rollout's model (and f) at the host's friction, checked by check_mu
+        mu = dict(mu_param=f", const {real} mu[1]", mu_arg=", mu",
+                  mu_doc=("\n * Scheduled build: the model of the rollout and of f runs at "
+                          "mu (check_mu's, held in\n * [SCHED_MU_LO, SCHED_MU_HI]); h and h_T "
+                          "keep the vehicle file's ellipse."))
     loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
-        horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}")
+        horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", **mu)
     return stage + "\n" + point + "\n" + policy + "\n" + loop
 
 

@@ -142,12 +142,15 @@ GENERATOR_VERSION = 3
 def build_id(spec: FilterSpec, build: Build) -> str:
     """Which car, inputs, gains and variant a build was generated for: the vehicle name, a
     digest of every input of its safe set (the envelope's, and the schedule's for a scheduled
-    build: what the derived files record), the gains and margin, the variant, the precision,
-    the generator's and CasADi's versions. Plain ASCII, no quotes or backslashes."""
+    build: what the derived files record; the backup variant's [backup] settings), the gains
+    and margin, the variant, the precision, the generator's and CasADi's versions. Plain
+    ASCII, no quotes or backslashes."""
     cfg = spec.config
     inputs = {"envelope": envelope_inputs(cfg.vehicle, cfg.envelope)}
-    if build.scheduled:
+    if build.scheduled and cfg.variant != "backup":  # the backup variant schedules no ellipse
         inputs["schedule"] = schedule_inputs(cfg.vehicle, cfg.envelope)
+    if cfg.variant == "backup":  # the rollout's settings are part of its barrier
+        inputs["backup"] = spec.backup.as_dict()
     g = cfg.gains
     return (f"{cfg.name} inputs={inputs_digest(inputs)} variant={cfg.variant}"
             f"{'+scheduled' if build.scheduled else ''} real={build.ctype} "

@@ -108,8 +108,12 @@ def named_filter(name: str):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif name == "sched-true" or name.startswith(("sched-", "sched:")):
             _NAMED[name] = ScheduledFilter()
+        elif name == "backup-sched-true":
+            _NAMED[name] = ScheduledFilter(committed(BACKUP_PREFIX + "sched_"))
         elif name == "friction-aware":
             _NAMED[name] = FrictionAwareFilter()
+        elif name == "friction-aware-backup":
+            _NAMED[name] = FrictionAwareFilter(prefix=BACKUP_PREFIX + "fa_")
         elif name == "backup":
             try:  # the build in the extension, else generated and compiled (cached)
                 _NAMED[name] = SafetyFilter(committed(BACKUP_PREFIX))
@@ -117,9 +121,10 @@ def named_filter(name: str):
                 _NAMED[name] = SafetyFilter.from_config(BACKUP_VEHICLE)
         else:
             raise ValueError(f"unknown filter {name!r}: driver, fixed, fixed:M, sched-true, "
-                             "sched-MU, friction-aware, backup")
+                             "sched-MU, friction-aware, backup, backup-sched-true, "
+                             "friction-aware-backup")
     mode = None
-    if name == "sched-true":
+    if name in ("sched-true", "backup-sched-true"):
         mode = "true"
     elif name.startswith(("sched-", "sched:")):
         mode = float(name[6:])

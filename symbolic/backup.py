@@ -85,14 +85,17 @@ class BackupSpec(FilterSpec):
     policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
 
-def stage_functions(config: VehicleConfig, s: BackupSettings, mu=None):
-    """(stage, point) CasADi Functions of the rollout (see the module's doc)."""
+def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None):
+    """(stage, point) CasADi Functions of the rollout (see the module's doc). With a symbol
+    ``mu`` the stage takes it as a third input: the rollout's model at that friction (the
+    scheduled build's; h and h_T keep the vehicle file's ellipse)."""
     x = state_symbol()
     S = ca.SX.sym("S", NX, N_DIRECTIONS)
     xn = stage_map(x, config, s, mu)
     opts = {"cse": True}
-    stage = ca.Function("stage", [x, S], [ca.densify(xn), ca.densify(ca.jtimes(xn, x, S))],
-                        ["x", "S"], ["x_next", "S_next"], opts)
+    ins, names = ([x, S], ["x", "S"]) if mu is None else ([x, S, mu], ["x", "S", "mu"])
+    stage = ca.Function("stage", ins, [ca.densify(xn), ca.densify(ca.jtimes(xn, x, S))],
+                        names, ["x_next", "S_next"], opts)
     q = _quad(x, config)
     h = (config.ellipse.d - config.d_margin) - q
     h_t = s.terminal_level - q
@@ -127,24 +130,47 @@ def rollout_barrier(x, config: VehicleConfig, s: BackupSettings, mu=None):
     return soft_min(ca.vertcat(*values), s.kappa), xk
 
 
-def unrolled_terms(config: VehicleConfig, s: BackupSettings | None = None) -> ca.Function:
+def unrolled_terms(config: VehicleConfig, s: BackupSettings | None = None,
+                   scheduled: bool = False) -> ca.Function:
     """x -> [h_b, L_f h_b, 0, L_g h_b (2)] with the rollout unrolled and differentiated by
-    CasADi's own AD (what the C's loop must reproduce; never emitted)."""
+    CasADi's own AD (what the C's loop must reproduce; never emitted). ``scheduled``: (x, mu)
+    -> terms, the model (rollout and f) at friction mu."""
     s = load_backup_settings(config) if s is None else s
     x = state_symbol()
-    hb, _ = rollout_barrier(x, config, s)
+    mu = ca.SX.sym("mu") if scheduled else None
+    hb, _ = rollout_barrier(x, config, s, mu)
     grad = ca.jacobian(hb, x)
-    lfh = grad @ drift_dynamics(x, config.vehicle)
+    lfh = grad @ drift_dynamics(x, config.vehicle, mu)
     lgh = grad @ input_matrix()
     out = ca.densify(ca.vertcat(hb, lfh, 0, lgh.T))
-    return ca.Function("unrolled_terms", [x], [out], ["x"], ["terms"], {"cse": True})
+    ins, names = ([x], ["x"]) if mu is None else ([x, mu], ["x", "mu"])
+    return ca.Function("unrolled_terms", ins, [out], names, ["terms"], {"cse": True})
 
 
-def build_backup_spec(config: VehicleConfig) -> BackupSpec:
+def backup_range(config: VehicleConfig, s: BackupSettings) -> dict:
+    """The scheduled build's range (``Schedule["range"]``'s keys that codegen reads): the
+    [backup] friction range, and every speed the filter judges ([limits]): the rollout's model
+    holds at any speed, so only check_state bounds V."""
+    return {"v_lo": config.limits.v_min, "v_hi": config.limits.v_max, "mu_lo": s.mu_lo,
+            "mu_hi": s.mu_hi}
+
+
+def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupSpec:
     """The spec of a backup-variant filter: the plain model's dynamics (and the ellipse terms,
-    for the record) plus the rollout's stage and point Functions."""
+    for the record) plus the rollout's stage, point and policy Functions. ``scheduled``: the
+    build whose rollout and f take the host's friction mu (dynamics (x, mu), stage (x, S, mu));
+    its ``schedule`` holds only the range (:func:`backup_range`)."""
     s = load_backup_settings(config)
     base = build_spec(config)
-    stage, point = stage_functions(config, s)
-    return BackupSpec(config=config, terms=base.terms, dynamics=base.dynamics, lgh=base.lgh,
-                      backup=s, stage=stage, point=point, policy=policy_function(config, s))
+    mu = ca.SX.sym("mu") if scheduled else None
+    stage, point = stage_functions(config, s, mu)
+    dynamics, schedule = base.dynamics, None
+    if scheduled:
+        x = state_symbol()
+        dynamics = ca.Function("dynamics", [x, mu],
+                               [ca.densify(drift_dynamics(x, config.vehicle, mu=mu))],
+                               ["x", "mu"], ["f"], {"cse": True})
+        schedule = {"range": backup_range(config, s)}
+    return BackupSpec(config=config, terms=base.terms, dynamics=dynamics, lgh=base.lgh,
+                      schedule=schedule, backup=s, stage=stage, point=point,
+                      policy=policy_function(config, s))

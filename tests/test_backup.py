@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import QP_RTOL, random_states
-from slipguard import SafetyFilter, Status
+from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
 from slipguard.bindings.library import committed
 from slipguard.reference import solve_clarabel
 from slipguard.codegen.backup import ACTIVE_RECOVERY
@@ -203,3 +203,109 @@ def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(config):
             worst = max(worst, float(q[moving].max()))
     print(f"terminal set {s.terminal_level}: largest q reached {worst:.4f}")
     assert worst < e.d - config.d_margin
+
+
+# ---- the scheduled build: the rollout at the host's friction (slipguard_backup_sched_) ------
+
+@pytest.fixture(scope="module")
+def backup_sched():
+    return ScheduledFilter(committed("slipguard_backup_sched_"))
+
+
+def test_scheduled_build_at_the_files_mu_is_the_fixed_build(backup_filter, backup_sched):
+    """At the vehicle file's mu the scheduled build's terms and steps are the fixed build's."""
+    mu = backup_filter.vehicle["mu"]
+    rng = np.random.default_rng(21)
+    X = np.vstack([NAMED, random_states(rng, 60, backup_filter)])
+    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
+    u_f, info_f = backup_filter.step_batch(X, U)
+    u_s, info_s = backup_sched.step_batch(X, U, mu)
+    # the box's torque top: mu TAU_PER_MU (scheduled) against the file's floored tau_hi
+    gap = abs(mu * backup_sched.input_bounds["tau_per_mu"] - backup_filter.input_bounds["tau_hi"])
+    assert 0 < gap < 0.1
+    np.testing.assert_allclose(u_s[:, 0], u_f[:, 0], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(u_s[:, 1], u_f[:, 1], rtol=1e-12,
+                               atol=gap / backup_filter.dt * (1 + 1e-9))
+    np.testing.assert_allclose(info_s["h"], info_f["h"], rtol=1e-12, atol=1e-12)
+    assert np.array_equal(info_s["active"], info_f["active"])  # exact: integer
+    assert np.array_equal(info_s["status"], info_f["status"])  # exact: integer
+
+
+@pytest.mark.parametrize("mu", [0.2, 0.24, 0.45, 0.8])
+def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, config, mu):
+    """The C loop at mu against CasADi's AD of the rollout unrolled at mu."""
+    terms = unrolled_terms(config, scheduled=True)
+    for x in _states(15, 4, None):
+        h, lfh, _, lg = backup_sched.terms(x, mu)
+        ref = np.array(terms(x, mu)).ravel()[[0, 1, 3, 4]]
+        np.testing.assert_allclose([h, lfh, *lg], ref, rtol=1e-9,
+                                   atol=1e-12 * (1 + np.abs(ref).max()))
+
+
+def test_scheduled_qp_and_recovery_at_other_frictions(backup_sched, config):
+    """Random (state, request, mu): the QP rows against Clarabel at that mu; the recovery rows
+    command CasADi's policy (which does not depend on mu) in the box at mu."""
+    s = load_backup_settings(config)
+    policy = policy_function(config, s)
+    rng = np.random.default_rng(22)
+    X = np.vstack([NAMED, random_states(rng, 400, backup_sched)])
+    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
+    mus = rng.uniform(0.2, 1.0, len(X))
+    u_c, info = backup_sched.step_batch(X, U, mus)
+    n_qp = n_rec = 0
+    w = np.array([backup_sched.gains[k] for k in ("w_delta", "w_tau", "w_eps")])
+    floor = QP_RTOL * np.sqrt(w[0]) / np.sqrt(w)
+    for x, u, row, mu, ud in zip(X, u_c, info, mus, U):
+        if row["status"] != Status.OK:
+            continue
+        if row["active"] == ACTIVE_RECOVERY:
+            tau_hi = backup_sched.input_bounds["tau_per_mu"] * mu
+            dt, dmax = backup_sched.dt, backup_sched.input_bounds["delta_max"]
+            lo = np.array([(-dmax - x[3]) / dt, (0.0 - x[4]) / dt])
+            hi = np.array([(dmax - x[3]) / dt, (tau_hi - x[4]) / dt])
+            np.testing.assert_allclose(u, np.clip(np.array(policy(x)).ravel(), lo, hi),
+                                       rtol=1e-12, atol=1e-9)
+            n_rec += 1
+            continue
+        ref = np.append(*solve_clarabel(backup_sched, x, ud, mu))
+        got = np.append(u, row["slack"])
+        assert np.all(np.abs(got - ref) <= QP_RTOL * np.abs(ref) + floor), (x, mu, got, ref)
+        n_qp += 1
+    assert n_qp > 40 and n_rec > 40, (n_qp, n_rec)
+
+
+def test_scheduled_mu_outside_the_range_is_held_and_reported(backup_sched):
+    x, u = NAMED[0], np.array([0.1, 100.0])
+    rng = backup_sched.schedule_range
+    for mu, edge in ((0.05, rng["mu_lo"]), (3.0, rng["mu_hi"]), (np.nan, rng["mu_lo"])):
+        out, info = backup_sched.step(x, u, mu)
+        want, _ = backup_sched.step(x, u, edge)
+        assert info.schedule_status == Status.ERR_SCHEDULE_RANGE
+        np.testing.assert_allclose(out, want, rtol=1e-15)
+        assert np.all(np.isfinite(out))
+
+
+def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(backup_sched):
+    """FrictionAwareFilter(prefix="slipguard_backup_fa_"): each step's output and barrier are
+    the scheduled backup build's at the mu_used the step reports (a drifting sequence, so the
+    estimate moves off its start)."""
+    fa = FrictionAwareFilter(prefix="slipguard_backup_fa_")
+    assert fa.scheduled.prefix == "slipguard_backup_sched_" and fa.scheduled.variant == "backup"
+    fa.reset()
+    rng = np.random.default_rng(23)
+    x = np.array([0.5, -0.35, 7.0, -0.2, 450.0])
+    used = set()
+    for k in range(300):
+        u_des = np.array([rng.uniform(-2.0, 2.0), rng.uniform(-5e3, 5e3)])
+        u, info = fa.step(x, u_des)
+        want, ref = backup_sched.step(x, u_des, info.mu_used)
+        np.testing.assert_allclose(u, want, rtol=1e-15, atol=0)
+        assert info.h == pytest.approx(ref.h, rel=1e-15, abs=1e-15)
+        assert info.recovery == ref.recovery and info.status == ref.status
+        used.add(round(info.mu_used, 3))
+        # a crude walk of the state, enough to excite the tires now and then
+        x = x + np.array([rng.normal(0, 0.02), rng.normal(0, 0.01), 0.0, u[0] * fa.dt,
+                          u[1] * fa.dt])
+        x[3] = np.clip(x[3], -0.71, 0.71)
+        x[4] = np.clip(x[4], 0.0, 850.0)
+    assert len(used) > 5

@@ -26,6 +26,10 @@ class BackupSettings:
     kappa: float  # soft-min sharpness: min h - ln(N + 1) / kappa <= h_b <= min h [1/-]
     terminal_level: float  # the rollout must end in {q(beta, r) <= terminal_level} [-]
     alpha: float  # class-K gain of L_f h_b + L_g h_b u + alpha h_b >= 0 [1/s]
+    # the friction range of the scheduled build ([codegen] scheduled = true), whose rollout
+    # runs at the host's mu: outside it mu is held at the edge and the status says so [-]
+    mu_lo: float | None = None
+    mu_hi: float | None = None
 
     @property
     def step(self) -> float:
@@ -54,6 +58,12 @@ def load_backup_settings(config: VehicleConfig) -> BackupSettings:
         raise VehicleFileError(f"{path}: [backup] key 'stages' must be an integer in "
                                f"1..{MAX_STAGES} (got {stages!r})")
     values["stages"] = int(stages)
+    section = data["backup"]
+    if config.scheduled or "mu_lo" in section or "mu_hi" in section:
+        values.update(_checked(data, "backup", {"mu_lo": _POS, "mu_hi": _POS}, path))
+        if not values["mu_lo"] < values["mu_hi"]:
+            raise VehicleFileError(f"{path}: [backup] needs mu_lo < mu_hi (got "
+                                   f"{values['mu_lo']!r}, {values['mu_hi']!r})")
     level = values["terminal_level"]
     d_filter = config.ellipse.d - config.d_margin
     if level >= d_filter:
