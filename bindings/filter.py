@@ -15,7 +15,7 @@ from ..codegen.status import Status, describe
 from ..symbolic.model import NU, NX
 from ..symbolic.spec import TERM_NAMES
 from ..vehicles.config import recorded_path
-from .library import CompiledFilter, build, committed
+from .library import CompiledFilter, bounded_prefix, build, committed
 
 NTERMS = len(TERM_NAMES)
 
@@ -119,8 +119,9 @@ def _matrix(value, n: int, what: str) -> np.ndarray:
 class SafetyFilter:
     """The compiled safety filter of one vehicle file.
 
-    ``SafetyFilter()`` is the default vehicle's committed filter; ``SafetyFilter.from_config``
-    builds (and caches) the filter of any vehicle file. State x = [r, beta, V, delta, tau]
+    ``SafetyFilter()`` is the default vehicle's committed filter (the backup variant),
+    ``SafetyFilter.bounded()`` the same car's one-step ECBF filter (vehicles/marty-bounded.toml);
+    ``SafetyFilter.from_config`` builds (and caches) the filter of any vehicle file. State x = [r, beta, V, delta, tau]
     [rad/s, rad, m/s, rad, N m]; request u_des = [delta_dot, tau_dot] [rad/s, N m/s].
     """
 
@@ -151,6 +152,11 @@ class SafetyFilter:
         self._info_c = ffi.from_buffer(f"{self._info_type}[]", self._info_buf)
 
     # ---- construction -------------------------------------------------------------------
+    @classmethod
+    def bounded(cls) -> "SafetyFilter":
+        """The committed one-step ECBF filter of the default car (variant "bounded")."""
+        return cls(committed(bounded_prefix()))
+
     @classmethod
     def from_config(cls, path: str | Path, envelope_path: str | Path | None = None,
                     cache: str | Path | None = None) -> "SafetyFilter":

@@ -23,7 +23,8 @@ from ..codegen.status import Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
 from .build_ffi import make_ffibuilder
 from .filter import NU, NX, _matrix, _vector, info_dtype
-from .library import CompiledFilter, _envelope_for, _record, build_key, cache_dir, committed
+from .library import (CompiledFilter, _envelope_for, _record, bounded_prefix, build_key,
+                      cache_dir, committed)
 from .scheduled import ScheduledFilter
 
 _STATUS = {int(s): s for s in Status}
@@ -93,8 +94,9 @@ DEFAULT_PREFIX = "slipguard_fa_"
 
 class FrictionAwareFilter:
     """A compiled friction-aware filter: by default the default vehicle's (prefix
-    slipguard_fa_); ``prefix`` names another committed one (``"slipguard_backup_fa_"``: the
-    backup variant's rollout at mu_used)."""
+    slipguard_fa_: the backup variant's rollout at mu_used); ``prefix`` names another committed
+    one; ``FrictionAwareFilter.bounded()`` the one-step filter's (its scheduled ellipse at
+    mu_used)."""
 
     def __init__(self, mu0: float | None = None, compiled=None,
                  scheduled: ScheduledFilter | None = None, prefix: str = DEFAULT_PREFIX):
@@ -117,6 +119,11 @@ class FrictionAwareFilter:
         self._out = np.zeros(NU)
         self._out_c = ffi.from_buffer("double[]", self._out)
         self.reset(mu0)
+
+    @classmethod
+    def bounded(cls, mu0: float | None = None) -> "FrictionAwareFilter":
+        """The committed friction-aware one-step filter (vehicles/marty-bounded.toml's)."""
+        return cls(mu0, prefix=bounded_prefix() + "fa_")
 
     @classmethod
     def from_config(cls, path, envelope_path=None, cache=None,

@@ -22,8 +22,8 @@ from typing import Any
 import casadi
 
 from ..codegen.generate import builds_of, generate
-from ..vehicles.config import (Ellipse, envelope_path_for, GENERATED_DIR, load_vehicle,
-                               package_folder)
+from ..vehicles.config import (BOUNDED_VEHICLE, GENERATED_DIR, Ellipse, envelope_path_for,
+                               load_vehicle, package_folder)
 from ..vehicles.provenance import envelope_inputs, input_differences, inputs_digest
 from .build_ffi import COMPILE_ARGS, make_ffibuilder
 
@@ -66,6 +66,12 @@ def committed(prefix: str = "slipguard_") -> CompiledFilter:
         raise LookupError(f"the installed extension lacks {prefix}filter_step: reinstall "
                           "(make install) after make codegen")
     return CompiledFilter(_generated.ffi, _generated.lib, _record(source), source)
+
+
+def bounded_prefix() -> str:
+    """The symbol prefix of the one-step filter's committed builds (``BOUNDED_VEHICLE``'s
+    [codegen] prefix; its scheduled and friction-aware builds add "sched_", "fa_")."""
+    return load_vehicle(BOUNDED_VEHICLE).prefix
 
 
 def cache_dir() -> Path:

@@ -20,11 +20,13 @@ from ..symbolic.schedule_form import scheduled_ellipse
 from ..vehicles.config import Envelope, Vehicle
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
-from .library import committed
+from .library import bounded_prefix, committed
 
 
 class ScheduledFilter(SafetyFilter):
-    """The compiled scheduled filter of the default vehicle (prefix slipguard_sched_)."""
+    """The compiled scheduled filter of the default vehicle (prefix slipguard_sched_: the
+    backup variant's rollout at the host's mu); ``ScheduledFilter.bounded()`` the one-step
+    filter's, whose ellipse is scheduled on speed and friction."""
 
     def __init__(self, compiled=None):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
@@ -39,6 +41,11 @@ class ScheduledFilter(SafetyFilter):
             check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
                                                                Envelope(**rec["envelope"])),
                          self.vehicle_file, "make schedule, then make codegen and make install")
+
+    @classmethod
+    def bounded(cls) -> "ScheduledFilter":
+        """The committed scheduled one-step filter (vehicles/marty-bounded.toml's)."""
+        return cls(committed(bounded_prefix() + "sched_"))
 
     @property
     def schedule_range(self) -> MappingProxyType:

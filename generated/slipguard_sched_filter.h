@@ -10,7 +10,7 @@ extern "C" {
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
 /* Build identity (also returned by slipguard_sched_build_id()): an ECU can check at start-up
  * which car, safe-set inputs, gains and variant this filter was generated for. */
-#define SLIPGUARD_SCHED_BUILD_ID "marty inputs=432b092bdca0fc8b variant=bounded+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=10000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
+#define SLIPGUARD_SCHED_BUILD_ID "marty inputs=ad0d070927acd357 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
 
 typedef double slipguard_sched_real;
 
@@ -72,10 +72,14 @@ const char *slipguard_sched_build_id(void);
 #define SLIPGUARD_SCHED_DELTA_RATE_MAX 10.0  /* rad/s */
 #define SLIPGUARD_SCHED_TAU_RATE_MAX 50000.0  /* N m/s */
 #define SLIPGUARD_SCHED_DT 0.005  /* s: the control period the filter was generated for */
-#define SLIPGUARD_SCHED_SCHED_V_LO 4.0  /* m/s, the schedule's fitted speeds */
-#define SLIPGUARD_SCHED_SCHED_V_HI 14.0  /* m/s */
+#define SLIPGUARD_SCHED_SCHED_V_LO 1.0  /* m/s, the schedule's fitted speeds */
+#define SLIPGUARD_SCHED_SCHED_V_HI 40.0  /* m/s */
 #define SLIPGUARD_SCHED_SCHED_MU_LO 0.2  /* -, the schedule's fitted frictions */
 #define SLIPGUARD_SCHED_SCHED_MU_HI 1.0  /* - */
+
+/* Backup variant: info.active is 0 (constraint inactive), 1 (active) or this: the constraint
+ * could not be met in the actuator box, or h_b < 0, and the output is the recovery policy. */
+#define SLIPGUARD_SCHED_ACTIVE_RECOVERY 2
 
 #ifdef __cplusplus
 }

@@ -15,12 +15,14 @@ limit and zero torque from the start, on the true car and road) and by each name
 same car, driver, noise, bias and latency:
 
 - ``driver``: the driver alone, no filter;
-- ``fixed``: today's ``SafetyFilter`` (``fixed:M`` the default vehicle file with d_margin M);
-- ``sched-true``: ``ScheduledFilter`` told the true friction at every tick (the drop at once);
-- ``sched:MU`` (e.g. ``sched-0.24``): ``ScheduledFilter`` told a fixed friction MU;
-- ``friction-aware``: ``FrictionAwareFilter``, reset per run;
-- ``backup``: the backup variant (``vehicles/marty-backup.toml``): the committed build, else
-  ``SafetyFilter.from_config``.
+- ``fixed``: ``SafetyFilter()``, the default (backup) filter at the file's friction
+  (``fixed:M`` the default vehicle file with d_margin M);
+- ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
+  every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
+- ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
+- ``bounded``, ``bounded-sched-true``, ``bounded-sched-MU``, ``bounded-friction-aware``: the
+  same with the one-step ECBF filter (``vehicles/marty-bounded.toml``, the default before the
+  backup variant). ``bounded`` is the reference of the drift comparison when it runs.
 
 A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Seeds below 10 000
 are for tuning; the reported campaign (``make campaign``) uses seed 10 000.
@@ -40,7 +42,6 @@ from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
 from .bindings.friction_aware import FrictionAwareFilter
-from .bindings.library import committed
 from .bindings.scheduled import ScheduledFilter
 from .sim.driver import TrackingDriver, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
@@ -50,7 +51,7 @@ from .sim.plant import PLANT_DT, Plant
 from .sim.sensors import SensorPath
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import (VEHICLES_DIR, Ellipse, envelope_path_for, load_vehicle,
+from .vehicles.config import (Ellipse, envelope_path_for, load_vehicle,
                                write_vehicle_variant)
 
 EPISODE_SECONDS = 8.0
@@ -63,8 +64,7 @@ DROP_FRACTION = (0.10, 0.35)  # the road's friction falls by this fraction...
 DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
 MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
-BASE_FILTERS = ("driver", "fixed", "sched-true", "sched-0.24")
-BACKUP_VEHICLE, BACKUP_PREFIX = VEHICLES_DIR / "marty-backup.toml", "slipguard_backup_"
+BASE_FILTERS = ("driver", "bounded", "fixed", "sched-true")
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
 _NAMED: dict = {}  # per process: filter name -> filter object
@@ -89,8 +89,8 @@ def margin_variant(d_margin: float, folder: Path) -> str:
 
 
 def available_filters() -> tuple[str, ...]:
-    """The default filter list: the base ones and the friction-aware one (not the backup)."""
-    return BASE_FILTERS + ("friction-aware",)
+    """The default filter list: the base ones and both friction-aware ones."""
+    return BASE_FILTERS + ("friction-aware", "bounded-sched-true", "bounded-friction-aware")
 
 
 def margin_folder() -> Path:
@@ -101,33 +101,29 @@ def named_filter(name: str):
     """(filter or None, mode) for a filter name; mode is None, 'true' or a fixed friction."""
     if name == "driver":
         return None, None
+    family, rest = ("bounded", name[len("bounded-"):]) if name.startswith("bounded-") else (
+        "default", name)
     if name not in _NAMED:
         if name == "fixed":
             _NAMED[name] = campaign_filter(None)
+        elif name == "bounded":
+            _NAMED[name] = SafetyFilter.bounded()
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
-        elif name == "sched-true" or name.startswith(("sched-", "sched:")):
-            _NAMED[name] = ScheduledFilter()
-        elif name == "backup-sched-true":
-            _NAMED[name] = ScheduledFilter(committed(BACKUP_PREFIX + "sched_"))
-        elif name == "friction-aware":
-            _NAMED[name] = FrictionAwareFilter()
-        elif name == "friction-aware-backup":
-            _NAMED[name] = FrictionAwareFilter(prefix=BACKUP_PREFIX + "fa_")
-        elif name == "backup":
-            try:  # the build in the extension, else generated and compiled (cached)
-                _NAMED[name] = SafetyFilter(committed(BACKUP_PREFIX))
-            except LookupError:
-                _NAMED[name] = SafetyFilter.from_config(BACKUP_VEHICLE)
+        elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
+            _NAMED[name] = ScheduledFilter() if family == "default" else ScheduledFilter.bounded()
+        elif rest == "friction-aware":
+            _NAMED[name] = (FrictionAwareFilter() if family == "default"
+                            else FrictionAwareFilter.bounded())
         else:
             raise ValueError(f"unknown filter {name!r}: driver, fixed, fixed:M, sched-true, "
-                             "sched-MU, friction-aware, backup, backup-sched-true, "
-                             "friction-aware-backup")
+                             "sched-MU, friction-aware, bounded, and bounded- before sched-true, "
+                             "sched-MU or friction-aware")
     mode = None
-    if name in ("sched-true", "backup-sched-true"):
+    if rest == "sched-true":
         mode = "true"
-    elif name.startswith(("sched-", "sched:")):
-        mode = float(name[6:])
+    elif rest.startswith(("sched-", "sched:")):
+        mode = float(rest[6:])
     return _NAMED[name], mode
 
 
@@ -282,13 +278,21 @@ def _rate(k: int, n: int) -> dict:
             "wilson95": [lo, hi]}
 
 
-def summary_table(results: list[dict], reference: str = "fixed") -> dict:
+def drift_reference(names) -> str:
+    """The filter whose drift time the others are held against: the one-step filter
+    (``bounded``, the default before the backup variant) when it ran, else ``fixed``."""
+    return "bounded" if "bounded" in names else "fixed"
+
+
+def summary_table(results: list[dict], reference: str | None = None) -> dict:
     """Per filter: spins among the oracle-saved and among all episodes (Wilson intervals), by
     friction bin (oracle-saved), and the mean drift time over the episodes neither it nor the
-    reference filter (today's fixed one) spins, beside the reference's on the same episodes."""
+    reference filter (``drift_reference``) spins, beside the reference's on the same episodes."""
     names = filters_in(results)
+    reference = drift_reference(names) if reference is None else reference
     saved = [r for r in results if r["oracle_saved"]]
-    table = {"episodes": len(results), "oracle_saved": len(saved), "filters": {}}
+    table = {"episodes": len(results), "oracle_saved": len(saved), "filters": {},
+             "drift_reference": reference}
     for name in names:
         row = {"all": _rate(sum(r[f"{name}_spun"] for r in results), len(results)),
                "saved": _rate(sum(r[f"{name}_spun"] for r in saved), len(saved)),
@@ -333,7 +337,7 @@ def targets(tables: dict[str, dict]) -> dict:
             row["worst_bin"] = [worst, worst <= TARGET_BIN]
             if "drift_s" in f and f["reference_drift_s"] > 0:
                 ratio = f["drift_s"] / f["reference_drift_s"]
-                row["drift_vs_fixed"] = [ratio, bool(ratio >= TARGET_DRIFT)]
+                row["drift_vs_reference"] = [ratio, bool(ratio >= TARGET_DRIFT)]
         if drop:
             f = drop["filters"][name]
             row["drop_saved"] = [f["saved"]["rate"], f["saved"]["rate"] <= TARGET_DROP]
@@ -352,7 +356,7 @@ def markdown(tables: dict[str, dict]) -> str:
     """The campaign's tables in markdown: one row per filter and set."""
     lines = ["| set | filter | spun, oracle-saved (95 % Wilson) | spun, all | "
              + " | ".join(f"saved, μ ratio {label}" for label, _, _ in MU_RATIO_BINS)
-             + " | drift s (fixed's), both unspun |",
+             + " | drift s (the reference's), both unspun |",
              "|---|---|---|---|" + "---|" * len(MU_RATIO_BINS) + "---|"]
     for set_name, t in tables.items():
         for name, f in t["filters"].items():
@@ -366,9 +370,10 @@ def markdown(tables: dict[str, dict]) -> str:
 
 def targets_markdown(tables: dict[str, dict]) -> str:
     rows = targets(tables)
-    keys = ("constant_saved", "worst_bin", "drop_saved", "driver_spins_most", "drift_vs_fixed")
+    keys = ("constant_saved", "worst_bin", "drop_saved", "driver_spins_most",
+            "drift_vs_reference")
     heads = ("constant ≤ 2 %", "worst bin ≤ 5 %", "drop ≤ 5 %", "driver alone spins most",
-             "drift ≥ 80 % of fixed")
+             f"drift ≥ 80 % of {next(iter(tables.values()))['drift_reference']}'s")
     lines = ["| filter | " + " | ".join(heads) + " |", "|---|" + "---|" * len(keys)]
     for name, row in rows.items():
         cells = []
@@ -377,7 +382,7 @@ def targets_markdown(tables: dict[str, dict]) -> str:
                 cells.append("–")
                 continue
             value, ok = row[k]
-            shown = f"{value:.2f}×" if k == "drift_vs_fixed" else f"{100 * value:.1f} %"
+            shown = f"{value:.2f}×" if k == "drift_vs_reference" else f"{100 * value:.1f} %"
             cells.append(f"{shown} {'met' if ok else 'missed'}")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
