@@ -9,15 +9,14 @@ import pytest
 
 from conftest import QP_RTOL, random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
-from slipguard.bindings.library import committed
 from slipguard.reference import solve_clarabel
 from slipguard.codegen.backup import ACTIVE_RECOVERY
 from slipguard.symbolic.backup import closed_loop, policy_function, stage_map, unrolled_terms
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.backup import load_backup_settings
-from slipguard.vehicles.config import VEHICLES_DIR, load_vehicle
+from slipguard.vehicles.config import DEFAULT_VEHICLE, load_vehicle
 
-BACKUP_VEHICLE = VEHICLES_DIR / "marty-backup.toml"
+BACKUP_VEHICLE = DEFAULT_VEHICLE  # the default vehicle file selects the backup variant
 # drift equilibrium, drift initiation's settled state, the transition's start, random
 NAMED = np.array([[0.44, -0.44, 6.5, -0.30, 415.0], [0.96, -0.61, 7.0, -0.30, 700.0],
                   [0.15, -0.98, 7.0, -0.50, 700.0]])
@@ -25,7 +24,9 @@ NAMED = np.array([[0.44, -0.44, 6.5, -0.30, 415.0], [0.96, -0.61, 7.0, -0.30, 70
 
 @pytest.fixture(scope="module")
 def backup_filter():
-    return SafetyFilter(committed("slipguard_backup_"))
+    f = SafetyFilter()
+    assert f.variant == "backup"
+    return f
 
 
 @pytest.fixture(scope="module")
@@ -205,11 +206,13 @@ def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(config):
     assert worst < e.d - config.d_margin
 
 
-# ---- the scheduled build: the rollout at the host's friction (slipguard_backup_sched_) ------
+# ---- the scheduled build: the rollout at the host's friction (slipguard_sched_) -------------
 
 @pytest.fixture(scope="module")
 def backup_sched():
-    return ScheduledFilter(committed("slipguard_backup_sched_"))
+    g = ScheduledFilter()
+    assert g.variant == "backup" and g.prefix == "slipguard_sched_"
+    return g
 
 
 def test_scheduled_build_at_the_files_mu_is_the_fixed_build(backup_filter, backup_sched):
@@ -286,11 +289,11 @@ def test_scheduled_mu_outside_the_range_is_held_and_reported(backup_sched):
 
 
 def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(backup_sched):
-    """FrictionAwareFilter(prefix="slipguard_backup_fa_"): each step's output and barrier are
+    """FrictionAwareFilter(), on the default (backup) vehicle: each step's output and barrier are
     the scheduled backup build's at the mu_used the step reports (a drifting sequence, so the
     estimate moves off its start)."""
-    fa = FrictionAwareFilter(prefix="slipguard_backup_fa_")
-    assert fa.scheduled.prefix == "slipguard_backup_sched_" and fa.scheduled.variant == "backup"
+    fa = FrictionAwareFilter()
+    assert fa.scheduled.prefix == "slipguard_sched_" and fa.scheduled.variant == "backup"
     fa.reset()
     rng = np.random.default_rng(23)
     x = np.array([0.5, -0.35, 7.0, -0.2, 450.0])
