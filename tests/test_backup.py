@@ -304,7 +304,7 @@ def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(b
         want, ref = backup_sched.step(x, u_des, info.mu_used)
         np.testing.assert_allclose(u, want, rtol=1e-15, atol=0)
         assert info.h == pytest.approx(ref.h, rel=1e-15, abs=1e-15)
-        assert info.recovery == ref.recovery and info.status == ref.status
+        assert info.recovery == ref.recovery and info.status == ref.status  # exact: integer
         used.add(round(info.mu_used, 3))
         # a crude walk of the state, enough to excite the tires now and then
         x = x + np.array([rng.normal(0, 0.02), rng.normal(0, 0.01), 0.0, u[0] * fa.dt,

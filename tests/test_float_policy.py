@@ -25,7 +25,8 @@ from slipguard.symbolic.envelope_file import read_settings
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config
 from slipguard.symbolic.schedule_file import load_schedule
 from slipguard.symbolic.schedule_form import CERTIFIED
-from slipguard.vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, VEHICLES_DIR, load_vehicle
+from slipguard.vehicles.config import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR,
+                                       VEHICLES_DIR, load_vehicle)
 
 TESTS = Path(__file__).parent
 PAPER = VEHICLES_DIR / "marty-paper.toml"
@@ -104,8 +105,8 @@ def test_envelope_readers_accept_a_moved_copy(moved, vehicle):
 
 @pytest.mark.slow
 def test_schedule_readers_and_checks_accept_a_moved_copy(moved):
-    config = load_config(DEFAULT_VEHICLE)
-    data = load_schedule(moved["marty.schedule.toml"], config)  # inputs still match
+    config = load_config(BOUNDED_VEHICLE)  # the scheduled ellipse is the one-step filter's
+    data = load_schedule(moved["marty-bounded.schedule.toml"], config)  # inputs still match
     points = data["point"]
     # the suite's recomputation against the file, on a sample of the moved copy: two
     # certified and one degenerate grid point
