@@ -20,9 +20,9 @@ from slipguard.stats import wilson
 from slipguard.symbolic.plant import PlantParams
 from slipguard.vehicles.config import load_vehicle
 
-N, SEED = 48, 5  # 48 episodes serially (oracle, driver alone, fixed filter): ~8 s on one core
+N, SEED = 48, 5  # 48 episodes serially (oracle, driver alone, two filters): ~9 s on one core
 N_EXECUTORS = 6  # the executor comparisons rerun the first few of them
-FILTERS = ("driver", "fixed")
+FILTERS = ("driver", "bounded", "fixed")
 
 
 @pytest.fixture(scope="module")
@@ -73,12 +73,16 @@ def test_summary_counts(serial):
 
 
 def test_filter_cuts_spins_to_a_third(serial):
-    """The README's claim in kind: on these 48 fixed-seed episodes (now with sensor bias and
-    latency) the filtered spins are at most a third of the unfiltered ones (measured: 9 against
-    46; the oracle saves all 48)."""
+    """The README's claim in kind: on these 48 fixed-seed episodes (with sensor bias and
+    latency) the one-step filter's spins are at most a third of the unfiltered ones, and the
+    default (backup) filter's at most a tenth of the one-step filter's, keeping as much drift
+    (measured: driver 46, one-step 9, backup 0; drift 5.79 s against 5.57 s; the oracle saves
+    all 48)."""
     table = summary_table(serial)["filters"]
     assert table["driver"]["all"]["spun"] >= N // 2  # the drivers do spin the car alone
-    assert 3 * table["fixed"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
+    assert 3 * table["bounded"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
+    assert 10 * table["fixed"]["all"]["spun"] <= table["bounded"]["all"]["spun"], table
+    assert table["fixed"]["drift_s"] >= 0.8 * table["fixed"]["reference_drift_s"], table
 
 
 def test_bins_count_correctly():
@@ -97,11 +101,19 @@ def test_bins_count_correctly():
         (0, 1), (1, 2), (0, 2)]
     assert t["filters"]["fixed"]["all"]["spun"] == 1 and t["oracle_saved"] == 5
     assert t["filters"]["driver"]["drift_episodes"] == 0  # the driver spins every episode
-    assert t["filters"]["fixed"]["drift_episodes"] == 5  # the reference is the fixed filter
+    assert t["filters"]["fixed"]["drift_episodes"] == 5  # no bounded run: fixed is the reference
+    assert t["drift_reference"] == "fixed"
     assert t["filters"]["fixed"]["drift_s"] == pytest.approx(4.0)
     ok = targets({"constant": t})["fixed"]
     assert ok["constant_saved"][1] is False and ok["worst_bin"][0] == pytest.approx(0.5)
     assert ok["driver_spins_most"] == [1.0, True]  # exact: integer ratio
+    # with the one-step filter in the run, it is the drift reference
+    for row in rows:
+        row.update(bounded_spun=False, bounded_drift_s=2.0)
+    t = summary_table(rows)
+    assert t["drift_reference"] == "bounded"
+    assert t["filters"]["fixed"]["reference_drift_s"] == pytest.approx(2.0)
+    assert targets({"constant": t})["fixed"]["drift_vs_reference"] == [pytest.approx(2.0), True]
 
 
 def test_wilson_is_the_studies_one():
