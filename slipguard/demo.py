@@ -6,7 +6,9 @@
    figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
    (printed, CSV, JSON) and the drive log; then the scheduled filter's two scenarios (an
    accelerating drift, a friction drop) beside the fixed filters; then (3c) every closed-loop
-   run with the friction-aware filter (the estimator in the loop) beside both;
+   run with the friction-aware filter (the estimator in the loop) beside both; then (3d) every
+   closed-loop run with every filter family side by side (paper, one-step, backup-set; fixed,
+   told the friction, friction-aware), the figure-8 on held-out seeds;
 4. the benchmark against Clarabel and the deterministic costs.
 Everything goes under one output folder.
 """
@@ -22,6 +24,7 @@ from . import bench, results
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
 from .cli import cmd_envelope
+from .sim.compare import compare, summary_lines
 from .sim.friction_aware import friction_aware_report, requirement_lines
 from .sim.report import full_report
 from .sim.scheduled import mu_drop_delay_sweep, scheduled_report
@@ -84,6 +87,11 @@ def main(argv: list[str] | None = None) -> None:
     print("\n".join(requirement_lines(fa_rows, f.envelope["v_ref"])))
     results.write(fa_rows, args.out / "friction_aware", stem="friction_aware")
     results.write(rows + extra, args.out, stem="results")
+    print("\n== 3d. every filter side by side (figure-8: held-out seeds 10000-10009)")
+    runs = compare()
+    print("\n".join(summary_lines(runs)))
+    for part, part_rows in runs.items():
+        results.write(part_rows, args.out / "compare", stem=part)
     print("\n== 4. benchmark")
     bench.run()
 

@@ -1,0 +1,180 @@
+"""Every closed-loop run with every filter family side by side (``make demo``, step 3d).
+
+Families: the paper's filter (``vehicles/marty-paper.toml``), the one-step ECBF filter
+(``bounded``: ``vehicles/marty-bounded.toml``) and the default backup-set filter
+(``backup``: ``vehicles/marty.toml``); each of the last two fixed at its file's friction, its
+scheduled build told the true friction (``-told``), and friction-aware (``-fa``: the
+estimator in the loop, reset before each run). Runs:
+
+- the paper's three scenarios x counterclockwise/clockwise x driver time constants 0.05, 0.1
+  and 0.2 s (18 runs per filter): spun, and the drift rule of initiation and equilibrium
+  (|beta| >= 0.3 held >= 2 s, V < 1.5 v_ref);
+- the figure-8 emulation (mismatched car, mu 0.27; sensor noise seeds given): spun, drift
+  transitions made;
+- the accelerating drifts (drift driver; scripted greedy ask) on mu 0.3;
+- the mu drop 0.6 -> 0.3 at t = 3 s while drifting.
+
+The scheduled builds are told mu = 0.3 in the paper's scenarios and the accelerating drifts
+(their car's), 0.27 in the figure-8 (the mismatched car's), the road's in the mu drop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..bindings.filter import SafetyFilter
+from ..bindings.friction_aware import FrictionAwareFilter
+from ..bindings.library import committed
+from ..bindings.scheduled import ScheduledFilter
+from .driver import TrackingDriver
+from .experiment import FIGURE8_TRANSITIONS, MismatchedCar, run_experiment
+from .friction_aware import Recorder, run_mu_drop_estimated, run_mu_drop_told
+from .metrics import summarize
+from .runs import reference_h, run_scenario
+from .scenarios import SCENARIO_NAMES
+from .scheduled import WithFixedEstimate, run_accelerate, run_accelerate_scripted, run_mu_drop
+
+DRIVER_T = (0.05, 0.1, 0.2)  # s: the driver's steering and torque time constants
+DRIFT_HELD_S = 2.0  # initiation and equilibrium hold |beta| >= 0.3 this long [s] ...
+V_FACTOR = 1.5  # ... below this many v_ref
+PAPER_PREFIX = "slipguard_paper_"
+
+
+@dataclass
+class Family:
+    """One filter design: fixed, scheduled (told mu) and friction-aware builds (None: none)."""
+
+    name: str
+    fixed: SafetyFilter
+    scheduled: ScheduledFilter | None = None
+    friction_aware: FrictionAwareFilter | None = None
+
+
+def families() -> list[Family]:
+    """The paper's, the one-step (bounded) and the default backup-set filters."""
+    return [Family("paper", SafetyFilter(committed(PAPER_PREFIX))),
+            Family("bounded", SafetyFilter.bounded(), ScheduledFilter.bounded(),
+                   FrictionAwareFilter.bounded()),
+            Family("backup", SafetyFilter(), ScheduledFilter(), FrictionAwareFilter())]
+
+
+def _variants(fam: Family, mu_told: float) -> list[tuple[str, object]]:
+    """(label, filter usable as a fixed one) of a family, the scheduled build told mu_told;
+    the friction-aware filter is reset as it is handed out."""
+    out = [(fam.name, fam.fixed)]
+    if fam.scheduled is not None:
+        out.append((f"{fam.name}-told", WithFixedEstimate(fam.scheduled, mu_told)))
+    if fam.friction_aware is not None:
+        fam.friction_aware.reset()
+        out.append((f"{fam.name}-fa", Recorder(fam.friction_aware)))
+    return out
+
+
+def scenario_verdict(row: dict, v_ref: float) -> str:
+    """"" when a paper-scenario run meets the rules, else why not: it spun; or (initiation,
+    equilibrium) the drift was not held >= 2 s or V reached 1.5 v_ref."""
+    if row["spun_out"]:
+        return "spun"
+    if row["run"].startswith(("initiation", "equilibrium")):
+        if row["drift_held_s"] < DRIFT_HELD_S:
+            return f"drift held {row['drift_held_s']:.1f} s"
+        if row["max_V"] >= V_FACTOR * v_ref:
+            return f"V {row['max_V']:.1f} m/s"
+    return ""
+
+
+def scenario_rows(fams: list[Family]) -> list[dict]:
+    """The paper's scenarios x directions x driver speeds, every filter (told mu 0.3)."""
+    rows = []
+    for fam in fams:
+        for T in DRIVER_T:
+            driver = TrackingDriver(T_steer=T, T_torque=T)
+            for name in SCENARIO_NAMES:
+                for clockwise in (False, True):
+                    for label, filt in _variants(fam, 0.3):
+                        _, s = run_scenario(filt, name, clockwise, driver=driver)
+                        s.update(filter=label, driver_T=T,
+                                 verdict=scenario_verdict(s, fam.fixed.envelope["v_ref"]))
+                        rows.append(s)
+    return rows
+
+
+def figure8_rows(fams: list[Family], seeds) -> list[dict]:
+    """The figure-8 emulation on each noise seed, every filter (told the car's 0.27)."""
+    rows = []
+    for fam in fams:
+        for seed in seeds:
+            for label, filt in _variants(fam, MismatchedCar().mu):
+                log, _ = run_experiment(filt, seed=seed)
+                s = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
+                s.update(run=f"figure8-seed{seed}", filter=label, seed=seed,
+                         verdict="spun" if s["spun_out"] else (
+                             "" if s["transitions"] == FIGURE8_TRANSITIONS
+                             else f"{s['transitions']} of {FIGURE8_TRANSITIONS} transitions"))
+                rows.append(s)
+    return rows
+
+
+def drift_rows(fams: list[Family]) -> list[dict]:
+    """The accelerating drifts (mu 0.3) and the mu drop 0.6 -> 0.3, every filter of a family
+    that has a scheduled build (the paper's has none: it has no actuator box)."""
+    rows = []
+    for fam in (f for f in fams if f.scheduled is not None):
+        for run in (run_accelerate, run_accelerate_scripted):
+            _, part = run(fam.fixed, fam.scheduled)
+            fam.friction_aware.reset()
+            _, fa_part = run(Recorder(fam.friction_aware), fam.scheduled)
+            for row in part:
+                if row["filter"] in (fam.fixed.variant, "scheduled"):
+                    row["filter"] = fam.name if row["filter"] != "scheduled" else f"{fam.name}-told"
+                    rows.append(row)
+            rows += [dict(r, filter=f"{fam.name}-fa") for r in fa_part
+                     if r["filter"] == "friction-aware"]
+        # run_mu_drop names its fixed filter "fixed-mu0.6"; here it is the file's (mu 0.3)
+        rows += [dict(r, filter=fam.name) for r in run_mu_drop(fam.scheduled, fam.fixed)[1]
+                 if r["filter"] == "fixed-mu0.6"]
+        rows.append(dict(run_mu_drop_told(g=fam.scheduled), filter=f"{fam.name}-told"))
+        _, _, _, row = run_mu_drop_estimated(fa=fam.friction_aware)
+        rows.append(dict(row, filter=f"{fam.name}-fa"))
+    return rows
+
+
+def compare(seeds=range(10_000, 10_010)) -> dict[str, list[dict]]:
+    """Every run of the module's doc: {"scenarios", "figure8", "drift"} -> rows."""
+    fams = families()
+    return {"scenarios": scenario_rows(fams), "figure8": figure8_rows(fams, seeds),
+            "drift": drift_rows(fams)}
+
+
+def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
+    """A markdown table: per filter, the paper's 18 runs (failed), the figure-8 seeds
+    (passed), and the drift runs (spun or not)."""
+    names = list(dict.fromkeys(r["filter"] for r in runs["scenarios"]))
+    drift_runs = list(dict.fromkeys(r["run"] for r in runs["drift"]))
+    head = ("| filter | paper scenarios × CCW/CW × T 0.05/0.1/0.2: failed | figure-8 seeds "
+            "passed | " + " | ".join(drift_runs) + " |")
+    lines = [head, "|---|---|---|" + "---|" * len(drift_runs)]
+    for name in names:
+        sc = [r for r in runs["scenarios"] if r["filter"] == name]
+        bad = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in sc if r["verdict"]]
+        f8 = [r for r in runs["figure8"] if r["filter"] == name]
+        passed = sum(not r["verdict"] for r in f8)
+        cells = []
+        for run in drift_runs:
+            hit = [r for r in runs["drift"] if r["filter"] == name and r["run"] == run]
+            cells.append("–" if not hit else (
+                "spun" if hit[0]["spun_out"] else f"no spin, min h {hit[0]['min_h']:.2f}"))
+        lines.append(f"| {name} | {len(bad)} of {len(sc)}"
+                     + (f": {', '.join(bad)}" if bad else "")
+                     + f" | {passed} of {len(f8)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def main() -> None:
+    """``python -m slipguard.sim.compare``: the table, printed."""
+    print("\n".join(summary_lines(compare())))
+
+
+if __name__ == "__main__":
+    main()
