@@ -12,6 +12,19 @@ Each kind of filter is a ``Kind``: its extra variables (beyond the state, the re
 common outputs), the C call of one step and, for a filter with a state of its own, the state's
 fields, its initialisation and its advance (once per fmi2DoStep). Adding a filter is one more
 ``Kind`` in ``KINDS``.
+
+The filter's variant shapes a few outputs (``variables``): C's ``info.active`` is 0, 1 or, for
+the backup variant, ``<PREFIX>ACTIVE_RECOVERY`` (2: the filter commanded the recovery policy).
+An FMI Boolean cannot hold 2, so ``active`` is C's ``active != 0`` (as ``StepInfo.active``)
+and ``recovery`` C's ``active == <PREFIX>ACTIVE_RECOVERY`` (``StepInfo.recovery``; always
+false for a variant without a recovery policy): C's value is 2 if ``recovery``, else
+``active``. The backup variant's ``h`` is h_b and its slack is in 1/s (a constraint of
+relative degree one), the other variants' in 1/s2.
+
+The vehicle files of the repository use their committed builds in generated/ (the default,
+vehicles/marty.toml, and e.g. ``--vehicle vehicles/marty-bounded.toml``, the one-step ECBF
+filter: marty_bounded.fmu, marty_bounded_sched.fmu, marty_bounded_fa.fmu); another vehicle
+file is generated on demand (fixed and scheduled only).
 """
 from __future__ import annotations
 
@@ -19,12 +32,14 @@ import hashlib
 import json
 import os
 import platform
+import re
 import shlex
 import subprocess
 import tempfile
+import tomllib
 import uuid
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from string import Template
 from xml.sax.saxutils import quoteattr
@@ -34,6 +49,7 @@ from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.library import build as build_filter
 from .codegen.generate import builds_of, generate
 from .codegen.render import TEMPLATES
+from .symbolic.tomlfile import repo_relative
 from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle
 
 # Strict C99 on top of the extension's own flags (-O2 -ffp-contract=off -fno-fast-math), so the
@@ -46,7 +62,7 @@ GLUE = "slipguard_fmu.c"
 # unit name -> SI base-unit exponents (modelDescription.xml's UnitDefinitions)
 UNITS = {"rad/s": {"rad": 1, "s": -1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1},
          "N.m": {"kg": 1, "m": 2, "s": -2}, "N.m/s": {"kg": 1, "m": 2, "s": -3},
-         "1/s2": {"s": -2}}
+         "1/s": {"s": -1}, "1/s2": {"s": -2}}
 
 
 class FmuError(RuntimeError):
@@ -89,12 +105,22 @@ OUTPUTS = (
     _output("tau_dot", "Real", "u_out[1]", "filtered torque rate", "N.m/s"),
     _output("h", "Real", "info.h", "barrier value (>= 0 inside the filter's safe set)"),
     _output("slack", "Real", "info.slack", "QP slack eps", "1/s2"),
-    _output("active", "Boolean", "info.active", "the barrier constraint bound the answer"),
+    _output("active", "Boolean", "info.active",
+            "the barrier constraint bound the answer, or the filter commanded its recovery "
+            "policy (then recovery is true too): C's info.active != 0"),
     _output("clipped", "Boolean", "info.clipped",
             "the barrier was inactive and the actuator box changed the request"),
+    # the expression is the variant's (``variables``): None, a constant false, without a policy
+    _output("recovery", "Boolean", None,
+            "the filter commanded its recovery policy (backup variant: C's info.active == "
+            "ACTIVE_RECOVERY, 2); always false for a filter without one"),
     _output("status", "Integer", "info.status",
             "step status (0 OK; the codes of the C header, SLIPGUARD_*)"),
 )
+# The backup variant's h and slack (``variables``).
+BACKUP_H = ("barrier value h_b, the soft-min of h along the rollout of the recovery policy "
+            "(>= 0: the rollout stays inside the filter's set)")
+BACKUP_SLACK_UNIT = "1/s"  # L_f h_b + L_g h_b u + alpha h_b + eps >= 0: relative degree one
 
 
 @dataclass(frozen=True)
@@ -106,6 +132,7 @@ class Kind:
     name: str  # --filter
     suffix: str  # of the model identifier: <vehicle><suffix>
     description: str
+    infix: str = ""  # of the generated files: <vehicle file's prefix><infix>filter.c
     extra_inputs: tuple[Variable, ...] = ()
     extra_outputs: tuple[Variable, ...] = ()
     real: str = "${p}real"
@@ -131,7 +158,7 @@ MU = _input("mu", None, "the host's friction estimate (scheduled filter)")
 KINDS = {
     "fixed": Kind("fixed", "", "the fixed-ellipse safety filter"),
     "scheduled": Kind(
-        "scheduled", "_sched", "the safety filter scheduled on speed and friction",
+        "scheduled", "_sched", "the safety filter scheduled on speed and friction", "sched_",
         extra_inputs=(MU,),
         extra_outputs=(_output("schedule_status", "Integer", "info.schedule_status",
                                "the schedule check alone (0 OK, 9 ERR_SCHEDULE_RANGE)"),),
@@ -143,7 +170,7 @@ KINDS = {
     # fmi2DoStep makes the state: the estimator advances exactly once per step however often
     # the outputs are read.
     "friction-aware": Kind(
-        "friction-aware", "_fa", "the friction-aware safety filter (estimates mu)",
+        "friction-aware", "_fa", "the friction-aware safety filter (estimates mu)", "fa_",
         extra_outputs=(
             _output("mu_hat", "Real", "info.mu_hat", "the estimator's friction estimate"),
             _output("mu_sigma", "Real", "info.mu_sigma", "its standard deviation"),
@@ -159,7 +186,7 @@ KINDS = {
         before_call="  c->fa_next = c->fa;\n",
         advance=("  c->fa = c->fa_next;\n  c->tick += 1;\n"
                  "  c->stale = 1; /* the outputs now answer the new state */\n"),
-        needs=("slipguard_fa_init", "slipguard_fa_step")),
+        needs=("${p}init", "${p}step")),
 }
 
 
@@ -200,39 +227,73 @@ def _read_record(source: Path) -> dict:
     return json.loads(source.with_suffix(".json").read_text())
 
 
+def _toml_prefix(vehicle: Path) -> str | None:
+    """The vehicle file's [codegen] prefix, None if it cannot be read (load_vehicle, later,
+    says what is wrong with it)."""
+    try:
+        with open(vehicle, "rb") as fh:
+            prefix = tomllib.load(fh).get("codegen", {}).get("prefix")
+    except (OSError, tomllib.TOMLDecodeError):
+        return None
+    return prefix if isinstance(prefix, str) else None
+
+
+def committed_source(kind: Kind, vehicle: Path) -> Path | None:
+    """generated/<prefix><infix>filter.c when it was generated from this vehicle file (its
+    record names it: the repository's vehicle files, whose builds are committed), else None."""
+    prefix = _toml_prefix(vehicle)
+    if prefix is None:
+        return None
+    source = GENERATED_DIR / f"{prefix}{kind.infix}filter.c"
+    if not source.exists() or not source.with_suffix(".json").exists():
+        return None
+    record = _read_record(source)
+    return source if record.get("vehicle_file") == repo_relative(vehicle) else None
+
+
+def _checked(kind: Kind, source: Path) -> FilterSources:
+    """The committed files of ``source``, refused when the header lacks what ``kind`` calls
+    or a linked filter's files are missing."""
+    found = FilterSources(source, source.with_suffix(".h"), _read_record(source))
+    text = found.header.read_text()
+    lacking = [n for n in (_sub(n, p=found.prefix) for n in kind.needs) if n not in text]
+    if lacking:
+        raise FmuError(f"--filter {kind.name}: generated/{found.header.name} lacks "
+                       f"{', '.join(lacking)} (run make codegen)")
+    missing = [p.name for p in found.files if not p.exists()]
+    if missing:
+        raise FmuError(f"--filter {kind.name}: {', '.join(missing)} missing in "
+                       "generated/ (run make codegen)")
+    return found
+
+
 def filter_sources(kind: Kind, vehicle: Path | None, work: Path) -> FilterSources:
-    """The generated C of ``kind`` for ``vehicle`` (default: the committed files of
-    generated/; another vehicle file is generated into ``work``, or the build cache)."""
-    default = vehicle is None or vehicle.resolve() == DEFAULT_VEHICLE.resolve()
+    """The generated C of ``kind`` for ``vehicle`` (default vehicles/marty.toml): the committed
+    files of generated/ for a vehicle file of the repository (its record names it), else
+    generated into ``work`` (scheduled) or the build cache (fixed, as ``from_config``)."""
+    path = DEFAULT_VEHICLE if vehicle is None else vehicle
+    default = path.resolve() == DEFAULT_VEHICLE.resolve()
+    source = committed_source(kind, path)
+    if source is not None:
+        return _checked(kind, source)
     if kind.name == "friction-aware":
-        header = GENERATED_DIR / "slipguard_fa_filter.h"
-        if not header.exists() or not all(n in header.read_text() for n in kind.needs):
+        if default:
             raise FmuError("--filter friction-aware is not available yet: the friction-aware "
-                           f"filter (generated/{header.name}, slipguard_fa_init/"
+                           "filter (generated/slipguard_fa_filter.h, slipguard_fa_init/"
                            "slipguard_fa_step) has not been generated; use fixed or scheduled")
-        if not default:
-            raise FmuError("--filter friction-aware is available for the default vehicle only")
-        source = header.with_suffix(".c")
-        found = FilterSources(source, header, _read_record(source))
-        missing = [p.name for p in found.files if not p.exists()]
-        if missing:
-            raise FmuError(f"--filter friction-aware: {', '.join(missing)} missing in "
-                           "generated/ (run make codegen)")
-        return found
-    config = load_vehicle(vehicle) if not default else None
+        raise FmuError("--filter friction-aware: only for a vehicle file whose friction-aware "
+                       f"filter is committed in generated/ (friction_aware = true), not {path}")
+    if default:
+        raise FmuError(f"--filter {kind.name}: generated/slipguard_{kind.infix}filter.c of "
+                       f"{repo_relative(DEFAULT_VEHICLE)} is missing (run make codegen)")
     if kind.name == "fixed":
-        if default:
-            source = GENERATED_DIR / "slipguard_filter.c"
-        else:
-            source = build_filter(vehicle).source  # generated (and cached) like from_config
+        source = build_filter(path).source  # generated (and cached) like from_config
     else:
-        if default:
-            source = GENERATED_DIR / "slipguard_sched_filter.c"
-        else:
-            builds = [b for b in builds_of(config) if b.scheduled]
-            if not builds:
-                raise FmuError(f"{vehicle} asks for no scheduled filter")
-            source = generate(config, work / "generated", builds)[0].source
+        config = load_vehicle(path)
+        builds = [b for b in builds_of(config) if b.scheduled]
+        if not builds:
+            raise FmuError(f"{path} asks for no scheduled filter")
+        source = generate(config, work / "generated", builds)[0].source
     return FilterSources(source, source.with_suffix(".h"), _read_record(source))
 
 
@@ -242,6 +303,39 @@ def identifier(kind: Kind, name: str) -> str:
     return ident if not ident[0].isdigit() else "_" + ident
 
 
+def recovery_macro(src: FilterSources) -> str | None:
+    """The C macro of ``info.active``'s recovery value, ``<PREFIX>ACTIVE_RECOVERY`` of the
+    filter that fills ``info`` (a friction-aware filter's: its scheduled filter's), for the
+    backup variant; None for a variant without a recovery policy. Refused when the header
+    (or a linked one) does not define it."""
+    rec = src.record
+    if rec.get("variant") != "backup":
+        return None
+    macro = f"{(rec.get('filter_prefix') or rec['prefix']).upper()}ACTIVE_RECOVERY"
+    headers = [p for p in src.files if p.suffix == ".h"]
+    if not any(re.search(rf"^#define {macro}\b", p.read_text(), re.M) for p in headers):
+        raise FmuError(f"{src.header.name}: a backup-variant filter whose headers do not "
+                       f"define {macro} (run make codegen)")
+    return macro
+
+
+def variables(kind: Kind, src: FilterSources) -> tuple[Variable, ...]:
+    """``kind``'s variables (inputs, then outputs) for this filter's variant: ``recovery``
+    reads C's ``info.active == <PREFIX>ACTIVE_RECOVERY`` (None, a constant false, without a
+    recovery policy); the backup variant's ``h`` is h_b and its slack in 1/s."""
+    macro = recovery_macro(src)
+    outs = []
+    for v in kind.outputs:
+        if v.name == "recovery" and macro is not None:
+            v = replace(v, expr=f"(info.active == {macro})")
+        elif v.name == "h" and macro is not None:
+            v = replace(v, description=BACKUP_H)
+        elif v.name == "slack" and macro is not None:
+            v = replace(v, unit=BACKUP_SLACK_UNIT)
+        outs.append(v)
+    return kind.inputs + tuple(outs)
+
+
 @dataclass(frozen=True)
 class Layout:
     """The value references: Real inputs, Real outputs, Integer outputs, Boolean outputs."""
@@ -249,10 +343,19 @@ class Layout:
     variables: tuple[Variable, ...]
 
     @classmethod
-    def of(cls, kind: Kind) -> "Layout":
-        outs = kind.outputs
-        return cls(tuple(kind.inputs) + tuple(v for t in ("Real", "Integer", "Boolean")
-                                              for v in outs if v.type == t))
+    def of(cls, kind: Kind, src: FilterSources) -> "Layout":
+        found = variables(kind, src)
+        ins = tuple(v for v in found if v.causality == "input")
+        return cls(ins + tuple(v for t in ("Real", "Integer", "Boolean")
+                               for v in found if v.causality == "output" and v.type == t))
+
+    @property
+    def inputs(self) -> tuple[Variable, ...]:
+        return tuple(v for v in self.variables if v.causality == "input")
+
+    @property
+    def outputs(self) -> tuple[Variable, ...]:
+        return tuple(v for v in self.variables if v.causality == "output")
 
     def count(self, type_: str, causality: str | None = None) -> int:
         return sum(v.type == type_ and causality in (None, v.causality) for v in self.variables)
@@ -288,15 +391,17 @@ def render_glue(kind: Kind, layout: Layout, src: FilterSources, guid: str) -> st
     lines = [f"  {real} x[5], u_des[2], u_out[2]; /* the step's x[5], u_des[2], u_out[2] */",
              f"  {info} info;"]
     lines += [f"  {v.slot} = ({real})c->real[{layout.vr(v.name)}];"
-              for v in kind.inputs if v.slot]
+              for v in layout.inputs if v.slot]
     body = "\n".join(lines) + "\n" + _sub(kind.before_call, **names)
     body += f"  (void){_sub(kind.call, **names, **extra)};\n"
-    for v in kind.outputs:
+    for v in layout.outputs:
         vr = layout.vr(v.name)
         if v.type == "Real":
             body += f"  c->real[{vr}] = (fmi2Real){v.expr};\n"
         elif v.type == "Integer":
             body += f"  c->integer[{vr - layout.vr_integer}] = (fmi2Integer){v.expr};\n"
+        elif v.expr is None:  # recovery of a filter without a recovery policy
+            body += f"  c->boolean[{vr - layout.vr_boolean}] = fmi2False; /* no {v.name} */\n"
         else:
             body += (f"  c->boolean[{vr - layout.vr_boolean}] = "
                      f"{v.expr} != 0 ? fmi2True : fmi2False;\n")
@@ -434,7 +539,7 @@ def build_fmu(kind: str = "fixed", vehicle: Path | None = None,
         work = Path(tmp)
         src = sources or filter_sources(k, vehicle, work)
         ident = identifier(k, src.record.get("name", "slipguard"))
-        layout = Layout.of(k)
+        layout = Layout.of(k, src)
         probe = render_glue(k, layout, src, "{}")  # the GUID covers everything but itself
         guid = _guid(ident.encode(), *(path.read_bytes() for path in src.files),
                      probe.encode(), model_description(k, layout, src, ident, "").encode())

@@ -3,7 +3,10 @@
 FMPy validates each FMU and steps it the way a host at the control period does: set the inputs
 at t, read the outputs (direct feedthrough: the filter's answer to those inputs), doStep. The
 answers must be `SafetyFilter.step`'s (and `ScheduledFilter.step`'s) bit for bit: the same C,
-compiled on this machine with the extension's flags.
+compiled on this machine with the extension's flags. The default filters are the backup
+variant's, whose C `info.active` is 0, 1 or 2 (ACTIVE_RECOVERY): the FMU's Booleans `active`
+(!= 0) and `recovery` (== 2) carry it. The one-step filter's (vehicles/marty-bounded.toml) are
+checked too.
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ import slipguard
 from slipguard import cli, fmu
 from slipguard.codegen.status import FILTERED, Status
 from slipguard.replay import filter_log, read_log
-from slipguard.vehicles.config import GENERATED_DIR, REPO_ROOT
+from slipguard.vehicles.config import BOUNDED_VEHICLE, GENERATED_DIR, REPO_ROOT
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
@@ -29,6 +32,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 DRIVE = REPO_ROOT / "examples" / "ecu" / "drive.csv"
 REAL_OUT = ("delta_dot", "tau_dot", "h", "slack")
+BOOL_OUT = ("active", "clipped", "recovery")
 FA_AVAILABLE = (GENERATED_DIR / "slipguard_fa_filter.h").exists()
 
 
@@ -63,8 +67,7 @@ class Host:
         out = dict(zip(REAL_OUT, self.slave.getReal([self.vr[n] for n in REAL_OUT])))
         out.update(zip(self.integers, self.slave.getInteger([self.vr[n] for n in
                                                              self.integers])))
-        out.update(zip(("active", "clipped"),
-                       self.slave.getBoolean([self.vr["active"], self.vr["clipped"]])))
+        out.update(zip(BOOL_OUT, self.slave.getBoolean([self.vr[n] for n in BOOL_OUT])))
         return out
 
     def step(self, x, u, mu=None) -> dict:
@@ -102,7 +105,7 @@ def reference(f, x, u, mu=None) -> dict:
     u_out, info = f.step(x, u) if mu is None else f.step(x, u, mu=mu)
     ref = {"delta_dot": u_out[0], "tau_dot": u_out[1], "h": info.h, "slack": info.slack,
            "status": int(info.status), "active": bool(info.active),
-           "clipped": bool(info.clipped)}
+           "clipped": bool(info.clipped), "recovery": bool(info.recovery)}
     if mu is not None:
         ref["schedule_status"] = int(info.schedule_status)
     return ref
@@ -148,9 +151,10 @@ def test_contents_and_variables(built, kind, ident, filter_c):
             "tau": ("input", "Real", "N.m"), "delta_dot_des": ("input", "Real", "rad/s"),
             "tau_dot_des": ("input", "Real", "N.m/s"),
             "delta_dot": ("output", "Real", "rad/s"), "tau_dot": ("output", "Real", "N.m/s"),
-            "h": ("output", "Real", None), "slack": ("output", "Real", "1/s2"),
+            # the backup variant's slack: L_f h_b + L_g h_b u + alpha h_b + eps >= 0, in 1/s
+            "h": ("output", "Real", None), "slack": ("output", "Real", "1/s"),
             "active": ("output", "Boolean", None), "clipped": ("output", "Boolean", None),
-            "status": ("output", "Integer", None)}
+            "recovery": ("output", "Boolean", None), "status": ("output", "Integer", None)}
     if kind == "scheduled":
         want |= {"mu": ("input", "Real", None), "schedule_status": ("output", "Integer", None)}
     assert got == want  # exact: codegen-text (names, causalities, types, units)
@@ -170,12 +174,15 @@ def test_random_states_bit_identical_to_safety_filter(hosts, default_filter):
     rng = np.random.default_rng(20261215)
     X, U = random_states(rng, 300, default_filter), _requests(rng, 300)
     host = hosts["fixed"]
-    statuses = set()
+    statuses, actives = set(), set()
     for i, (x, u) in enumerate(zip(X, U)):
         ref = reference(default_filter, x, u)
-        assert_same(host.step(x, u), ref, f"row {i}")
+        got = host.step(x, u)
+        assert_same(got, ref, f"row {i}")
         statuses.add(ref["status"])
+        actives.add(c_active(got))
     assert Status.OK in statuses  # the draw exercises the filter, not only its refusals
+    assert actives == {0, 1, 2}  # exact: integer (inactive, active and recovery all drawn)
 
 
 def test_random_states_bit_identical_to_scheduled_filter(hosts):
@@ -188,10 +195,18 @@ def test_random_states_bit_identical_to_scheduled_filter(hosts):
         assert_same(host.step(x, u, mu), reference(g, x, u, mu), f"row {i}")
 
 
+def c_active(out: dict) -> int:
+    """C's info.active from the FMU's Booleans: ACTIVE_RECOVERY (2) if recovery, else 0 or 1."""
+    assert out["active"] or not out["recovery"], out  # recovery is active
+    return 2 if out["recovery"] else int(out["active"])
+
+
 def test_drive_log_bit_identical_to_replay(built, default_filter, tmp_path):
-    """The ECU's drive log through the FMU: the commands of `slipguard replay`."""
+    """The ECU's drive log through the FMU: the commands of `slipguard replay`, its active
+    column (0, 1, 2 = recovery) included."""
     data = read_log(DRIVE)
     replay = filter_log(default_filter, data)
+    assert set(np.unique(replay[:, 7])) == {0.0, 1.0, 2.0}  # exact: integer (all three occur)
     host = Host(built["fixed"], tmp_path)
     try:
         outs = [host.step(row[1:6], row[6:8]) for row in data]
@@ -204,9 +219,90 @@ def test_drive_log_bit_identical_to_replay(built, default_filter, tmp_path):
     commands = np.column_stack([
         data[:, 0], u, np.where(judged, data[:, 4] + u[:, 0] * dt, data[:, 4]),
         np.where(judged, data[:, 5] + u[:, 1] * dt, data[:, 5]), status,
-        [o["h"] for o in outs], [o["active"] for o in outs]])
+        [o["h"] for o in outs], [c_active(o) for o in outs]])
     assert host.dt == dt
     assert np.array_equal(bits(commands), bits(replay))  # exact: same-machine
+
+
+@pytest.fixture(scope="module")
+def built_bounded(tmp_path_factory) -> dict[str, Path]:
+    """The one-step ECBF filter's FMUs (vehicles/marty-bounded.toml: its committed builds)."""
+    out = tmp_path_factory.mktemp("fmu-bounded")
+    return {kind: fmu.build_fmu(kind, BOUNDED_VEHICLE, out_dir=out) for kind in fmu.KINDS}
+
+
+@pytest.mark.parametrize("kind, ident, prefix", [
+    ("fixed", "marty_bounded", "slipguard_bounded_"),
+    ("scheduled", "marty_bounded_sched", "slipguard_bounded_sched_"),
+    ("friction-aware", "marty_bounded_fa", "slipguard_bounded_fa_")])
+def test_bounded_vehicle_uses_its_committed_builds(built_bounded, kind, ident, prefix):
+    """--vehicle vehicles/marty-bounded.toml wraps the committed slipguard_bounded_* files
+    untouched; its variant has no recovery policy (recovery a constant false) and its slack
+    is in 1/s2 (the ECBF constraint on L_f^2 h)."""
+    path = built_bounded[kind]
+    assert path.name == f"{ident}.fmu"
+    assert validate_fmu(str(path)) == []
+    with zipfile.ZipFile(path) as zf:
+        glue = zf.read("sources/slipguard_fmu.c").decode()
+        for ext in (".c", ".h"):
+            committed = (GENERATED_DIR / f"{prefix}filter{ext}").read_bytes()
+            assert zf.read(f"sources/{prefix}filter{ext}") == committed  # exact: codegen-text
+    assert "ACTIVE_RECOVERY" not in glue and "= fmi2False; /* no recovery */" in glue
+    md = fmpy.read_model_description(str(path))
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["slack"] == "1/s2"  # exact: codegen-text
+    assert md.coSimulation.modelIdentifier == ident  # exact: codegen-text
+
+
+def test_bounded_fmus_bit_identical_to_their_filters(built_bounded, tmp_path):
+    """The bounded FMUs answer as SafetyFilter.bounded() and ScheduledFilter.bounded() do on
+    random states, and FrictionAwareFilter.bounded() on the drive log; never recovery."""
+    f, g, fa = (slipguard.SafetyFilter.bounded(), slipguard.ScheduledFilter.bounded(),
+                slipguard.FrictionAwareFilter.bounded())
+    assert (f.variant, g.variant) == ("bounded",) * 2  # exact: codegen-text
+    assert fa.prefix == "slipguard_bounded_fa_"  # exact: codegen-text
+    rng = np.random.default_rng(11)
+    X, U = random_states(rng, 200, f), _requests(rng, 200)
+    mus = rng.uniform(0.15, 1.05, 200)
+    hosts = {k: Host(built_bounded[k], tmp_path / k) for k in built_bounded}
+    actives = set()
+    try:
+        for i, (x, u, mu) in enumerate(zip(X, U, mus)):
+            got = hosts["fixed"].step(x, u)
+            assert_same(got, reference(f, x, u), f"fixed row {i}")
+            assert_same(hosts["scheduled"].step(x, u, mu), reference(g, x, u, mu),
+                        f"scheduled row {i}")
+            actives.add(c_active(got))
+        for i, row in enumerate(read_log(DRIVE)[:600]):
+            x, u = row[1:6], row[6:8]
+            got = hosts["friction-aware"].step(x, u)
+            assert_same(got, reference(fa, x, u), f"friction-aware row {i}")
+    finally:
+        for host in hosts.values():
+            host.close()
+    assert actives == {0, 1}  # exact: integer (both drawn, no recovery: no policy)
+
+
+def test_cli_fmu_of_another_vehicle_file(tmp_path, capsys):
+    assert cli.main(["fmu", "--filter", "scheduled", "--vehicle", str(BOUNDED_VEHICLE),
+                     "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "marty_bounded_sched.fmu").exists()
+    assert "marty_bounded_sched.fmu" in capsys.readouterr().out
+
+
+def test_backup_headers_must_define_the_recovery_value(tmp_path):
+    """A backup-variant filter's recovery output reads <PREFIX>ACTIVE_RECOVERY: a header
+    without it is refused, not wrapped with a recovery that is never true."""
+    for ext in (".c", ".h"):
+        text = (GENERATED_DIR / f"slipguard_filter{ext}").read_text()
+        if ext == ".h":
+            text = text.replace("#define SLIPGUARD_ACTIVE_RECOVERY", "#define SLIPGUARD_GONE")
+        (tmp_path / f"slipguard_filter{ext}").write_text(text)
+    record = {**fmu._read_record(GENERATED_DIR / "slipguard_filter.c")}
+    src = fmu.FilterSources(tmp_path / "slipguard_filter.c", tmp_path / "slipguard_filter.h",
+                            record)
+    with pytest.raises(fmu.FmuError, match="SLIPGUARD_ACTIVE_RECOVERY"):
+        fmu.build_fmu("fixed", out_dir=tmp_path / "out", sources=src)
 
 
 BAD = [  # (what, x, u_des, status)
@@ -408,7 +504,8 @@ def test_friction_aware_fmu_on_the_drive_log(tmp_path):
             u_ref, info = ref_filter.step(x, u)
             ref = {"delta_dot": u_ref[0], "tau_dot": u_ref[1], "h": info.h,
                    "slack": info.slack, "status": int(info.status),
-                   "active": bool(info.active), "clipped": bool(info.clipped)}
+                   "active": bool(info.active), "clipped": bool(info.clipped),
+                   "recovery": bool(info.recovery)}
             assert_same(got[0], ref, f"row {i}")
             assert np.array_equal(bits(got[1]),  # exact: same-machine
                                   bits([getattr(info, n) for n in FA_OUT])), (i, got, info)
