@@ -31,6 +31,7 @@ from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
+from .codegen.backup import ACTIVE_RECOVERY
 from .codegen.estimator_render import EstStatus
 from .codegen.status import Status
 from .reference import (TOLERANCE, clarabel_problem, default_settings, reference_settings,
@@ -42,6 +43,11 @@ SCHED_MU = costs.SCHED_MU  # 0.3, the friction bench_step.c also calls the sched
 CLARABEL_DEFAULT = "Clarabel, default settings"
 FA_LINE = "friction-aware C step"
 CLARABEL_TIGHT = f"Clarabel, tol {TOLERANCE:.0e} (reference)"
+FIXED_LINE, SCHED_LINE = "C step (C loop)", f"scheduled C step (mu {SCHED_MU})"
+# the one-step filter's builds (vehicles/marty-bounded.toml), beside the default's
+BOUNDED_LINES = ("one-step C step", f"one-step scheduled (mu {SCHED_MU})",
+                 "one-step friction-aware")
+CLARABEL_BOUNDED = "Clarabel, default, one-step QP"
 
 
 def bench_states(f: SafetyFilter, n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
@@ -126,24 +132,35 @@ def _status_summary(status, codes=Status) -> str:
     return ", ".join(f"{codes(int(v)).name} {c}" for v, c in zip(values, counts))
 
 
-def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0) -> dict[str, list]:
-    """Every timed line, ``rounds`` rounds, interleaved in a shuffled order each round."""
+def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0,
+             bounded: SafetyFilter | None = None) -> dict[str, list]:
+    """Every timed line, ``rounds`` rounds, interleaved in a shuffled order each round; with
+    ``bounded`` (the one-step filter) also its three C steps and Clarabel on its QP."""
     problems_default = [clarabel_problem(f, x, u, settings=default_settings())[0]
                         for x, u in zip(X, U)]
     problems_tight = [clarabel_problem(f, x, u, settings=reference_settings())[0]
                       for x, u in zip(X, U)]
     rows = list(zip(X, U))
-    loops = {"fixed": CLoop(X, U, "slipguard_"), "sched": CLoop(X, U, "slipguard_sched_"),
-             "fa": CLoop(X, U, "slipguard_fa_")}
+    p = f.prefix
+    loops = {"fixed": CLoop(X, U, p), "sched": CLoop(X, U, p + "sched_"),
+             "fa": CLoop(X, U, p + "fa_")}
     lines = {
-        "C step (C loop)": lambda: loops["fixed"].round(c_passes),
-        f"scheduled C step (mu {SCHED_MU})": lambda: loops["sched"].round(c_passes),
+        FIXED_LINE: lambda: loops["fixed"].round(c_passes),
+        SCHED_LINE: lambda: loops["sched"].round(c_passes),
         FA_LINE: lambda: loops["fa"].round(c_passes),
         "f.step (Python)": lambda: python_step_round(f, rows),
         "f.step_batch per row": lambda: batch_round(f, X, U, c_passes),
         CLARABEL_DEFAULT: lambda: clarabel_round(problems_default),
         CLARABEL_TIGHT: lambda: clarabel_round(problems_tight),
     }
+    if bounded is not None:
+        b = bounded.prefix
+        problems_bounded = [clarabel_problem(bounded, x, u, settings=default_settings())[0]
+                            for x, u in zip(X, U)]
+        for line, build in zip(BOUNDED_LINES, (b, b + "sched_", b + "fa_")):
+            loops[line] = CLoop(X, U, build)
+            lines[line] = (lambda loop: lambda: loop.round(c_passes))(loops[line])
+        lines[CLARABEL_BOUNDED] = lambda: clarabel_round(problems_bounded)
     names = list(lines)
     samples = {name: [] for name in names}
     order_rng = np.random.default_rng(seed)
@@ -157,7 +174,7 @@ def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0) -> dict[str, li
     return samples
 
 
-def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
+def agreement(f, X, U, u_c, slack_c, active) -> tuple[list[tuple], np.ndarray]:
     """Per input (delta_dot, tau_dot, slack): max over the states of |answer - reference| /
     (|reference| + s_i), s_i = sqrt(w_delta / w_i) (1 rad/s, and each other input's scale in
     the units the QP is rescaled to; the tests' 1e-6 criterion), max |answer - reference|, the
@@ -166,6 +183,9 @@ def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
     w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
     scale = np.sqrt(w[0] / w)
     ref, default, status, iters, iters_tight = [], [], [], [], []
+    # a backup-variant step that recovers commands its policy, not the QP's answer (it still
+    # reports the QP's slack): the C step's agreement is over the other states
+    qp_rows = np.asarray(active) != ACTIVE_RECOVERY
     for x, u in zip(X, U):
         ref.append(np.append(*solve_clarabel(f, x, u)))
         u_d, slack_d, status_d, iters_d = solve_clarabel_default(f, x, u)
@@ -181,8 +201,13 @@ def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
              f"statuses: {', '.join(f'{s} {status.count(s)}' for s in sorted(set(status)))}; "
              f"iterations median {statistics.median(iters):.0f}, max {max(iters)} (reference: "
              f"median {statistics.median(iters_tight):.0f}, max {max(iters_tight)})"),
-            ("C step", np.column_stack([u_c, slack_c]), "")):
+            ("C step", np.column_stack([u_c, slack_c]),
+             f"over the {int(qp_rows.sum())} states it answers by the QP (the other "
+             f"{int((~qp_rows).sum())} command the recovery policy)"
+             if not qp_rows.all() else "")):
         err = np.abs(got - ref)
+        if name == "C step":
+            err[~qp_rows, :2] = 0.0
         rel = err / (np.abs(ref) + scale)
         out.append((name, rel.max(axis=0), err.max(axis=0), int((rel > 1e-6).any(axis=1).sum()),
                     note))
@@ -192,21 +217,25 @@ def agreement(f, X, U, u_c, slack_c) -> tuple[list[tuple], np.ndarray]:
 def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         seed: int = 7) -> dict[str, float]:
     """Time everything once and print it; returns the medians in ns."""
-    f, sched = SafetyFilter(), ScheduledFilter()
+    f, sched, bounded = SafetyFilter(), ScheduledFilter(), SafetyFilter.bounded()
     X, U = bench_states(f, n, seed)
     u_c, info = f.step_batch(X, U)
     _, info_s = sched.step_batch(X, U, SCHED_MU)
     t_start = time.perf_counter()
-    samples = time_all(f, X, U, rounds, c_passes)
+    samples = time_all(f, X, U, rounds, c_passes, bounded=bounded)
     t_timed = time.perf_counter() - t_start
     medians = {name: statistics.median(v) for name, v in samples.items()}
     ref_ns = medians[CLARABEL_DEFAULT]
-    n_active, n_active_s = int(info["active"].sum()), int(info_s["active"].sum())
+    n_active, n_active_s = int((info["active"] != 0).sum()), int((info_s["active"] != 0).sum())
+    n_recovery = int((info["active"] == ACTIVE_RECOVERY).sum())
     print(f"slipguard bench: filter {f.name!r} (variant {f.variant}). Every line on the same {n} "
           f"states (bench_states, seed {seed}):")
     print(f"  fixed filter (C step, f.step, step_batch, both Clarabel lines: the same QP): "
-          f"{n_active} of {n} with the barrier active ({100 * n_active / n:.0f} %); statuses: "
+          f"{n_active} of {n} with the barrier active ({100 * n_active / n:.0f} %; of them "
+          f"{n_recovery} commanding the recovery policy); statuses: "
           f"{_status_summary(info['status'])}")
+    print(f"  one-step filter {bounded.name!r} (variant {bounded.variant}), its lines and "
+          f"'{CLARABEL_BOUNDED}': the same states, its own QP")
     print(f"  scheduled filter at mu = {SCHED_MU}: {n_active_s} of {n} active "
           f"({100 * n_active_s / n:.0f} %); statuses: {_status_summary(info_s['status'])}")
     _say(f"{rounds} rounds, the lines interleaved in a shuffled order each round ({t_timed:.0f} s);"
@@ -222,16 +251,16 @@ def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         times = ref_ns / medians[name]
         ratio = "" if name == CLARABEL_DEFAULT else f"{times:.{0 if times >= 10 else 2}f}x"
         print(f"{name:<32}{_shown(medians[name]):>10}{spread:>22}{ratio:>24}")
-    sched_name = f"scheduled C step (mu {SCHED_MU})"
-    print(f"scheduled / fixed C step: {medians[sched_name] / medians['C step (C loop)']:.2f} "
-          f"(target <= 1.5)")
-    print(f"friction-aware / scheduled C step: {medians[FA_LINE] / medians[sched_name]:.2f} "
-          f"(friction-aware: estimator + scheduled filter, stateful, initialised once at mu0 = "
-          f"{SCHED_MU}, one tick per call)")
-    print("(the paper reports 38.7-40 us mean per solve; target C <= 300 ns, f.step <= 3 us, "
-          "step_batch <= 400 ns per row)")
+    for label, (fixed_line, sched_line, fa_line) in (
+            (f.variant, (FIXED_LINE, SCHED_LINE, FA_LINE)), ("one-step", BOUNDED_LINES)):
+        print(f"{label}: scheduled / fixed C step {medians[sched_line] / medians[fixed_line]:.2f}"
+              f" (target <= 1.5); friction-aware / scheduled C step "
+              f"{medians[fa_line] / medians[sched_line]:.2f} (target <= 2)")
+    print(f"(friction-aware: estimator + scheduled filter, stateful, initialised once at mu0 = "
+          f"{SCHED_MU}, one tick per call; the paper reports 38.7-40 us mean per solve; the "
+          f"card's bound: 50 us)")
 
-    rows, scale = agreement(f, X, U, u_c, info["slack"])
+    rows, scale = agreement(f, X, U, u_c, info["slack"], info["active"])
     print()
     _say(f"agreement with the reference (Clarabel at tol {TOLERANCE:.0e}, polished on its active "
          f"set) on the same {n} states, per input: max |answer - reference| / (|reference| + s),"
@@ -293,14 +322,15 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
             _say(f"  {prefix} on the states: {_status_summary(status, codes)}")
         if bad is not None:
             _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1], codes)}")
-    fixed, sched = counted.get("slipguard_"), counted.get("slipguard_sched_")
-    if fixed and sched and fixed[0] is not None and sched[0] is not None:
-        print(f"scheduled / fixed instructions (medians over the states): "
-              f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5)")
-    fa = counted.get("slipguard_fa_")
-    if fa and sched and fa[0] is not None and sched[0] is not None:
-        print(f"friction-aware / scheduled instructions (medians over the states): "
-              f"{np.median(fa[0][0]) / np.median(sched[0][0]):.2f} (target <= 2)")
+    for family in ("slipguard_", "slipguard_bounded_"):
+        fixed, sched = counted.get(family), counted.get(family + "sched_")
+        fa = counted.get(family + "fa_")
+        if not (fixed and sched and fa) or None in (fixed[0], sched[0], fa[0]):
+            continue
+        print(f"{family}: scheduled / fixed instructions (medians over the states) "
+              f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5); "
+              f"friction-aware / scheduled {np.median(fa[0][0]) / np.median(sched[0][0]):.2f} "
+              f"(target <= 2)")
     print("(goals: the one-step filters <= 3000 instructions per step, the backup variant "
           "<= 250 000; worst within 1.5x of the median over valid states; the friction-aware "
           "step <= 2x the scheduled one)")
