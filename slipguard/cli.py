@@ -22,6 +22,7 @@ import casadi as ca
 
 from . import campaign, fmu, plots, results
 from .bindings.filter import SafetyFilter
+from .codegen.backup import ACTIVE_RECOVERY
 from .codegen.generate import generate_file
 from .codegen.plant import generate_plant
 from .envelope_plot import plot_phase_portraits
@@ -74,7 +75,11 @@ def cmd_replay(args) -> int:
     write_commands(path, commands)
     plots.replay_figure(data, commands, f, out / f"{args.log.stem}-filtered.png")
     bad = int((commands[:, 5] != 0).sum())
-    print(f"replay: {len(data)} ticks, barrier active on {int(commands[:, 7].sum())}, "
+    active = commands[:, 7]  # C's info.active: 0, 1, or ACTIVE_RECOVERY (backup variant)
+    n_active = int((active != 0).sum())
+    recovery = (f" (the recovery policy on {int((active == ACTIVE_RECOVERY).sum())})"
+                if f.variant == "backup" else "")
+    print(f"replay: {len(data)} ticks, barrier active on {n_active}{recovery}, "
           f"{bad} with a non-zero status; wrote {path} and {path.with_suffix('.png')}")
     return 0
 
@@ -209,7 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
     env.add_argument("--out", type=Path, default=Path("out/envelope"))
     env.set_defaults(run=cmd_envelope)
     fmu_ = sub.add_parser("fmu", help="the filter as an FMI 2.0 co-simulation FMU (make fmu)")
-    fmu_.add_argument("--filter", choices=list(fmu.KINDS), default="fixed")
+    fmu_.add_argument("--filter", choices=list(fmu.KINDS), default="fixed",
+                      help="the vehicle file's fixed, scheduled or friction-aware build "
+                      "(--vehicle vehicles/marty-bounded.toml: the one-step ECBF filter's)")
     fmu_.add_argument("--out", type=Path, default=Path("out/fmu"))
     fmu_.set_defaults(run=cmd_fmu)
     for p in (sim, exp, rep, env, fmu_):

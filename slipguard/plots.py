@@ -77,6 +77,14 @@ def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Pat
 
 
 H_LABEL = "filter's barrier h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]"
+# the backup variant's info.h: the soft-min of that h along the rollout of its recovery policy
+H_B_LABEL = ("filter's barrier h_b = soft-min along the recovery rollout of "
+             "h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]")
+
+
+def h_label(f) -> str:
+    """What filter f reports as h (info.h): h_b for the backup variant, else h."""
+    return H_B_LABEL if f.variant == "backup" else H_LABEL
 STEER_LABEL = "steering [rad, handwheel]"
 TORQUE_LABEL = "torque [N m]"
 
@@ -91,17 +99,20 @@ def replay_plot(data: np.ndarray, commands: np.ndarray, f):
     delta_des = data[:, 4] + data[:, 6] * dt
     tau_des = data[:, 5] + data[:, 7] * dt
     fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
+    backup = f.variant == "backup"
     sc = axes[0].scatter(beta, r, c=commands[:, 6], cmap="viridis", s=5)
     _draw_ellipse(axes[0], f.ellipse, label=f"MPREl (d = {f.ellipse['d']:g})")
     if f.d_margin > 0:
-        _draw_ellipse(axes[0], f.ellipse, d=f.ellipse["d"] - f.d_margin, ls="--",
-                      label=f"filter's set (h = 0, d - d_margin = {f.ellipse['d'] - f.d_margin:g})")
+        inner = f.ellipse["d"] - f.d_margin
+        what = "the rollout's bound" if backup else "filter's set"
+        _draw_ellipse(axes[0], f.ellipse, d=inner, ls="--",
+                      label=f"{what} (h = 0, d - d_margin = {inner:g})")
     axes[0].legend(loc="lower left", fontsize=7)
     axes[0].set_xlabel("sideslip beta [rad]")
     axes[0].set_ylabel("yaw rate r [rad/s]")
-    axes[0].set_title("logged states, coloured by the filter's h")
+    axes[0].set_title(f"logged states, coloured by the filter's {'h_b' if backup else 'h'}")
     # below the phase plane, so its label cannot be read as the time panel's axis
-    fig.colorbar(sc, ax=axes[0], location="bottom", shrink=0.8, label=H_LABEL)
+    fig.colorbar(sc, ax=axes[0], location="bottom", shrink=0.8, label=h_label(f))
     axes[1].plot(t, delta_des * ratio, color="tab:green", label="logged steering request")
     axes[1].plot(t, commands[:, 3] * ratio, color="tab:blue", label="slipguard steering")
     axes[1].set_ylabel(STEER_LABEL)
@@ -119,7 +130,8 @@ def replay_plot(data: np.ndarray, commands: np.ndarray, f):
 
 
 def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
-    """A replayed log: phase plane coloured by the filter's h (colour bar below it), and the
+    """A replayed log: phase plane coloured by the filter's h (h_b for the backup variant;
+    colour bar below it), and the
     logged vs filtered steering (left axis, handwheel rad) and torque (right axis, N m) over
     time."""
     fig = replay_plot(data, commands, f)
