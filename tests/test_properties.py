@@ -9,6 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import slipguard
 from slipguard import Status
 
 SPECIAL = [math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, -5e-324, 1e300, -1e300,
@@ -45,19 +46,33 @@ def expected_status(f, x, u):
     return Status.OK
 
 
+@pytest.fixture(scope="module", params=["default", "bounded"])
+def box_filter(request, default_filter):
+    """The filters with the actuator box in the QP: the default (backup variant) and the
+    one-step ECBF filter (vehicles/marty-bounded.toml)."""
+    return default_filter if request.param == "default" else slipguard.SafetyFilter.bounded()
+
+
 @settings(max_examples=3000, deadline=None)
 @given(STATE, REQUEST)
 @pytest.mark.slow
-def test_any_input_has_documented_status_and_finite_output(default_filter, x, u):
-    out, info = default_filter.step(np.array(x), np.array(u))
-    assert info.status == expected_status(default_filter, x, u)
+def test_any_input_has_documented_status_and_finite_output(box_filter, x, u):
+    f = box_filter
+    out, info = f.step(np.array(x), np.array(u))
+    assert info.status == expected_status(f, x, u)
     assert np.all(np.isfinite(out))
     assert all(math.isfinite(v) for v in (info.h, info.lfh, info.lf2h, info.slack,
                                           *info.lglfh))
-    bounds = default_filter.input_bounds
+    assert info.active or not info.recovery  # the recovery policy is reported as active too
+    if f.variant == "backup":
+        assert info.lf2h == 0.0  # exact: pass-through (h_b: relative degree one, documented 0)
+    else:
+        assert not info.recovery  # no recovery policy
+    bounds = f.input_bounds
     if info.status in (Status.OK, Status.ERR_REQUEST_NONFINITE, Status.ERR_REQUEST_RANGE):
-        # the bounded variant keeps the command after one period inside the actuator ranges
-        dt = default_filter.dt
+        # both keep the command after one period inside the actuator ranges (the backup
+        # variant's recovery policy too: the C clips it to the box)
+        dt = f.dt
         if abs(x[3]) <= bounds["delta_max"]:
             assert abs(x[3] + out[0] * dt) <= bounds["delta_max"] * (1 + 1e-12) + 1e-15
         if bounds["tau_lo"] <= x[4] <= bounds["tau_hi"]:
@@ -65,7 +80,7 @@ def test_any_input_has_documented_status_and_finite_output(default_filter, x, u)
             assert bounds["tau_lo"] - 1e-9 <= tau_next <= bounds["tau_hi"] + 1e-9
     else:
         # a bad state: the (repaired) request passes through
-        lim = default_filter.limits
+        lim = f.limits
         repaired = [0.0 if not math.isfinite(v) else max(-m, min(m, v))
                     for v, m in zip(u, (lim["delta_rate_max"], lim["tau_rate_max"]))]
         np.testing.assert_array_equal(out, repaired)  # exact: pass-through
