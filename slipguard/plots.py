@@ -78,8 +78,8 @@ def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Pat
 
 H_LABEL = "filter's barrier h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]"
 # the backup variant's info.h: the soft-min of that h along the rollout of its recovery policy
-H_B_LABEL = ("filter's barrier h_b = soft-min along the recovery rollout of "
-             "h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]")
+H_B_LABEL = ("filter's barrier h_b [-]: the soft-min along the recovery rollout of\n"
+             "h = (d - d_margin) - (a beta^2 + b beta r + c r^2)")
 
 
 def h_label(f) -> str:
