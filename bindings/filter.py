@@ -177,7 +177,7 @@ class SafetyFilter:
 
     @property
     def variant(self) -> str:
-        """Which filter variant was generated ('paper' or 'bounded')."""
+        """Which filter variant was generated ('paper', 'bounded' or 'backup')."""
         return self._c.record["variant"]
 
     @property

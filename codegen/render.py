@@ -48,8 +48,9 @@ INFO_FIELDS = (
     ("real", "lfh", "L_f h [1/s]"),
     ("real", "lf2h", "L_f^2 h [1/s^2]"),
     ("real", "lglfh[2]", "L_g L_f h: per rad/s of steer rate, per N m/s of torque rate"),
-    ("real", "slack", "QP slack eps [1/s^2]"),
-    ("int", "active", "1 if the barrier constraint is active"),
+    ("real", "slack", "QP slack eps [1/s^2; 1/s for the backup variant]"),
+    ("int", "active", "1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the "
+     "output is its recovery policy)"),
     ("int", "clipped", "1 if the barrier is inactive and the actuator box changed the request"),
     ("int", "status", "the status code of the step (also returned)"),
 )
