@@ -17,7 +17,16 @@ PAPER_VEHICLE = VEHICLES_DIR / "marty-paper.toml"
 
 @pytest.fixture(scope="session")
 def default_filter():
+    """The default vehicle file's filter (vehicles/marty.toml: the backup variant)."""
     return slipguard.SafetyFilter()
+
+
+@pytest.fixture(scope="session")
+def bounded_filter():
+    """The one-step ECBF filter on the same car (vehicles/marty-bounded.toml)."""
+    f = slipguard.SafetyFilter.bounded()
+    assert f.variant == "bounded"
+    return f
 
 
 @pytest.fixture(scope="session")
@@ -27,9 +36,19 @@ def paper_filter():
     return slipguard.SafetyFilter(committed("slipguard_paper_"))
 
 
-@pytest.fixture(scope="session", params=["default", "paper"])
-def any_filter(request, default_filter, paper_filter):
-    return default_filter if request.param == "default" else paper_filter
+@pytest.fixture(scope="session", params=["default", "bounded", "paper"])
+def any_filter(request, default_filter, bounded_filter, paper_filter):
+    """Every committed double build with a fixed ellipse: for checks that hold for any filter."""
+    return {"default": default_filter, "bounded": bounded_filter,
+            "paper": paper_filter}[request.param]
+
+
+@pytest.fixture(scope="session", params=["bounded", "paper"])
+def ecbf_filter(request, bounded_filter, paper_filter):
+    """The one-step ECBF filters (h the ellipse's, L_f^2 h and L_gL_f h in its QP): for checks
+    of that math, which the default backup filter does not have (tests/test_backup.py has its
+    own)."""
+    return bounded_filter if request.param == "bounded" else paper_filter
 
 
 def random_states(rng: np.random.Generator, n: int, f) -> np.ndarray:

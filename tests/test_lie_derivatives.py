@@ -1,4 +1,6 @@
-"""L_f h, L_f^2 h, L_gL_f h from the compiled C against an independent numpy model."""
+"""L_f h, L_f^2 h, L_gL_f h of the one-step ECBF filters (h the ellipse's) from the compiled C
+against an independent numpy model; f(x) of every fixed build against it. (The default vehicle
+file's backup filter has h_b, a rollout's barrier, instead: tests/test_backup.py.)"""
 from __future__ import annotations
 
 import numpy as np
@@ -6,7 +8,7 @@ from conftest import FD_RTOL, random_states
 from numpy_model import NumpyModel
 
 from slipguard.symbolic.spec import build_spec
-from slipguard.vehicles.config import load_vehicle
+from slipguard.vehicles.config import BOUNDED_VEHICLE, load_vehicle
 
 KINK_CLEARANCE = 1e-4  # skip states this close [rad] to a tire kink: FD would straddle it
 
@@ -39,8 +41,8 @@ def _close(got, want, scale):
     return np.abs(got - want) <= FD_RTOL * np.abs(want) + FD_RTOL * scale
 
 
-def test_lie_derivatives_match_finite_differences(any_filter):
-    rows, branches = _fd_checks(any_filter)
+def test_lie_derivatives_match_finite_differences(ecbf_filter):
+    rows, branches = _fd_checks(ecbf_filter)
     assert len(rows) >= 1000
     # both tire branches on both axles, in every combination
     assert branches == {(False, False), (False, True), (True, False), (True, True)}
@@ -64,7 +66,7 @@ def test_lgh_is_identically_zero():
     from slipguard.symbolic.barrier import ellipse_barrier, lie_terms
     from slipguard.symbolic.model import drift_dynamics, input_matrix, state_symbol
 
-    config = load_vehicle()
+    config = load_vehicle(BOUNDED_VEHICLE)  # the one-step filter's ellipse barrier
     x = state_symbol()
     lie = lie_terms(ellipse_barrier(x, config.ellipse), x, drift_dynamics(x, config.vehicle),
                     input_matrix())

@@ -1,4 +1,5 @@
-"""The C closed form against Clarabel solving the same QP, and mirror symmetry."""
+"""The one-step ECBF filters' C closed form against Clarabel solving the same QP (the backup
+filter's QP: tests/test_backup.py), and mirror symmetry of every fixed build."""
 from __future__ import annotations
 
 import numpy as np
@@ -17,9 +18,9 @@ def _requests(rng, n):
     return np.column_stack([rng.uniform(-8.0, 8.0, n), rng.uniform(-4.0e4, 4.0e4, n)])
 
 
-@pytest.fixture(scope="module", params=["default", "paper"])
-def comparison(request, default_filter, paper_filter):
-    f = default_filter if request.param == "default" else paper_filter
+@pytest.fixture(scope="module")
+def comparison(ecbf_filter):
+    f = ecbf_filter
     rng = np.random.default_rng(10)
     X = random_states(rng, N_SAMPLES, f)
     U = _requests(rng, N_SAMPLES)

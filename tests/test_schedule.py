@@ -1,4 +1,6 @@
-"""The MPREl scheduled on speed and friction: the committed grid, its smooth fit, certificates."""
+"""The MPREl scheduled on speed and friction: the committed grid, its smooth fit, certificates.
+The schedule is the one-step filter's (vehicles/marty-bounded.toml, generated/marty-bounded.
+schedule.toml); the default vehicle file's backup variant schedules no ellipse."""
 from __future__ import annotations
 
 import functools
@@ -16,11 +18,12 @@ from slipguard.symbolic.schedule_form import (CERTIFIED, DEGENERATE, STATUS_OK, 
                                               STATUS_SPEED_HELD, mu_hi, schedule_status,
                                               scheduled_ellipse, scheduled_ellipse_sx,
                                               scheduled_function, v_lo_of)
-from slipguard.vehicles.config import GENERATED_DIR, load_vehicle, VEHICLES_DIR
+from slipguard.vehicles.config import BOUNDED_VEHICLE, GENERATED_DIR, load_vehicle
 from slipguard.vehicles.provenance import input_differences, schedule_inputs
 
-DEFAULT = VEHICLES_DIR / "marty.toml"
-SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
+# The vehicle file whose filter is scheduled, and its schedule (the fits read the car from it)
+SCHEDULED = BOUNDED_VEHICLE
+SCHEDULE = GENERATED_DIR / "marty-bounded.schedule.toml"
 
 # Tolerances, named once.
 RECOMPUTE_RTOL = 1e-6  # a recomputed grid fit against the committed one
@@ -45,15 +48,15 @@ def data() -> dict:
 
 def _task(V, mu):
     _, curves, fit = settings_from(data())
-    return (str(DEFAULT), V, mu, asdict(curves), asdict(fit))
+    return (str(SCHEDULED), V, mu, asdict(curves), asdict(fit))
 
 
 def test_committed_file_records_its_source_and_covers_the_range():
     d = data()
-    config = load_vehicle(DEFAULT)
+    config = load_vehicle(SCHEDULED)
     src = d["source"]
     assert src["casadi"] == ca.__version__ == "3.8.2"
-    assert src["vehicle_file"] == "vehicles/marty.toml"
+    assert src["vehicle_file"] == "vehicles/marty-bounded.toml"
     # every input of the fit is recorded and is this vehicle file's (within INPUT_REL_TOL)
     assert input_differences(d["inputs"], schedule_inputs(config.vehicle, config.envelope)) == []
     speeds = sorted({p["V"] for p in d["point"]})
@@ -86,7 +89,7 @@ def test_recompute_grid_points(V, mu):
 
 
 def test_scheduled_matches_the_fixed_fit_at_the_vehicle_files_point():
-    config = load_vehicle(DEFAULT)
+    config = load_vehicle(SCHEDULED)
     V, mu = config.envelope.v_ref, config.vehicle.mu
     fixed = config.ellipse
     a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, data()))
@@ -105,7 +108,7 @@ def check_grid_points(d: dict, points: list[dict], workers: int = 2) -> None:
     each degenerate one really has its forward curve captured, and recovered in the committed
     simulation. (Also run on a copy of the file moved by a few ulp: test_float_policy.py.)"""
     _, curves, fit = settings_from(d)
-    tasks = [(str(DEFAULT), p["V"], p["mu"], asdict(curves), asdict(fit),
+    tasks = [(str(SCHEDULED), p["V"], p["mu"], asdict(curves), asdict(fit),
               (p["fit_a"], p["fit_b"], p["fit_c"])) for p in points]
     with ProcessPoolExecutor(workers) as ex:
         scales = list(ex.map(wall_scale, tasks))
@@ -142,7 +145,7 @@ def test_held_ellipse_recovers_at_a_degenerate_point():
     V, mu = 7.0, 0.9
     assert v_lo_of(mu, data()) > 8.0  # the speed really is held up
     abcd = tuple(float(v) for v in scheduled_ellipse(V, mu, data()))
-    rep = recover_point((str(DEFAULT), V, mu, abcd, 0.2, 4.0))
+    rep = recover_point((str(SCHEDULED), V, mu, abcd, 0.2, 4.0))
     assert rep["starts"] > 30 and rep["recovered"] == 1.0  # exact: integer
 
 

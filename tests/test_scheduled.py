@@ -1,7 +1,14 @@
-"""The scheduled filter (docs/schedule.md): terms, QP, status, scenarios, campaign."""
+"""The scheduled filter (docs/schedule.md): terms, QP, status, scenarios, campaign.
+
+The filter whose ellipse is scheduled on speed and friction is the one-step filter's
+(ScheduledFilter.bounded(), vehicles/marty-bounded.toml); the default ScheduledFilter() is the
+backup variant's rollout at the host's mu, with no ellipse schedule (tests/test_backup.py checks
+its terms and QP), and shares only the friction input's status rules, checked here on both."""
 from __future__ import annotations
 
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,14 +18,36 @@ from numpy_model import NumpyModel
 import slipguard
 from slipguard import Status
 from slipguard.reference import solve_clarabel
-from slipguard.sim.scheduled import (MU_DRY, fixed_filter_for_mu, run_accelerate,
-                                     run_accelerate_scripted, run_mu_drop)
+from slipguard.sim.scheduled import MU_DRY, run_accelerate, run_accelerate_scripted, run_mu_drop
 from slipguard.symbolic.schedule_form import scheduled_ellipse
+from slipguard.vehicles.config import BOUNDED_VEHICLE, write_vehicle_variant
 
 
 @pytest.fixture(scope="module")
 def sched():
-    return slipguard.ScheduledFilter()
+    """The scheduled one-step filter: its ellipse is scheduled on speed and friction."""
+    g = slipguard.ScheduledFilter.bounded()
+    assert g.variant == "bounded" and g._schedule is not None
+    return g
+
+
+@pytest.fixture(scope="module", params=["default", "bounded"])
+def any_sched(request, sched):
+    """Both committed scheduled builds (the default one: the backup variant's)."""
+    return slipguard.ScheduledFilter() if request.param == "default" else sched
+
+
+def bounded_filter_for_mu(mu: float):
+    """The one-step filter generated for friction mu: vehicles/marty-bounded.toml with mu
+    replaced, built on demand (cached). (``fixed_filter_for_mu`` varies the default vehicle
+    file, whose variant is now the backup one.)"""
+    cache = Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
+    tag = f"mu{int(round(mu * 100))}"
+    path = write_vehicle_variant(cache / f"marty-bounded-{tag}.toml", f"slipguard_bounded_{tag}_",
+                                 name=f"marty-bounded-{tag}", source=BOUNDED_VEHICLE, mu=mu)
+    f = slipguard.SafetyFilter.from_config(path, cache=cache / "build")
+    assert f.variant == "bounded" and f.vehicle["mu"] == mu  # exact: parsed
+    return f
 
 
 def _states(rng, n):
@@ -85,16 +114,17 @@ def test_scheduled_closed_form_matches_clarabel(sched):
     assert 100 < active < 1400
 
 
-def test_scheduled_matches_fixed_at_the_vehicle_point(sched, default_filter):
+def test_scheduled_matches_fixed_at_the_vehicle_point(sched, bounded_filter):
     """At (v_ref, mu of the vehicle file) the schedule's ellipse is the fixed fit, within the
     schedule's stated tolerance (8 % per coefficient, docs/schedule.md)."""
     e_s = sched.ellipse_at(7.0, 0.3)
-    e_f = default_filter.ellipse
+    e_f = bounded_filter.ellipse
     for k in "abc":
         assert e_s[k] / e_s["d"] == pytest.approx(e_f[k] / e_f["d"], rel=0.08)
 
 
-def test_scheduled_mu_status(sched):
+def test_scheduled_mu_status(any_sched):
+    sched = any_sched
     x, u = np.array([0.2, -0.2, 7.0, 0.0, 300.0]), np.array([0.5, 1000.0])
     assert sched.step(x, u, 0.3)[1].status == Status.OK
     for mu in (math.nan, math.inf, -1.0, 0.1, 1.5):
@@ -103,18 +133,26 @@ def test_scheduled_mu_status(sched):
     out_nan, _ = sched.step(x, u, math.nan)
     out_lo, _ = sched.step(x, u, 0.2)  # a non-finite estimate is taken as the lowest mu
     np.testing.assert_array_equal(out_nan, out_lo)  # exact: same-machine
-    assert sched.step([0.2, -0.2, 20.0, 0.0, 300.0], u, 0.3)[1].status == Status.ERR_SCHEDULE_RANGE
+    fast = [0.2, -0.2, 20.0, 0.0, 300.0]  # inside [limits]
+    if sched._schedule is not None:  # beyond the ellipse schedule's speed range (14 m/s)
+        assert sched.schedule_range["v_hi"] < 20.0
+        assert sched.step(fast, u, 0.3)[1].status == Status.ERR_SCHEDULE_RANGE
+    else:  # the backup variant's rollout takes mu only: its speed range is [limits]
+        assert sched.schedule_range["v_hi"] == sched.limits["v_max"]  # exact: codegen-text
+        assert sched.step(fast, u, 0.3)[1].status == Status.OK
     assert sched.step([math.nan] * 5, u, 0.3)[1].status == Status.ERR_STATE_NONFINITE
     U, info = sched.step_batch(np.tile(x, (3, 1)), np.tile(u, (3, 1)), [0.3, math.nan, 0.6])
     assert list(info["status"]) == [Status.OK, Status.ERR_SCHEDULE_RANGE, Status.OK]
 
 
 @pytest.fixture(scope="module")
-def scenario_rows(default_filter, sched):
-    """The rows the tests below read, and no others (not the paper's runs of the report)."""
-    rows = [*run_accelerate(default_filter, sched)[1],
-            *run_accelerate_scripted(default_filter, sched)[1],
-            *run_mu_drop(sched, fixed_filter_for_mu(MU_DRY))[1]]
+def scenario_rows(bounded_filter, sched):
+    """The rows the tests below read, and no others (not the paper's runs of the report): the
+    scheduled one-step filter against the fixed one-step filter ("bounded"; "fixed-mu0.6": the
+    one-step filter generated for the dry road)."""
+    rows = [*run_accelerate(bounded_filter, sched)[1],
+            *run_accelerate_scripted(bounded_filter, sched)[1],
+            *run_mu_drop(sched, bounded_filter_for_mu(MU_DRY))[1]]
     return {(r["run"], r["filter"]): r for r in rows}
 
 

@@ -1,6 +1,9 @@
-"""The scheduled filter's Lie derivatives through the Taylor model equal CasADi's direct
-differentiation of h(x, mu), and the generated C equals both: over random states, frictions,
-all four tire-branch combinations, the speed holds' edges and speeds outside the range."""
+"""The scheduled one-step filter's Lie derivatives (vehicles/marty-bounded.toml: the ellipse
+scheduled on speed and friction) through the Taylor model equal CasADi's direct
+differentiation of h(x, mu), and the generated C (slipguard_bounded_sched_) equals both: over
+random states, frictions, all four tire-branch combinations, the speed holds' edges and speeds
+outside the range. (The default file's scheduled build is the backup variant's rollout at mu,
+with no ellipse schedule: tests/test_backup.py.)"""
 from __future__ import annotations
 
 import casadi as ca
@@ -14,7 +17,7 @@ from slipguard.symbolic.model import drift_dynamics, input_matrix, state_symbol
 from slipguard.symbolic.schedule_file import load_schedule
 from slipguard.symbolic.schedule_form import v_lo_of
 from slipguard.symbolic.spec import build_scheduled_spec, scheduled_barrier
-from slipguard.vehicles.config import load_vehicle
+from slipguard.vehicles.config import BOUNDED_VEHICLE, load_vehicle
 
 TAYLOR_RTOL = 1e-9  # Taylor model against direct differentiation (both double, same math)
 C_RTOL = 1e-9  # generated C against CasADi
@@ -22,7 +25,7 @@ C_RTOL = 1e-9  # generated C against CasADi
 
 @pytest.fixture(scope="module")
 def functions():
-    config = load_vehicle()
+    config = load_vehicle(BOUNDED_VEHICLE)
     schedule = load_schedule(config.schedule_path)
     x, mu = state_symbol(), ca.SX.sym("mu")
     f = drift_dynamics(x, config.vehicle, mu=mu)
@@ -51,7 +54,7 @@ def _cases(rng, schedule, n):
 
 def test_taylor_model_equals_direct_differentiation(functions):
     direct, taylor, schedule = functions
-    fixed = slipguard.SafetyFilter()
+    fixed = slipguard.SafetyFilter.bounded()
     rng = np.random.default_rng(31)
     branches = set()
     for x, mu in _cases(rng, schedule, 4000):
@@ -67,7 +70,7 @@ def test_taylor_model_equals_direct_differentiation(functions):
 
 def test_generated_c_equals_casadi(functions):
     direct, _, schedule = functions
-    sched = slipguard.ScheduledFilter()
+    sched = slipguard.ScheduledFilter.bounded()
     rng = np.random.default_rng(32)
     for x, mu in _cases(rng, schedule, 2000):
         if not (1.0 <= x[2] <= 40.0):
@@ -82,7 +85,7 @@ def test_generated_c_equals_casadi(functions):
 def test_torque_keeps_its_authority_at_the_top_of_the_box():
     """At the friction limit the rear force is clamped and L_gL_f h has no torque entry (the
     filter could not take torque away there); the box of both filters ends just below it."""
-    fixed, sched = slipguard.SafetyFilter(), slipguard.ScheduledFilter()
+    fixed, sched = slipguard.SafetyFilter.bounded(), slipguard.ScheduledFilter.bounded()
     v = fixed.vehicle
     x = np.array([0.341, -0.562, 5.76, -0.448, 0.0])  # deep in a drift, torque set below
     for mu in (0.3, 0.6):
