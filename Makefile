@@ -33,8 +33,8 @@ codegen: $(STAMP)
 envelope: $(STAMP)
 	$(PY) -m slipguard.cli fit-envelope
 
-# Refit the safe set over speed and friction into generated/marty.schedule.toml (about 2 min
-# on 2 cores; the scheduled filter reads it).
+# Refit the safe set over speed and friction into generated/marty-bounded.schedule.toml (about
+# 2 min on 2 cores; the one-step scheduled filter reads it).
 schedule: $(STAMP)
 	$(PY) -m slipguard.cli fit-schedule
 

@@ -36,7 +36,8 @@ from .symbolic.envelope_fit import EnvelopeError, compute_envelope, load_config,
 from .symbolic.recoverability import RecoverySettings, check_recoverability, describe_report
 from .symbolic.schedule_fit import compute_schedule
 from .symbolic.tomlfile import repo_relative
-from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, vehicle_files
+from .vehicles.config import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle,
+                              vehicle_files)
 
 
 def _filter(vehicle: Path | None):
@@ -244,7 +245,8 @@ def _derived_data_commands(sub) -> None:
                      help="add the recoverability check (this grid spacing) to sweep rows")
     fit.set_defaults(run=cmd_fit_envelope)
     sched = sub.add_parser("fit-schedule", help="refit the scheduled safe set (make schedule)")
-    sched.add_argument("vehicle", nargs="?", type=Path, default=DEFAULT_VEHICLE)
+    # the scheduled ellipse is the one-step filter's (the backup default schedules none)
+    sched.add_argument("vehicle", nargs="?", type=Path, default=BOUNDED_VEHICLE)
     sched.add_argument("--out", type=Path, default=GENERATED_DIR, help="output folder")
     sched.add_argument("--workers", type=int, default=None, help="processes (default 2)")
     sched.set_defaults(run=cmd_fit_schedule)

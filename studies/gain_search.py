@@ -1,6 +1,10 @@
-"""``python -m studies.gain_search``: the documented search that chose the default filter's
+"""``python -m studies.gain_search``: the documented search that chose the one-step filter's
 gains, and ``python -m studies.gain_search --held-out``: today's gains on data the search never
-saw, and ``python -m studies.gain_search --plateau``: is the default point on a plateau?
+saw, and ``python -m studies.gain_search --plateau``: is the chosen point on a plateau?
+
+The filter searched is the one-step ECBF filter (variant "bounded", vehicles/marty-bounded.toml:
+the default before the backup variant, ``SafetyFilter.bounded()``); "the default vehicle file"
+below is that file.
 
 Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped bounded filter with
 those gains (a copy of the default vehicle file with the four keys set, generated and compiled
@@ -50,7 +54,7 @@ from slipguard.sim.metrics import H_TOLERANCE as H_TOL, summarize
 from slipguard.sim.runs import reference_h, run_scenario
 from slipguard.sim.scenarios import SCENARIO_NAMES
 from slipguard.stats import wilson
-from slipguard.vehicles.config import write_vehicle_variant
+from slipguard.vehicles.config import BOUNDED_VEHICLE, write_vehicle_variant
 
 GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 5e-7, 1e-6),
         "d_margin": (0.25, 0.3, 0.35)}
@@ -63,13 +67,14 @@ PLATEAU_STEP = 0.25  # the plateau grid's step, a fraction of each value (the ta
 
 def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
                  cache: Path = CACHE):
-    """The shipped bounded filter of the default vehicle with these gains: a copy of its
+    """The shipped one-step (bounded) filter (vehicles/marty-bounded.toml) with these gains: a
+    copy of its
     vehicle file with the four keys set, generated and compiled by ``from_config`` (cached;
     the ellipse is the committed one, its fit inputs being unchanged)."""
     tag = _tag(alpha0, alpha1, w_tau, d_margin)
     path = write_vehicle_variant(cache / f"marty-tune-{tag}.toml", "slipguard_tune_",
-                                 name=f"marty-tune-{tag}", alpha0=alpha0, alpha1=alpha1,
-                                 w_tau=w_tau, d_margin=d_margin)
+                                 name=f"marty-tune-{tag}", source=BOUNDED_VEHICLE,
+                                 alpha0=alpha0, alpha1=alpha1, w_tau=w_tau, d_margin=d_margin)
     return SafetyFilter.from_config(path, cache=cache / "build")
 
 
@@ -79,20 +84,22 @@ def _tag(alpha0: float, alpha1: float, w_tau: float, d_margin: float) -> str:
 
 def fa_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
               cache: Path = CACHE) -> FrictionAwareFilter:
-    """The friction-aware filter of the default vehicle with these gains: a copy of its vehicle
+    """The one-step friction-aware filter (vehicles/marty-bounded.toml) with these gains: a
+    copy of its vehicle
     file with the four keys set and the scheduled and friction-aware builds on, generated and
     compiled by ``FrictionAwareFilter.from_config`` (cached). The copy keeps the vehicle's name,
     so its envelope and schedule are the committed ones (their fit inputs are unchanged: the
     gains are none of them); its C prefix is its own."""
     path = write_vehicle_variant(cache / f"marty-fa-{_tag(alpha0, alpha1, w_tau, d_margin)}.toml",
-                                 "slipguard_plat_", alpha0=alpha0, alpha1=alpha1, w_tau=w_tau,
-                                 d_margin=d_margin, scheduled=True, friction_aware=True)
+                                 "slipguard_plat_", source=BOUNDED_VEHICLE, alpha0=alpha0,
+                                 alpha1=alpha1, w_tau=w_tau, d_margin=d_margin, scheduled=True,
+                                 friction_aware=True)
     return FrictionAwareFilter.from_config(path, cache=cache / "build")
 
 
 def default_gains() -> dict[str, float]:
-    """The committed gains (the vehicle file's, as compiled into the default filter)."""
-    f = SafetyFilter()
+    """The committed gains of the one-step filter (as compiled into SafetyFilter.bounded())."""
+    f = SafetyFilter.bounded()
     return {"alpha0": f.gains["alpha0"], "alpha1": f.gains["alpha1"], "w_tau": f.gains["w_tau"],
             "d_margin": f.d_margin}
 
@@ -184,7 +191,7 @@ def figure8_failure(s: dict) -> str:
 def evaluate(point: tuple[float, float, float, float]) -> tuple:
     """(point, {(scenario, T): why it failed, "" if it passed}, [figure-8 (why it failed,
     max |beta|, min h, transitions) per search seed] or None when the nominal runs failed)."""
-    base = SafetyFilter()
+    base = SafetyFilter.bounded()
     f = tuned_filter(*point)
     failed = {}
     for T in (0.1, 0.05, 0.2):
@@ -229,7 +236,7 @@ def search(workers: int = 2) -> None:
 
 
 def _held_out_figure8(seed: int) -> dict:
-    f = SafetyFilter()
+    f = SafetyFilter.bounded()
     filtered, unfiltered = run_experiment(f, seed=seed)
     s = summarize(filtered, reference_h(f))
     return {"seed": seed, "why": figure8_failure(s), "spun": s["spun_out"],
@@ -245,7 +252,7 @@ def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
     seeds first_seed.. (the search uses 1-4, the tests 1) and ``episodes`` campaign episodes of
     ``campaign_seed`` (the README's campaign is seed 0, the tests' seed 5). Prints the tables;
     returns their numbers."""
-    f = SafetyFilter()
+    f = SafetyFilter.bounded()
     g = f.gains
     print(f"held-out evaluation of {f.vehicle_file.name} as committed: alpha0 {g['alpha0']}, "
           f"alpha1 {g['alpha1']}, w_tau {g['w_tau']:g}, d_margin {f.d_margin}")

@@ -1,5 +1,6 @@
-"""``python -m studies.speed_channel [--scan]``: why the scheduled filter spins the
-paper's transition scenario (the fixed one keeps it). Prints the evidence the README quotes.
+"""``python -m studies.speed_channel [--scan]``: why the scheduled one-step filter
+(vehicles/marty-bounded.toml's, ``ScheduledFilter.bounded()``) spins the paper's transition
+scenario (the fixed one keeps it). Prints the evidence the README quotes.
 
 The scheduled set shrinks as the car slows, and the transition loses speed in its deep slide.
 Through h's dependence on V the ECBF sees that torque keeps the speed up (tau -> V_dot -> V), so
@@ -34,7 +35,7 @@ from slipguard.sim.runs import run_scenario
 from slipguard.sim.scheduled import WithFixedEstimate
 from slipguard.symbolic.schedule_file import load_schedule
 from slipguard.symbolic.schedule_form import scheduled_ellipse
-from slipguard.vehicles.config import Ellipse, load_vehicle, write_vehicle_variant
+from slipguard.vehicles.config import BOUNDED_VEHICLE, Ellipse, load_vehicle, write_vehicle_variant
 
 STATES = ((0.15, -0.98, 7.0, 0.0, 0.0), (0.649, -0.971, 6.275, -0.625, 664.0))
 SCAN = ({}, {"w_tau": 2e-6}, {"w_tau": 1e-5}, {"alpha0": 1.0, "alpha1": 8.0},
@@ -45,7 +46,7 @@ def scheduled_variant(folder: Path, tag: str, without_speed_channel: bool = Fals
     """A scheduled filter of the default vehicle with gains/d_margin changed, and optionally
     with the speed channel left out of L_gL_f h (codegen's ``speed_channel`` parameter),
     compiled into ``folder``."""
-    config = load_vehicle()
+    config = load_vehicle(BOUNDED_VEHICLE)
     gains = dataclasses.replace(config.gains,
                                 **{k: v for k, v in changes.items() if k != "d_margin"})
     config = dataclasses.replace(config, gains=gains, single_precision=False,
@@ -61,7 +62,7 @@ def fixed_with_scheduled_ellipse(folder: Path, V: float = 7.0, mu: float = 0.3):
     file's loader, no file edited), compiled into ``folder``."""
     a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, load_schedule()))
     path = write_vehicle_variant(folder / "martyfrozen.toml", "slipguard_frozen_",
-                                 name="martyfrozen")
+                                 name="martyfrozen", source=BOUNDED_VEHICLE)
     config = load_vehicle(path, ellipse=Ellipse(a, b, c, d))
     files = generate(config, folder / "frozen", builds_of(config))[0]
     return SafetyFilter(compile_generated(files.source, "_slipguard_diag_frozen"))
@@ -77,7 +78,7 @@ def main(argv=None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scan", action="store_true", help="also the seven-point gain scan")
     args = parser.parse_args(argv)
-    fixed, sched = SafetyFilter(), ScheduledFilter()
+    fixed, sched = SafetyFilter.bounded(), ScheduledFilter.bounded()
     data = load_schedule()
     print("1. scheduled ellipse (a, b, c, d) at mu = 0.3:")
     for V in (5.0, 7.0):

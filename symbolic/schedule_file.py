@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from ..vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError
+from ..vehicles.config import BOUNDED_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .schedule_form import CERTIFIED, Schedule
 from .tomlfile import toml_table
@@ -52,9 +52,10 @@ def write_schedule(data: Schedule, out_dir: Path = GENERATED_DIR, name: str | No
 
 
 def load_schedule(path: str | Path | None = None, config: VehicleConfig | None = None) -> Schedule:
-    """Read a schedule file (default: the default vehicle's committed one). With ``config``,
+    """Read a schedule file (default: the committed one of the one-step filter's vehicle file,
+    vehicles/marty-bounded.toml: the backup default schedules no ellipse). With ``config``,
     refuse (StaleDerivedDataError) a file whose recorded inputs are not that vehicle file's."""
-    path = Path(path) if path else schedule_path_for(DEFAULT_VEHICLE.stem)
+    path = Path(path) if path else schedule_path_for(BOUNDED_VEHICLE.stem)
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
