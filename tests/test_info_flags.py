@@ -1,6 +1,7 @@
 """What the info says beyond the status: `clipped` (the actuator box changed the request while
 the barrier was inactive), `schedule_status` next to the request's status in the scheduled
-filter, and step_batch refusing a call it cannot make (C returns -1)."""
+filter, and step_batch refusing a call it cannot make (C returns -1). On the default vehicle
+file's builds (the backup variant) and the one-step filter's (vehicles/marty-bounded.toml)."""
 from __future__ import annotations
 
 import math
@@ -28,65 +29,73 @@ def _box(f, X):
     return lo, hi
 
 
+@pytest.fixture(scope="module", params=["default", "bounded"])
+def boxed_filter(request, default_filter, bounded_filter):
+    """The fixed filters with an actuator box: the default build (backup variant) and the
+    one-step filter's (this module's tests hold for both)."""
+    return default_filter if request.param == "default" else bounded_filter
+
+
 @pytest.fixture(scope="module")
-def batch(default_filter):
+def batch(boxed_filter):
     rng = np.random.default_rng(31)
-    X = random_states(rng, 20_000, default_filter)
+    X = random_states(rng, 20_000, boxed_filter)
     X[:, 4] = rng.uniform(-50.0, 1000.0, len(X))  # torque near and beyond both box edges
     U = _requests(rng, len(X))
-    u, info = default_filter.step_batch(X, U)
+    u, info = boxed_filter.step_batch(X, U)
     return X, U, u, info
 
 
-def test_clipped_marks_every_inactive_change(default_filter, batch):
+def test_clipped_marks_every_inactive_change(boxed_filter, batch):
     X, U, u, info = batch
     assert np.all(info["status"] == Status.OK)  # the requests are in range: sanitised == U
     changed = np.any(u != U, axis=1)
     inactive = info["active"] == 0
     clipped = info["clipped"] == 1
-    # the cases this test is about occur often enough to mean something
+    # the cases this test is about occur often enough to mean something; the barrier binding
+    # (active: 1, or the backup variant's recovery, ACTIVE_RECOVERY) too
     assert (changed & inactive).sum() > 1000 and (~changed).sum() > 1000
-    assert (info["active"] == 1).sum() > 1000
+    assert (~inactive).sum() > 1000
     # most (here: all) inactive outputs that differ from the request say clipped
     assert (clipped[changed & inactive]).mean() > 0.99
     assert np.all(clipped[changed & inactive])
     # clipped implies a change and an inactive barrier; no change implies not clipped
     assert np.all(changed[clipped]) and np.all(inactive[clipped])
     assert not np.any(clipped[~changed])
-    assert not np.any(clipped[info["active"] == 1])
+    assert not np.any(clipped[~inactive])
     # and what a clipped row holds is the request clipped to the box, nothing else
-    lo, hi = _box(default_filter, X)
+    lo, hi = _box(boxed_filter, X)
     np.testing.assert_allclose(u[clipped], np.clip(U, lo, hi)[clipped], rtol=1e-12, atol=0)
 
 
-def test_clipped_in_step_matches_batch(default_filter, batch):
+def test_clipped_in_step_matches_batch(boxed_filter, batch):
     X, U, u, info = batch
     for i in np.flatnonzero(info["clipped"] == 1)[:50]:
-        out, one = default_filter.step(X[i], U[i])
+        out, one = boxed_filter.step(X[i], U[i])
         assert one.clipped is True and one.active is False and one.status == Status.OK
         np.testing.assert_array_equal(out, u[i])  # exact: same-machine
     for i in np.flatnonzero((info["clipped"] == 0) & (info["active"] == 0))[:50]:
-        assert default_filter.step(X[i], U[i])[1].clipped is False
+        assert boxed_filter.step(X[i], U[i])[1].clipped is False
 
 
-def test_clipped_after_a_repaired_request(default_filter):
+def test_clipped_after_a_repaired_request(boxed_filter):
     """The comparison is with the sanitised request: a rate beyond the accepted range is
     clamped (status ERR_REQUEST_RANGE), and only the box's further change counts."""
     x = np.array([0.1, -0.05, 7.0, 0.7, 200.0])  # the steering stop: (0.71 - 0.7)/dt = 2 rad/s
-    u, info = default_filter.step(x, [1e9, 1000.0])  # clamped to delta_rate_max, then by the box
+    u, info = boxed_filter.step(x, [1e9, 1000.0])  # clamped to delta_rate_max, then by the box
     assert info.status == Status.ERR_REQUEST_RANGE and not info.active and info.clipped
-    assert u[0] == pytest.approx((default_filter.input_bounds["delta_max"] - x[3])
-                                 / default_filter.dt, rel=1e-12)
+    assert u[0] == pytest.approx((boxed_filter.input_bounds["delta_max"] - x[3])
+                                 / boxed_filter.dt, rel=1e-12)
     assert u[1] == 1000.0  # exact: pass-through
-    u, info = default_filter.step(x, [1e9, 1000.0 + 1e9])  # both clamped, box on steering only
+    u, info = boxed_filter.step(x, [1e9, 1000.0 + 1e9])  # both clamped, box on steering only
     assert info.status == Status.ERR_REQUEST_RANGE and not info.active and info.clipped
-    u, info = default_filter.step(x, [math.nan, 100.0])  # repaired to 0: inside the box
+    u, info = boxed_filter.step(x, [math.nan, 100.0])  # repaired to 0: inside the box
     assert info.status == Status.ERR_REQUEST_NONFINITE and not info.clipped
     np.testing.assert_array_equal(u, [0.0, 100.0])  # exact: pass-through
 
 
-def test_clipped_zero_when_passed_through(default_filter):
-    u, info = default_filter.step([0, 0, 0.5, 0.7, 900.0], [9.0, 4e4])  # V too low
+def test_clipped_zero_when_passed_through(boxed_filter):
+    u, info = boxed_filter.step([0, 0, 0.5, 0.7, 900.0], [9.0, 4e4])  # V too low
     assert info.status == Status.ERR_SPEED_LOW and not info.clipped
     np.testing.assert_array_equal(u, [9.0, 4e4])  # exact: pass-through
 
@@ -103,8 +112,8 @@ def test_paper_variant_never_clips(paper_filter):
 
 # ---- step_batch: the C function's return value ------------------------------------------
 
-def test_step_batch_raises_when_c_refuses(default_filter):
-    f = default_filter
+def test_step_batch_raises_when_c_refuses(boxed_filter):
+    f = boxed_filter
     ffi = f._ffi
     out = np.zeros((1, 2))
     info = np.zeros(1, dtype=f._info_dtype)
@@ -131,9 +140,13 @@ def test_scheduled_step_batch_raises_when_c_refuses(sched):
 
 # ---- the scheduled filter: the request's status and the schedule's, side by side -------
 
-@pytest.fixture(scope="module")
-def sched():
-    return slipguard.ScheduledFilter()
+@pytest.fixture(scope="module", params=["default", "bounded"])
+def sched(request):
+    """The default scheduled build (the backup variant's rollout at the host's mu) and the
+    one-step filter's (its ellipse scheduled on speed and friction)."""
+    if request.param == "default":
+        return slipguard.ScheduledFilter()
+    return slipguard.ScheduledFilter.bounded()
 
 
 X_OK = np.array([0.2, -0.2, 7.0, 0.0, 300.0])
@@ -171,10 +184,15 @@ def test_request_and_schedule_status_both_reported(sched, u_des, request_status,
 
 
 def test_schedule_status_with_speed_out_of_range_and_bad_state(sched):
-    x_fast = [0.2, -0.2, 20.0, 0.0, 300.0]  # V beyond the schedule's v_hi, inside [limits]
+    x_fast = [0.2, -0.2, 20.0, 0.0, 300.0]  # V beyond the ellipse schedule's v_hi, in [limits]
     _, info = sched.step(x_fast, [math.nan, 0.0], 0.3)
     assert info.status == Status.ERR_REQUEST_NONFINITE
-    assert info.schedule_status == Status.ERR_SCHEDULE_RANGE
+    if sched.variant == "backup":  # the rollout takes mu only: no speed range of its own
+        assert sched.schedule_range["v_hi"] == sched.limits["v_max"]  # exact: codegen-text
+        assert info.schedule_status == Status.OK
+    else:
+        assert sched.schedule_range["v_hi"] < x_fast[2]
+        assert info.schedule_status == Status.ERR_SCHEDULE_RANGE
     _, info = sched.step([math.nan] * 5, U_OK, math.nan)  # a bad state owns status
     assert info.status == Status.ERR_STATE_NONFINITE
     assert info.schedule_status == Status.ERR_SCHEDULE_RANGE
@@ -200,13 +218,13 @@ def test_scheduled_batch_carries_both_statuses(sched):
             info["status"][i], info["schedule_status"][i], info["clipped"][i] == 1)
 
 
-def test_fixed_filter_has_no_schedule_status(default_filter):
-    assert default_filter.step(X_OK, U_OK)[1].schedule_status is None
-    assert "schedule_status" not in default_filter._info_dtype.names
+def test_fixed_filter_has_no_schedule_status(boxed_filter):
+    assert boxed_filter.step(X_OK, U_OK)[1].schedule_status is None
+    assert "schedule_status" not in boxed_filter._info_dtype.names
 
 
-def test_info_dtype_matches_the_c_struct(default_filter, sched):
-    for f in (default_filter, sched):
+def test_info_dtype_matches_the_c_struct(boxed_filter, sched):
+    for f in (boxed_filter, sched):
         fields = dict(f._ffi.typeof(f._info_type).fields)
         assert list(f._info_dtype.names) == list(fields)
         for name, field in fields.items():
