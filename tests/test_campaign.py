@@ -113,7 +113,8 @@ def test_bins_count_correctly():
     t = summary_table(rows)
     assert t["drift_reference"] == "bounded"
     assert t["filters"]["fixed"]["reference_drift_s"] == pytest.approx(2.0)
-    assert targets({"constant": t})["fixed"]["drift_vs_reference"] == [pytest.approx(2.0), True]
+    ratio, met = targets({"constant": t})["fixed"]["drift_vs_reference"]
+    assert ratio == pytest.approx(2.0) and met is True
 
 
 def test_wilson_is_the_studies_one():

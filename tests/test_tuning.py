@@ -52,3 +52,17 @@ def test_plateau_grid_is_the_centre_and_its_eight_25_percent_neighbours():
             # one parameter moved by one step, the other three at the centre
             want = tuple(value if k == key else centre[k] for k in GAIN_KEYS)
             assert point == pytest.approx(want, rel=1e-12)
+
+
+def test_backup_plateau_grid_moves_one_value_by_a_quarter():
+    from studies import backup_plateau
+
+    values = backup_plateau.centre()
+    assert values["alpha"] == 5.0 and values["d_margin"] == 0.35  # exact: parsed
+    points = backup_plateau.grid(values)
+    assert len(points) == 1 + 2 * len(backup_plateau.KEYS)
+    for label, point in points[1:]:
+        moved = [k for k in backup_plateau.KEYS if point[k] != values[k]]  # exact: parsed
+        assert len(moved) == 1, label
+        k = moved[0]
+        assert point[k] / values[k] in (pytest.approx(0.75), pytest.approx(1.25)), label
