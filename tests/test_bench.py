@@ -13,22 +13,27 @@ import pytest
 
 from slipguard import Status, bench, costs, reference
 from slipguard.bindings.build_ffi import COMPILE_ARGS
+from slipguard.bindings.library import bounded_prefix
 from slipguard.vehicles.config import GENERATED_DIR, REPO_ROOT
 
 needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="no valgrind")
 
 
+# The builds tests/c/fuzz.c fuzzes: the one-step filter's (its double, float and scheduled
+# builds; the default file's backup builds have a harness of their own, fuzz_backup.c)
+FUZZ_PREFIX = bounded_prefix()
+
+
 def _fuzz_statuses(tmp_path, n: int, seed: int) -> dict[str, dict[str, int]]:
     """The status counts ``fuzz N SEED`` prints, per build, from the C harness itself."""
     exe = tmp_path / "fuzz"
-    sources = [GENERATED_DIR / f"{p}filter.c" for p in ("slipguard_", "slipguard_f32_",
-                                                         "slipguard_sched_")]
+    sources = [GENERATED_DIR / f"{FUZZ_PREFIX}{p}filter.c" for p in ("", "f32_", "sched_")]
     subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(REPO_ROOT / "tests/c/fuzz.c"),
                     *map(str, sources), "-lm", "-o", str(exe)], check=True)
     out = subprocess.run([str(exe), str(n), str(seed)], capture_output=True, text=True,
                          check=True).stdout
     found = {}
-    for build, prefix in (("double build", "slipguard_"), ("float build", "slipguard_f32_")):
+    for build, prefix in (("double build", FUZZ_PREFIX), ("float build", FUZZ_PREFIX + "f32_")):
         line = re.search(rf"^statuses \({build}\):(.*)$", out, re.M).group(1)
         found[prefix] = {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", line)}
     return found
@@ -78,14 +83,28 @@ def test_default_settings_are_clarabels_and_the_reference_stays_tight(default_fi
     assert problem[-1].tol_feas == reference.TOLERANCE  # the default of clarabel_problem
 
 
-def test_default_settings_answer_is_close_to_the_reference(default_filter):
-    X, U = bench.bench_states(default_filter, 30)
+# |answer at Clarabel's defaults - the reference| / (|reference| + (1 rad/s, 1e3 N m/s)), per
+# state, on the 30 states below: the one-step filter's QP within 1e-2 at every state (measured
+# worst 3e-5; 4e-3 over 1000 states). The backup filter's QP (w_eps = 1e8) is solved less
+# closely at the defaults where its barrier row is far from binding: measured worst 4.9e-2 on
+# these 30 (and 0.29 over 1000 states, 1.6 % of them beyond 1e-2; there the C and the reference
+# agree, the defaults' answer is the one off); the median 5e-7 on both.
+DEFAULTS_CLOSE = {"default": 0.1, "bounded": 1e-2}
+
+
+@pytest.mark.parametrize("name", ["default", "bounded"])
+def test_default_settings_answer_is_close_to_the_reference(name, default_filter, bounded_filter):
+    f = default_filter if name == "default" else bounded_filter
+    X, U = bench.bench_states(f, 30)
+    worst = []
     for x, u in zip(X, U):
-        u_ref, slack_ref = reference.solve_clarabel(default_filter, x, u)
-        u_d, slack_d, status, iterations = reference.solve_clarabel_default(default_filter, x, u)
+        u_ref, slack_ref = reference.solve_clarabel(f, x, u)
+        u_d, slack_d, status, iterations = reference.solve_clarabel_default(f, x, u)
         assert status == "Solved" and iterations > 0
         # the same QP, to Clarabel's default 1e-8 gaps: close, not to the tests' 1e-6
-        assert np.all(np.abs(u_d - u_ref) <= 1e-2 * (np.abs(u_ref) + np.array([1.0, 1e3])))
+        worst.append(np.max(np.abs(u_d - u_ref) / (np.abs(u_ref) + np.array([1.0, 1e3]))))
+    assert max(worst) <= DEFAULTS_CLOSE[name], max(worst)
+    assert np.median(worst) <= 1e-4
 
 
 def test_c_loop_answers_per_round(default_filter):
@@ -107,6 +126,7 @@ def test_small_run_prints_every_line(capsys):
                             "f.step (Python)", "f.step_batch per row", bench.CLARABEL_DEFAULT,
                             bench.CLARABEL_TIGHT, bench.FA_LINE}
     for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_",
-                   "slipguard_fa_", "slipguard_backup_"):
+                   "slipguard_fa_", "slipguard_bounded_", "slipguard_bounded_sched_",
+                   "slipguard_bounded_fa_"):
         assert re.search(rf"^{prefix}\s+\d+", out, re.M), prefix
     assert "first 200 inputs of the C fuzz harness" in out

@@ -16,7 +16,8 @@ from slipguard.symbolic.envelope_file import read_settings, render_envelope
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config, with_mu
 from slipguard.symbolic.mprel import H_TOL, edge_nodes
 from slipguard.symbolic.recoverability import RecoverySettings, check_recoverability
-from slipguard.vehicles.config import GENERATED_DIR, load_ellipse, load_vehicle, VEHICLES_DIR
+from slipguard.vehicles.config import (BOUNDED_VEHICLE, GENERATED_DIR, load_ellipse, load_vehicle,
+                                       VEHICLES_DIR)
 from slipguard.vehicles.provenance import envelope_inputs, input_differences
 
 DEFAULT = VEHICLES_DIR / "marty.toml"
@@ -93,8 +94,10 @@ def test_recompute_reproduces_committed(path):
     assert not config.ellipse.placeholder
 
 
-def test_paper_variant_holds_the_same_ellipse():
-    a, b = load_vehicle(DEFAULT).ellipse, load_vehicle(PAPER).ellipse
+@pytest.mark.parametrize("other", [PAPER, BOUNDED_VEHICLE], ids=lambda p: p.stem)
+def test_paper_variant_holds_the_same_ellipse(other):
+    """The same car in another variant's vehicle file: its committed envelope is the same."""
+    a, b = load_vehicle(DEFAULT).ellipse, load_vehicle(other).ellipse
     assert (a.a, a.b, a.c, a.d) == pytest.approx((b.a, b.b, b.c, b.d), rel=RECOMPUTE_RTOL)
 
 
@@ -147,10 +150,11 @@ def test_changing_mu_changes_the_ellipse(tmp_path):
     assert len({row[3:] for row in rows}) == 3
 
 
-@pytest.mark.parametrize("name", ["default", "paper"])
-def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, paper_filter):
-    f = default_filter if name == "default" else paper_filter
-    config = load_vehicle(DEFAULT if name == "default" else PAPER)
+@pytest.mark.parametrize("name", ["default", "bounded", "paper"])
+def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, bounded_filter,
+                                                  paper_filter):
+    f = {"default": default_filter, "bounded": bounded_filter, "paper": paper_filter}[name]
+    config = load_vehicle({"default": DEFAULT, "bounded": BOUNDED_VEHICLE, "paper": PAPER}[name])
     e = config.ellipse
     # the filter may keep a margin inside the ellipse: h = (d - d_margin) - q (config.py)
     d_filter = e.d - getattr(config, "d_margin", 0.0)
@@ -161,8 +165,11 @@ def test_generated_filter_uses_the_fitted_ellipse(name, default_filter, paper_fi
         beta, r = rng.uniform(-0.9, 0.9), rng.uniform(-1.3, 1.3)
         x = [r, beta, rng.uniform(4.0, 12.0), rng.uniform(-0.5, 0.5), rng.uniform(0, 500)]
         h = f.terms(x)[0]
-        assert h == pytest.approx(d_filter - (e.a * beta**2 + e.b * beta * r + e.c * r**2),
-                                  abs=C_H_ATOL)
+        h_ellipse = d_filter - (e.a * beta**2 + e.b * beta * r + e.c * r**2)
+        if f.variant == "backup":  # h_b, a soft-min of h over a rollout that starts at x
+            assert h <= h_ellipse + C_H_ATOL
+        else:
+            assert h == pytest.approx(h_ellipse, abs=C_H_ATOL)
     assert isinstance(f, slipguard.SafetyFilter)
 
 
