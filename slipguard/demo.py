@@ -4,9 +4,12 @@
 2. the filter's answer on a handful of named states;
 3. the paper's three scenarios, both directions, with and without the filter, and the
    figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
-   (printed, CSV, JSON) and the drive log; then the scheduled filter's two scenarios (an
-   accelerating drift, a friction drop) beside the fixed filters; then (3c) every closed-loop
-   run with the friction-aware filter (the estimator in the loop) beside both; then (3d) every
+   (printed, CSV, JSON) and the drive log, for the default (backup-set) filter and (3', under
+   bounded/) the one-step filter; then (3b) the one-step filter scheduled on speed and
+   friction in two scenarios (an accelerating drift, a friction drop) beside the fixed one,
+   and both scheduled filters with a late friction estimate; then (3c) every closed-loop
+   run with the default friction-aware filter (the estimator in the loop) beside the default
+   fixed and scheduled ones; then (3d) every
    closed-loop run with every filter family side by side (paper, one-step, backup-set; fixed,
    told the friction, friction-aware), the figure-8 on held-out seeds;
 4. the benchmark against Clarabel and the deterministic costs.
@@ -68,9 +71,14 @@ def main(argv: list[str] | None = None) -> None:
     print("\n== 3. closed loop: the paper's scenarios and the figure-8 emulation")
     rows = full_report(f, args.out, progress=True)
     print(f"(figures, results.csv/json and the drive log under {args.out}/)")
-    print("\n== 3b. beyond the paper: the filter scheduled on speed and friction")
+    bounded = SafetyFilter.bounded()
+    print(f"\n== 3'. the same with the one-step filter ({bounded.name}, variant "
+          f"{bounded.variant})")
+    full_report(bounded, args.out / "bounded", progress=True)
+    print(f"(under {args.out}/bounded/)")
+    print("\n== 3b. beyond the paper: the one-step filter scheduled on speed and friction")
 
-    extra = scheduled_report(f, ScheduledFilter(), args.out / "scheduled")
+    extra = scheduled_report(bounded, ScheduledFilter.bounded(), args.out / "scheduled")
     results.print_table(extra)
     for row in extra:
         if "time_to_12_s" in row:
@@ -78,10 +86,12 @@ def main(argv: list[str] | None = None) -> None:
                   f"{row['time_to_12_s']:.2f} s" if row["time_to_12_s"] == row["time_to_12_s"]
                   else f"{row['run']:<22}{row['filter']:<13}does not reach 12 m/s")
 
-    for row in mu_drop_delay_sweep(ScheduledFilter()):
-        print(f"{row['run']:<34}scheduled: spun {'yes' if row['spun_out'] else 'no'}, "
-              f"min h {row['min_h']:.3f}")
-    print("\n== 3c. the friction-aware filter (estimator in the loop) beside fixed and scheduled")
+    for g in (ScheduledFilter.bounded(), ScheduledFilter()):
+        for row in mu_drop_delay_sweep(g):
+            print(f"{row['run']:<34}scheduled {g.variant}: spun "
+                  f"{'yes' if row['spun_out'] else 'no'}, min h {row['min_h']:.3f}")
+    print("\n== 3c. the default friction-aware filter (estimator in the loop, the backup "
+          "filter's rollout at mu_used) beside the default fixed and scheduled ones")
     fa_rows = friction_aware_report(args.out / "friction_aware")
     results.print_table(fa_rows)
     print("\n".join(requirement_lines(fa_rows, f.envelope["v_ref"])))
