@@ -47,13 +47,14 @@ NAMED_STATES = (
 def show_named_states(f: SafetyFilter) -> None:
     """One line per named state: request, answer, h and status."""
     print(f"{f!r}")
-    print(f"{'state':<32}{'request':>22}{'filtered':>22}{'h':>9}{'active':>8}  status")
+    print(f"{'state':<32}{'request':>22}{'filtered':>22}{'h':>9}{'active':>8}{'recovery':>10}"
+          f"  status")
     for name, x, u_des in NAMED_STATES:
         u, info = f.step(np.array(x), np.array(u_des))
         req = f"[{u_des[0]:6.2f}, {u_des[1]:8.0f}]"
         got = f"[{u[0]:6.2f}, {u[1]:8.0f}]"
-        print(f"{name:<32}{req:>22}{got:>22}{info.h:9.3f}{str(info.active):>8}  "
-              f"{info.status.name}")
+        print(f"{name:<32}{req:>22}{got:>22}{info.h:9.3f}{str(info.active):>8}"
+              f"{str(info.recovery):>10}  {info.status.name}")
 
 
 def main(argv: list[str] | None = None) -> None:
