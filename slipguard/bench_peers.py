@@ -316,7 +316,7 @@ def _times(r: float) -> str:
 def run(n: int = 2000, rounds: int = 31, c_passes: int = 10, seed: int = 7) -> dict:
     """Time every line on the same states, print the tables; returns the medians in ns and the
     agreement rows."""
-    f = SafetyFilter()
+    f = SafetyFilter.bounded()  # the one-step filter (the default vehicle file's is the backup)
     if f.variant != "bounded":
         raise RuntimeError(f"the peers are written for the bounded filter, not {f.variant!r}")
     X, U = bench_states(f, n, seed)
@@ -325,7 +325,7 @@ def run(n: int = 2000, rounds: int = 31, c_passes: int = 10, seed: int = 7) -> d
     active = info["active"] == 1
     t_start = t_setup = time.perf_counter()
     lines_peers = peers(f, X, U)
-    loop = CLoop(X, U)
+    loop = CLoop(X, U, f.prefix)
     rows = list(zip(X, U))
     lines = {C_STEP: lambda: loop.round(c_passes), PY_STEP: lambda: python_step_round(f, rows)}
     lines.update({name: timing for name, (timing, _) in lines_peers.items()})
