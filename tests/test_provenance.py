@@ -13,14 +13,19 @@ from slipguard.bindings.library import _envelope_for, build_key
 from slipguard.codegen.generate import generate
 from slipguard.symbolic.envelope_fit import load_config
 from slipguard.symbolic.schedule_file import load_schedule
-from slipguard.vehicles.config import (DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle, REPO_ROOT,
-                                       vehicle_files, VehicleFileError, VEHICLES_DIR)
+from slipguard.vehicles.backup import load_backup_settings
+from slipguard.vehicles.config import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR,
+                                       load_vehicle, REPO_ROOT, vehicle_files, VehicleFileError,
+                                       VEHICLES_DIR)
 from slipguard.vehicles.errors import StaleDerivedDataError
-from slipguard.vehicles.provenance import ENVELOPE_FIT_VERSION, envelope_inputs, inputs_digest
+from slipguard.vehicles.provenance import (ENVELOPE_FIT_VERSION, envelope_inputs, inputs_digest,
+                                           schedule_inputs)
 
 BASE = DEFAULT_VEHICLE.read_text()
 ENVELOPE = GENERATED_DIR / "marty.envelope.toml"
-SCHEDULE = GENERATED_DIR / "marty.schedule.toml"
+# the schedule is the one-step filter's (the default file's backup variant schedules no ellipse)
+BOUNDED_BASE = BOUNDED_VEHICLE.read_text()
+SCHEDULE = GENERATED_DIR / "marty-bounded.schedule.toml"
 
 
 def _with(text: str, key: str, value: str) -> str:
@@ -29,9 +34,9 @@ def _with(text: str, key: str, value: str) -> str:
     return out
 
 
-def _changed_car(tmp_path, key="Cr", value="150000.0", name="marty.toml"):
+def _changed_car(tmp_path, key="Cr", value="150000.0", name="marty.toml", base=BASE):
     path = tmp_path / name
-    path.write_text(_with(BASE, key, value))
+    path.write_text(_with(base, key, value))
     return path
 
 
@@ -74,8 +79,10 @@ def test_codegen_refuses_a_changed_car(tmp_path):
 
 def test_scheduled_codegen_refuses_a_changed_car(tmp_path):
     """The schedule carries its own inputs: a changed car is refused before any file is
-    written, even if its envelope file were refitted."""
-    config = load_config(_changed_car(tmp_path))
+    written, even if its envelope file were refitted. (The one-step filter's vehicle file: its
+    scheduled build is the one with a schedule.)"""
+    config = load_config(_changed_car(tmp_path, name="marty-bounded.toml", base=BOUNDED_BASE))
+    assert config.variant == "bounded" and config.scheduled
     with pytest.raises(StaleDerivedDataError, match=r"vehicle\.Cr: 160000\.0 -> 150000\.0") \
             as err:
         load_schedule(SCHEDULE, config)
@@ -84,7 +91,7 @@ def test_scheduled_codegen_refuses_a_changed_car(tmp_path):
         generate(config, tmp_path / "out")
     assert not (tmp_path / "out").exists()
     # mu and v_ref are replaced by the schedule's own grid: not inputs of it
-    same = load_config(_changed_car(tmp_path, "mu", "0.6", name="wet.toml"))
+    same = load_config(_changed_car(tmp_path, "mu", "0.6", name="wet.toml", base=BOUNDED_BASE))
     assert load_schedule(SCHEDULE, same)["fit"]["d"] > 0
 
 
@@ -149,19 +156,36 @@ def test_vehicle_names_are_unique(tmp_path):
         vehicle_files(tmp_path)
 
 
-def test_build_identity_names_the_car_its_inputs_gains_and_variant(default_filter):
-    f = default_filter
-    config = load_vehicle(DEFAULT_VEHICLE)
-    header = (GENERATED_DIR / "slipguard_filter.h").read_text()
-    assert f'#define SLIPGUARD_BUILD_ID "{f.build_id}"' in header  # the C returns the macro
-    digest = inputs_digest({"envelope": envelope_inputs(config.vehicle, config.envelope)})
+@pytest.mark.parametrize("name", ["default", "bounded"])
+def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default_filter,
+                                                                  bounded_filter):
+    f, sched = ((default_filter, slipguard.ScheduledFilter()) if name == "default" else
+                (bounded_filter, slipguard.ScheduledFilter.bounded()))
+    config = load_vehicle(DEFAULT_VEHICLE if name == "default" else BOUNDED_VEHICLE)
+    header = (GENERATED_DIR / f"{f.prefix}filter.h").read_text()
+    macro = f"{f.prefix.upper()}BUILD_ID"
+    assert f'#define {macro} "{f.build_id}"' in header  # the C returns the macro
+    inputs = {"envelope": envelope_inputs(config.vehicle, config.envelope)}
+    if config.variant == "backup":  # the rollout's settings are inputs of its barrier
+        inputs["backup"] = load_backup_settings(config).as_dict()
+    digest = inputs_digest(inputs)
     words = dict(w.split("=", 1) for w in f.build_id.split()[1:])
-    assert f.build_id.split()[0] == "marty" and words["inputs"] == digest
-    assert words["variant"] == "bounded" and words["real"] == "double"
+    assert f.build_id.split()[0] == config.name == {"default": "marty",
+                                                    "bounded": "marty-bounded"}[name]
+    assert words["inputs"] == digest
+    assert words["variant"] == config.variant == {"default": "backup", "bounded": "bounded"}[name]
+    assert words["real"] == "double"
     assert float(words["alpha1"]) == config.gains.alpha1  # exact: codegen-text
+    assert float(words["w_eps"]) == config.gains.w_eps  # exact: codegen-text
     assert float(words["d_margin"]) == config.d_margin  # exact: codegen-text
-    sched = slipguard.ScheduledFilter().build_id
-    assert "+scheduled" in sched and sched.split()[1] != f.build_id.split()[1]
+    sched_words = dict(w.split("=", 1) for w in sched.build_id.split()[1:])
+    assert sched_words["variant"] == config.variant + "+scheduled"
+    if config.variant == "backup":  # no ellipse schedule: the same inputs (the rollout takes mu)
+        assert sched_words["inputs"] == digest
+    else:  # the schedule's inputs too
+        assert sched_words["inputs"] == inputs_digest(
+            {**inputs, "schedule": schedule_inputs(config.vehicle, config.envelope)})
+        assert sched_words["inputs"] != digest
 
 
 def test_a_changed_car_gets_another_build_identity(tmp_path, default_filter):
