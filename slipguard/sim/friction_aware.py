@@ -179,7 +179,7 @@ def friction_aware_report(out: Path | None = None, seeds=(1,)) -> list[dict]:
         fa.reset()
         _, fa_part = run(Recorder(fa), g)
         rows += part[:2] + [r for r in fa_part if r["filter"] == "friction-aware"] + part[2:]
-    _, part = run_mu_drop(g, fixed_filter_for_mu(MU_DRY))
+    _, part = run_mu_drop(g, fixed_filter_for_mu(MU_DRY, source=f.vehicle_file))
     told = run_mu_drop_told()
     log, trace, mu_true, row = run_mu_drop_estimated()
     rows += part[:1] + [told] + part[1:2] + [row] + part[2:]

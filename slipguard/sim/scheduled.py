@@ -21,7 +21,8 @@ import numpy as np
 from .. import plots
 from ..bindings.filter import SafetyFilter
 from ..symbolic.plant import PlantParams
-from ..vehicles.config import Ellipse, Vehicle, load_vehicle, write_vehicle_variant
+from ..vehicles.config import (DEFAULT_VEHICLE, Ellipse, Vehicle, load_vehicle,
+                               write_vehicle_variant)
 from .drift_driver import DriftDriver, accelerating_drift
 from .driver import TrackingDriver
 from .experiment import run_experiment
@@ -47,15 +48,16 @@ def _plant(vehicle: Vehicle, mu: float, delta_max: float) -> Plant:
     return Plant(vehicle, PlantParams(mu=mu, delta_max=delta_max))
 
 
-def fixed_filter_for_mu(mu: float, cache: Path | None = None):
-    """A fixed filter generated for friction mu: the default vehicle file with mu replaced, its
-    own MPREl fitted at v_ref (by from_config, into its cache, matched by the fit's inputs),
-    compiled on demand (cached)."""
+def fixed_filter_for_mu(mu: float, cache: Path | None = None, source: Path | None = None):
+    """A fixed filter generated for friction mu: the vehicle file ``source`` (default: the
+    default vehicle's) with mu replaced, its own MPREl fitted at v_ref (by from_config, into its
+    cache, matched by the fit's inputs), compiled on demand (cached)."""
+    source = Path(source) if source is not None else DEFAULT_VEHICLE
     cache = cache or Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
-    tag = f"mu{int(round(mu * 100))}"
+    tag = f"{source.stem}-mu{int(round(mu * 100))}"
     # its torque box top follows mu by the vehicle file's rule, as the scheduled filter's does
-    path = write_vehicle_variant(cache / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 name=f"marty-{tag}", mu=mu)
+    path = write_vehicle_variant(cache / f"{tag}.toml", f"slipguard_{tag.replace('-', '_')}_",
+                                 name=tag, source=source, mu=mu)
     return SafetyFilter.from_config(path, cache=cache / "build")
 
 
@@ -196,7 +198,8 @@ def scheduled_report(f, g, out: Path | None = None) -> list[dict]:
     rows = paper_runs_with_schedule(g)
     for label, (logs, part) in (("accelerate", run_accelerate(f, g)),
                                 ("accelerate-scripted", run_accelerate_scripted(f, g)),
-                                ("mu-drop", run_mu_drop(g, fixed_filter_for_mu(MU_DRY)))):
+                                ("mu-drop", run_mu_drop(g, fixed_filter_for_mu(
+                                    MU_DRY, source=f.vehicle_file)))):
         rows += part
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
