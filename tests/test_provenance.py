@@ -168,11 +168,11 @@ def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default
     inputs = {"envelope": envelope_inputs(config.vehicle, config.envelope)}
     if config.variant == "backup":  # the rollout's settings are inputs of its barrier
         inputs["backup"] = load_backup_settings(config).as_dict()
-    digest = inputs_digest(inputs)
+    inputs_key = inputs_digest(inputs)  # a hex digest: text
     words = dict(w.split("=", 1) for w in f.build_id.split()[1:])
     assert f.build_id.split()[0] == config.name == {"default": "marty",
                                                     "bounded": "marty-bounded"}[name]
-    assert words["inputs"] == digest
+    assert words["inputs"] == inputs_key
     assert words["variant"] == config.variant == {"default": "backup", "bounded": "bounded"}[name]
     assert words["real"] == "double"
     assert float(words["alpha1"]) == config.gains.alpha1  # exact: codegen-text
@@ -181,11 +181,11 @@ def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default
     sched_words = dict(w.split("=", 1) for w in sched.build_id.split()[1:])
     assert sched_words["variant"] == config.variant + "+scheduled"
     if config.variant == "backup":  # no ellipse schedule: the same inputs (the rollout takes mu)
-        assert sched_words["inputs"] == digest
+        assert sched_words["inputs"] == inputs_key
     else:  # the schedule's inputs too
-        assert sched_words["inputs"] == inputs_digest(
+        sched_key = inputs_digest(
             {**inputs, "schedule": schedule_inputs(config.vehicle, config.envelope)})
-        assert sched_words["inputs"] != digest
+        assert sched_words["inputs"] == sched_key and sched_key != inputs_key
 
 
 def test_a_changed_car_gets_another_build_identity(tmp_path, default_filter):

@@ -1,11 +1,17 @@
-"""The float build (prefix slipguard_f32_) against the double build over valid inputs."""
+"""The float builds against their double builds over valid inputs: the one-step filter's
+(slipguard_bounded_f32_) within the stated bound everywhere, the default backup filter's
+(slipguard_f32_, a 30-stage rollout with its sensitivities) within bounds measured on it."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from conftest import random_states
 from slipguard import Status
 from slipguard import _generated as G
+from slipguard.bindings.filter import info_dtype
+from slipguard.bindings.library import bounded_prefix
+from slipguard.codegen.backup import ACTIVE_RECOVERY
 
 # Stated bounds on |u_float - u_double| / max(|u_double|, floor): the worst case comes from
 # states with a saturated front tire, where L_gL_f h's steering entry is a small difference
@@ -14,39 +20,83 @@ FLOOR = np.array([1e-3, 1.0])  # rad/s, N m/s
 WORST_BOUND = 0.02
 P999_BOUND = 1e-4
 
+# The backup float build (measured on the 40 000 states below, seed 5, and cross-checked on
+# seed 17). h_b itself agrees (worst |dh| 3e-4 where h_b > -1), but its Lie derivatives do not
+# where the rollout is ill-conditioned: there (seen at 2 to 4 m/s and |r| < 0.2 rad/s) the
+# double build's own L_f h_b swings by orders of magnitude, and changes sign, under a relative
+# change of the state of 6e-8, float's resolution. The two builds' QP answers then differ, and
+# the decision (pass / the constraint binding / recovery) differs on 0.45 % of the states
+# (0.47 % on seed 17; at 2 to 6 m/s on seed 5, up to 17 m/s on seed 17), all deep inside the
+# set (h_b >= 0.32), with answers up to 1e3 (steering) and 3e4 (torque rate) times apart
+# relative to the double one. Where both builds decide alike and the
+# constraint binds, the median is 2e-6 but the 90th percentile 1.4 % (steering) and the worst
+# 7x. What holds, and is asserted:
+BACKUP_H_ATOL = 1e-3  # |h_f - h_d| where h_d > -1 (measured worst 3.0e-4)
+BACKUP_FLIPS = 0.01  # fraction of states decided differently (measured 0.0045)
+BACKUP_FLIP_H = 0.25  # ...all at h_d above this (measured 0.32)
+BACKUP_P99 = 1e-4  # 99 % quantile of the relative difference over all states (measured 1.1e-5)
+BACKUP_BINDING_MEDIAN = 1e-4  # median where both bind (measured 1.7e-6)
+# and WORST_BOUND where both pass the request or both recover (measured 2.4e-3 and 1.3e-3)
 
-def _float_batch(X, U):
+
+def _float_batch(prefix, X, U):
+    """The float build ``prefix``: (u, info) as numpy, info with the fields of its C struct."""
     ffi, lib = G.ffi, G.lib
     Xf, Uf = np.ascontiguousarray(X, np.float32), np.ascontiguousarray(U, np.float32)
     out = np.zeros((len(X), 2), np.float32)
-    info = ffi.new("slipguard_f32_info[]", len(X))
-    lib.slipguard_f32_filter_step_batch(len(X), ffi.from_buffer("float[]", Xf),
-                                        ffi.from_buffer("float[]", Uf),
-                                        ffi.from_buffer("float[]", out), info)
-    return out, np.array([info[i].status for i in range(len(X))])
+    info = np.zeros(len(X), dtype=info_dtype(ffi, f"{prefix}info"))
+    getattr(lib, f"{prefix}filter_step_batch")(
+        len(X), ffi.from_buffer("float[]", Xf), ffi.from_buffer("float[]", Uf),
+        ffi.from_buffer("float[]", out), ffi.cast(f"{prefix}info *", ffi.from_buffer(info)))
+    return out, info
 
 
-def test_float_build_matches_double_within_stated_bound(default_filter):
-    rng = np.random.default_rng(5)
-    n = 100_000
-    X = random_states(rng, n, default_filter)
+def _compare(f, prefix, n, seed):
+    rng = np.random.default_rng(seed)
+    X = random_states(rng, n, f)
     X[:, 4] = np.clip(X[:, 4], 0.0, 858.0)
     U = np.column_stack([rng.uniform(-8, 8, n), rng.uniform(-4e4, 4e4, n)])
     # compare on the same (float-rounded) inputs
     X, U = X.astype(np.float32).astype(float), U.astype(np.float32).astype(float)
-    u_d, info = default_filter.step_batch(X, U)
-    u_f, status_f = _float_batch(X, U)
-    assert np.all(info["status"] == Status.OK) and np.all(status_f == Status.OK)
+    u_d, info_d = f.step_batch(X, U)
+    u_f, info_f = _float_batch(prefix, X, U)
+    assert np.all(info_d["status"] == Status.OK) and np.all(info_f["status"] == Status.OK)
     rel = np.abs(u_f - u_d) / np.maximum(np.abs(u_d), FLOOR)
-    print(f"float vs double: worst relative |du| {rel.max(axis=0)}, "
-          f"99.9 % {np.quantile(rel, 0.999, axis=0)}")
+    print(f"{prefix} vs double: worst relative |du| {rel.max(axis=0)}, "
+          f"99.9 % {np.quantile(rel, 0.999, axis=0)}, 99 % {np.quantile(rel, 0.99, axis=0)}")
+    return rel, info_d, info_f
+
+
+def test_float_build_matches_double_within_stated_bound(bounded_filter):
+    rel, info_d, info_f = _compare(bounded_filter, bounded_prefix() + "f32_", 100_000, 5)
+    assert np.array_equal(info_d["active"], info_f["active"])  # exact: integer
     assert rel.max() <= WORST_BOUND
     assert np.quantile(rel, 0.999) <= P999_BOUND
 
 
-def test_float_build_same_statuses_on_bad_input():
+def test_backup_float_build_against_double_within_measured_bounds(default_filter):
+    assert default_filter.variant == "backup"
+    rel, info_d, info_f = _compare(default_filter, "slipguard_f32_", 40_000, 5)
+    h_d, h_f = info_d["h"], info_f["h"]
+    inside = h_d > -1.0
+    assert np.abs(h_f - h_d)[inside].max() <= BACKUP_H_ATOL
+    same = info_d["active"] == info_f["active"]
+    print(f"decided differently: {np.mean(~same):.4f}, at h_d >= {h_d[~same].min():.3f}")
+    assert np.mean(~same) <= BACKUP_FLIPS
+    assert np.all(h_d[~same] >= BACKUP_FLIP_H)
+    assert np.quantile(rel, 0.99) <= BACKUP_P99
+    passed = same & (info_d["active"] == 0)
+    recovered = same & (info_d["active"] == ACTIVE_RECOVERY)
+    binding = same & (info_d["active"] == 1)
+    assert passed.sum() > 1000 and recovered.sum() > 1000 and binding.sum() > 100
+    assert rel[passed].max() <= WORST_BOUND and rel[recovered].max() <= WORST_BOUND
+    assert np.all(np.median(rel[binding], axis=0) <= BACKUP_BINDING_MEDIAN)
+
+
+@pytest.mark.parametrize("prefix", ["slipguard_f32_", bounded_prefix() + "f32_"])
+def test_float_build_same_statuses_on_bad_input(prefix):
     X = np.array([[np.nan, 0, 7, 0, 0], [0, 0, 0.5, 0, 0], [0, 1.6, 7, 0, 0], [0, 0, 7, 0, 3e3]])
     U = np.zeros((4, 2))
-    _, status = _float_batch(X, U)
-    assert list(status) == [Status.ERR_STATE_NONFINITE, Status.ERR_SPEED_LOW,
-                            Status.ERR_SIDESLIP_RANGE, Status.ERR_STATE_RANGE]
+    _, info = _float_batch(prefix, X, U)
+    assert list(info["status"]) == [Status.ERR_STATE_NONFINITE, Status.ERR_SPEED_LOW,
+                                    Status.ERR_SIDESLIP_RANGE, Status.ERR_STATE_RANGE]
