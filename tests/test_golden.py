@@ -2,8 +2,8 @@
 
 Tolerance (tests/golden/vectors.py, the same as tests/c/golden.c): a real output matches when
 |got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit (in its name), rtol
-1e-12 for the double builds and the car, 1e-5 for the float build; NaN matches NaN, an infinity
-the same infinity; integer outputs (active, clipped, status, schedule_status) exactly.
+1e-12 for the double builds and the car, 1e-5 for the float builds; NaN matches NaN, an infinity
+the same infinity; integer outputs (active, clipped, status, schedule_status, ...) exactly.
 """
 from __future__ import annotations
 
@@ -45,41 +45,59 @@ def test_python_api_reproduces_golden_vectors(golden):
 
 def test_golden_files_cover_the_cases(golden):
     """The files hold what they promise: a few hundred rows, every status class a filter
-    reports on its inputs, both flags both ways, and NaN/Inf/huge inputs."""
+    reports on its inputs, both flags both ways (and the backup variant's recovery), and
+    NaN/Inf/huge inputs."""
     name, data, _, _ = golden
     inputs = np.array(data["inputs"])
     assert 200 <= len(inputs) <= 1000
     assert np.isnan(inputs).any() and np.isinf(inputs).any() and (np.abs(inputs) >= 1e30).any()
-    if name == "slipguard_plant":
+    kind, variant = vectors.kind_of(name), vectors.variant(name)
+    if kind == "plant":
         assert np.isnan(data["real"]).any() and np.isfinite(data["real"]).mean() > 0.9
         return
     ints = dict(zip(data["int_names"], data["int"].T))
+    # active: 0, 1, and the backup variant's ACTIVE_RECOVERY (2)
+    actives = {0, 1, 2} if variant == "backup" else {0, 1}
     if name in vectors.STATEFUL:  # one sequence: every estimator status but NULL and NUMERIC
         assert inputs[0, 0] == 1  # exact: parsed (it starts with an init)
-        est = ints["status" if name == "slipguard_est_filter" else "est_status"]
+        est = ints["status" if kind == "estimator" else "est_status"]
         assert set(est) == {0, 2, 3, 4, 5, 6}
         assert set(ints["excited"]) == {0, 1} and set(ints["jumped"]) == {0, 1}
         assert np.isfinite(data["real"]).all()
-        if name == "slipguard_fa_filter":
-            assert set(ints["active"]) == {0, 1} and {0, 6, 7} <= set(ints["status"])
+        if kind == "friction_aware":
+            assert set(ints["active"]) == actives and {0, 6, 7} <= set(ints["status"])
         return
     assert set(ints["status"]) >= {0, 2, 3, 4, 5, 6, 7}
-    assert set(ints["active"]) == {0, 1}
-    assert set(ints["clipped"]) == ({0} if name == "slipguard_paper_filter" else {0, 1})
+    assert set(ints["active"]) == actives
+    assert set(ints["clipped"]) == ({0} if variant == "paper" else {0, 1})
     assert np.isfinite(data["real"]).all()  # a filter's outputs are finite whatever the input
     V = inputs[:, 2]
     assert (V < 1.0).any() and (np.abs(inputs[:, 1]) >= math.pi / 2).any()
-    if name == "slipguard_sched_filter":
+    if kind == "scheduled":
         assert set(ints["schedule_status"]) == {0, 9}
         assert 9 in ints["status"] and np.isnan(inputs[:, 7]).any()
         # a bad request and a bad schedule in one row: both reported
         both = (ints["schedule_status"] == 9) & np.isin(ints["status"], [6, 7])
         assert both.sum() >= 10
-    if name == "slipguard_backup_filter":  # relative degree one: lf2h is 0, h_b crosses 0
+    if variant == "backup":  # relative degree one: lf2h is 0, h_b crosses 0
         lf2h = data["real"][:, data["real_names"].index("lf2h")]
         assert not lf2h.any()  # exact: structural-zero
         h = data["real"][:, data["real_names"].index("h")]
         assert (h < 0).any() and (h > 0).any()
+        # recovery: where the filter judged the state and h_b < 0 (status OK or a repaired
+        # request), the recovery policy is commanded
+        judged = np.isin(ints["status"], [0, 6, 7, 9])
+        assert (ints["active"][judged & (h < 0)] == 2).all()
+        assert (judged & (h < 0)).sum() >= 10
+
+
+def test_every_committed_build_has_golden_vectors():
+    """NAMES is generated/'s set of builds and the car, and each has its file."""
+    built = {p.stem for p in vectors.GENERATED.glob("*.c")}
+    assert set(vectors.NAMES) == built and len(vectors.NAMES) == len(built)
+    files = {p.stem for p in vectors.HERE.glob("*.csv")}
+    assert not files ^ built, files ^ built  # a missing file, or a stale one
+    assert len(set(vectors.SEEDS.values())) == len(vectors.SEEDS) and set(vectors.SEEDS) == built
 
 
 def test_comparison_rule_catches_a_moved_value():

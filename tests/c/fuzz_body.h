@@ -1,7 +1,12 @@
-/* One filter's fuzz check, included once per build by fuzz.c with SG(name) pasting the prefix
- * and SG_REAL its real type; SG_SCHED defined for a scheduled build (extra mu argument, checked
- * against SG(SCHED_*_V)). The classifier below is written from the documented status rules
- * (README, "Bad input"; the header's comment on the info struct), not from the filter's code. */
+/* One filter's fuzz check, included once per build by fuzz.c and fuzz_backup.c with SG(name)
+ * pasting the prefix and SG_REAL its real type; SG_SCHED defined for a scheduled build (extra mu
+ * argument, checked against SG(SCHED_*_V)); SG_BACKUP for a backup-variant build (active may
+ * also be SG(ACTIVE_RECOVERY_V): the output is the recovery policy); SG_NUMERIC_OK for a build
+ * allowed ERR_NUMERIC (terms non-finite: the request passed through, as documented) where the
+ * rules expect a filtered status, each such answer counted in slot 12 and its pass-through
+ * checked. The classifier below is
+ * written from the documented status rules (README, "Bad input"; the header's comments on the
+ * info struct and ACTIVE_RECOVERY), not from the filter's code. */
 #ifdef SG_SCHED
 #define SG_MU_PARAM , double mud
 #define SG_MU_ARG , mu
@@ -58,7 +63,7 @@ static void SG(show)(const char *what, int status, const SG_REAL x[5], const SG_
 }
 
 /* Returns the number of failed checks for this input (0 or more) and counts its status. */
-static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, long counts[16]) { /* counts[0..13]: statuses */
+static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, long counts[16]) { /* counts[0..11]: statuses */
   SG_REAL x[5], u[2], out[2], fixed[2];
   SG(info) info;
   long failed = 0;
@@ -76,9 +81,21 @@ static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, lon
   if (expected == SG(OK_V)) expected = expected_schedule; /* only when nothing else failed */
 #endif
   status = SG(filter_step)(x, u SG_MU_ARG, out, &info);
-  if (status >= 0 && status < 14) ++counts[status];
+  if (status >= 0 && status < 12) ++counts[status];
   counts[14] += info.active == 1; /* slots 14, 15: how often each flag was exercised */
   counts[15] += info.clipped == 1;
+#ifdef SG_NUMERIC_OK
+  if (status == SG(ERR_NUMERIC_V) && (expected == SG(OK_V) ||
+                                      expected == SG(ERR_REQUEST_NONFINITE_V) ||
+                                      expected == SG(ERR_REQUEST_RANGE_V)
+#ifdef SG_SCHED
+                                      || expected == SG(ERR_SCHEDULE_RANGE_V)
+#endif
+                                      )) {
+    expected = status; /* the pass-through is checked below (passed_through) */
+    ++counts[12];
+  }
+#endif
   if (status != expected || info.status != status) {
     if (failed_shown < 10) printf("expected status %d\n", expected);
     SG(show)("wrong status", status, x, u);
@@ -106,7 +123,19 @@ static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, lon
                    && status != SG(ERR_SCHEDULE_RANGE_V)
 #endif
       ;
-  if ((info.active != 0 && info.active != 1) || (info.clipped != 0 && info.clipped != 1) ||
+#ifdef SG_BACKUP
+  /* the backup variant: recovery where h_b < 0 (the certificate is all that is left), never
+   * with clipped; counted in slot 13 */
+  counts[13] += info.active == SG(ACTIVE_RECOVERY_V);
+  if (!passed_through && info.h < 0 && info.active != SG(ACTIVE_RECOVERY_V)) {
+    SG(show)("h_b < 0 without recovery", status, x, u);
+    ++failed;
+  }
+#define SG_ACTIVE_VALUE(a) ((a) == 0 || (a) == 1 || (a) == SG(ACTIVE_RECOVERY_V))
+#else
+#define SG_ACTIVE_VALUE(a) ((a) == 0 || (a) == 1)
+#endif
+  if (!SG_ACTIVE_VALUE(info.active) || (info.clipped != 0 && info.clipped != 1) ||
       (info.clipped && info.active) ||
       (info.clipped && out[0] == fixed[0] && out[1] == fixed[1]) ||
       (!info.clipped && !info.active && (out[0] != fixed[0] || out[1] != fixed[1])) ||
@@ -119,3 +148,4 @@ static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, lon
 }
 #undef SG_MU_PARAM
 #undef SG_MU_ARG
+#undef SG_ACTIVE_VALUE

@@ -2,7 +2,9 @@
  * count_step.c through fuzz.c): a deterministic xorshift64* stream, so a failure is
  * reproducible from its seed, and draw(k), one value for slot k (0..4 state, 5..6 request).
  * Before including: FUZZ_RNG_INIT (optional) the stream's initial state; for draw(),
- * FUZZ_V_MIN and FUZZ_DELTA_ABS_MAX, the build's limits that its special values sit on. */
+ * FUZZ_V_MIN and FUZZ_DELTA_ABS_MAX, the build's limits that its special values sit on; for
+ * draw_mu() (a scheduled build's friction estimate, from a stream of its own), FUZZ_MU_LO and
+ * FUZZ_MU_HI, the schedule's fitted frictions. */
 #ifndef FUZZ_DRAW_H
 #define FUZZ_DRAW_H
 
@@ -52,5 +54,40 @@ static double draw(int k) {
   }
 }
 #endif /* FUZZ_V_MIN */
+
+#ifdef FUZZ_MU_LO
+/* A friction estimate: mostly inside the schedule's range, often at or beyond it, or special.
+ * From its own stream (seeded like the states'), so the states and requests drawn for a seed
+ * are the same with and without a scheduled build (count_step's corpus relies on it). */
+static unsigned long long mu_rng_state = 0x2545F4914F6CDD1DULL;
+static double uniform_mu(double lo, double hi) {
+  unsigned long long saved = rng_state;
+  double v;
+  rng_state = mu_rng_state;
+  v = uniform(lo, hi);
+  mu_rng_state = rng_state;
+  rng_state = saved;
+  return v;
+}
+static double draw_mu(void) {
+  const double pick_u = uniform_mu(0.0, 100.0), sign = uniform_mu(0.0, 1.0) < 0.5 ? 1.0 : -1.0;
+  const int pick = (int)pick_u;
+  if (pick < 60) return uniform_mu(FUZZ_MU_LO, FUZZ_MU_HI);
+  switch (pick % 12) {
+    case 0: return (double)NAN;
+    case 1: return sign * (double)INFINITY;
+    case 2: return sign * 0.0;
+    case 3: return sign * DBL_MIN / 4.0;
+    case 4: return sign * 1e300;
+    case 5: return FUZZ_MU_LO;
+    case 6: return FUZZ_MU_HI;
+    case 7: return nextafter(FUZZ_MU_LO, 0.0);
+    case 8: return nextafter(FUZZ_MU_HI, 2.0);
+    case 9: return uniform_mu(-1.0, FUZZ_MU_LO);
+    case 10: return uniform_mu(FUZZ_MU_HI, 5.0);
+    default: return -(double)NAN;
+  }
+}
+#endif /* FUZZ_MU_LO */
 
 #endif /* FUZZ_DRAW_H */

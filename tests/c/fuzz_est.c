@@ -1,12 +1,19 @@
-/* Fuzz the friction estimator (double and float builds) and the friction-aware filter over
- * random sequences: a car wandering through its range (drifts, grip, the torque limit), jumps
- * beyond it, NaN, +-Inf, huge and subnormal entries, and random ticks (the next one, short and
- * long gaps, repeats, going back, the extremes of long), with re-inits at random mu0. After
- * every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped call left
- * the state untouched, the state is finite, mu_hat in [MU_MIN, MU_MAX], P symmetric to rounding
- * and positive definite (a Cholesky factorisation succeeds), every output finite; the
+/* Fuzz the friction estimator (double and float builds) and the friction-aware filter of one
+ * family over random sequences: the default vehicle file's (slipguard_est_, slipguard_f32_est_,
+ * slipguard_fa_ on the backup variant's scheduled build slipguard_sched_), or, built with
+ * -DFUZZ_BOUNDED, the one-step filter's (slipguard_bounded_est_, ..._f32_est_, ..._fa_ on
+ * slipguard_bounded_sched_). A car wandering through its range (drifts, grip, the torque
+ * limit), jumps beyond it, NaN, +-Inf, huge and subnormal entries, and random ticks (the next
+ * one, short and long gaps, repeats, going back, the extremes of long), with re-inits at random
+ * mu0. After every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped
+ * call left the state untouched, the state is finite, mu_hat in [MU_MIN, MU_MAX], P symmetric to
+ * rounding and positive definite (a Cholesky factorisation succeeds), every output finite; the
  * friction-aware step equals the scheduled filter called at its mu_used, mu_used in [MU_FLOOR,
- * SCHED_MU_HI], its info finite. Usage: fuzz_est N SEED. Run under ASan+UBSan by the tests. */
+ * SCHED_MU_HI], its info finite (active 0, 1, or the backup's ACTIVE_RECOVERY).
+ * Usage: fuzz_est N SEED [N_FA]: N steps of the estimators; the friction-aware filter on the
+ * first N_FA of them (default N; the backup family's step costs ~100x the one-step filter's:
+ * make ctest gives it N / 10).
+ * Run under ASan+UBSan by the tests. */
 #include <float.h>
 #include <limits.h>
 #include <math.h>
@@ -14,10 +21,37 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef FUZZ_BOUNDED
+#include "slipguard_bounded_est_filter.h"
+#include "slipguard_bounded_f32_est_filter.h"
+#include "slipguard_bounded_fa_filter.h"
+#include "slipguard_bounded_sched_filter.h"
+#define FAMILY "slipguard_bounded_"
+#define ED(name) slipguard_bounded_est_##name
+#define ED_M(name) SLIPGUARD_BOUNDED_EST_##name
+#define EF(name) slipguard_bounded_f32_est_##name
+#define EF_M(name) SLIPGUARD_BOUNDED_F32_EST_##name
+#define FA(name) slipguard_bounded_fa_##name
+#define FA_M(name) SLIPGUARD_BOUNDED_FA_##name
+#define SC(name) slipguard_bounded_sched_##name
+#define SC_M(name) SLIPGUARD_BOUNDED_SCHED_##name
+#define ACTIVE_MAX 1
+#else
 #include "slipguard_est_filter.h"
 #include "slipguard_f32_est_filter.h"
 #include "slipguard_fa_filter.h"
 #include "slipguard_sched_filter.h"
+#define FAMILY "slipguard_"
+#define ED(name) slipguard_est_##name
+#define ED_M(name) SLIPGUARD_EST_##name
+#define EF(name) slipguard_f32_est_##name
+#define EF_M(name) SLIPGUARD_F32_EST_##name
+#define FA(name) slipguard_fa_##name
+#define FA_M(name) SLIPGUARD_FA_##name
+#define SC(name) slipguard_sched_##name
+#define SC_M(name) SLIPGUARD_SCHED_##name
+#define ACTIVE_MAX SLIPGUARD_SCHED_ACTIVE_RECOVERY
+#endif
 
 static int failed_shown = 0;
 
@@ -25,8 +59,8 @@ static int failed_shown = 0;
 #define FUZZ_RNG_INIT 0x9E3779B97F4A7C15ULL
 #include "fuzz_draw.h"
 
-#define ES(name) slipguard_est_##name
-#define ES_M(name) SLIPGUARD_EST_##name
+#define ES(name) ED(name)
+#define ES_M(name) ED_M(name)
 #define ES_REAL double
 #define ES_NAME "est (double)"
 #include "fuzz_est_body.h"
@@ -34,8 +68,8 @@ static int failed_shown = 0;
 #undef ES_M
 #undef ES_REAL
 #undef ES_NAME
-#define ES(name) slipguard_f32_est_##name
-#define ES_M(name) SLIPGUARD_F32_EST_##name
+#define ES(name) EF(name)
+#define ES_M(name) EF_M(name)
 #define ES_REAL float
 #define ES_NAME "est (float)"
 #include "fuzz_est_body.h"
@@ -53,9 +87,9 @@ static double special(int k) {
     case 2: return sign * 1e300;
     case 3: return sign * DBL_MIN / 4.0;
     case 4: return sign * (double)FLT_MAX;
-    case 5: return k == 2 ? nextafter(SLIPGUARD_EST_V_MIN, 0.0) : sign * 0.0;
-    case 6: return k == 1 ? sign * SLIPGUARD_EST_BETA_LIMIT : sign * hi[k] * 1.5;
-    case 7: return k == 3 ? sign * SLIPGUARD_EST_DELTA_ABS_MAX : sign * uniform(0.0, 2.0 * hi[k]);
+    case 5: return k == 2 ? nextafter(ED_M(V_MIN), 0.0) : sign * 0.0;
+    case 6: return k == 1 ? sign * ED_M(BETA_LIMIT) : sign * hi[k] * 1.5;
+    case 7: return k == 3 ? sign * ED_M(DELTA_ABS_MAX) : sign * uniform(0.0, 2.0 * hi[k]);
     default: return uniform(lo[k], hi[k]);
   }
 }
@@ -78,16 +112,16 @@ static double draw_mu0(void) {
   }
 }
 
-static long fa_check(slipguard_fa_state *s, const double x[5], const double u_des[2], long tick,
+static long fa_check(FA(state) *s, const double x[5], const double u_des[2], long tick,
                      long counts[16]) {
   double u_out[2], u_ref[2];
-  slipguard_fa_info info;
-  slipguard_sched_info ref;
+  FA(info) info;
+  SC(info) ref;
   int status, ref_status;
   long failed = 0;
-  status = slipguard_fa_step(s, x, u_des, tick, u_out, &info);
+  status = FA(step)(s, x, u_des, tick, u_out, &info);
   if (status >= 0 && status < 16) ++counts[status];
-  ref_status = slipguard_sched_filter_step(x, u_des, info.mu_used, u_ref, &ref);
+  ref_status = SC(filter_step)(x, u_des, info.mu_used, u_ref, &ref);
   if (status != info.status || status != ref_status) failed += 1;
   if (memcmp(u_out, u_ref, sizeof u_out) != 0 || memcmp(&info.h, &ref.h, sizeof ref.h) != 0 ||
       memcmp(&info.slack, &ref.slack, sizeof ref.slack) != 0 ||
@@ -98,9 +132,14 @@ static long fa_check(slipguard_fa_state *s, const double x[5], const double u_de
       !isfinite(info.slack) || !isfinite(info.mu_hat) || !isfinite(info.mu_sigma) ||
       !isfinite(info.sensitivity))
     failed += 1;
-  if (!(info.mu_used >= SLIPGUARD_FA_MU_FLOOR && info.mu_used <= SLIPGUARD_SCHED_SCHED_MU_HI))
+  if (!(info.mu_used >= FA_M(MU_FLOOR) && info.mu_used <= SC_M(SCHED_MU_HI)))
     failed += 1;
   if (info.est_status < 0 || info.est_status > 7) failed += 1;
+  if (info.active < 0 || info.active > ACTIVE_MAX || info.clipped < 0 || info.clipped > 1 ||
+      (info.clipped && info.active))
+    failed += 1;
+  counts[14] += info.active == 1;
+  counts[15] += info.active > 1; /* the backup's recovery */
   if (failed && failed_shown < 10) {
     ++failed_shown;
     printf("fa: %ld failed checks, status %d (scheduled at mu_used: %d), est_status %d\n", failed,
@@ -110,30 +149,31 @@ static long fa_check(slipguard_fa_state *s, const double x[5], const double u_de
 }
 
 int main(int argc, char **argv) {
-  long n, i, failed = 0, cd[16] = {0}, cf[16] = {0}, cfa[16] = {0}, inits = 0;
+  long n, n_fa, i, failed = 0, cd[16] = {0}, cf[16] = {0}, cfa[16] = {0}, inits = 0;
   long tick_d = 0, tick_f = 0, tick_a = 0;
   double car[5] = {0.5, -0.4, 8.0, 0.1, 300.0};
-  slipguard_est_state sd;
-  slipguard_f32_est_state sf;
-  slipguard_fa_state sa;
+  ED(state) sd;
+  EF(state) sf;
+  FA(state) sa;
   int k, s;
-  if (argc != 3) {
-    printf("usage: fuzz_est N SEED\n");
+  if (argc != 3 && argc != 4) {
+    printf("usage: fuzz_est N SEED [N_FA]\n");
     return 2;
   }
   n = atol(argv[1]);
+  n_fa = argc == 4 ? atol(argv[3]) : n;
   rng_state ^= (unsigned long long)atol(argv[2]) * 0xD1B54A32D192ED03ULL;
-  slipguard_est_init(&sd, 0.6);
-  slipguard_f32_est_init(&sf, 0.6f);
-  slipguard_fa_init(&sa, 0.6);
+  ED(init)(&sd, 0.6);
+  EF(init)(&sf, 0.6f);
+  FA(init)(&sa, 0.6);
   for (i = 0; i < n; ++i) {
     double x[5], u_des[2];
     const unsigned long long pick = next_u64() % 1000;
     if (pick < 2) { /* re-init, sometimes with a mu0 out of range */
       const double mu0 = draw_mu0();
-      slipguard_est_init(&sd, mu0);
-      slipguard_f32_est_init(&sf, (float)mu0);
-      slipguard_fa_init(&sa, mu0);
+      ED(init)(&sd, mu0);
+      EF(init)(&sf, (float)mu0);
+      FA(init)(&sa, mu0);
       ++inits;
     }
     if (pick >= 2 && pick < 10) /* a new car somewhere in the range */
@@ -150,26 +190,28 @@ int main(int argc, char **argv) {
     tick_d = next_tick(sd.started ? sd.last_tick : tick_d);
     tick_f = next_tick(sf.started ? sf.last_tick : tick_f);
     tick_a = next_tick(sa.est.started ? sa.est.last_tick : tick_a);
-    failed += slipguard_est_fuzz_step(&sd, x, tick_d, cd);
-    failed += slipguard_f32_est_fuzz_step(&sf, x, tick_f, cf);
-    failed += fa_check(&sa, x, u_des, tick_a, cfa);
+    failed += ED(fuzz_step)(&sd, x, tick_d, cd);
+    failed += EF(fuzz_step)(&sf, x, tick_f, cf);
+    if (i < n_fa) failed += fa_check(&sa, x, u_des, tick_a, cfa);
     if (next_u64() % 1000 == 0) { /* NULL pointers */
-      slipguard_est_out out;
-      if (slipguard_est_step(0, x, 1, &out) != SLIPGUARD_EST_EST_ERR_NULL ||
-          out.status != SLIPGUARD_EST_EST_ERR_NULL || slipguard_est_step(&sd, 0, 1, &out) !=
-          SLIPGUARD_EST_EST_ERR_NULL)
+      ED(out) out;
+      if (ED(step)(0, x, 1, &out) != ED_M(EST_ERR_NULL) ||
+          out.status != ED_M(EST_ERR_NULL) || ED(step)(&sd, 0, 1, &out) !=
+          ED_M(EST_ERR_NULL))
         failed += 1;
-      ++cd[SLIPGUARD_EST_EST_ERR_NULL];
+      ++cd[ED_M(EST_ERR_NULL)];
     }
   }
   printf("statuses (estimator, double):");
-  for (s = 0; s < 8; ++s) printf(" %s=%ld", slipguard_est_status_name(s), cd[s]);
+  for (s = 0; s < 8; ++s) printf(" %s=%ld", ED(status_name)(s), cd[s]);
   printf("\nstatuses (estimator, float): ");
-  for (s = 0; s < 8; ++s) printf(" %s=%ld", slipguard_f32_est_status_name(s), cf[s]);
+  for (s = 0; s < 8; ++s) printf(" %s=%ld", EF(status_name)(s), cf[s]);
   printf("\nexcited / jumped: double %ld / %ld, float %ld / %ld; re-inits %ld\n", cd[8], cd[9],
          cf[8], cf[9], inits);
   printf("statuses (friction-aware):   ");
-  for (s = 0; s < 10; ++s) printf(" %s=%ld", slipguard_sched_status_name(s), cfa[s]);
-  printf("\nfuzz_est: %ld steps x 3 builds, %ld failed\n", n, failed);
+  for (s = 0; s < 10; ++s) printf(" %s=%ld", SC(status_name)(s), cfa[s]);
+  printf("\nfriction-aware active / recovery: %ld / %ld", cfa[14], cfa[15]);
+  printf("\nfuzz_est (" FAMILY "): %ld steps x 2 estimators + %ld of the friction-aware filter, "
+         "%ld failed\n", n, n_fa < n ? n_fa : n, failed);
   return failed != 0;
 }

@@ -1,13 +1,19 @@
 /* Golden vectors (tests/golden/<name>.csv, written by tests/golden/vectors.py from the Python
- * API): run the C step of each committed filter and of the simulated car on the file's inputs
- * and compare with its outputs. Usage: golden FILE (the file's first line names the build).
+ * API): run the C step of each committed build and of the simulated car on the file's inputs
+ * and compare with its outputs. Usage: golden FILE [RTOL] (the file's first line names the
+ * build by its prefix: the default vehicle file's backup builds slipguard_, slipguard_f32_,
+ * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
+ * the same under slipguard_bounded_; slipguard_paper_; plant).
  *
  * Tolerance, the same as tests/test_golden.py (see tests/golden/vectors.py): a real output
  * matches when |got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit given
  * in its name (real:NAME@SCALE: 1 rad/s, 1e4 N m/s, 1e-4 per N m/s, ...), rtol from the file's
- * first line: 1e-12 for the double builds and the car, 1e-5 for the float build. NaN matches
- * NaN, an infinity the same infinity. Integer outputs (active, clipped, status,
- * schedule_status) must be equal, and each step's return value must equal info.status.
+ * first line: 1e-12 for the double builds and the car, 1e-5 for the float builds. NaN matches
+ * NaN, an infinity the same infinity. Integer outputs (active: 0, 1 or the backup's
+ * ACTIVE_RECOVERY 2; clipped, status, schedule_status, ...) must be equal, and each step's
+ * return value must equal info.status. The summary line also gives the worst
+ * |got - want| / (|want| + SCALE) over the finite values (0 when bit for bit): how much of the
+ * tolerance a build used.
  * Built with the strict flags and -O2 -ffp-contract=off (as the extension): on this machine
  * the answers are the files' bit for bit; the tolerance is for a refactor that moves a bit. */
 #include <math.h>
@@ -17,12 +23,18 @@
 
 #include "slipguard_filter.h"
 #include "slipguard_f32_filter.h"
-#include "slipguard_paper_filter.h"
 #include "slipguard_sched_filter.h"
-#include "slipguard_plant.h"
 #include "slipguard_est_filter.h"
+#include "slipguard_f32_est_filter.h"
 #include "slipguard_fa_filter.h"
-#include "slipguard_backup_filter.h"
+#include "slipguard_bounded_filter.h"
+#include "slipguard_bounded_f32_filter.h"
+#include "slipguard_bounded_sched_filter.h"
+#include "slipguard_bounded_est_filter.h"
+#include "slipguard_bounded_f32_est_filter.h"
+#include "slipguard_bounded_fa_filter.h"
+#include "slipguard_paper_filter.h"
+#include "slipguard_plant.h"
 
 #define MAXCOL 64
 #define LINE 8192
@@ -50,77 +62,93 @@
     k[2] = info.status;                                                                  \
     return ret != info.status;                                                           \
   }
+/* the backup builds: h is h_b, lf2h 0, active 0, 1 or ACTIVE_RECOVERY */
 FIXED_RUNNER(slipguard_, slipguard_real)
 FIXED_RUNNER(slipguard_f32_, slipguard_f32_real)
+FIXED_RUNNER(slipguard_bounded_, slipguard_bounded_real)
+FIXED_RUNNER(slipguard_bounded_f32_, slipguard_bounded_f32_real)
 FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
-FIXED_RUNNER(slipguard_backup_, slipguard_backup_real) /* stateless: h is h_b, lf2h is 0 */
 
-static int run_slipguard_sched_(const double *in, double *r, long *k) {
-  slipguard_sched_real o[2];
-  slipguard_sched_info info;
-  int ret = slipguard_sched_filter_step(in, in + 5, in[7], o, &info);
-  r[0] = o[0];
-  r[1] = o[1];
-  r[2] = info.h;
-  r[3] = info.lfh;
-  r[4] = info.lf2h;
-  r[5] = info.lglfh[0];
-  r[6] = info.lglfh[1];
-  r[7] = info.slack;
-  k[0] = info.active;
-  k[1] = info.clipped;
-  k[2] = info.status;
-  k[3] = info.schedule_status;
-  return ret != info.status;
-}
+#define SCHED_RUNNER(P)                                                                  \
+  static int run_##P(const double *in, double *r, long *k) {                            \
+    P##real o[2];                                                                        \
+    P##info info;                                                                        \
+    int ret = P##filter_step(in, in + 5, in[7], o, &info);                               \
+    r[0] = o[0];                                                                         \
+    r[1] = o[1];                                                                         \
+    r[2] = info.h;                                                                       \
+    r[3] = info.lfh;                                                                     \
+    r[4] = info.lf2h;                                                                    \
+    r[5] = info.lglfh[0];                                                                \
+    r[6] = info.lglfh[1];                                                                \
+    r[7] = info.slack;                                                                   \
+    k[0] = info.active;                                                                  \
+    k[1] = info.clipped;                                                                 \
+    k[2] = info.status;                                                                  \
+    k[3] = info.schedule_status;                                                         \
+    return ret != info.status;                                                           \
+  }
+SCHED_RUNNER(slipguard_sched_)
+SCHED_RUNNER(slipguard_bounded_sched_)
 
-/* The stateful builds: the file is one sequence, read in order; in[0] != 0: init(in[1]) first. */
-static int run_slipguard_est_(const double *in, double *r, long *k) {
-  static slipguard_est_state s;
-  slipguard_est_out out;
-  int ret;
-  if (in[0] != 0.0) slipguard_est_init(&s, in[1]);
-  ret = slipguard_est_step(&s, in + 2, (long)in[7], &out);
-  r[0] = out.mu_hat;
-  r[1] = out.mu_sigma;
-  r[2] = out.sensitivity;
-  r[3] = s.z[0];
-  r[4] = s.z[1];
-  r[5] = s.z[2];
-  k[0] = out.excited;
-  k[1] = out.jumped;
-  k[2] = out.status;
-  return ret != out.status;
-}
+/* The stateful builds: the file is one sequence, read in order; in[0] != 0: init(in[1]) first.
+ * The float estimator's inputs are float values in the file (converted exactly). */
+#define EST_RUNNER(P, REAL)                                                              \
+  static int run_##P(const double *in, double *r, long *k) {                            \
+    static P##state s;                                                                   \
+    P##out out;                                                                          \
+    REAL x[5];                                                                           \
+    int i, ret;                                                                          \
+    for (i = 0; i < 5; ++i) x[i] = (REAL)in[2 + i];                                      \
+    if (in[0] != 0.0) P##init(&s, (REAL)in[1]);                                          \
+    ret = P##step(&s, x, (long)in[7], &out);                                             \
+    r[0] = (double)out.mu_hat;                                                           \
+    r[1] = (double)out.mu_sigma;                                                         \
+    r[2] = (double)out.sensitivity;                                                      \
+    r[3] = (double)s.z[0];                                                               \
+    r[4] = (double)s.z[1];                                                               \
+    r[5] = (double)s.z[2];                                                               \
+    k[0] = out.excited;                                                                  \
+    k[1] = out.jumped;                                                                   \
+    k[2] = out.status;                                                                   \
+    return ret != out.status;                                                            \
+  }
+EST_RUNNER(slipguard_est_, double)
+EST_RUNNER(slipguard_f32_est_, float)
+EST_RUNNER(slipguard_bounded_est_, double)
+EST_RUNNER(slipguard_bounded_f32_est_, float)
 
-static int run_slipguard_fa_(const double *in, double *r, long *k) {
-  static slipguard_fa_state s;
-  slipguard_fa_info info;
-  double o[2];
-  int ret;
-  if (in[0] != 0.0) slipguard_fa_init(&s, in[1]);
-  ret = slipguard_fa_step(&s, in + 2, in + 7, (long)in[9], o, &info);
-  r[0] = o[0];
-  r[1] = o[1];
-  r[2] = info.h;
-  r[3] = info.lfh;
-  r[4] = info.lf2h;
-  r[5] = info.lglfh[0];
-  r[6] = info.lglfh[1];
-  r[7] = info.slack;
-  r[8] = info.mu_hat;
-  r[9] = info.mu_sigma;
-  r[10] = info.mu_used;
-  r[11] = info.sensitivity;
-  k[0] = info.active;
-  k[1] = info.clipped;
-  k[2] = info.status;
-  k[3] = info.schedule_status;
-  k[4] = info.excited;
-  k[5] = info.jumped;
-  k[6] = info.est_status;
-  return ret != info.status;
-}
+#define FA_RUNNER(P)                                                                     \
+  static int run_##P(const double *in, double *r, long *k) {                            \
+    static P##state s;                                                                   \
+    P##info info;                                                                        \
+    double o[2];                                                                         \
+    int ret;                                                                             \
+    if (in[0] != 0.0) P##init(&s, in[1]);                                                \
+    ret = P##step(&s, in + 2, in + 7, (long)in[9], o, &info);                            \
+    r[0] = o[0];                                                                         \
+    r[1] = o[1];                                                                         \
+    r[2] = info.h;                                                                       \
+    r[3] = info.lfh;                                                                     \
+    r[4] = info.lf2h;                                                                    \
+    r[5] = info.lglfh[0];                                                                \
+    r[6] = info.lglfh[1];                                                                \
+    r[7] = info.slack;                                                                   \
+    r[8] = info.mu_hat;                                                                  \
+    r[9] = info.mu_sigma;                                                                \
+    r[10] = info.mu_used;                                                                \
+    r[11] = info.sensitivity;                                                            \
+    k[0] = info.active;                                                                  \
+    k[1] = info.clipped;                                                                 \
+    k[2] = info.status;                                                                  \
+    k[3] = info.schedule_status;                                                         \
+    k[4] = info.excited;                                                                 \
+    k[5] = info.jumped;                                                                  \
+    k[6] = info.est_status;                                                              \
+    return ret != info.status;                                                           \
+  }
+FA_RUNNER(slipguard_fa_)
+FA_RUNNER(slipguard_bounded_fa_)
 
 static int run_plant(const double *in, double *r, long *k) {
   (void)k;
@@ -136,12 +164,18 @@ struct kind {
 static const struct kind KINDS[] = {
     {"slipguard_", 7, 8, 3, run_slipguard_},
     {"slipguard_f32_", 7, 8, 3, run_slipguard_f32_},
-    {"slipguard_paper_", 7, 8, 3, run_slipguard_paper_},
     {"slipguard_sched_", 8, 8, 4, run_slipguard_sched_},
-    {"plant", 27, 5, 0, run_plant},
     {"slipguard_est_", 8, 6, 3, run_slipguard_est_},
+    {"slipguard_f32_est_", 8, 6, 3, run_slipguard_f32_est_},
     {"slipguard_fa_", 10, 12, 7, run_slipguard_fa_},
-    {"slipguard_backup_", 7, 8, 3, run_slipguard_backup_},
+    {"slipguard_bounded_", 7, 8, 3, run_slipguard_bounded_},
+    {"slipguard_bounded_f32_", 7, 8, 3, run_slipguard_bounded_f32_},
+    {"slipguard_bounded_sched_", 8, 8, 4, run_slipguard_bounded_sched_},
+    {"slipguard_bounded_est_", 8, 6, 3, run_slipguard_bounded_est_},
+    {"slipguard_bounded_f32_est_", 8, 6, 3, run_slipguard_bounded_f32_est_},
+    {"slipguard_bounded_fa_", 10, 12, 7, run_slipguard_bounded_fa_},
+    {"slipguard_paper_", 7, 8, 3, run_slipguard_paper_},
+    {"plant", 27, 5, 0, run_plant},
 };
 
 static int matches(double got, double want, double rtol, double scale) {
@@ -173,7 +207,7 @@ static int number(const char *s, double *v) {
 int main(int argc, char **argv) {
   static char line[LINE], header[LINE];
   char kind_name[64], *fields[MAXCOL], *names[MAXCOL];
-  double rtol, scale[MAXCOL];
+  double rtol, scale[MAXCOL], worst = 0.0;
   const struct kind *kind = NULL;
   FILE *fh;
   long rows = 0, expected_rows = 0, bad_rows = 0, bad_values = 0, lineno = 3, identical = 0,
@@ -242,6 +276,10 @@ int main(int argc, char **argv) {
       identical += memcmp(&got[i], &want[i], sizeof got[i]) == 0 ||
                    (isnan(got[i]) && isnan(want[i]));
       ++n_values;
+      if (isfinite(got[i]) && isfinite(want[i])) {
+        const double d = fabs(got[i] - want[i]) / (fabs(want[i]) + scale[i]);
+        if (d > worst) worst = d;
+      }
       if (!matches(got[i], want[i], rtol, scale[i])) {
         if (bad_values < 10)
           printf("golden: %s:%ld: %s = %.17g, want %.17g\n", argv[1], lineno,
@@ -269,7 +307,7 @@ int main(int argc, char **argv) {
     return 1;
   }
   printf("golden %s: %ld rows, %ld outside rtol %g (+ rtol x column scale), %ld values off; "
-         "%ld of %ld reals bit for bit\n", kind_name, rows, bad_rows, rtol, bad_values, identical,
-         n_values);
+         "%ld of %ld reals bit for bit, worst |got - want| / (|want| + scale) %.3g\n", kind_name,
+         rows, bad_rows, rtol, bad_values, identical, n_values, worst);
   return bad_rows != 0;
 }

@@ -7,10 +7,15 @@
 #       -Wshadow                no name hiding in the emitted code
 #       -Wdouble-promotion      no silent float->double in the float build (a soft-FPU cost)
 #   - bad-input cases, two filters linked side by side vs alone,
-#   - the golden vectors (tests/golden/*.csv) of every committed filter and the simulated car,
-#   - the fuzz harness under AddressSanitizer + UndefinedBehaviorSanitizer (FUZZ_N inputs, each
-#     through the default, float and scheduled filters), and tests/c/fuzz_est.c (FUZZ_N steps of
-#     the friction estimator's double and float builds and the friction-aware filter).
+#   - the golden vectors (tests/golden/*.csv) of every committed build and the simulated car
+#     (one program linking every generated/*.c),
+#   - under AddressSanitizer + UndefinedBehaviorSanitizer: tests/c/fuzz.c (FUZZ_N inputs, each
+#     through the one-step filter's double, float and scheduled builds, slipguard_bounded_*),
+#     tests/c/fuzz_backup.c (FUZZ_N / 10 inputs through the default vehicle file's backup builds,
+#     double, float and scheduled at a random mu: ~100x costlier a step), and tests/c/fuzz_est.c
+#     for each family (FUZZ_N steps of the friction estimator's double and float builds; the
+#     friction-aware filter on all of them for the one-step family, on FUZZ_N / 10 for the
+#     backup's).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 FUZZ_N=${FUZZ_N:-100000}
@@ -18,51 +23,76 @@ OUT=${CTEST_OUT:-build/ctest}
 STRICT="-std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion -ffp-contract=off"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 GEN=generated
+JOBS=$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 2)  # compiles at once
 mkdir -p "$OUT"
 compilers=()
 for cc in gcc clang; do command -v "$cc" >/dev/null && compilers+=("$cc"); done
 command -v clang >/dev/null || echo "ctest: clang not installed, gcc only (make tools installs it)"
+# objects DIR FLAGS... < lines "SOURCE [NAME [DEFINES...]]": each SOURCE compiled to DIR/NAME.o
+# (NAME defaults to its base name) with FLAGS and its DEFINES, one compile per core; fails when
+# any compile does
+objects() {
+  local dir=$1
+  shift
+  CTEST_FLAGS="$*" xargs -P "$JOBS" -L1 sh -c \
+    'src=$1; name=${2:-$(basename "${src%.c}")}; shift; [ $# -gt 0 ] && shift
+     exec $CTEST_FLAGS "$@" -c "$src" -o "$0/$name.o"' "$dir"
+}
+run_san() {
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 "$@"
+}
 for cc in "${compilers[@]}"; do
   o="$OUT/$cc"
-  mkdir -p "$o"
-  for src in "$GEN"/*filter.c; do
-    $cc $STRICT -O2 -I"$GEN" -c "$src" -o "$o/$(basename "${src%.c}").o"
-  done
-  $cc $STRICT -O2 -I"$GEN" tests/c/bad_input.c "$GEN/slipguard_filter.c" -lm -o "$o/bad_input"
+  san="$o/san"
+  mkdir -p "$o" "$san"
+  # every generated file (each filter build and the car)
+  printf '%s\n' "$GEN"/*.c | objects "$o" $cc $STRICT -O2 -I"$GEN"
+  $cc $STRICT -O2 -I"$GEN" tests/c/bad_input.c "$o/slipguard_filter.o" -lm -o "$o/bad_input"
   "$o/bad_input" | sed "s/^/ctest [$cc] bad_input: /"
   for which in default paper both; do
     case $which in
-      default) defs="-DWITH_DEFAULT"; srcs="$GEN/slipguard_filter.c" ;;
-      paper) defs="-DWITH_PAPER"; srcs="$GEN/slipguard_paper_filter.c" ;;
-      both) defs="-DWITH_DEFAULT -DWITH_PAPER"; srcs="$GEN/slipguard_filter.c $GEN/slipguard_paper_filter.c" ;;
+      default) defs="-DWITH_DEFAULT"; objs="$o/slipguard_filter.o" ;;
+      paper) defs="-DWITH_PAPER"; objs="$o/slipguard_paper_filter.o" ;;
+      both) defs="-DWITH_DEFAULT -DWITH_PAPER"; objs="$o/slipguard_filter.o $o/slipguard_paper_filter.o" ;;
     esac
-    $cc $STRICT -O2 -I"$GEN" $defs tests/c/two_filters.c $srcs -lm -o "$o/two_$which"
+    $cc $STRICT -O2 -I"$GEN" $defs tests/c/two_filters.c $objs -lm -o "$o/two_$which"
     "$o/two_$which" > "$o/two_$which.txt"
   done
   grep '^default' "$o/two_both.txt" | cmp -s - "$o/two_default.txt"
   grep '^paper' "$o/two_both.txt" | cmp -s - "$o/two_paper.txt"
   echo "ctest [$cc] two filters: linked together, each answers as alone ($(wc -l < "$o/two_both.txt") answers)"
-  $cc $STRICT -O2 -I"$GEN" tests/c/golden.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
-    "$GEN/slipguard_paper_filter.c" "$GEN/slipguard_sched_filter.c" "$GEN/slipguard_plant.c" \
-    "$GEN/slipguard_est_filter.c" "$GEN/slipguard_fa_filter.c" "$GEN/slipguard_backup_filter.c" \
-    -lm -o "$o/golden"
+  # every build and the car in one program (the strict objects above): the golden vectors of each
+  objs=()
+  for src in "$GEN"/*.c; do objs+=("$o/$(basename "${src%.c}").o"); done
+  $cc $STRICT -O2 -I"$GEN" tests/c/golden.c "${objs[@]}" -lm -o "$o/golden"
   for vectors in tests/golden/*.csv; do
     "$o/golden" "$vectors" | sed "s/^/ctest [$cc] /"
   done
-  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz.c "$GEN/slipguard_filter.c" "$GEN/slipguard_f32_filter.c" \
-    "$GEN/slipguard_sched_filter.c" -lm -o "$o/fuzz"
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$o/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
-  # the backup build (a 30-stage rollout per step) on its own, with a tenth of the inputs
-  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz_backup.c "$GEN/slipguard_backup_filter.c" -lm \
-    -o "$o/fuzz_backup"
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$o/fuzz_backup" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
-  # the friction estimator (double, float) and the friction-aware filter: FUZZ_N random steps
-  $cc $STRICT -O1 -g $SAN -I"$GEN" tests/c/fuzz_est.c "$GEN/slipguard_est_filter.c" \
-    "$GEN/slipguard_f32_est_filter.c" "$GEN/slipguard_fa_filter.c" "$GEN/slipguard_sched_filter.c" \
-    -lm -o "$o/fuzz_est"
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$o/fuzz_est" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+  # the fuzzed builds and the harnesses under the sanitizers
+  fuzzed="bounded_ bounded_f32_ bounded_sched_ bounded_est_ bounded_f32_est_ bounded_fa_ \
+          _ f32_ sched_ est_ f32_est_ fa_"
+  { for b in $fuzzed; do echo "$GEN/slipguard_${b#_}filter.c"; done
+    echo "tests/c/fuzz.c"; echo "tests/c/fuzz_backup.c"
+    echo "tests/c/fuzz_est.c fuzz_est_slipguard_"
+    echo "tests/c/fuzz_est.c fuzz_est_slipguard_bounded_ -DFUZZ_BOUNDED"
+  } | objects "$san" $cc $STRICT -O1 -g $SAN -I"$GEN"
+  link() { local exe=$1; shift; $cc $SAN "$@" -lm -o "$san/$exe"; }
+  # the one-step filter's builds: FUZZ_N inputs
+  link fuzz "$san/fuzz.o" "$san/slipguard_bounded_filter.o" "$san/slipguard_bounded_f32_filter.o" \
+    "$san/slipguard_bounded_sched_filter.o"
+  run_san "$san/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+  # the default's backup builds (a 30-stage rollout per step): a tenth of the inputs
+  link fuzz_backup "$san/fuzz_backup.o" "$san/slipguard_filter.o" "$san/slipguard_f32_filter.o" \
+    "$san/slipguard_sched_filter.o"
+  run_san "$san/fuzz_backup" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+  # the friction estimators (double, float) and the friction-aware filter of each family:
+  # FUZZ_N steps (the backup's friction-aware filter on the first tenth of them)
+  for family in slipguard_bounded_ slipguard_; do
+    n_fa=$FUZZ_N
+    [ "$family" = slipguard_bounded_ ] || n_fa=$((FUZZ_N / 10))
+    link "fuzz_est_$family" "$san/fuzz_est_$family.o" "$san/${family}est_filter.o" \
+      "$san/${family}f32_est_filter.o" "$san/${family}fa_filter.o" "$san/${family}sched_filter.o"
+    run_san "$san/fuzz_est_$family" "$FUZZ_N" 1 "$n_fa" | sed "s/^/ctest [$cc] asan+ubsan /"
+  done
 done
 echo "ctest: ${#compilers[@]} compiler(s) (${compilers[*]}): all passed"

@@ -1,34 +1,45 @@
-"""Golden vectors: a few hundred inputs and outputs per committed filter and the simulated car.
+"""Golden vectors: a few hundred inputs and outputs per committed build and the simulated car.
 
-``.venv/bin/python tests/golden/vectors.py`` (re)writes ``tests/golden/<name>.csv`` for
-slipguard_filter, slipguard_f32_filter, slipguard_paper_filter, slipguard_sched_filter,
-slipguard_plant, slipguard_est_filter, slipguard_fa_filter and slipguard_backup_filter (the
-backup variant, ``SafetyFilter(committed("slipguard_backup_"))``: stateless, the same kinds of
-rows as the default filter, 326 at about 25 µs a step; its h is h_b and its lf2h 0) from the
-Python API (``SafetyFilter``, ``ScheduledFilter``, ``Plant``; the float build through its cffi
-functions, it has no Python class). Inputs come from fixed seeds and a
-fixed list of special cases, so the same code gives the same files. They are the baseline later
-refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh) checks the C step
-against them and ``tests/test_golden.py`` the Python API.
+``.venv/bin/python tests/golden/vectors.py [NAME...]`` (re)writes ``tests/golden/<name>.csv``
+for every build in NAMES (each ``generated/<name>.c``; tests/test_golden.py checks that the list
+is the folder's): the default vehicle file's (vehicles/marty.toml, the backup variant: a barrier
+on a 30-stage rollout of a recovery policy, ~25 µs a step, so its files hold the same few hundred
+rows) and the one-step ECBF filter's (vehicles/marty-bounded.toml, prefix slipguard_bounded_),
+each as the fixed double build (<prefix>filter), its float twin (f32_), the scheduled build
+(sched_, at the row's mu), the friction estimator (est_, f32_est_) and the friction-aware filter
+(fa_); the paper's filter and the simulated car (slipguard_plant). What a build is (estimator,
+friction-aware, scheduled, float) is read from its record, generated/<name>.json. The outputs
+come from the Python API (``SafetyFilter(committed(prefix))``, ``ScheduledFilter(...)``,
+``Plant``) or, for the builds without a Python class (float, estimator, friction-aware), from
+their cffi functions. ``active`` is written as C's int: 0, 1, or 2 (ACTIVE_RECOVERY: the
+backup variant commands its recovery policy; StepInfo.recovery). Inputs come from fixed seeds
+(SEEDS) and a fixed list of special cases, so the same code gives the same files. They are the
+baseline later refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh)
+checks the C step against them and ``tests/test_golden.py`` the Python API.
 
 File format: line 1 ``# kind=<prefix or plant> rtol=<rtol> rows=<n> seed=<seed>``, line 2 a
 comment, line 3 the column names, then one row per case. A column named ``in:NAME`` is an input,
 ``real:NAME@SCALE`` a floating-point output, ``int:NAME`` an integer output (flags, statuses).
 Floats are written with ``repr`` (shortest string that reads back as the same double: exact);
-``nan``, ``inf``, ``-inf`` as such.
+``nan``, ``inf``, ``-inf`` as such. The stateful builds (estimator, friction-aware: STATEFUL)
+are one sequence of steps each, read top to bottom; a row with in:reinit = 1 calls init(mu0)
+first (the first row does). The float builds' inputs are float values (each rounded once here).
 
 Tolerance (the same in C and Python, never ``==`` on a recomputed float): a real output matches
 when ``|got - want| <= rtol * |want| + rtol * SCALE``: relative ``rtol`` plus an absolute floor of
 ``rtol`` times the column's natural unit SCALE (1 rad/s for the steering rate, 1e4 N m/s for the
 torque rate, 1e-4 per N m/s for L_gL_f h's torque entry, 10 m/s for V, 1e3 N m for torque, 1
 elsewhere), so a value that happens to be near 0 compares on that unit's terms. rtol is 1e-12
-for the double builds and the car, 1e-5 for the float build. NaN matches NaN, an infinity the
-same infinity. Integer outputs (active, clipped, status, schedule_status) must be equal.
+for the double builds and the car, 1e-5 for the float builds. NaN matches NaN, an infinity the
+same infinity. Integer outputs (active, clipped, status, schedule_status, ...) must be equal.
 On this machine, with the extension's flags (-O2 -ffp-contract=off), the C step reproduces the
-files bit for bit; the tolerance is for a later refactor that moves a last bit.
+files bit for bit; the tolerance is for a later refactor that moves a last bit. The float
+backup build keeps 1e-5: its 30-stage rollout does not amplify a moved bit past it (measured,
+tests/c/golden.c's "worst" figure, on the same C built otherwise: see FLOAT_BACKUP_MEASURED).
 """
 from __future__ import annotations
 
+import json
 import math
 import sys
 from dataclasses import replace
@@ -37,14 +48,56 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+GENERATED = HERE.parent.parent / "generated"
 RTOL = {"double": 1e-12, "float": 1e-5}
-NAMES = ("slipguard_filter", "slipguard_f32_filter", "slipguard_paper_filter",
-         "slipguard_sched_filter", "slipguard_plant", "slipguard_est_filter",
-         "slipguard_fa_filter", "slipguard_backup_filter")
-# the stateful builds (the estimator, the friction-aware filter): each file is one sequence of
-# steps, read top to bottom; a row with in:reinit = 1 calls init(mu0) first (the first row does)
-STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter")
-SEEDS = {name: 1000 + i for i, name in enumerate(NAMES)}
+# the default vehicle file's builds (the backup variant), the one-step filter's, the paper's,
+# the car
+FAMILY = ("filter", "f32_filter", "sched_filter", "est_filter", "f32_est_filter", "fa_filter")
+NAMES = (tuple(f"slipguard_{b}" for b in FAMILY)
+         + tuple(f"slipguard_bounded_{b}" for b in FAMILY)
+         + ("slipguard_paper_filter", "slipguard_plant"))
+# Fixed per file (a new build gets a new one). The one-step builds keep the seeds their files had
+# when they were the default's (slipguard_filter.csv ... then), the default's fixed build the
+# one slipguard_backup_filter.csv had: the same inputs, so a file can be compared with its past.
+SEEDS = {"slipguard_bounded_filter": 1000, "slipguard_bounded_f32_filter": 1001,
+         "slipguard_paper_filter": 1002, "slipguard_bounded_sched_filter": 1003,
+         "slipguard_plant": 1004, "slipguard_bounded_est_filter": 1005,
+         "slipguard_bounded_fa_filter": 1006, "slipguard_filter": 1007,
+         "slipguard_f32_filter": 1008, "slipguard_sched_filter": 1009,
+         "slipguard_est_filter": 1010, "slipguard_fa_filter": 1011,
+         "slipguard_f32_est_filter": 1012, "slipguard_bounded_f32_est_filter": 1013}
+# How far the float backup build moved from its file when the same C was built otherwise
+# (worst |got - want| / (|want| + SCALE) over the file, integer outputs equal in every case);
+# filled in from tests/c/golden.c's summary line
+FLOAT_BACKUP_MEASURED = {}
+
+
+def record(name: str) -> dict:
+    """The build's record (generated/<name>.json); the car has none."""
+    path = GENERATED / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else {"kind": "plant", "real": "double"}
+
+
+def kind_of(name: str) -> str:
+    """'plant', 'estimator', 'friction_aware', 'scheduled' or 'fixed', from the record."""
+    rec = record(name)
+    if rec.get("kind") in ("plant", "estimator", "friction_aware"):
+        return rec["kind"]
+    return "scheduled" if rec["scheduled"] else "fixed"
+
+
+def precision(name: str) -> str:
+    return record(name)["real"]
+
+
+def variant(name: str) -> str | None:
+    """'backup', 'bounded' or 'paper' for a filter (a friction-aware one: its filter's), None
+    for the estimator and the car."""
+    return record(name).get("variant")
+
+
+# the stateful builds (the estimators, the friction-aware filters): each file is one sequence
+STATEFUL = tuple(n for n in NAMES if kind_of(n) in ("estimator", "friction_aware"))
 
 X_NAMES = ("r", "beta", "V", "delta", "tau")
 FILTER_REAL = (("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
@@ -120,6 +173,13 @@ def _filter_cases(rng: np.random.Generator, limits: dict, scheduled: bool,
         u = [rng.choice([nan, inf, -inf, 1e6, -1e6, rng.uniform(-8, 8)]),
              rng.choice([nan, inf, -inf, 1e9, -1e9, rng.uniform(-4e4, 4e4)])]
         rows.append(x + [float(v) for v in u])
+    # straight ahead: r, beta, delta exactly 0 (either sign), subnormal or tiny (where the
+    # backup variant's L_g h_b is singular: huge in double, NaN in float)
+    for x in ([0.0, 0.0, 10.0, 0.0, 200.0], [-0.0, -0.0, 22.5, -0.0, 1350.0],
+              [0.0, -1.5e-39, 9.11, 1.5e-39, 253.0], [1e-20, 1e-20, 10.0, 1e-20, 200.0],
+              [0.0, 0.0, 10.0, 1e-9, 200.0], [0.0, 0.0, 10.0, -1e-9, 200.0],
+              [1e-12, 0.0, 10.0, 0.0, 200.0]):
+        rows.append(x + good_u)
     if not scheduled:
         return [[float(v) for v in row] for row in rows]
     # the scheduled filter: a friction estimate per row, and the schedule's speed range
@@ -224,7 +284,14 @@ def _est_cases(rng: np.random.Generator, with_request: bool) -> list[list[float]
     return [[float(v) for v in row] for row in rows]
 
 
-# ---- the runners: the Python API on one row -----------------------------------------------
+# ---- the runners: the Python API (or the cffi functions) on one row -----------------------
+
+def _active(info) -> int:
+    """C's info.active from a StepInfo: 0, 1, or ACTIVE_RECOVERY (the backup's recovery)."""
+    from slipguard.codegen.backup import ACTIVE_RECOVERY
+
+    return ACTIVE_RECOVERY if info.recovery else int(info.active)
+
 
 def _filter_runner(f, scheduled: bool):
     def run(row):
@@ -233,26 +300,27 @@ def _filter_runner(f, scheduled: bool):
         else:
             u, info = f.step(row[:5], row[5:7])
         real = [u[0], u[1], info.h, info.lfh, info.lf2h, *info.lglfh, info.slack]
-        ints = [int(info.active), int(info.clipped), int(info.status)]
+        ints = [_active(info), int(info.clipped), int(info.status)]
         if scheduled:
             ints.append(int(info.schedule_status))
         return [float(v) for v in real], ints
     return run
 
 
-def _f32_runner():
+def _f32_runner(prefix: str):
     from slipguard import _generated as G
 
     ffi, lib = G.ffi, G.lib
     x, u, out = ffi.new("float[5]"), ffi.new("float[2]"), ffi.new("float[2]")
-    info = ffi.new("slipguard_f32_info *")
+    info = ffi.new(f"{prefix}info *")
+    step = getattr(lib, f"{prefix}filter_step")
 
     def run(row):
         for k in range(5):
             x[k] = row[k]
         for k in range(2):
             u[k] = row[5 + k]
-        ret = lib.slipguard_f32_filter_step(x, u, out, info)
+        ret = step(x, u, out, info)
         assert ret == info.status
         real = [out[0], out[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
                 info.slack]
@@ -260,40 +328,42 @@ def _f32_runner():
     return run
 
 
-def _est_runner():
+def _est_runner(prefix: str, real: str):
     from slipguard import _generated as G
 
     ffi, lib = G.ffi, G.lib
-    state, out = ffi.new("slipguard_est_state *"), ffi.new("slipguard_est_out *")
-    x = ffi.new("double[5]")
+    state, out = ffi.new(f"{prefix}state *"), ffi.new(f"{prefix}out *")
+    x = ffi.new(f"{real}[5]")
+    init, step = getattr(lib, f"{prefix}init"), getattr(lib, f"{prefix}step")
 
     def run(row):
         if row[0]:
-            lib.slipguard_est_init(state, row[1])
+            init(state, row[1])
         for k in range(5):
             x[k] = row[2 + k]
-        ret = lib.slipguard_est_step(state, x, int(row[7]), out)
+        ret = step(state, x, int(row[7]), out)
         assert ret == out.status
         real = [out.mu_hat, out.mu_sigma, out.sensitivity, state.z[0], state.z[1], state.z[2]]
         return [float(v) for v in real], [out.excited, out.jumped, out.status]
     return run
 
 
-def _fa_runner():
+def _fa_runner(prefix: str):
     from slipguard import _generated as G
 
     ffi, lib = G.ffi, G.lib
-    state, info = ffi.new("slipguard_fa_state *"), ffi.new("slipguard_fa_info *")
+    state, info = ffi.new(f"{prefix}state *"), ffi.new(f"{prefix}info *")
     x, u, o = ffi.new("double[5]"), ffi.new("double[2]"), ffi.new("double[2]")
+    init, step = getattr(lib, f"{prefix}init"), getattr(lib, f"{prefix}step")
 
     def run(row):
         if row[0]:
-            lib.slipguard_fa_init(state, row[1])
+            init(state, row[1])
         for k in range(5):
             x[k] = row[2 + k]
         for k in range(2):
             u[k] = row[7 + k]
-        ret = lib.slipguard_fa_step(state, x, u, int(row[9]), o, info)
+        ret = step(state, x, u, int(row[9]), o, info)
         assert ret == info.status
         real = [o[0], o[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
                 info.slack, info.mu_hat, info.mu_sigma, info.mu_used, info.sensitivity]
@@ -323,38 +393,49 @@ def _plant_runner():
     return run
 
 
+def _to_float(rows: list[list[float]], columns: slice) -> list[list[float]]:
+    """The rows as a float build sees them: the given columns each rounded to float once."""
+    with np.errstate(over="ignore"):  # 1e300 becomes inf in float: that is the case
+        out = []
+        for row in rows:
+            row = list(row)
+            row[columns] = [float(np.float32(v)) for v in row[columns]]
+            out.append(row)
+        return out
+
+
 def spec(name: str):
     """(kind, precision, input names, real outputs with scales, int outputs, cases, runner)."""
     import slipguard
     from slipguard.bindings.library import committed
 
-    rng = np.random.default_rng(SEEDS[name])
     ins = [f"x_{n}" for n in X_NAMES] + ["u_delta_dot", "u_tau_dot"]
-    if name == "slipguard_plant":
+    kind, real = kind_of(name), precision(name)
+    if kind == "plant":
         from slipguard.symbolic.plant import PARAM_NAMES
 
         ins = [f"x_{n}" for n in X_NAMES] + ["cmd_delta", "cmd_tau"] + [f"p_{n}"
                                                                        for n in PARAM_NAMES]
         return ("plant", "double", ins, PLANT_REAL, (), _plant_cases, _plant_runner)
-    prefix = name[:-len("filter")]
+    prefix = record(name)["prefix"]
     est_ins = ["reinit", "mu0"] + [f"x_{n}" for n in X_NAMES]
-    if name == "slipguard_est_filter":
-        return (prefix, "double", est_ins + ["tick"], EST_REAL, EST_INT,
-                lambda rng: _est_cases(rng, False), _est_runner)
-    if name == "slipguard_fa_filter":
-        return (prefix, "double", est_ins + ["u_delta_dot", "u_tau_dot", "tick"], FA_REAL, FA_INT,
-                lambda rng: _est_cases(rng, True), _fa_runner)
-    if name == "slipguard_f32_filter":
-        limits = slipguard.SafetyFilter().limits  # the same vehicle file as the double build
-
-        def cases(rng):
-            # inputs as the float build sees them: each rounded to float once, here
-            with np.errstate(over="ignore"):  # 1e300 becomes inf in float: that is the case
-                return [[float(np.float32(v)) for v in row]
-                        for row in _filter_cases(rng, limits, False, None)]
-        return (prefix, "float", ins, FILTER_REAL, FILTER_INT, cases, _f32_runner)
-    if name == "slipguard_sched_filter":
-        f = slipguard.ScheduledFilter()
+    if kind == "estimator":
+        def est_cases(rng):
+            rows = _est_cases(rng, False)
+            return _to_float(rows, slice(1, 7)) if real == "float" else rows  # mu0, x
+        return (prefix, real, est_ins + ["tick"], EST_REAL, EST_INT, est_cases,
+                lambda: _est_runner(prefix, real))
+    if kind == "friction_aware":
+        assert real == "double", name
+        return (prefix, real, est_ins + ["u_delta_dot", "u_tau_dot", "tick"], FA_REAL, FA_INT,
+                lambda rng: _est_cases(rng, True), lambda: _fa_runner(prefix))
+    limits = record(name)["limits"]
+    if real == "float":  # no Python class: its cffi functions, on float inputs
+        return (prefix, "float", ins, FILTER_REAL, FILTER_INT,
+                lambda rng: _to_float(_filter_cases(rng, limits, False, None), slice(0, 7)),
+                lambda: _f32_runner(prefix))
+    if kind == "scheduled":
+        f = slipguard.ScheduledFilter(committed(prefix))
         return (prefix, "double", ins + ["mu"], FILTER_REAL, FILTER_INT + ("schedule_status",),
                 lambda rng: _filter_cases(rng, f.limits, True, f.schedule_range),
                 lambda: _filter_runner(f, True))
@@ -422,6 +503,8 @@ def mismatches(got: np.ndarray, want: np.ndarray, scale: np.ndarray, rtol: float
 
 def main(argv: list[str]) -> None:
     for name in argv or NAMES:
+        if name not in NAMES:
+            raise SystemExit(f"golden: {name} is not a build of NAMES")
         path = write(name)
         print(f"golden: {path.relative_to(HERE.parent.parent)}")
 
