@@ -7,8 +7,6 @@ its terms and QP), and shares only the friction input's status rules, checked he
 from __future__ import annotations
 
 import math
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,9 +16,10 @@ from numpy_model import NumpyModel
 import slipguard
 from slipguard import Status
 from slipguard.reference import solve_clarabel
-from slipguard.sim.scheduled import MU_DRY, run_accelerate, run_accelerate_scripted, run_mu_drop
+from slipguard.sim.scheduled import (MU_DRY, fixed_filter_for_mu, run_accelerate,
+                                     run_accelerate_scripted, run_mu_drop)
 from slipguard.symbolic.schedule_form import scheduled_ellipse
-from slipguard.vehicles.config import BOUNDED_VEHICLE, write_vehicle_variant
+from slipguard.vehicles.config import BOUNDED_VEHICLE
 
 
 @pytest.fixture(scope="module")
@@ -35,19 +34,6 @@ def sched():
 def any_sched(request, sched):
     """Both committed scheduled builds (the default one: the backup variant's)."""
     return slipguard.ScheduledFilter() if request.param == "default" else sched
-
-
-def bounded_filter_for_mu(mu: float):
-    """The one-step filter generated for friction mu: vehicles/marty-bounded.toml with mu
-    replaced, built on demand (cached). (``fixed_filter_for_mu`` varies the default vehicle
-    file, whose variant is now the backup one.)"""
-    cache = Path(tempfile.gettempdir()) / "slipguard-fixed-mu"
-    tag = f"mu{int(round(mu * 100))}"
-    path = write_vehicle_variant(cache / f"marty-bounded-{tag}.toml", f"slipguard_bounded_{tag}_",
-                                 name=f"marty-bounded-{tag}", source=BOUNDED_VEHICLE, mu=mu)
-    f = slipguard.SafetyFilter.from_config(path, cache=cache / "build")
-    assert f.variant == "bounded" and f.vehicle["mu"] == mu  # exact: parsed
-    return f
 
 
 def _states(rng, n):
@@ -150,9 +136,11 @@ def scenario_rows(bounded_filter, sched):
     """The rows the tests below read, and no others (not the paper's runs of the report): the
     scheduled one-step filter against the fixed one-step filter ("bounded"; "fixed-mu0.6": the
     one-step filter generated for the dry road)."""
+    dry = fixed_filter_for_mu(MU_DRY, source=BOUNDED_VEHICLE)
+    assert dry.variant == "bounded" and dry.vehicle["mu"] == MU_DRY  # exact: parsed
     rows = [*run_accelerate(bounded_filter, sched)[1],
             *run_accelerate_scripted(bounded_filter, sched)[1],
-            *run_mu_drop(sched, bounded_filter_for_mu(MU_DRY))[1]]
+            *run_mu_drop(sched, dry)[1]]
     return {(r["run"], r["filter"]): r for r in rows}
 
 
