@@ -62,9 +62,10 @@ def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
     stream of their own and are not part of it.)"""
     with tempfile.TemporaryDirectory() as tmp:
         exe, data = Path(tmp) / "fuzz_corpus", Path(tmp) / "corpus.bin"
+        # fuzz.c's builds (the one-step filter's double and float ones), which it links
+        fuzzed = [str(GENERATED_DIR / f"slipguard_bounded_{b}filter.c") for b in ("", "f32_")]
         subprocess.run(["gcc", *COMPILE_ARGS, "-DSG_FUZZ_CORPUS", f"-I{GENERATED_DIR}",
-                        f"-I{FUZZ_DIR}", str(COUNT_C), str(GENERATED_DIR / "slipguard_filter.c"),
-                        str(GENERATED_DIR / "slipguard_f32_filter.c"), "-lm", "-o", str(exe)],
+                        f"-I{FUZZ_DIR}", str(COUNT_C), *fuzzed, "-lm", "-o", str(exe)],
                        check=True)
         subprocess.run([str(exe), str(n), str(seed), str(data)], check=True)
         return np.fromfile(data, dtype=np.float64).reshape(n, 7)

@@ -7,8 +7,8 @@
  * build is stateful: its state is initialised once, at the first row's mu, and <prefix>step is
  * called once per row with the tick increasing by one from 1.
  *
- * Built with -DSG_FUZZ_CORPUS instead (with -Itests/c, linked with slipguard_filter.c and
- * slipguard_f32_filter.c), it counts nothing: "count_step N SEED FILE" writes to FILE the first
+ * Built with -DSG_FUZZ_CORPUS instead (with -Itests/c, linked with fuzz.c's builds,
+ * slipguard_bounded_filter.c and slipguard_bounded_f32_filter.c), it counts nothing: "count_step N SEED FILE" writes to FILE the first
  * N inputs (x[5], u_des[2]: rows of 7 doubles) that "fuzz N SEED" (tests/c/fuzz.c, run by
  * make ctest) checks, in its order, drawn by fuzz.c's own draw() in the order its main() draws
  * them, so the counts cover exactly the states and requests the fuzz harness checks
