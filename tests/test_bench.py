@@ -122,9 +122,12 @@ def test_c_loop_answers_per_round(default_filter):
 def test_small_run_prints_every_line(capsys):
     medians = bench.run(n=30, rounds=2, c_passes=1, fuzz=200)
     out = capsys.readouterr().out
+    # the default (backup) family's lines and the one-step family's beside them
     assert set(medians) == {"C step (C loop)", f"scheduled C step (mu {bench.SCHED_MU})",
                             "f.step (Python)", "f.step_batch per row", bench.CLARABEL_DEFAULT,
-                            bench.CLARABEL_TIGHT, bench.FA_LINE}
+                            bench.CLARABEL_TIGHT, bench.FA_LINE, "one-step C step",
+                            f"one-step scheduled (mu {bench.SCHED_MU})",
+                            "one-step friction-aware", "Clarabel, default, one-step QP"}
     for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_",
                    "slipguard_fa_", "slipguard_bounded_", "slipguard_bounded_sched_",
                    "slipguard_bounded_fa_"):
