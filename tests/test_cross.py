@@ -46,23 +46,30 @@ def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
     assert r.returncode == 0, r.stdout + r.stderr
     rows = [line.split() for line in r.stdout.splitlines() if line.startswith("cortex-")]
     targets = {(row[0], row[1]) for row in rows}
-    for t in ("cortex-m7-fpv5-d16", "cortex-r5-vfpv3-d16"):
-        for f in ("slipguard_filter", "slipguard_paper_filter", "slipguard_sched_filter"):
+    # every committed build: the default vehicle file's (the backup variant), the one-step
+    # filter's (slipguard_bounded_*), the paper's
+    doubles = [f"slipguard_{f}filter" for f in ("", "sched_", "est_", "fa_", "bounded_",
+                                                 "bounded_sched_", "bounded_est_",
+                                                 "bounded_fa_", "paper_")]
+    floats = [f"slipguard_{f}filter" for f in ("f32_", "f32_est_", "bounded_f32_",
+                                                "bounded_f32_est_")]
+    for t in ("cortex-m7-fpv5-d16", "cortex-r5-vfpv3-d16", "cortex-r52-fp-armv8"):
+        for f in doubles:
             assert (t, f) in targets
-    assert ("cortex-m7-fpv5-sp-d16", "slipguard_f32_filter") in targets
-    assert ("cortex-r5-vfpv3-d16", "slipguard_f32_filter") in targets
-    for t in ("cortex-m7-fpv5-d16", "cortex-r5-vfpv3-d16"):
-        for f in ("slipguard_backup_filter", "slipguard_est_filter", "slipguard_fa_filter"):
+    for t in ("cortex-m7-fpv5-sp-d16", "cortex-r5-vfpv3-d16", "cortex-r52-fp-armv8"):
+        for f in floats:
             assert (t, f) in targets
+    # stack bytes: the one-step filters within 2 KB; the estimators, the backup variant's
+    # rollout (double, float, scheduled) and the friction-aware filters' step (which adds the
+    # estimator's and the scheduled filter's steps it calls, hence above its own functions'
+    # "any") within 16 KB
+    small = ("slipguard_bounded_filter", "slipguard_bounded_sched_filter",
+             "slipguard_bounded_f32_filter", "slipguard_paper_filter")
     for target, name, text, rodata, data, bss, step, any_call, *calls in rows:
         assert int(text) > 0 and int(data) == 0 and int(bss) == 0, (target, name)
-        # stack bytes: the fixed filters within 2 KB; the estimator, the backup rollout and
-        # the friction-aware filter's step (which adds the estimator's and the scheduled
-        # filter's steps it calls, hence above its own functions' "any") within 16 KB
-        bound = 2048 if name in ("slipguard_filter", "slipguard_paper_filter",
-                                 "slipguard_sched_filter", "slipguard_f32_filter") else 16384
+        bound = 2048 if name in small else 16384
         assert 0 < int(step) <= bound and 0 < int(any_call) <= bound, (target, name)
-        if name != "slipguard_fa_filter":
+        if not name.endswith("_fa_filter"):
             assert int(step) <= int(any_call), (target, name)
         assert not any(c.startswith(("malloc", "free", "printf", "__aeabi_d")) for c in calls
                        if "_f32_" in name), (target, name, calls)
@@ -88,13 +95,18 @@ def test_qemu_arm_matches_x86_64(build):
     # what must be there: the loop program, every build, the libm explanation, float vs double
     text = "\n".join(lines)
     assert "ecu_loop drive.csv, ARM vs x86-64: ok" in text
-    for b in ("filter", "f32   ", "paper ", "sched "):
-        assert f"qemu: {b} -gen 20000, ARM vs x86-64: ok" in text
-        assert re.search(rf"qemu: {b} -gen 20000, ARM vs x86-64 with glibc.cpu.hwcaps=-AVX2,-FMA: "
-                         r"ok  20000 rows, (\d+) of \1 reals bit-identical \(all\)", text)
-    assert re.search(r"f32    drive.csv, ARM vs x86-64: ok  4000 rows, (\d+) of \1 reals "
-                     r"bit-identical \(all\)", text)
-    assert "f32 vs double on ARM, -gen-valid 100000 (the README's class): ok" in text
+    ac = _armcheck()
+    for b, (_, _, n) in ac.BUILDS.items():
+        assert f"qemu: {b:13s} -gen {n}, ARM vs x86-64: ok" in text
+        assert re.search(rf"qemu: {b} +-gen {n}, ARM vs x86-64 with glibc.cpu.hwcaps=-AVX2,-FMA: "
+                         rf"ok  {n} rows, (\d+) of \1 reals bit-identical \(all\)", text)
+        assert f"tests/c/golden.c on ARM, {ac.GOLDEN[b]}.csv: ok" in text
+    for b in ("f32", "bounded_f32"):  # the float builds: the same bits on ARM
+        assert re.search(rf"{b} +drive.csv, ARM vs x86-64: ok  4000 rows, (\d+) of \1 reals "
+                         r"bit-identical \(all\)", text)
+    assert ("bounded_f32 vs bounded on ARM, -gen-valid 100000 (the README rule): ok" in text)
+    assert (f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (the measured rule): ok"
+            in text)
 
 
 # ---- the comparison rules themselves (no toolchain needed) --------------------------------
@@ -132,3 +144,48 @@ def test_float_rule_is_the_readmes(tmp_path):
                  "".join(_line(1.0) for _ in range(1995)))
     assert not ac.float_vs_double(str(f), str(d))[0]  # 99.9th percentile 1e-3 > 1e-4
     assert ac.float_vs_double(str(f), str(d), p999_rule=False)[0]
+
+
+def _active_line(u0: float, active: int) -> str:
+    return ",".join(f"{v!r}" for v in (u0, 1000.0, 0.1, 0.2, 0.3, 0.4, 1e-4, 0.0)) + \
+        f",{active},0,0\n"
+
+
+def test_backup_float_rule_bounds_decisions_and_the_99th_percentile(tmp_path):
+    """The backup pair's rule: a far-off answer is allowed (worst not bounded) but not on
+    more than 1 % of the rows (99th percentile), and decisions may differ on at most 1 %."""
+    ac = _armcheck()
+    d, f = tmp_path / "d", tmp_path / "f"
+    d.write_text("".join(_active_line(1.0, 1) for _ in range(1000)))
+    f.write_text(_active_line(500.0, 2) + "".join(_active_line(1.0, 1) for _ in range(999)))
+    ok, text = ac.float_vs_double(str(f), str(d), rule="backup")
+    assert ok and "decided differently on 1 " in text
+    assert not ac.float_vs_double(str(f), str(d))[0]  # the README's rule would fail it
+    f.write_text("".join(_active_line(1.01, 1) for _ in range(30))
+                 + "".join(_active_line(1.0, 1) for _ in range(970)))  # 3 % of rows 1 % off
+    assert not ac.float_vs_double(str(f), str(d), rule="backup")[0]
+    f.write_text("".join(_active_line(1.0, 2) for _ in range(20))
+                 + "".join(_active_line(1.0, 1) for _ in range(980)))  # 2 % decided otherwise
+    assert not ac.float_vs_double(str(f), str(d), rule="backup")[0]
+
+
+def test_diverged_rows_still_compare_the_command(tmp_path):
+    """Below h = -1 (the backup's rollout diverged) h and its derivatives are not compared,
+    the command and the integers still are; above it every real is."""
+    ac = _armcheck()
+
+    def line(u0, h, lfh, active=2):
+        return ",".join(f"{v!r}" for v in (u0, 1000.0, h, lfh, 0.0, 0.4, 1e-4, 0.0)) + \
+            f",{active},0,0\n"
+    host, arm = tmp_path / "h", tmp_path / "a"
+    host.write_text(line(0.5, -300.0, 1e40) + line(0.5, 0.3, 2.0, 1))
+    arm.write_text(line(0.5, -90.0, -1e38) + line(0.5, 0.3, 2.0, 1))
+    ok, text = ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)
+    assert ok and "1 rows with h < -1 compared on u_out and the integers only" in text
+    assert not ac.same("vectors", str(host), str(arm), 1e-6)[0]
+    arm.write_text(line(0.5 + 1e-3, -90.0, -1e38) + line(0.5, 0.3, 2.0, 1))  # the command moved
+    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]
+    arm.write_text(line(0.5, -90.0, -1e38, 1) + line(0.5, 0.3, 2.0, 1))  # a decision flipped
+    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]
+    arm.write_text(line(0.5, -90.0, -1e38) + line(0.5, 0.3, 2.1, 1))  # inside: lfh moved
+    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]

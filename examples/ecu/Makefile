@@ -30,9 +30,13 @@ clean:
 # (Python 3, standard library only).
 STRICT   := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion \
             -ffp-contract=off -O2
-DOUBLES  := slipguard_filter slipguard_paper_filter slipguard_sched_filter \
-            slipguard_backup_filter slipguard_est_filter slipguard_fa_filter
-FLOATS   := slipguard_f32_filter slipguard_f32_est_filter
+# every committed build: the default vehicle file's (the backup variant), the one-step filter's
+# (slipguard_bounded_*), the paper's
+DOUBLES  := slipguard_filter slipguard_sched_filter slipguard_est_filter slipguard_fa_filter \
+            slipguard_bounded_filter slipguard_bounded_sched_filter slipguard_bounded_est_filter \
+            slipguard_bounded_fa_filter slipguard_paper_filter
+FLOATS   := slipguard_f32_filter slipguard_f32_est_filter slipguard_bounded_f32_filter \
+            slipguard_bounded_f32_est_filter
 XCC      ?= arm-none-eabi-gcc
 LCC      ?= arm-linux-gnueabihf-gcc
 QEMU     ?= qemu-arm

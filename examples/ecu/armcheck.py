@@ -28,6 +28,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 # (name, scale) for a real column, (name, None) for an integer one
@@ -40,7 +41,9 @@ COLUMNS = {
 }
 FLOAT_FLOOR = (1e-3, 1.0)  # rad/s, N m/s: tests/test_single_precision.py
 FLOAT_WORST, FLOAT_P999 = 0.02, 1e-4
-STATUS_COL = 10  # in a vectors line
+# the backup variant's float build against its double build (tests/test_single_precision.py)
+BACKUP_FLIPS, BACKUP_P99 = 0.01, 1e-4
+ACTIVE_COL, STATUS_COL = 8, 10  # in a vectors line
 
 
 def read(path: str, kind: str) -> list[list[float]]:
@@ -55,16 +58,24 @@ def bits(v: float) -> bytes:
     return struct.pack("<d", v)
 
 
-def same(kind: str, host_path: str, arm_path: str, rtol: float) -> tuple[bool, str]:
+def same(kind: str, host_path: str, arm_path: str, rtol: float,
+         diverged_below: float | None = None) -> tuple[bool, str]:
+    """The rule of ``armcheck.py same`` (module docstring). With ``diverged_below`` (vectors
+    only): on a row whose host h is below it (the backup variant far outside its set, where the
+    30-stage rollout diverges and its h_b and Lie derivatives, up to 1e40, move by orders of
+    magnitude with a last-bit change) only the command (u_out) and the integers are held to
+    the rule; such rows are counted in the text."""
     host, arm = read(host_path, kind), read(arm_path, kind)
     if len(host) != len(arm) or not host:
         return False, f"{len(host)} rows on the host, {len(arm)} on ARM"
     cols = COLUMNS[kind]
-    n_real = identical = int_off = off = 0
+    n_real = identical = int_off = off = diverged = 0
     worst, worst_col = 0.0, ""
     for h_row, a_row in zip(host, arm):
         if len(h_row) != len(a_row):
             return False, "rows of different lengths"
+        far = diverged_below is not None and h_row[2] < diverged_below
+        diverged += far
         for (name, scale), h, a in zip(cols, h_row, a_row):
             if scale is None:
                 int_off += h != a
@@ -72,6 +83,8 @@ def same(kind: str, host_path: str, arm_path: str, rtol: float) -> tuple[bool, s
             n_real += 1
             if bits(h) == bits(a) or (math.isnan(h) and math.isnan(a)):
                 identical += 1
+                continue
+            if far and not name.startswith("u_out"):
                 continue
             if math.isinf(h) or math.isinf(a) or math.isnan(h) or math.isnan(a):
                 off += 1
@@ -84,7 +97,9 @@ def same(kind: str, host_path: str, arm_path: str, rtol: float) -> tuple[bool, s
     text = (f"{len(host)} rows, {identical} of {n_real} reals bit-identical"
             + (" (all)" if identical == n_real else
                f", worst |d|/(|host|+scale) {worst:.3g} ({worst_col}), {off} beyond rtol {rtol:g}")
-            + f", {int_off} integer outputs differ")
+            + f", {int_off} integer outputs differ"
+            + (f"; {diverged} rows with h < {diverged_below:g} compared on u_out and the "
+               "integers only" if diverged_below is not None else ""))
     return ok, text
 
 
@@ -97,22 +112,38 @@ def quantile(values: list[float], q: float) -> float:
     return s[lo] + (s[hi] - s[lo]) * (pos - lo)
 
 
-def float_vs_double(f32_path: str, double_path: str, p999_rule: bool = True) -> tuple[bool, str]:
+def float_vs_double(f32_path: str, double_path: str, p999_rule: bool = True,
+                    rule: str = "readme") -> tuple[bool, str]:
+    """rule "readme" (the one-step filter's float build): the module docstring's. Rule
+    "backup" (the backup variant's float build, whose rollout derivatives are ill-conditioned:
+    the bounds tests/test_single_precision.py measured on it): the same status on every row; on
+    the rows OK in both, the decision (active: pass, the constraint, recovery) differs on at
+    most BACKUP_FLIPS of them and the 99th percentile of the relative |du| is at most
+    BACKUP_P99; the worst case is reported, not bounded."""
     f32, dbl = read(f32_path, "vectors"), read(double_path, "vectors")
     if len(f32) != len(dbl) or not f32:
         return False, f"{len(f32)} float rows, {len(dbl)} double rows"
     status_off = sum(f[STATUS_COL] != d[STATUS_COL] for f, d in zip(f32, dbl))
     rel: list[float] = []
     absolute = [0.0, 0.0]
+    flips = 0
     for f, d in zip(f32, dbl):
         if f[STATUS_COL] == 0 and d[STATUS_COL] == 0:
             rel += [abs(f[k] - d[k]) / max(abs(d[k]), FLOAT_FLOOR[k]) for k in range(2)]
             absolute = [max(absolute[k], abs(f[k] - d[k])) for k in range(2)]
+            flips += f[ACTIVE_COL] != d[ACTIVE_COL]
     if not rel:
         return False, "no row with status OK in both builds"
-    worst, p999 = max(rel), quantile(rel, 0.999)
+    n_ok = len(rel) // 2
+    worst, p999, p99 = max(rel), quantile(rel, 0.999), quantile(rel, 0.99)
+    if rule == "backup":
+        ok = status_off == 0 and flips <= BACKUP_FLIPS * n_ok and p99 <= BACKUP_P99
+        return ok, (f"{len(f32)} rows ({n_ok} OK in both): decided differently on {flips} "
+                    f"(bound {BACKUP_FLIPS:g} of them), 99th percentile of relative |du| "
+                    f"{p99:.3g} (bound {BACKUP_P99:g}), worst {worst:.3g} (not a bound here), "
+                    f"{status_off} statuses differ")
     ok = status_off == 0 and worst <= FLOAT_WORST and (p999 <= FLOAT_P999 or not p999_rule)
-    return ok, (f"{len(f32)} rows ({len(rel) // 2} OK in both): worst relative |du| {worst:.3g} "
+    return ok, (f"{len(f32)} rows ({n_ok} OK in both): worst relative |du| {worst:.3g} "
                 f"(bound {FLOAT_WORST:g}), 99.9th percentile {p999:.3g} "
                 + (f"(bound {FLOAT_P999:g})" if p999_rule else "(not a bound here)")
                 + f", max |du| {absolute[0]:.2g} rad/s, {absolute[1]:.2g} N m/s, "
@@ -173,7 +204,15 @@ def undefined(tools: str, obj: Path) -> list[str]:
 # build calls in other objects (the friction-aware filter calls the estimator and the
 # scheduled filter): their worst chains are added to its own.
 ENTRY = {"est_filter": "est_step", "fa_filter": "fa_step"}
-LINKS = {"slipguard_fa_filter": ("slipguard_est_filter", "slipguard_sched_filter")}
+
+
+def links(name: str) -> tuple[str, ...]:
+    """The objects whose steps a build calls: <family>fa_filter calls <family>est_filter's and
+    <family>sched_filter's."""
+    if name.endswith("_fa_filter"):
+        family = name[: -len("fa_filter")]
+        return (family + "est_filter", family + "sched_filter")
+    return ()
 
 
 def _step_stack(name: str, prefix: str, stacks: dict[str, int]) -> int:
@@ -204,7 +243,7 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
             if "sp-" in target and [c for c in calls if c.startswith("__aeabi_d")]:
                 failures.append(f"{target} {name}: software double on a single-precision FPU")
             rows.append((target, name, sec[".text"], sec[".rodata"], sec[".data"], sec[".bss"],
-                         step_of[name] + max((step_of[k] for k in LINKS.get(name, ())
+                         step_of[name] + max((step_of[k] for k in links(name)
                                               if k in step_of), default=0),
                          max(stacks.values()),
                          " ".join(c for c in calls if c not in soft) +
@@ -233,25 +272,48 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
 
 # ---- make qemu: host against ARM ------------------------------------------------------------
 
-RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 4e-15 (x86-64 glibc's FMA paths)
+RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 1e-14 (x86-64 glibc's FMA paths)
 RTOL_FLOAT = 1e-5    # the golden vectors' float rule; seen: bit-identical
+# The backup variant's double builds (slipguard_, slipguard_sched_: a 30-stage rollout and its
+# sensitivities) carry the host libm's last-bit differences further: seen on -gen 20000, where
+# h_b > -1 (in or near the set), L_f h_b 4.9e-7 and the command 2.9e-10 apart (relative, plus
+# the column's unit); further out the rollout diverges (h_b down to -4e6, L_f h_b up to 1e40)
+# and those values move by orders of magnitude, the command (the recovery policy there) 1e-12.
+# Every status and flag is equal, and without the FMA paths every value is bit-identical.
+RTOL_BACKUP = 1e-6
+H_DIVERGED = -1.0
 # The estimator's and the friction-aware filter's golden files are one stateful sequence: the
 # EKF carries each step's last-bit libm difference (x86-64 glibc's FMA paths) into the next, so
-# across platforms they are compared at this tolerance (seen: <= ~1e-10 relative, statuses equal)
+# across platforms the double ones are compared at this tolerance (seen: <= ~1e-10 relative,
+# statuses equal; the float ones keep their files' 1e-5, seen: bit-identical)
 RTOL_STATEFUL = 1e-8
-STATEFUL = ("slipguard_est_filter", "slipguard_f32_est_filter", "slipguard_fa_filter")
-BUILDS = {"filter": RTOL_DOUBLE, "f32": RTOL_FLOAT, "paper": RTOL_DOUBLE, "sched": RTOL_DOUBLE}
-GOLDEN = {"filter": "slipguard_filter", "f32": "slipguard_f32_filter",
-          "paper": "slipguard_paper_filter", "sched": "slipguard_sched_filter"}
-N_GEN, N_VALID = 20000, 100000
+STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
+            "slipguard_bounded_fa_filter")
+# vectors.c's builds: the default vehicle file's (the backup variant), the one-step filter's,
+# the paper's; (tolerance against x86-64, rows below which h is not compared, inputs generated)
+N_GEN, N_GEN_BACKUP, N_VALID, N_VALID_BACKUP = 20000, 4000, 100000, 5000
+BUILDS = {"filter": (RTOL_BACKUP, H_DIVERGED, N_GEN_BACKUP),
+          "f32": (RTOL_FLOAT, None, N_GEN_BACKUP),
+          "sched": (RTOL_BACKUP, H_DIVERGED, N_GEN_BACKUP),
+          "bounded": (RTOL_DOUBLE, None, N_GEN), "bounded_f32": (RTOL_FLOAT, None, N_GEN),
+          "bounded_sched": (RTOL_DOUBLE, None, N_GEN), "paper": (RTOL_DOUBLE, None, N_GEN)}
+GOLDEN = {b: "slipguard_filter" if b == "filter" else f"slipguard_{b}_filter" for b in BUILDS}
+# float against double, each pair with its rule: the one-step filter's the README's; the
+# backup's the bounds measured on it (float_vs_double, rule "backup")
+FLOAT_PAIRS = (("bounded_f32", "bounded", "readme", N_VALID, N_GEN),
+               ("f32", "filter", "backup", N_VALID_BACKUP, None))
 # x86-64 glibc picks FMA/AVX2 builds of sin, cos, tan, atan2, exp... at run time; off, the host
 # runs the same generic libm code as ARM glibc
 NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
 
 
 def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | None) -> int:
+    """Every run is started first (one per core: the backup builds cost ~1.4 ms a step under
+    qemu-arm), then each comparison is made and printed in order."""
     tmp = Path(tempfile.mkdtemp(prefix="armcheck-"))
     results: list[bool] = []
+    pool = ThreadPoolExecutor(max_workers=os.cpu_count() or 2)
+    runs: dict = {}
 
     def run(where: str, prog: str, args: list[str], out: Path, env: dict | None = None) -> int:
         cmd = ([qemu, str(arm / prog)] if where == "arm" else [str(host / prog)]) + args
@@ -262,68 +324,99 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
             raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()}")
         return r.returncode
 
+    def started(where: str, prog: str, args: list[str], env: dict | None = None):
+        """The run's (future return code, output file), started once per distinct run."""
+        key = (where, prog, tuple(args), tuple(sorted((env or {}).items())))
+        if key not in runs:
+            out = tmp / f"{where}-{prog}-{len(runs)}.txt"
+            runs[key] = (pool.submit(run, where, prog, args, out, env), out)
+        return runs[key]
+
+    def vectors(where: str, args: list[str], env: dict | None = None) -> str:
+        future, out = started(where, "vectors", args, env)
+        future.result()
+        return str(out)
+
     def report(label: str, ok: bool, text: str, counts: bool = True) -> None:
         if counts:
             results.append(ok)
         verdict = ("ok  " if ok else "FAIL ") if counts else "info "
         print(f"qemu: {label}: {verdict}{text}", flush=True)
 
-    def vectors(where: str, args: list[str], name: str, env: dict | None = None) -> str:
-        out = tmp / f"{where}-{name}.txt"
-        run(where, "vectors", args, out, env)
-        return str(out)
+    # the plan: every comparison below as (label, arguments), so that all runs start at once
+    def gen_sets(build: str) -> list[tuple[str, list[str]]]:
+        n = BUILDS[build][2]
+        sets = [(f"-gen {n}", [build, "-gen", str(n)])]
+        vec = golden / f"{GOLDEN[build]}.csv" if golden else None
+        if vec is not None and vec.exists():
+            sets.append((f"golden {vec.name}", [build, str(vec)]))
+        sets.append((drive.name, ["-skip", "1", build, str(drive)]))
+        return sets
+
+    def float_sets(f32: str, dbl: str, n_valid: int, n_gen: int | None):
+        sets = [(f"-gen-valid {n_valid}", [], ["-gen-valid", str(n_valid)], True),
+                (drive.name, ["-skip", "1"], [str(drive)], True)]
+        if n_gen:
+            sets.append((f"-gen {n_gen} (also beyond the range)", [], ["-gen", str(n_gen)],
+                         False))
+        return [(label, opts + [f32] + args, opts + ["-f32in", dbl] + args, counts)
+                for label, opts, args, counts in sets]
+
+    golden_files = (sorted(golden.glob("*.csv")) if golden is not None
+                    and (arm / "golden").exists() else [])
+    golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else [])
+                   for vec in golden_files}
+    # start everything, the slowest (the backup builds on ARM) first
+    for f32, dbl, _, n_valid, n_gen in reversed(FLOAT_PAIRS):
+        for _, a32, adbl, _ in float_sets(f32, dbl, n_valid, n_gen):
+            started("arm", "vectors", a32)
+            started("arm", "vectors", adbl)
+    for build in BUILDS:
+        for _, args in gen_sets(build):
+            started("arm", "vectors", args)
+            started("host", "vectors", args)
+        started("host", "vectors", gen_sets(build)[0][1], NO_FMA)
+    for vec in golden_files:
+        started("arm", "golden", [str(vec), *golden_rtol[vec]])
+    outs = {w: tmp / f"{w}-commands.csv" for w in ("host", "arm")}
+    loops = {w: started(w, "ecu_loop", [str(drive), str(outs[w])]) for w in ("host", "arm")}
 
     # the loop program on the drive log
-    outs, said = {}, {}
-    for where in ("host", "arm"):
-        outs[where] = tmp / f"{where}-commands.csv"
-        rc = run(where, "ecu_loop", [str(drive), str(outs[where])], tmp / f"{where}-ecu_loop.txt")
-        said[where] = (rc, (tmp / f"{where}-ecu_loop.txt").read_text().strip())
+    said = {w: (loops[w][0].result(), loops[w][1].read_text().strip()) for w in loops}
     ok, text = same("ecu_loop", str(outs["host"]), str(outs["arm"]), RTOL_DOUBLE)
     ok &= said["host"] == said["arm"] == (0, said["host"][1])
     report(f"ecu_loop {drive.name}, ARM vs x86-64", ok,
            text + f"; both say \"{said['arm'][1]}\", exit {said['arm'][0]}"
            if said["host"] == said["arm"] else text + f"; host {said['host']}, ARM {said['arm']}")
     # every build on generated inputs, on the golden vectors' inputs, on the drive log
-    for build, rtol in BUILDS.items():
-        sets = [(f"-gen {N_GEN}", [build, "-gen", str(N_GEN)])]
-        vec = golden / f"{GOLDEN[build]}.csv" if golden else None
-        if vec is not None and vec.exists():
-            sets.append((f"golden {vec.name}", [build, str(vec)]))
-        sets.append((drive.name, ["-skip", "1", build, str(drive)]))
-        for label, args in sets:
-            key = f"{build}-{len(results)}"
-            ok, text = same("vectors", vectors("host", args, key), vectors("arm", args, key),
-                            rtol)
-            report(f"{build:6s} {label}, ARM vs x86-64", ok, text)
+    for build, (rtol, below, _) in BUILDS.items():
+        for label, args in gen_sets(build):
+            ok, text = same("vectors", vectors("host", args), vectors("arm", args), rtol, below)
+            report(f"{build:13s} {label}, ARM vs x86-64", ok, text)
     # the reason for the double builds' last bits: without glibc's FMA paths, bit for bit
     for build in BUILDS:
-        args = [build, "-gen", str(N_GEN)]
-        ok, text = same("vectors", vectors("host", args, f"nofma-{build}", NO_FMA),
-                        vectors("arm", args, f"nofma-{build}"), 0.0)
-        report(f"{build:6s} -gen {N_GEN}, ARM vs x86-64 with {NO_FMA['GLIBC_TUNABLES']}",
-               ok, text)
+        args = gen_sets(build)[0][1]
+        ok, text = same("vectors", vectors("host", args, NO_FMA), vectors("arm", args), 0.0)
+        report(f"{build:13s} -gen {BUILDS[build][2]}, ARM vs x86-64 with "
+               f"{NO_FMA['GLIBC_TUNABLES']}", ok, text)
     # the golden vectors' own rule, on the ARM
-    if golden is not None and (arm / "golden").exists():
-        for vec in sorted(golden.glob("*.csv")):
-            out = tmp / f"golden-{vec.stem}.txt"
-            extra = [repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else []
-            rc = run("arm", "golden", [str(vec), *extra], out)
-            report(f"tests/c/golden.c on ARM, {vec.name}", rc == 0,
-                   out.read_text().strip().splitlines()[-1])
-    # float against double on the ARM, on the same (float-rounded) inputs
-    # (the README states both bounds over random valid states, -gen-valid; on the drive log,
-    # whose barrier is active on 3009 of 4000 ticks, the worst-case bound only; -gen is shown)
-    for label, opts, args, counts, p999_rule in (
-            (f"-gen-valid {N_VALID} (the README's class)", [], ["-gen-valid", str(N_VALID)],
-             True, True),
-            (drive.name, ["-skip", "1"], [str(drive)], True, False),
-            (f"-gen {N_GEN} (also beyond the range)", [], ["-gen", str(N_GEN)], False, True)):
-        key = f"fd-{label.split()[0]}"
-        ok, text = float_vs_double(vectors("arm", opts + ["f32"] + args, key + "-f32"),
-                                   vectors("arm", opts + ["-f32in", "filter"] + args,
-                                           key + "-dbl"), p999_rule)
-        report(f"f32 vs double on ARM, {label}", ok, text, counts)
+    for vec in golden_files:
+        future, out = started("arm", "golden", [str(vec), *golden_rtol[vec]])
+        rc = future.result()
+        report(f"tests/c/golden.c on ARM, {vec.name}", rc == 0,
+               out.read_text().strip().splitlines()[-1])
+    # float against double on the ARM, on the same (float-rounded) inputs (the bounds are
+    # stated over random valid states, -gen-valid; on the drive log, whose barrier is active
+    # on most ticks, the worst-case bound only; -gen is shown)
+    for f32, dbl, rule, n_valid, n_gen in FLOAT_PAIRS:
+        for label, a32, adbl, counts in float_sets(f32, dbl, n_valid, n_gen):
+            valid = label.startswith("-gen-valid")
+            ok, text = float_vs_double(vectors("arm", a32), vectors("arm", adbl),
+                                       p999_rule=valid or not counts,
+                                       rule=rule if valid else "readme")
+            what = f" ({'the README' if rule == 'readme' else 'the measured'} rule)" if valid else ""
+            report(f"{f32} vs {dbl} on ARM, {label}{what}", ok, text, counts)
+    pool.shutdown()
     print(f"qemu: {sum(results)} of {len(results)} comparisons hold"
           + ("" if all(results) else ": FAIL"))
     if all(results):

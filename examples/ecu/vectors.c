@@ -5,8 +5,10 @@
  *   vectors [-f32in] BUILD -gen N                    N inputs it makes itself (deterministic)
  *   vectors [-f32in] BUILD -gen-valid N              N valid states, as the float test's
  *
- * BUILD: filter (slipguard_), f32 (slipguard_f32_), paper (slipguard_paper_), sched
- * (slipguard_sched_). A row of FILE gives x[5], u_des[2] (and mu for sched) in its first
+ * BUILD: filter (slipguard_, the default vehicle file's: the backup variant), f32
+ * (slipguard_f32_, its float twin), sched (slipguard_sched_, its rollout at the row's mu),
+ * bounded, bounded_f32, bounded_sched (slipguard_bounded_*: the one-step ECBF filter's), paper
+ * (slipguard_paper_). A row of FILE gives x[5], u_des[2] (and mu for the sched builds) in its first
  * columns after -skip N leading ones (drive.csv: -skip 1, its time); lines starting with '#'
  * and a line that does not start with a number (a header) are skipped; mu is -mu MU (default
  * 0.3, the car's) when the row has no column for it. -f32in rounds every input to float first
@@ -28,8 +30,11 @@
 
 #include "slipguard_filter.h"
 #include "slipguard_f32_filter.h"
-#include "slipguard_paper_filter.h"
 #include "slipguard_sched_filter.h"
+#include "slipguard_bounded_filter.h"
+#include "slipguard_bounded_f32_filter.h"
+#include "slipguard_bounded_sched_filter.h"
+#include "slipguard_paper_filter.h"
 
 #define LINE 8192
 #define NIN 8
@@ -53,19 +58,24 @@ static double in_real(double v) { return f32in ? (double)(float)v : v; }
   }
 FIXED_RUNNER(filter, slipguard_, slipguard_real)
 FIXED_RUNNER(f32, slipguard_f32_, slipguard_f32_real)
+FIXED_RUNNER(bounded, slipguard_bounded_, slipguard_bounded_real)
+FIXED_RUNNER(bounded_f32, slipguard_bounded_f32_, slipguard_bounded_f32_real)
 FIXED_RUNNER(paper, slipguard_paper_, slipguard_paper_real)
 
-static void run_sched(const double *in) {
-  double x[5], u[2], o[2];
-  slipguard_sched_info info;
-  int i, ret;
-  for (i = 0; i < 5; ++i) x[i] = in_real(in[i]);
-  for (i = 0; i < 2; ++i) u[i] = in_real(in[5 + i]);
-  ret = slipguard_sched_filter_step(x, u, in_real(in[7]), o, &info);
-  printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%d,%d\n", o[0], o[1], info.h,
-         info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1], info.slack, info.active,
-         info.clipped, ret, info.schedule_status);
-}
+#define SCHED_RUNNER(NAME, P)                                                           \
+  static void run_##NAME(const double *in) {                                           \
+    double x[5], u[2], o[2];                                                            \
+    P##info info;                                                                       \
+    int i, ret;                                                                         \
+    for (i = 0; i < 5; ++i) x[i] = in_real(in[i]);                                      \
+    for (i = 0; i < 2; ++i) u[i] = in_real(in[5 + i]);                                  \
+    ret = P##filter_step(x, u, in_real(in[7]), o, &info);                               \
+    printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%d,%d\n", o[0], o[1], \
+           info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1], info.slack,       \
+           info.active, info.clipped, ret, info.schedule_status);                       \
+  }
+SCHED_RUNNER(sched, slipguard_sched_)
+SCHED_RUNNER(bounded_sched, slipguard_bounded_sched_)
 
 /* ---- deterministic inputs ------------------------------------------------------------- */
 
@@ -165,19 +175,22 @@ int main(int argc, char **argv) {
   }
   if (argc - a != 2 && !(argc - a == 3 && (strcmp(argv[a + 1], "-gen") == 0 ||
                                             strcmp(argv[a + 1], "-gen-valid") == 0))) {
-    fprintf(stderr, "usage: vectors [-skip N] [-mu MU] [-f32in] filter|f32|paper|sched "
-                    "FILE|-gen N|-gen-valid N\n");
+    fprintf(stderr, "usage: vectors [-skip N] [-mu MU] [-f32in] filter|f32|sched|bounded|"
+                    "bounded_f32|bounded_sched|paper FILE|-gen N|-gen-valid N\n");
     return 2;
   }
   if (strcmp(argv[a], "filter") == 0) run = run_filter;
   else if (strcmp(argv[a], "f32") == 0) run = run_f32;
   else if (strcmp(argv[a], "paper") == 0) run = run_paper;
   else if (strcmp(argv[a], "sched") == 0) run = run_sched;
+  else if (strcmp(argv[a], "bounded") == 0) run = run_bounded;
+  else if (strcmp(argv[a], "bounded_f32") == 0) run = run_bounded_f32;
+  else if (strcmp(argv[a], "bounded_sched") == 0) run = run_bounded_sched;
   if (run == NULL) {
     fprintf(stderr, "vectors: unknown build '%s'\n", argv[a]);
     return 2;
   }
-  n_in = run == run_sched ? 8 : 7;
+  n_in = run == run_sched || run == run_bounded_sched ? 8 : 7;
   if (argc - a == 3) {
     const long n = atol(argv[a + 2]);
     const int valid = strcmp(argv[a + 1], "-gen-valid") == 0;
