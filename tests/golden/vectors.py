@@ -33,9 +33,26 @@ elsewhere), so a value that happens to be near 0 compares on that unit's terms. 
 for the double builds and the car, 1e-5 for the float builds. NaN matches NaN, an infinity the
 same infinity. Integer outputs (active, clipped, status, schedule_status, ...) must be equal.
 On this machine, with the extension's flags (-O2 -ffp-contract=off), the C step reproduces the
-files bit for bit; the tolerance is for a later refactor that moves a last bit. The float
-backup build keeps 1e-5: its 30-stage rollout does not amplify a moved bit past it (measured,
-tests/c/golden.c's "worst" figure, on the same C built otherwise: see FLOAT_BACKUP_MEASURED).
+files bit for bit; so do gcc -O0 and clang -O2, and 32-bit ARM under qemu-arm (examples/ecu,
+make qemu: at 1e-8 for the double stateful files, whose EKF carries x86-64 glibc's last-bit
+libm differences on; seen <= 1e-10). The tolerance is for a later refactor that moves a last
+bit, and holds for that where the arithmetic is well conditioned: measured by building the same
+C with contraction on (``gcc -O3 -ffp-contract=fast -mfma -Igenerated tests/c/golden.c
+generated/*.c -lm``, every a*b+c fused: a last bit moved almost everywhere; also with clang),
+the fixed and scheduled one-step and paper double builds stay within 2.1e-13, the backup's
+fixed double build within 6.7e-13 (1.7e-12 on one row with -funsafe-math-optimizations), the
+double estimators within 1.2e-12 (one row of 267 over) and the one-step float build within
+1.6e-5 (one row of 333 over, clang). Not so the builds whose answer amplifies a last bit: the
+backup's scheduled build (where the rollout of a state far outside the set diverges, h_b near
+-200 and L_f h_b 1e10 to 1e16, those values move by up to 1e12 relative; a command inside the
+set 3e-7), the float estimators (up to 6e-3 after a few dozen steps: the float EKF carries it
+on), the friction-aware filters (1e-7), the car's V = 0.1 m/s row (1.4e-5) and the backup's
+float build, whose 30-stage rollout moves L_f h_b by percents (its worst: a decision flipped,
+active 1 to 0, the command of the other sign, on 1 of 333 rows). Such a refactor is judged by those builds' own tests and the files rewritten. The
+float backup build keeps the float rule, 1e-5: it reproduces its file bit for bit wherever the
+same C is built (x86-64 gcc and clang, ARM), and no tolerance absorbs a flipped decision (the
+integer columns are exact) while one wide enough for its derivatives (2e-2) would let real
+changes of the command through.
 """
 from __future__ import annotations
 
@@ -66,10 +83,6 @@ SEEDS = {"slipguard_bounded_filter": 1000, "slipguard_bounded_f32_filter": 1001,
          "slipguard_f32_filter": 1008, "slipguard_sched_filter": 1009,
          "slipguard_est_filter": 1010, "slipguard_fa_filter": 1011,
          "slipguard_f32_est_filter": 1012, "slipguard_bounded_f32_est_filter": 1013}
-# How far the float backup build moved from its file when the same C was built otherwise
-# (worst |got - want| / (|want| + SCALE) over the file, integer outputs equal in every case);
-# filled in from tests/c/golden.c's summary line
-FLOAT_BACKUP_MEASURED = {}
 
 
 def record(name: str) -> dict:
