@@ -98,7 +98,7 @@ def test_qp_matches_clarabel(backup_filter):
     """The closed form on one constraint + box + slack against Clarabel's solve of the same QP."""
     f = backup_filter
     rng = np.random.default_rng(11)
-    X = np.vstack([NAMED, random_states(rng, 1200, f)])
+    X = np.vstack([NAMED, random_states(rng, 2400, f)])
     U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
     _, info = f.step_batch(X, U)
     # half the requests push against the barrier (each rate opposite its L_g h_b entry at
@@ -312,3 +312,33 @@ def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(b
         x[3] = np.clip(x[3], -0.71, 0.71)
         x[4] = np.clip(x[4], 0.0, 850.0)
     assert len(used) > 5
+
+
+def _gentle_states(n, seed):
+    """Straight-ahead and gentle cornering: |r| <= 0.2 rad/s, |beta| <= 0.1 rad, V 3-20 m/s,
+    |delta| <= 0.3 rad, tau 0-500 N m (deep inside the set, inside the torque box at mu 0.2)."""
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.1, 0.1, n),
+                            rng.uniform(3.0, 20.0, n), rng.uniform(-0.3, 0.3, n),
+                            rng.uniform(0.0, 500.0, n)])
+
+
+@pytest.mark.parametrize("mu", [0.2, 0.3, 0.45, 1.0])
+def test_barrier_is_well_conditioned_and_passes_gentle_driving(backup_sched, mu):
+    """Near r = 0 the smoothed policy's steering loop is stiff; with a fast steering servo in
+    the rollout ([backup] eps_delta 0.1) RK4 at 0.05 s went unstable there and L_f h_b jumped
+    by orders of magnitude between states 1e-7 apart (the filter then bent requests deep inside
+    the set: on a wider sample, V 1.5-20 m/s and tau to 600 N m, it answered the zero request
+    changed on 12 % of the states at mu 0.2 and 1.0). With eps_delta = 0.3 the barrier's terms are continuous on gentle states and a
+    gentle request passes: on 600 states per friction, L_f h_b moves by < 1 % (of 1 + |L_f h_b|)
+    under a 1e-7 relative change of the state and the zero request is answered unchanged
+    (measured: on all 600 at every mu here; asserted on >= 99 %)."""
+    X = _gentle_states(600, 31)
+    smooth = passes = 0
+    for x in X:
+        _, lfh, _, _ = backup_sched.terms(x, mu)
+        _, lfh2, _, _ = backup_sched.terms(x * (1 + 1e-7), mu)
+        smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
+        u, info = backup_sched.step(x, np.zeros(2), mu)
+        passes += (not info.active) and np.all(u == 0.0)  # exact: pass-through
+    assert smooth >= 0.99 * len(X) and passes >= 0.99 * len(X), (smooth, passes)
