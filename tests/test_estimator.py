@@ -337,22 +337,12 @@ def test_init_mu0(lib):
 
 # ---- behaviour -----------------------------------------------------------------------------
 
-# The default friction-aware filter (the backup variant's rollout at mu_used, the 0.2 floor in
-# grip driving) intervenes in this gentle drive at h_b ~ 0.5, deep inside its set (measured: on
-# 21 and 44 of the 800 ticks at mu 0.6 and 0.3). Here |r| < 0.11 rad/s, about eps_r, where the
-# recovery policy's smoothed countersteer direction sgn(r) is still turning over; L_f h_b and
-# L_g h_b reach 1e4 and more and change sign from tick to tick, and the QP answers
-# steering-rate jolts of up to 6 rad/s for a tick, which excite the estimator. A filter
-# behaviour, reported, not an estimator one: the estimator is checked on the one-step filter,
-# which passes this drive through untouched.
-BACKUP_GRIP_JOLTS = ("the backup filter at the friction floor changes the grip-driving request "
-                     "(L_f h_b ill-conditioned at |r| < eps_r), exciting the estimator")
-
-
+# Both friction-aware filters pass this gentle drive through: only the estimator acts. (The
+# default one did not while its rollout's steering loop was too stiff for RK4 near r = 0,
+# [backup] eps_delta 0.1: at the 0.2 friction floor it answered steering-rate jolts of up to
+# 6 rad/s on 21 and 44 of the 800 ticks at mu 0.6 and 0.3, which excited the estimator.)
 @pytest.mark.parametrize("mu", [0.6, 0.3])
-@pytest.mark.parametrize("build", [
-    "bounded", pytest.param("default", marks=pytest.mark.xfail(strict=True,
-                                                               reason=BACKUP_GRIP_JOLTS))])
+@pytest.mark.parametrize("build", ["bounded", "default"])
 def test_grip_driving_not_excited_and_conservative(build, mu, monkeypatch):
     if build == "bounded":  # run_grip builds its FrictionAwareFilter(): the one-step one's here
         import slipguard.sim.friction_aware as scenario
