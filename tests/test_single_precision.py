@@ -1,6 +1,6 @@
 """The float builds against their double builds over valid inputs: the one-step filter's
 (slipguard_bounded_f32_) within the stated bound everywhere, the default backup filter's
-(slipguard_f32_, a 30-stage rollout with its sensitivities) within bounds measured on it."""
+(slipguard_f32_, a 30-stage rollout with its sensitivities) within the same bound."""
 from __future__ import annotations
 
 import numpy as np
@@ -20,23 +20,13 @@ FLOOR = np.array([1e-3, 1.0])  # rad/s, N m/s
 WORST_BOUND = 0.02
 P999_BOUND = 1e-4
 
-# The backup float build (measured on the 40 000 states below, seed 5, and cross-checked on
-# seed 17). h_b itself agrees (worst |dh| 3e-4 where h_b > -1), but its Lie derivatives do not
-# where the rollout is ill-conditioned: there (seen at 2 to 4 m/s and |r| < 0.2 rad/s) the
-# double build's own L_f h_b swings by orders of magnitude, and changes sign, under a relative
-# change of the state of 6e-8, float's resolution. The two builds' QP answers then differ, and
-# the decision (pass / the constraint binding / recovery) differs on 0.45 % of the states
-# (0.47 % on seed 17; at 2 to 6 m/s on seed 5, up to 17 m/s on seed 17), all deep inside the
-# set (h_b >= 0.32), with answers up to 1e3 (steering) and 3e4 (torque rate) times apart
-# relative to the double one. Where both builds decide alike and the
-# constraint binds, the median is 2e-6 but the 90th percentile 1.4 % (steering) and the worst
-# 7x. What holds, and is asserted:
-BACKUP_H_ATOL = 1e-3  # |h_f - h_d| where h_d > -1 (measured worst 3.0e-4)
-BACKUP_FLIPS = 0.01  # fraction of states decided differently (measured 0.0045)
-BACKUP_FLIP_H = 0.25  # ...all at h_d above this (measured 0.32)
-BACKUP_P99 = 1e-4  # 99 % quantile of the relative difference over all states (measured 1.1e-5)
-BACKUP_BINDING_MEDIAN = 1e-4  # median where both bind (measured 1.7e-6)
-# and WORST_BOUND where both pass the request or both recover (measured 2.4e-3 and 1.3e-3)
+# The backup float build (slipguard_f32_, a 30-stage rollout with its sensitivities) meets the
+# same bounds (measured on the 40 000 states below, seeds 5 and 17: every state decided alike
+# (pass / binding / recovery), worst relative |du| 0.43 %, 99.9 % below 1.7e-5, |h_f - h_d|
+# at most 3.0e-6 where h_d > -1). It did not while the rollout's steering loop was too stiff
+# for RK4 near r = 0 ([backup] eps_delta 0.1): 0.45 % of the states were decided differently,
+# with answers up to 1e3 times apart.
+BACKUP_H_ATOL = 1e-5  # |h_f - h_d| where h_d > -1
 
 
 def _float_batch(prefix, X, U):
@@ -74,23 +64,16 @@ def test_float_build_matches_double_within_stated_bound(bounded_filter):
     assert np.quantile(rel, 0.999) <= P999_BOUND
 
 
-def test_backup_float_build_against_double_within_measured_bounds(default_filter):
+def test_backup_float_build_against_double_within_stated_bound(default_filter):
     assert default_filter.variant == "backup"
     rel, info_d, info_f = _compare(default_filter, "slipguard_f32_", 40_000, 5)
     h_d, h_f = info_d["h"], info_f["h"]
-    inside = h_d > -1.0
-    assert np.abs(h_f - h_d)[inside].max() <= BACKUP_H_ATOL
-    same = info_d["active"] == info_f["active"]
-    print(f"decided differently: {np.mean(~same):.4f}, at h_d >= {h_d[~same].min():.3f}")
-    assert np.mean(~same) <= BACKUP_FLIPS
-    assert np.all(h_d[~same] >= BACKUP_FLIP_H)
-    assert np.quantile(rel, 0.99) <= BACKUP_P99
-    passed = same & (info_d["active"] == 0)
-    recovered = same & (info_d["active"] == ACTIVE_RECOVERY)
-    binding = same & (info_d["active"] == 1)
-    assert passed.sum() > 1000 and recovered.sum() > 1000 and binding.sum() > 100
-    assert rel[passed].max() <= WORST_BOUND and rel[recovered].max() <= WORST_BOUND
-    assert np.all(np.median(rel[binding], axis=0) <= BACKUP_BINDING_MEDIAN)
+    assert np.abs(h_f - h_d)[h_d > -1.0].max() <= BACKUP_H_ATOL
+    assert np.array_equal(info_d["active"], info_f["active"])  # exact: integer
+    for kind in (0, 1, ACTIVE_RECOVERY):  # every decision is represented
+        assert (info_d["active"] == kind).sum() > 100
+    assert rel.max() <= WORST_BOUND
+    assert np.quantile(rel, 0.999) <= P999_BOUND
 
 
 @pytest.mark.parametrize("prefix", ["slipguard_f32_", bounded_prefix() + "f32_"])
