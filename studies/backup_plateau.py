@@ -4,8 +4,9 @@ The friction-aware filter's target: "every +-1-step neighbour of the chosen poin
 nominal scenarios too, on a grid whose steps are >= 25 % of each value". The default vehicle
 file's backup filter has no ECBF poles (alpha0, alpha1 are unused); its numbers are the
 [backup] barrier's: the constraint gain alpha, the soft-min sharpness kappa, the rollout's
-horizon (30 stages kept, so the stage length moves with it), the terminal level, and
-[filter] d_margin. Each of the five is moved by -25 % and +25 % (10 neighbours); each point
+horizon (30 stages kept, so the stage length moves with it), the terminal level, the policy's
+steering-rate smoothing eps_delta, and [filter] d_margin. Each of the six is moved by -25 %
+and +25 % (12 neighbours); each point
 runs, as a copy of vehicles/marty.toml (``write_vehicle_variant``; the name kept, so the
 committed envelope) generated and compiled on demand:
 (a) the fixed filter (``SafetyFilter.from_config``), (b) the friction-aware filter
@@ -33,7 +34,7 @@ from slipguard.vehicles.config import DEFAULT_VEHICLE, load_vehicle, write_vehic
 from studies.gain_search import PLATEAU_STEP, scenario_failure
 
 CACHE = Path(tempfile.gettempdir()) / "slipguard-backup-plateau"
-KEYS = ("alpha", "kappa", "horizon", "terminal_level", "d_margin")
+KEYS = ("alpha", "kappa", "horizon", "terminal_level", "eps_delta", "d_margin")
 
 
 def centre() -> dict[str, float]:
@@ -41,7 +42,8 @@ def centre() -> dict[str, float]:
     config = load_vehicle(DEFAULT_VEHICLE)
     s = load_backup_settings(config)
     return {"alpha": s.alpha, "kappa": s.kappa, "horizon": s.horizon,
-            "terminal_level": s.terminal_level, "d_margin": config.d_margin}
+            "terminal_level": s.terminal_level, "eps_delta": s.eps_delta,
+            "d_margin": config.d_margin}
 
 
 def grid(values: dict[str, float], step: float = PLATEAU_STEP) -> list[tuple[str, dict]]:
@@ -56,7 +58,7 @@ def grid(values: dict[str, float], step: float = PLATEAU_STEP) -> list[tuple[str
 
 
 def _tag(point: dict) -> str:
-    return "_".join(f"{k[0]}{point[k]:g}" for k in KEYS).replace(".", "p")
+    return "_".join(f"{k[:2]}{point[k]:g}" for k in KEYS).replace(".", "p")
 
 
 def filters(point: dict, cache: Path = CACHE):

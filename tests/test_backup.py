@@ -91,7 +91,7 @@ def test_rollout_error_against_the_filters_model(config):
         b = np.array(fine(x0))[:, per - 1::per]
         worst = max(worst, float(np.abs(a[:2] - b[:2]).max()))
     print(f"rollout error (r, beta) vs 1 ms RK4: {worst:.3g}")
-    assert worst < 0.05  # measured 0.032 rad (README text of the backup variant)
+    assert worst < 0.05  # measured 0.016 rad (README, "The filter")
 
 
 def test_qp_matches_clarabel(backup_filter):
