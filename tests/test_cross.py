@@ -104,9 +104,8 @@ def test_qemu_arm_matches_x86_64(build):
     for b in ("f32", "bounded_f32"):  # the float builds: the same bits on ARM
         assert re.search(rf"{b} +drive.csv, ARM vs x86-64: ok  4000 rows, (\d+) of \1 reals "
                          r"bit-identical \(all\)", text)
-    assert ("bounded_f32 vs bounded on ARM, -gen-valid 100000 (the README rule): ok" in text)
-    assert (f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (the measured rule): ok"
-            in text)
+    assert "bounded_f32 vs bounded on ARM, -gen-valid 100000 (the README's class): ok" in text
+    assert f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (the README's class): ok" in text
 
 
 # ---- the comparison rules themselves (no toolchain needed) --------------------------------
@@ -146,29 +145,6 @@ def test_float_rule_is_the_readmes(tmp_path):
     assert ac.float_vs_double(str(f), str(d), p999_rule=False)[0]
 
 
-def _active_line(u0: float, active: int) -> str:
-    return ",".join(f"{v!r}" for v in (u0, 1000.0, 0.1, 0.2, 0.3, 0.4, 1e-4, 0.0)) + \
-        f",{active},0,0\n"
-
-
-def test_backup_float_rule_bounds_decisions_and_the_99th_percentile(tmp_path):
-    """The backup pair's rule: a far-off answer is allowed (worst not bounded) but not on
-    more than 1 % of the rows (99th percentile), and decisions may differ on at most 1 %."""
-    ac = _armcheck()
-    d, f = tmp_path / "d", tmp_path / "f"
-    d.write_text("".join(_active_line(1.0, 1) for _ in range(1000)))
-    f.write_text(_active_line(500.0, 2) + "".join(_active_line(1.0, 1) for _ in range(999)))
-    ok, text = ac.float_vs_double(str(f), str(d), rule="backup")
-    assert ok and "decided differently on 1 " in text
-    assert not ac.float_vs_double(str(f), str(d))[0]  # the README's rule would fail it
-    f.write_text("".join(_active_line(1.01, 1) for _ in range(30))
-                 + "".join(_active_line(1.0, 1) for _ in range(970)))  # 3 % of rows 1 % off
-    assert not ac.float_vs_double(str(f), str(d), rule="backup")[0]
-    f.write_text("".join(_active_line(1.0, 2) for _ in range(20))
-                 + "".join(_active_line(1.0, 1) for _ in range(980)))  # 2 % decided otherwise
-    assert not ac.float_vs_double(str(f), str(d), rule="backup")[0]
-
-
 def test_diverged_rows_still_compare_the_command(tmp_path):
     """Below h = -1 (the backup's rollout diverged) h and its derivatives are not compared,
     the command and the integers still are; above it every real is."""
@@ -180,12 +156,12 @@ def test_diverged_rows_still_compare_the_command(tmp_path):
     host, arm = tmp_path / "h", tmp_path / "a"
     host.write_text(line(0.5, -300.0, 1e40) + line(0.5, 0.3, 2.0, 1))
     arm.write_text(line(0.5, -90.0, -1e38) + line(0.5, 0.3, 2.0, 1))
-    ok, text = ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)
+    ok, text = ac.same("vectors", str(host), str(arm), 1e-10, diverged_below=-1.0)
     assert ok and "1 rows with h < -1 compared on u_out and the integers only" in text
-    assert not ac.same("vectors", str(host), str(arm), 1e-6)[0]
+    assert not ac.same("vectors", str(host), str(arm), 1e-10)[0]
     arm.write_text(line(0.5 + 1e-3, -90.0, -1e38) + line(0.5, 0.3, 2.0, 1))  # the command moved
-    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]
+    assert not ac.same("vectors", str(host), str(arm), 1e-10, diverged_below=-1.0)[0]
     arm.write_text(line(0.5, -90.0, -1e38, 1) + line(0.5, 0.3, 2.0, 1))  # a decision flipped
-    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]
-    arm.write_text(line(0.5, -90.0, -1e38) + line(0.5, 0.3, 2.1, 1))  # inside: lfh moved
-    assert not ac.same("vectors", str(host), str(arm), 1e-6, diverged_below=-1.0)[0]
+    assert not ac.same("vectors", str(host), str(arm), 1e-10, diverged_below=-1.0)[0]
+    arm.write_text(line(0.5, -90.0, -1e38) + line(0.5, 0.3, 2.0 + 1e-8, 1))  # inside: lfh moved
+    assert not ac.same("vectors", str(host), str(arm), 1e-10, diverged_below=-1.0)[0]

@@ -41,9 +41,7 @@ COLUMNS = {
 }
 FLOAT_FLOOR = (1e-3, 1.0)  # rad/s, N m/s: tests/test_single_precision.py
 FLOAT_WORST, FLOAT_P999 = 0.02, 1e-4
-# the backup variant's float build against its double build (tests/test_single_precision.py)
-BACKUP_FLIPS, BACKUP_P99 = 0.01, 1e-4
-ACTIVE_COL, STATUS_COL = 8, 10  # in a vectors line
+STATUS_COL = 10  # in a vectors line
 
 
 def read(path: str, kind: str) -> list[list[float]]:
@@ -62,7 +60,7 @@ def same(kind: str, host_path: str, arm_path: str, rtol: float,
          diverged_below: float | None = None) -> tuple[bool, str]:
     """The rule of ``armcheck.py same`` (module docstring). With ``diverged_below`` (vectors
     only): on a row whose host h is below it (the backup variant far outside its set, where the
-    30-stage rollout diverges and its h_b and Lie derivatives, up to 1e40, move by orders of
+    30-stage rollout diverges and its h_b and Lie derivatives, up to 1e20, move by orders of
     magnitude with a last-bit change) only the command (u_out) and the integers are held to
     the rule; such rows are counted in the text."""
     host, arm = read(host_path, kind), read(arm_path, kind)
@@ -112,38 +110,22 @@ def quantile(values: list[float], q: float) -> float:
     return s[lo] + (s[hi] - s[lo]) * (pos - lo)
 
 
-def float_vs_double(f32_path: str, double_path: str, p999_rule: bool = True,
-                    rule: str = "readme") -> tuple[bool, str]:
-    """rule "readme" (the one-step filter's float build): the module docstring's. Rule
-    "backup" (the backup variant's float build, whose rollout derivatives are ill-conditioned:
-    the bounds tests/test_single_precision.py measured on it): the same status on every row; on
-    the rows OK in both, the decision (active: pass, the constraint, recovery) differs on at
-    most BACKUP_FLIPS of them and the 99th percentile of the relative |du| is at most
-    BACKUP_P99; the worst case is reported, not bounded."""
+def float_vs_double(f32_path: str, double_path: str, p999_rule: bool = True) -> tuple[bool, str]:
     f32, dbl = read(f32_path, "vectors"), read(double_path, "vectors")
     if len(f32) != len(dbl) or not f32:
         return False, f"{len(f32)} float rows, {len(dbl)} double rows"
     status_off = sum(f[STATUS_COL] != d[STATUS_COL] for f, d in zip(f32, dbl))
     rel: list[float] = []
     absolute = [0.0, 0.0]
-    flips = 0
     for f, d in zip(f32, dbl):
         if f[STATUS_COL] == 0 and d[STATUS_COL] == 0:
             rel += [abs(f[k] - d[k]) / max(abs(d[k]), FLOAT_FLOOR[k]) for k in range(2)]
             absolute = [max(absolute[k], abs(f[k] - d[k])) for k in range(2)]
-            flips += f[ACTIVE_COL] != d[ACTIVE_COL]
     if not rel:
         return False, "no row with status OK in both builds"
-    n_ok = len(rel) // 2
-    worst, p999, p99 = max(rel), quantile(rel, 0.999), quantile(rel, 0.99)
-    if rule == "backup":
-        ok = status_off == 0 and flips <= BACKUP_FLIPS * n_ok and p99 <= BACKUP_P99
-        return ok, (f"{len(f32)} rows ({n_ok} OK in both): decided differently on {flips} "
-                    f"(bound {BACKUP_FLIPS:g} of them), 99th percentile of relative |du| "
-                    f"{p99:.3g} (bound {BACKUP_P99:g}), worst {worst:.3g} (not a bound here), "
-                    f"{status_off} statuses differ")
+    worst, p999 = max(rel), quantile(rel, 0.999)
     ok = status_off == 0 and worst <= FLOAT_WORST and (p999 <= FLOAT_P999 or not p999_rule)
-    return ok, (f"{len(f32)} rows ({n_ok} OK in both): worst relative |du| {worst:.3g} "
+    return ok, (f"{len(f32)} rows ({len(rel) // 2} OK in both): worst relative |du| {worst:.3g} "
                 f"(bound {FLOAT_WORST:g}), 99.9th percentile {p999:.3g} "
                 + (f"(bound {FLOAT_P999:g})" if p999_rule else "(not a bound here)")
                 + f", max |du| {absolute[0]:.2g} rad/s, {absolute[1]:.2g} N m/s, "
@@ -272,15 +254,15 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
 
 # ---- make qemu: host against ARM ------------------------------------------------------------
 
-RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 1e-14 (x86-64 glibc's FMA paths)
+RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 4e-14 (x86-64 glibc's FMA paths)
 RTOL_FLOAT = 1e-5    # the golden vectors' float rule; seen: bit-identical
-# The backup variant's double builds (slipguard_, slipguard_sched_: a 30-stage rollout and its
-# sensitivities) carry the host libm's last-bit differences further: seen on -gen 20000, where
-# h_b > -1 (in or near the set), L_f h_b 4.9e-7 and the command 2.9e-10 apart (relative, plus
-# the column's unit); further out the rollout diverges (h_b down to -4e6, L_f h_b up to 1e40)
-# and those values move by orders of magnitude, the command (the recovery policy there) 1e-12.
-# Every status and flag is equal, and without the FMA paths every value is bit-identical.
-RTOL_BACKUP = 1e-6
+# The backup variant's scheduled build (its 30-stage rollout at the row's mu, mu beyond the
+# fitted range held at its edge) carries the host libm's last-bit differences further: seen on
+# -gen 20000, where h_b > -1 (in or near the set), 3.6e-12 (L_f h_b; relative, plus the
+# column's unit); further out the rollout diverges (h_b down to -1e3, its derivatives up to
+# 1e20) and those values move by up to 2e8 relative. There every status, flag and command is
+# still equal, and without the FMA paths every value is bit-identical.
+RTOL_BACKUP = 1e-10
 H_DIVERGED = -1.0
 # The estimator's and the friction-aware filter's golden files are one stateful sequence: the
 # EKF carries each step's last-bit libm difference (x86-64 glibc's FMA paths) into the next, so
@@ -289,19 +271,19 @@ H_DIVERGED = -1.0
 RTOL_STATEFUL = 1e-8
 STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
             "slipguard_bounded_fa_filter")
-# vectors.c's builds: the default vehicle file's (the backup variant), the one-step filter's,
-# the paper's; (tolerance against x86-64, rows below which h is not compared, inputs generated)
+# vectors.c's builds: the default vehicle file's (the backup variant, ~1.4 ms a step under
+# qemu-arm: fewer generated inputs), the one-step filter's, the paper's; (tolerance against
+# x86-64, the h below which only the command and the integers are compared, inputs generated)
 N_GEN, N_GEN_BACKUP, N_VALID, N_VALID_BACKUP = 20000, 4000, 100000, 5000
-BUILDS = {"filter": (RTOL_BACKUP, H_DIVERGED, N_GEN_BACKUP),
+BUILDS = {"filter": (RTOL_DOUBLE, None, N_GEN_BACKUP),
           "f32": (RTOL_FLOAT, None, N_GEN_BACKUP),
           "sched": (RTOL_BACKUP, H_DIVERGED, N_GEN_BACKUP),
           "bounded": (RTOL_DOUBLE, None, N_GEN), "bounded_f32": (RTOL_FLOAT, None, N_GEN),
           "bounded_sched": (RTOL_DOUBLE, None, N_GEN), "paper": (RTOL_DOUBLE, None, N_GEN)}
 GOLDEN = {b: "slipguard_filter" if b == "filter" else f"slipguard_{b}_filter" for b in BUILDS}
-# float against double, each pair with its rule: the one-step filter's the README's; the
-# backup's the bounds measured on it (float_vs_double, rule "backup")
-FLOAT_PAIRS = (("bounded_f32", "bounded", "readme", N_VALID, N_GEN),
-               ("f32", "filter", "backup", N_VALID_BACKUP, None))
+# float against double under the README's rule, each pair on its own number of valid states
+# (the backup's: seen on 20000, worst relative |du| 6.8e-4, 99.9th percentile 1.7e-5)
+FLOAT_PAIRS = (("bounded_f32", "bounded", N_VALID, N_GEN), ("f32", "filter", N_VALID_BACKUP, None))
 # x86-64 glibc picks FMA/AVX2 builds of sin, cos, tan, atan2, exp... at run time; off, the host
 # runs the same generic libm code as ARM glibc
 NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
@@ -367,7 +349,7 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
     golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else [])
                    for vec in golden_files}
     # start everything, the slowest (the backup builds on ARM) first
-    for f32, dbl, _, n_valid, n_gen in reversed(FLOAT_PAIRS):
+    for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):
         for _, a32, adbl, _ in float_sets(f32, dbl, n_valid, n_gen):
             started("arm", "vectors", a32)
             started("arm", "vectors", adbl)
@@ -408,14 +390,13 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
     # float against double on the ARM, on the same (float-rounded) inputs (the bounds are
     # stated over random valid states, -gen-valid; on the drive log, whose barrier is active
     # on most ticks, the worst-case bound only; -gen is shown)
-    for f32, dbl, rule, n_valid, n_gen in FLOAT_PAIRS:
+    for f32, dbl, n_valid, n_gen in FLOAT_PAIRS:
         for label, a32, adbl, counts in float_sets(f32, dbl, n_valid, n_gen):
             valid = label.startswith("-gen-valid")
             ok, text = float_vs_double(vectors("arm", a32), vectors("arm", adbl),
-                                       p999_rule=valid or not counts,
-                                       rule=rule if valid else "readme")
-            what = f" ({'the README' if rule == 'readme' else 'the measured'} rule)" if valid else ""
-            report(f"{f32} vs {dbl} on ARM, {label}{what}", ok, text, counts)
+                                       p999_rule=valid or not counts)
+            report(f"{f32} vs {dbl} on ARM, {label}" + (" (the README's class)" if valid else ""),
+                   ok, text, counts)
     pool.shutdown()
     print(f"qemu: {sum(results)} of {len(results)} comparisons hold"
           + ("" if all(results) else ": FAIL"))

@@ -40,19 +40,18 @@ bit, and holds for that where the arithmetic is well conditioned: measured by bu
 C with contraction on (``gcc -O3 -ffp-contract=fast -mfma -Igenerated tests/c/golden.c
 generated/*.c -lm``, every a*b+c fused: a last bit moved almost everywhere; also with clang),
 the fixed and scheduled one-step and paper double builds stay within 2.1e-13, the backup's
-fixed double build within 6.7e-13 (1.7e-12 on one row with -funsafe-math-optimizations), the
-double estimators within 1.2e-12 (one row of 267 over) and the one-step float build within
-1.6e-5 (one row of 333 over, clang). Not so the builds whose answer amplifies a last bit: the
-backup's scheduled build (where the rollout of a state far outside the set diverges, h_b near
--200 and L_f h_b 1e10 to 1e16, those values move by up to 1e12 relative; a command inside the
-set 3e-7), the float estimators (up to 6e-3 after a few dozen steps: the float EKF carries it
-on), the friction-aware filters (1e-7), the car's V = 0.1 m/s row (1.4e-5) and the backup's
-float build, whose 30-stage rollout moves L_f h_b by percents (its worst: a decision flipped,
-active 1 to 0, the command of the other sign, on 1 of 333 rows). Such a refactor is judged by those builds' own tests and the files rewritten. The
-float backup build keeps the float rule, 1e-5: it reproduces its file bit for bit wherever the
-same C is built (x86-64 gcc and clang, ARM), and no tolerance absorbs a flipped decision (the
-integer columns are exact) while one wide enough for its derivatives (2e-2) would let real
-changes of the command through.
+fixed double build within 2.3e-13, the double estimators within 1.2e-12 (one row of 267 over)
+and the one-step float build within 1.6e-5 (one row of 333 over, clang). Not so where the
+answer amplifies a last bit: the backup builds on states far outside the set (h_b below -16,
+recovery rows: the 30-stage rollout diverges, L_f h_b 1e8 to 1e20, and those values move by up
+to 1e9 relative, the float build's QP slack there from 1e-6 to 24; 5 of 387 rows of the
+scheduled file, 2 of 333 of the float one; their commands and every integer unchanged), the
+friction-aware filters (up to 4e-12 and 2e-10: the estimator carries a moved bit on), the float
+estimators (up to 6e-3 after a few dozen steps), the car's V = 0.1 m/s row (1.4e-5). Such a
+refactor is judged by those builds' own tests and the files rewritten. The float backup build
+keeps the float rule, 1e-5: it reproduces its file bit for bit wherever the same C is built
+(x86-64 gcc and clang, ARM), holds 1e-5 on every row in or near the set under contraction, and
+no tolerance would absorb its rows far outside without also letting real changes through.
 """
 from __future__ import annotations
 
@@ -187,7 +186,8 @@ def _filter_cases(rng: np.random.Generator, limits: dict, scheduled: bool,
              rng.choice([nan, inf, -inf, 1e9, -1e9, rng.uniform(-4e4, 4e4)])]
         rows.append(x + [float(v) for v in u])
     # straight ahead: r, beta, delta exactly 0 (either sign), subnormal or tiny (where the
-    # backup variant's L_g h_b is singular: huge in double, NaN in float)
+    # backup variant's L_g h_b was singular with [backup] eps_delta 0.1: 1e14 in double, NaN
+    # in float)
     for x in ([0.0, 0.0, 10.0, 0.0, 200.0], [-0.0, -0.0, 22.5, -0.0, 1350.0],
               [0.0, -1.5e-39, 9.11, 1.5e-39, 253.0], [1e-20, 1e-20, 10.0, 1e-20, 200.0],
               [0.0, 0.0, 10.0, 1e-9, 200.0], [0.0, 0.0, 10.0, -1e-9, 200.0],
