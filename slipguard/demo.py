@@ -12,7 +12,7 @@
    fixed and scheduled ones; then (3d) every
    closed-loop run with every filter family side by side (paper, one-step, backup-set; fixed,
    told the friction, friction-aware), the figure-8 on held-out seeds;
-4. the benchmark against Clarabel and the deterministic costs.
+4. the benchmark against Clarabel and the deterministic costs (shorter than ``make bench``).
 Everything goes under one output folder.
 """
 from __future__ import annotations
@@ -103,8 +103,8 @@ def main(argv: list[str] | None = None) -> None:
     print("\n".join(summary_lines(runs)))
     for part, part_rows in runs.items():
         results.write(part_rows, args.out / "compare", stem=part)
-    print("\n== 4. benchmark")
-    bench.run()
+    print("\n== 4. benchmark (a shorter run than make bench's: 21 rounds, 5000 fuzz inputs)")
+    bench.run(rounds=21, fuzz=5000)
 
 
 if __name__ == "__main__":
