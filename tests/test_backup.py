@@ -125,11 +125,13 @@ def test_qp_matches_clarabel(backup_filter):
     assert not bad.any(), np.column_stack([got, ref])[bad.any(axis=1)][:5]
 
 
-def _box(f, x):
-    """The actuator box on (delta_dot, tau_dot) at x (qp_bounded.c.in's), from the record."""
+def _box(f, x, mu=None):
+    """The actuator box on (delta_dot, tau_dot) at x (qp_bounded.c.in's), from the record; for
+    a scheduled build at friction mu its top is mu tau_per_mu."""
     dt, bounds = f.dt, f.input_bounds
+    tau_hi = bounds["tau_hi"] if mu is None else bounds["tau_per_mu"] * mu
     lo = np.array([(-bounds["delta_max"] - x[3]) / dt, (bounds["tau_lo"] - x[4]) / dt])
-    hi = np.array([(bounds["delta_max"] - x[3]) / dt, (bounds["tau_hi"] - x[4]) / dt])
+    hi = np.array([(bounds["delta_max"] - x[3]) / dt, (tau_hi - x[4]) / dt])
     return lo, hi
 
 
@@ -262,10 +264,7 @@ def test_scheduled_qp_and_recovery_at_other_frictions(backup_sched, config):
         if row["status"] != Status.OK:
             continue
         if row["active"] == ACTIVE_RECOVERY:
-            tau_hi = backup_sched.input_bounds["tau_per_mu"] * mu
-            dt, dmax = backup_sched.dt, backup_sched.input_bounds["delta_max"]
-            lo = np.array([(-dmax - x[3]) / dt, (0.0 - x[4]) / dt])
-            hi = np.array([(dmax - x[3]) / dt, (tau_hi - x[4]) / dt])
+            lo, hi = _box(backup_sched, x, mu)
             np.testing.assert_allclose(u, np.clip(np.array(policy(x)).ravel(), lo, hi),
                                        rtol=1e-12, atol=1e-9)
             n_rec += 1
