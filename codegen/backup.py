@@ -53,8 +53,9 @@ def backup_qp(build) -> str:
                            "expects")
     bounded = bounded.replace(_BOUNDED_B, _BACKUP_B).replace(_BOUNDED_ENTRY, _BACKUP_ENTRY)
     solver = Template(bounded).substitute(p=p, P=P)
+    # the wrapper forms the same offset: one home for it, _BACKUP_B
     return Template((TEMPLATES / "qp_backup.c.in").read_text()).substitute(
-        p=p, P=P, bounded_qp=solver)
+        p=p, P=P, bounded_qp=solver, backup_b=Template(_BACKUP_B).substitute(p=p, P=P))
 
 
 def backup_defines(spec, build) -> str:
