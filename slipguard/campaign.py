@@ -15,6 +15,8 @@ limit and zero torque from the start, on the true car and road) and by each name
 same car, driver, noise, bias and latency:
 
 - ``driver``: the driver alone, no filter;
+- ``paper``: the paper's filter (``vehicles/marty-paper.toml``: the ECBF-QP on the ellipse,
+  no actuator box);
 - ``fixed``: ``SafetyFilter()``, the default (backup) filter at the file's friction
   (``fixed:M`` the default vehicle file with d_margin M);
 - ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
@@ -24,7 +26,10 @@ same car, driver, noise, bias and latency:
   same with the one-step ECBF filter (``vehicles/marty-bounded.toml``, the default before the
   backup variant). ``bounded`` is the reference of the drift comparison when it runs.
 
-A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Seeds below 10 000
+A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Every filter's
+intervention (takeover, switches, command roughness, angle jitter, mean correction:
+``sim.metrics``) is measured against the same yardstick, the default's recovery policy and QP
+weights. Seeds below 10 000
 are for tuning; the reported campaign (``make campaign``) uses seed 10 000.
 Episodes run serially, on a ``concurrent.futures`` process pool, or on a Dask cluster
 (``dask.distributed``) by address: the same (set, seed, index) gives the same numbers everywhere.
@@ -41,11 +46,13 @@ import numpy as np
 from tqdm import tqdm
 
 from .bindings.filter import SafetyFilter
+from .bindings.library import committed
 from .bindings.friction_aware import FrictionAwareFilter
 from .bindings.scheduled import ScheduledFilter
 from .sim.driver import TrackingDriver, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
-from .sim.metrics import DRIFT_BETA
+from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
+from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
 from .sim.sensors import SensorPath
@@ -65,6 +72,7 @@ DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
 MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
 BASE_FILTERS = ("driver", "bounded", "fixed", "sched-true")
+PAPER_PREFIX = "slipguard_paper_"  # the paper's filter (vehicles/marty-paper.toml), committed
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
 _NAMED: dict = {}  # per process: filter name -> filter object
@@ -106,6 +114,8 @@ def named_filter(name: str):
     if name not in _NAMED:
         if name == "fixed":
             _NAMED[name] = campaign_filter(None)
+        elif name == "paper":
+            _NAMED[name] = SafetyFilter(committed(PAPER_PREFIX))
         elif name == "bounded":
             _NAMED[name] = SafetyFilter.bounded()
         elif name.startswith("fixed:"):
@@ -116,7 +126,7 @@ def named_filter(name: str):
             _NAMED[name] = (FrictionAwareFilter() if family == "default"
                             else FrictionAwareFilter.bounded())
         else:
-            raise ValueError(f"unknown filter {name!r}: driver, fixed, fixed:M, sched-true, "
+            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, sched-true, "
                              "sched-MU, friction-aware, bounded, and bounded- before sched-true, "
                              "sched-MU or friction-aware")
     mode = None
@@ -214,6 +224,10 @@ def run_episode(seed: int, index: int, set: str = "constant",
     out["oracle_saved"] = not oracle["spun"]
     out["oracle_drift_s"] = oracle["drift_s"]
     noise_seed = seed * 1_000_003 + index if set == "constant" else [seed, index, 1]
+    # the intervention yardstick, the same for every filter: the default's recovery policy
+    # and QP weights
+    policy = RecoveryPolicy.of(f)
+    weights = (f.gains["w_delta"], f.gains["w_tau"])
     for name in filters:
         filt, mode = named_filter(name)
         if filt is not None and hasattr(filt, "reset"):
@@ -228,6 +242,8 @@ def run_episode(seed: int, index: int, set: str = "constant",
             out[f"{name}_{key}"] = value
         if filt is not None:
             out[f"{name}_max_slack"] = float(np.max(log.slack))
+        for key, value in intervention_sums(log, policy, weights).items():
+            out[f"{name}_iv_{key}"] = value
     return out
 
 
@@ -310,6 +326,9 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
             row["reference_drift_s"] = (float(np.mean([r[f"{reference}_drift_s"]
                                                        for r in both]))
                                         if both else float("nan"))
+        row["intervention"] = intervention_figures(
+            [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
+            [r[f"{name}_spun"] for r in results])
         table["filters"][name] = row
     return table
 

@@ -45,6 +45,11 @@ class Log:
     cmd: np.ndarray  # (n, 2) the command sent
     h: np.ndarray  # filter's h (NaN without a filter)
     active: np.ndarray  # barrier constraint active
+    recovery: np.ndarray  # the output was the recovery policy (backup variant)
+    clipped: np.ndarray  # the barrier was inactive and the actuator box changed the request
+    blend: np.ndarray  # blend factor toward the recovery policy [0, 1] (0 without one)
+    x_filter: np.ndarray  # (n, 5) the state the filter was handed (after a SensorPath's bias
+    #                      and latency; x_meas without one)
     slack: np.ndarray
     status: np.ndarray
     step_ns: np.ndarray  # wall time of each filter call from Python [ns]
@@ -84,6 +89,8 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
                  for k in ("ask", "driver_cmd", "u_des", "u", "cmd_des", "cmd")})
     h, slack, step_ns = np.full(n, np.nan), np.zeros(n), np.zeros(n)
     active, status = np.zeros(n, bool), np.zeros(n, int)
+    recovery, clipped, blend = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n)
+    rows["x_filter"] = np.full((n, 5), np.nan)
     x = np.array(x0, float)
     held = x[3:5].copy()  # the commands the host holds (used with actuator_state="command")
     own = x.copy()  # the driver's own command, as if nothing stood between driver and car
@@ -112,11 +119,16 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
                 u, info = filt.step(xm, u_des, mu=mu_estimate(t))
             step_ns[k] = time.perf_counter_ns() - t0
             h[k], slack[k], active[k], status[k] = info.h, info.slack, info.active, info.status
+            recovery[k], clipped[k] = info.recovery, info.clipped
+            blend[k] = getattr(info, "blend", float(info.recovery))
+            rows["x_filter"][k] = getattr(filt, "last_x", xm)
         else:
             u = u_des
         cmd_des = xm[3:5] + u_des * dt
         cmd = xm[3:5] + u * dt
         held = np.clip(cmd, lo, hi)  # what the actuators are asked for, within their ranges
+        if filt is None:
+            rows["x_filter"][k] = xm
         for key, value in (("x", x), ("x_meas", xm), ("ask", (hw, tq)),
                            ("driver_cmd", driver_cmd), ("u_des", u_des),
                            ("u", u), ("cmd_des", cmd_des), ("cmd", cmd)):
@@ -129,5 +141,6 @@ def simulate(x0, ask: Ask, driver: TrackingDriver, plant: Plant, filt=None, dura
         bar.close()
     cut = slice(0, last)
     return Log(t=np.arange(n)[cut] * dt, **{k: v[cut] for k, v in rows.items()}, h=h[cut],
-               active=active[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],
+               active=active[cut], recovery=recovery[cut], clipped=clipped[cut],
+               blend=blend[cut], slack=slack[cut], status=status[cut], step_ns=step_ns[cut],
                stopped=stopped, meta={"steering_ratio": driver.steering_ratio, "dt": dt})

@@ -81,3 +81,88 @@ def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
         "mean_step_us": float(np.mean(log.step_ns) / 1e3) if filtered else float("nan"),
         "max_step_us": float(np.max(log.step_ns) / 1e3) if filtered else float("nan"),
     }
+
+
+# ---- Intervention: what a driver feels of the filter ------------------------------------------
+# Definitions (the request is u_des as the filter receives it; W the QP's weights):
+#   takeover   a live step with blend >= TAKEOVER_BLEND, or a correction at least
+#              TAKEOVER_SHARE of the way (in W's norm) from the request to the recovery policy
+#              u_b: ||W^1/2 (u - u_des)|| >= 0.5 ||W^1/2 (u_b - u_des)|| with u != u_des, so a
+#              law cannot pass by stopping just short of u_b. A step where only the actuator
+#              box changed the request (the barrier inactive: info.clipped) is not a takeover.
+#   switches   entries into and exits from takeover, per second of live time;
+#   roughness  sum |du| / sum |du_des| between consecutive live steps (steering rate, torque
+#              rate), pooled over the unspun episodes of a table;
+#   jitter     RMS of the second difference of the commanded road-wheel angle [rad/period^2];
+#   correction mean ||W^1/2 (u - u_des)|| over live steps [W^1/2 units: rad/s at w_delta = 1].
+TAKEOVER_BLEND = 0.9
+TAKEOVER_SHARE = 0.5
+# the sums a table pools (each run contributes its own); the figures are their ratios
+INTERVENTION_SUMS = ("live_steps", "live_s", "takeover_steps", "switches", "steer_rate_change",
+                     "steer_rate_change_des", "torque_rate_change", "torque_rate_change_des",
+                     "jitter_sq", "jitter_n", "correction_sum")
+
+
+def live_steps(x: np.ndarray) -> int:
+    """The steps before the car first reaches |beta| >= SPIN_BETA (all of them if it never
+    does): the ones a driver of a car that has not spun feels."""
+    spun = np.flatnonzero(np.abs(x[:, 1]) >= SPIN_BETA)
+    return int(spun[0]) if spun.size else len(x)
+
+
+def takeover_mask(u, u_des, u_b, blend, clipped, weights) -> np.ndarray:
+    """The takeover indicator per step (see the definitions above); weights (w_delta, w_tau)."""
+    w_half = np.sqrt(np.asarray(weights, float))
+    corr = np.linalg.norm((u - u_des) * w_half, axis=1)
+    reach = np.linalg.norm((u_b - u_des) * w_half, axis=1)
+    by_share = (corr > 0.0) & (corr >= TAKEOVER_SHARE * reach) & ~np.asarray(clipped, bool)
+    return (np.asarray(blend) >= TAKEOVER_BLEND) | by_share
+
+
+def intervention_sums(log: Log, policy, weights, dt: float | None = None) -> dict:
+    """One run's contribution to the intervention figures: the sums of INTERVENTION_SUMS over
+    its live steps. ``policy(x)`` is u_b (``sim.policy.RecoveryPolicy``), evaluated on the
+    state the filter was handed; ``weights`` (w_delta, w_tau) the QP's."""
+    dt = log.meta["dt"] if dt is None else dt
+    n = live_steps(log.x)
+    u, u_des = log.u[:n], log.u_des[:n]
+    mask = takeover_mask(u, u_des, policy(log.x_filter[:n]), log.blend[:n], log.clipped[:n],
+                         weights)
+    du, dud = np.abs(np.diff(u, axis=0)), np.abs(np.diff(u_des, axis=0))
+    d2 = np.diff(log.cmd[:n, 0], 2)
+    w_half = np.sqrt(np.asarray(weights, float))
+    return {"live_steps": n, "live_s": n * dt, "takeover_steps": int(mask.sum()),
+            "switches": int(np.count_nonzero(mask[1:] != mask[:-1])),
+            "steer_rate_change": float(du[:, 0].sum()),
+            "steer_rate_change_des": float(dud[:, 0].sum()),
+            "torque_rate_change": float(du[:, 1].sum()),
+            "torque_rate_change_des": float(dud[:, 1].sum()),
+            "jitter_sq": float(np.sum(d2 * d2)), "jitter_n": int(d2.size),
+            "correction_sum": float(np.linalg.norm((u - u_des) * w_half, axis=1).sum())}
+
+
+def _ratio(num: float, den: float) -> float:
+    return num / den if den > 0 else float("nan")
+
+
+def intervention_figures(sums: list[dict], spun: list[bool] | None = None) -> dict:
+    """The intervention figures of a set of runs: takeover share and switches per second over
+    all their live steps; roughness, jitter and mean correction over the unspun runs
+    (``spun[i]`` True leaves run i out of those)."""
+    spun = [False] * len(sums) if spun is None else list(spun)
+    total = {k: sum(s[k] for s in sums) for k in INTERVENTION_SUMS}
+    kept = {k: sum(s[k] for s, bad in zip(sums, spun) if not bad) for k in INTERVENTION_SUMS}
+    return {"takeover": _ratio(total["takeover_steps"], total["live_steps"]),
+            "switches_per_s": _ratio(total["switches"], total["live_s"]),
+            "steer_roughness": _ratio(kept["steer_rate_change"], kept["steer_rate_change_des"]),
+            "torque_roughness": _ratio(kept["torque_rate_change"],
+                                       kept["torque_rate_change_des"]),
+            "angle_jitter_rad": float(np.sqrt(_ratio(kept["jitter_sq"], kept["jitter_n"]))),
+            "mean_correction": _ratio(kept["correction_sum"], kept["live_steps"]),
+            "live_s": total["live_s"]}
+
+
+def intervention(log: Log, policy, weights, dt: float | None = None) -> dict:
+    """The intervention figures of one run (its own sums, see ``intervention_figures``)."""
+    spun = bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA)
+    return intervention_figures([intervention_sums(log, policy, weights, dt)], [spun])

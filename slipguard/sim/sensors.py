@@ -21,6 +21,7 @@ class SensorPath:
         self._past: deque = deque(maxlen=self.latency + 1)
         self.seen: list[np.ndarray] = []  # what the inner filter was given (for tests)
         self.record = False
+        self.last_x: np.ndarray | None = None  # what the inner filter was given last
 
     @property
     def dt(self) -> float:
@@ -35,6 +36,7 @@ class SensorPath:
 
     def step(self, x_meas, u_des, **kw):
         x = self.measurement(x_meas)
+        self.last_x = x
         if self.record:
             self.seen.append(x)
         return self.filt.step(x, u_des, **kw)
