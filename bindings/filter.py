@@ -24,9 +24,10 @@ class StepInfo:
     """What one filter step reports; units as in the C header.
 
     h [-], lfh [1/s], lf2h [1/s^2], lglfh (2,) [per rad/s, per N m/s], slack [1/s^2],
-    active (the barrier constraint bound the answer, or the backup variant recovered),
-    recovery (backup variant: the constraint could not be met in the actuator box, or h_b < 0,
-    and the output is the recovery policy; C's active == ACTIVE_RECOVERY), clipped (the barrier
+    active (the barrier changed the answer: the constraint bound it, or the look-ahead filter
+    blended toward its recovery policy), recovery (look-ahead filter: the output is the
+    recovery policy itself; C's active == ACTIVE_RECOVERY), blend (look-ahead filter: the blend
+    factor toward the recovery policy, in [0, 1]; 0 for the other variants), clipped (the barrier
     was inactive and the actuator box changed the request; always False for the paper's
     variant), status (a
     ``slipguard.Status``), schedule_status (scheduled filter only: the schedule check on its
@@ -34,13 +35,13 @@ class StepInfo:
     """
 
     __slots__ = ("h", "lfh", "lf2h", "_lglfh", "slack", "active", "recovery", "clipped",
-                 "status", "schedule_status")
+                 "status", "blend", "schedule_status")
 
-    def __init__(self, h, lfh, lf2h, lglfh, slack, active, clipped, status,
+    def __init__(self, h, lfh, lf2h, lglfh, slack, active, clipped, status, blend=0.0,
                  schedule_status=None):
         """``active`` is C's int: 0, 1, or ACTIVE_RECOVERY (the backup variant's recovery)."""
         self.h, self.lfh, self.lf2h, self._lglfh = h, lfh, lf2h, lglfh
-        self.slack, self.clipped, self.status = slack, clipped, status
+        self.slack, self.clipped, self.status, self.blend = slack, clipped, status, blend
         self.active, self.recovery = active != 0, active == ACTIVE_RECOVERY
         self.schedule_status = schedule_status
 
@@ -59,7 +60,8 @@ class StepInfo:
                  else f", schedule_status={self.schedule_status!r}")
         return (f"StepInfo(h={self.h!r}, lfh={self.lfh!r}, lf2h={self.lf2h!r}, "
                 f"lglfh={list(self._lglfh)!r}, slack={self.slack!r}, active={self.active!r}, "
-                f"recovery={self.recovery!r}, clipped={self.clipped!r}, status={self.status!r}{sched})")
+                f"recovery={self.recovery!r}, blend={self.blend!r}, clipped={self.clipped!r}, "
+                f"status={self.status!r}{sched})")
 
 
 class FilterCallError(RuntimeError):
@@ -284,15 +286,15 @@ class SafetyFilter:
         else:
             uc = self._c_view(u_des, NU, "u_des")
         self._step(xc, uc, self._out_c, self._info_c)
-        h, lfh, lf2h, lglfh, slack, active, clipped, status = self._info_buf.item()
+        h, lfh, lf2h, lglfh, slack, active, clipped, status, blend = self._info_buf.item()
         return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
-                                              clipped == 1, _STATUS[status])
+                                              clipped == 1, _STATUS[status], blend)
 
     def step_batch(self, X, U) -> tuple[np.ndarray, np.ndarray]:
         """Filter N requests in one C loop: X (N, 5), U (N, 2) -> (u (N, 2), info).
 
         ``info`` is a numpy structured array with the fields of the C struct (those of StepInfo:
-        h, lfh, lf2h, lglfh, slack, active, clipped, status), one row per input. Raises
+        h, lfh, lf2h, lglfh, slack, active, clipped, status, blend), one row per input. Raises
         FilterCallError if the C loop refuses the call as a whole (it returns -1).
         """
         Xa = _matrix(X, NX, "X")

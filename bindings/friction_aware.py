@@ -62,15 +62,16 @@ def _compile(sources: list[Path], module_name: str):
 
 class FAInfo:
     """What one friction-aware step reports: the scheduled filter's fields (h, lfh, lf2h, lglfh,
-    slack, active, clipped, status, schedule_status) and the estimator's (mu_hat, mu_sigma,
+    slack, active, clipped, status, blend, schedule_status) and the estimator's (mu_hat, mu_sigma,
     mu_used, sensitivity, excited, jumped, est_status: a ``EstStatus``)."""
 
     __slots__ = ("h", "lfh", "lf2h", "lglfh", "slack", "active", "recovery", "clipped", "status",
-                 "schedule_status", "mu_hat", "mu_sigma", "mu_used", "sensitivity", "excited",
+                 "blend", "schedule_status", "mu_hat", "mu_sigma", "mu_used", "sensitivity", "excited",
                  "jumped", "est_status")
 
     def __init__(self, row):
-        (self.h, self.lfh, self.lf2h, lglfh, self.slack, active, clipped, status, sched,
+        (self.h, self.lfh, self.lf2h, lglfh, self.slack, active, clipped, status, self.blend,
+         sched,
          self.mu_hat, self.mu_sigma, self.mu_used, self.sensitivity, excited, jumped,
          est) = row
         self.lglfh = np.array(lglfh)

@@ -43,10 +43,13 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     return stage + "\n" + point + "\n" + policy + "\n" + loop
 
 
-def backup_qp(build) -> str:
-    """qp_backup.c.in: the bounded QP's algorithm with the backup constraint's offset, wrapped
-    by the recovery rule."""
+def backup_qp(spec, build) -> str:
+    """The intervention law of ``[backup] law``: qp_blend.c.in (the request blended toward the
+    policy by h_b), or qp_backup.c.in (the bounded QP's algorithm with the backup constraint's
+    offset, wrapped by the recovery switch)."""
     p, P = build.prefix, build.prefix.upper()
+    if spec.backup.law == "blend":
+        return Template((TEMPLATES / "qp_blend.c.in").read_text()).substitute(p=p, P=P)
     bounded = (TEMPLATES / "qp_bounded.c.in").read_text()
     if bounded.count(_BOUNDED_B) != 1 or bounded.count(_BOUNDED_ENTRY) != 1:
         raise RuntimeError("qp_bounded.c.in no longer forms b or names solve_qp as qp_backup "
@@ -59,7 +62,14 @@ def backup_qp(build) -> str:
 
 
 def backup_defines(spec, build) -> str:
-    """The backup constraint's gain (vehicle file, [backup] alpha)."""
-    P = build.prefix.upper()
-    return (f"/* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, "
-            f"[backup]). */\n#define {P}BK_ALPHA {build.lit(spec.backup.alpha)}\n")
+    """The backup constraint's gain (vehicle file, [backup] alpha) and, for the blend law, the
+    h_b at which the blend starts ([backup] blend_width)."""
+    P, s = build.prefix.upper(), spec.backup
+    out = (f"/* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, "
+           f"[backup]). */\n#define {P}BK_ALPHA {build.lit(s.alpha)}\n")
+    if s.law == "blend":  # lambda = (START - h_b) / WIDTH, WIDTH = START - END > 0
+        out += (f"/* The blend toward the recovery policy runs from h_b = START (lambda = 0) "
+                f"to h_b = START - WIDTH\n * (lambda = 1; vehicle file, [backup] blend_start, "
+                f"blend_end). */\n#define {P}BK_BLEND_START {build.lit(s.blend_start)}\n"
+                f"#define {P}BK_BLEND_WIDTH {build.lit(s.blend_start - s.blend_end)}\n")
+    return out

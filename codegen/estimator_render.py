@@ -40,7 +40,7 @@ EST_OUT_FIELDS = (("real", "mu_hat"), ("real", "mu_sigma"), ("real", "sensitivit
                   ("int", "excited"), ("int", "jumped"), ("int", "status"))
 FA_INFO_FIELDS = (("real", "h"), ("real", "lfh"), ("real", "lf2h"), ("real", "lglfh[2]"),
                   ("real", "slack"), ("int", "active"), ("int", "clipped"), ("int", "status"),
-                  ("int", "schedule_status"), ("real", "mu_hat"), ("real", "mu_sigma"),
+                  ("real", "blend"), ("int", "schedule_status"), ("real", "mu_hat"), ("real", "mu_sigma"),
                   ("real", "mu_used"), ("real", "sensitivity"), ("int", "excited"),
                   ("int", "jumped"), ("int", "est_status"))
 GENERATOR_VERSION = 1

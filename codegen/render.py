@@ -53,6 +53,8 @@ INFO_FIELDS = (
      "output is its recovery policy)"),
     ("int", "clipped", "1 if the barrier is inactive and the actuator box changed the request"),
     ("int", "status", "the status code of the step (also returned)"),
+    ("real", "blend", "blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 "
+     "where the request or the QP answers, and for the other variants)"),
 )
 # The scheduled build's info has one more field: the schedule check on its own.
 SCHEDULE_FIELD = ("int", "schedule_status", "the schedule check alone: OK or ERR_SCHEDULE_RANGE")
@@ -304,7 +306,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
     dynamics = emit_function(spec.dynamics, f"{p}eval_dynamics", real, single, names)
     if cfg.variant == "backup":  # eval_terms is the rollout loop, after eval_dynamics it calls
         terms, dynamics = dynamics, backup.backup_term_functions(spec, build, names)
-        qp = backup.backup_defines(spec, build) + backup.backup_qp(build)
+        qp = backup.backup_defines(spec, build) + backup.backup_qp(spec, build)
     else:
         qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
     gains = cfg.gains

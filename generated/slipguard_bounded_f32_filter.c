@@ -552,6 +552,7 @@ static void slipguard_bounded_f32_clear_info(slipguard_bounded_f32_info *info, i
   info->active = 0;
   info->clipped = 0;
   info->status = status;
+  info->blend = SLIPGUARD_BOUNDED_F32_ZERO;
 }
 
 /* ---- The QP, solved in closed form. ---- */
@@ -598,12 +599,14 @@ static void slipguard_bounded_f32_qp_box(const slipguard_bounded_f32_real x[SLIP
 
 static void slipguard_bounded_f32_solve_qp(const slipguard_bounded_f32_real t[SLIPGUARD_BOUNDED_F32_NTERMS], const slipguard_bounded_f32_real x[SLIPGUARD_BOUNDED_F32_NX],
                          const slipguard_bounded_f32_real zd[SLIPGUARD_BOUNDED_F32_NU], slipguard_bounded_f32_real tau_hi, slipguard_bounded_f32_real z[SLIPGUARD_BOUNDED_F32_NU],
-                         slipguard_bounded_f32_real *slack, int *active, int *clipped) {
+                         slipguard_bounded_f32_real *slack, int *active, int *clipped,
+                         slipguard_bounded_f32_real *blend) {
   const slipguard_bounded_f32_real A[SLIPGUARD_BOUNDED_F32_NU] = {t[3], t[4]};
   const slipguard_bounded_f32_real w[SLIPGUARD_BOUNDED_F32_NU] = {SLIPGUARD_BOUNDED_F32_W_DELTA, SLIPGUARD_BOUNDED_F32_W_TAU};
   const slipguard_bounded_f32_real b = t[2] + SLIPGUARD_BOUNDED_F32_P0 * t[0] + SLIPGUARD_BOUNDED_F32_P1 * t[1];
   slipguard_bounded_f32_real lo[SLIPGUARD_BOUNDED_F32_NU], hi[SLIPGUARD_BOUNDED_F32_NU], kinks[2 * SLIPGUARD_BOUNDED_F32_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
+  *blend = SLIPGUARD_BOUNDED_F32_ZERO; /* no recovery policy to blend toward */
   slipguard_bounded_f32_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_bounded_f32_qp_phi(SLIPGUARD_BOUNDED_F32_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_BOUNDED_F32_ZERO) {
@@ -699,7 +702,7 @@ int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUA
                     slipguard_bounded_f32_real u_out[SLIPGUARD_BOUNDED_F32_NU], slipguard_bounded_f32_info *info) {
   slipguard_bounded_f32_info scratch;
   slipguard_bounded_f32_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
-  slipguard_bounded_f32_real u_req[SLIPGUARD_BOUNDED_F32_NU], t[SLIPGUARD_BOUNDED_F32_NTERMS], slack = SLIPGUARD_BOUNDED_F32_ZERO;
+  slipguard_bounded_f32_real u_req[SLIPGUARD_BOUNDED_F32_NU], t[SLIPGUARD_BOUNDED_F32_NTERMS], slack = SLIPGUARD_BOUNDED_F32_ZERO, blend = SLIPGUARD_BOUNDED_F32_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   if (info != NULL) {
     out = info;
@@ -723,7 +726,8 @@ int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUA
     }
   }
   if (status == SLIPGUARD_BOUNDED_F32_OK) {
-    slipguard_bounded_f32_solve_qp(t, x, u_req, SLIPGUARD_BOUNDED_F32_TAU_HI, u_out, &slack, &active, &clipped);
+    slipguard_bounded_f32_solve_qp(t, x, u_req, SLIPGUARD_BOUNDED_F32_TAU_HI, u_out, &slack, &active, &clipped,
+                   &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
       status = SLIPGUARD_BOUNDED_F32_ERR_NUMERIC;
@@ -746,6 +750,7 @@ int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUA
   out->active = active;
   out->clipped = clipped;
   out->status = status;
+  out->blend = blend;
   return status;
 }
 

@@ -46,6 +46,7 @@ typedef struct slipguard_bounded_f32_info {
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */
+  slipguard_bounded_f32_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } slipguard_bounded_f32_info;
 
 int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[5], const slipguard_bounded_f32_real u_des[2], slipguard_bounded_f32_real u_out[2], slipguard_bounded_f32_info *info);

@@ -57,6 +57,7 @@ int slipguard_bounded_fa_step(slipguard_bounded_fa_state *s, const slipguard_bou
   out->active = f.active;
   out->clipped = f.clipped;
   out->status = status;
+  out->blend = f.blend;
   out->schedule_status = f.schedule_status;
   out->mu_hat = e.mu_hat;
   out->mu_sigma = e.mu_sigma;

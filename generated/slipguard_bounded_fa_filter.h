@@ -32,6 +32,7 @@ typedef struct slipguard_bounded_fa_info {
   int active;
   int clipped;
   int status;
+  slipguard_bounded_fa_real blend;
   int schedule_status;
   slipguard_bounded_fa_real mu_hat;
   slipguard_bounded_fa_real mu_sigma;

@@ -552,6 +552,7 @@ static void slipguard_bounded_clear_info(slipguard_bounded_info *info, int statu
   info->active = 0;
   info->clipped = 0;
   info->status = status;
+  info->blend = SLIPGUARD_BOUNDED_ZERO;
 }
 
 /* ---- The QP, solved in closed form. ---- */
@@ -598,12 +599,14 @@ static void slipguard_bounded_qp_box(const slipguard_bounded_real x[SLIPGUARD_BO
 
 static void slipguard_bounded_solve_qp(const slipguard_bounded_real t[SLIPGUARD_BOUNDED_NTERMS], const slipguard_bounded_real x[SLIPGUARD_BOUNDED_NX],
                          const slipguard_bounded_real zd[SLIPGUARD_BOUNDED_NU], slipguard_bounded_real tau_hi, slipguard_bounded_real z[SLIPGUARD_BOUNDED_NU],
-                         slipguard_bounded_real *slack, int *active, int *clipped) {
+                         slipguard_bounded_real *slack, int *active, int *clipped,
+                         slipguard_bounded_real *blend) {
   const slipguard_bounded_real A[SLIPGUARD_BOUNDED_NU] = {t[3], t[4]};
   const slipguard_bounded_real w[SLIPGUARD_BOUNDED_NU] = {SLIPGUARD_BOUNDED_W_DELTA, SLIPGUARD_BOUNDED_W_TAU};
   const slipguard_bounded_real b = t[2] + SLIPGUARD_BOUNDED_P0 * t[0] + SLIPGUARD_BOUNDED_P1 * t[1];
   slipguard_bounded_real lo[SLIPGUARD_BOUNDED_NU], hi[SLIPGUARD_BOUNDED_NU], kinks[2 * SLIPGUARD_BOUNDED_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
+  *blend = SLIPGUARD_BOUNDED_ZERO; /* no recovery policy to blend toward */
   slipguard_bounded_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_bounded_qp_phi(SLIPGUARD_BOUNDED_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_BOUNDED_ZERO) {
@@ -699,7 +702,7 @@ int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUND
                     slipguard_bounded_real u_out[SLIPGUARD_BOUNDED_NU], slipguard_bounded_info *info) {
   slipguard_bounded_info scratch;
   slipguard_bounded_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
-  slipguard_bounded_real u_req[SLIPGUARD_BOUNDED_NU], t[SLIPGUARD_BOUNDED_NTERMS], slack = SLIPGUARD_BOUNDED_ZERO;
+  slipguard_bounded_real u_req[SLIPGUARD_BOUNDED_NU], t[SLIPGUARD_BOUNDED_NTERMS], slack = SLIPGUARD_BOUNDED_ZERO, blend = SLIPGUARD_BOUNDED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   if (info != NULL) {
     out = info;
@@ -723,7 +726,8 @@ int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUND
     }
   }
   if (status == SLIPGUARD_BOUNDED_OK) {
-    slipguard_bounded_solve_qp(t, x, u_req, SLIPGUARD_BOUNDED_TAU_HI, u_out, &slack, &active, &clipped);
+    slipguard_bounded_solve_qp(t, x, u_req, SLIPGUARD_BOUNDED_TAU_HI, u_out, &slack, &active, &clipped,
+                   &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
       status = SLIPGUARD_BOUNDED_ERR_NUMERIC;
@@ -746,6 +750,7 @@ int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUND
   out->active = active;
   out->clipped = clipped;
   out->status = status;
+  out->blend = blend;
   return status;
 }
 

@@ -913,6 +913,7 @@ static void slipguard_bounded_sched_clear_info(slipguard_bounded_sched_info *inf
   info->active = 0;
   info->clipped = 0;
   info->status = status;
+  info->blend = SLIPGUARD_BOUNDED_SCHED_ZERO;
 }
 
 /* Scheduled build only (render.py puts this into the mu_check slot of filter.c.in): the host's
@@ -988,12 +989,14 @@ static void slipguard_bounded_sched_qp_box(const slipguard_bounded_sched_real x[
 
 static void slipguard_bounded_sched_solve_qp(const slipguard_bounded_sched_real t[SLIPGUARD_BOUNDED_SCHED_NTERMS], const slipguard_bounded_sched_real x[SLIPGUARD_BOUNDED_SCHED_NX],
                          const slipguard_bounded_sched_real zd[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_real tau_hi, slipguard_bounded_sched_real z[SLIPGUARD_BOUNDED_SCHED_NU],
-                         slipguard_bounded_sched_real *slack, int *active, int *clipped) {
+                         slipguard_bounded_sched_real *slack, int *active, int *clipped,
+                         slipguard_bounded_sched_real *blend) {
   const slipguard_bounded_sched_real A[SLIPGUARD_BOUNDED_SCHED_NU] = {t[3], t[4]};
   const slipguard_bounded_sched_real w[SLIPGUARD_BOUNDED_SCHED_NU] = {SLIPGUARD_BOUNDED_SCHED_W_DELTA, SLIPGUARD_BOUNDED_SCHED_W_TAU};
   const slipguard_bounded_sched_real b = t[2] + SLIPGUARD_BOUNDED_SCHED_P0 * t[0] + SLIPGUARD_BOUNDED_SCHED_P1 * t[1];
   slipguard_bounded_sched_real lo[SLIPGUARD_BOUNDED_SCHED_NU], hi[SLIPGUARD_BOUNDED_SCHED_NU], kinks[2 * SLIPGUARD_BOUNDED_SCHED_NU], lam, lam_prev, phi, phi_prev;
   int i, j, n_kinks = 0;
+  *blend = SLIPGUARD_BOUNDED_SCHED_ZERO; /* no recovery policy to blend toward */
   slipguard_bounded_sched_qp_box(x, tau_hi, lo, hi);
   phi_prev = slipguard_bounded_sched_qp_phi(SLIPGUARD_BOUNDED_SCHED_ZERO, A, b, zd, w, lo, hi);
   if (phi_prev >= SLIPGUARD_BOUNDED_SCHED_ZERO) {
@@ -1095,7 +1098,7 @@ int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLI
                     slipguard_bounded_sched_real u_out[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_info *info) {
   slipguard_bounded_sched_info scratch;
   slipguard_bounded_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
-  slipguard_bounded_sched_real u_req[SLIPGUARD_BOUNDED_SCHED_NU], t[SLIPGUARD_BOUNDED_SCHED_NTERMS], slack = SLIPGUARD_BOUNDED_SCHED_ZERO;
+  slipguard_bounded_sched_real u_req[SLIPGUARD_BOUNDED_SCHED_NU], t[SLIPGUARD_BOUNDED_SCHED_NTERMS], slack = SLIPGUARD_BOUNDED_SCHED_ZERO, blend = SLIPGUARD_BOUNDED_SCHED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   slipguard_bounded_sched_real mu_used[1];
   int mu_status;
@@ -1123,7 +1126,8 @@ int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLI
     }
   }
   if (status == SLIPGUARD_BOUNDED_SCHED_OK) {
-    slipguard_bounded_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_BOUNDED_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped);
+    slipguard_bounded_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_BOUNDED_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped,
+                   &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
       status = SLIPGUARD_BOUNDED_SCHED_ERR_NUMERIC;
@@ -1150,6 +1154,7 @@ int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLI
   out->active = active;
   out->clipped = clipped;
   out->status = status;
+  out->blend = blend;
   out->schedule_status = mu_status;
   return status;
 }

@@ -51,6 +51,7 @@ typedef struct slipguard_bounded_sched_info {
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */
+  slipguard_bounded_sched_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
   int schedule_status;  /* the schedule check alone: OK or ERR_SCHEDULE_RANGE */
 } slipguard_bounded_sched_info;
 

@@ -2854,52 +2854,40 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
   info->active = 0;
   info->clipped = 0;
   info->status = status;
+  info->blend = SLIPGUARD_F32_ZERO;
 }
 
 /* ---- The QP, solved in closed form. ---- */
 /* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, [backup]). */
 #define SLIPGUARD_F32_BK_ALPHA 5.0f
+/* The blend toward the recovery policy runs from h_b = START (lambda = 0) to h_b = START - WIDTH
+ * (lambda = 1; vehicle file, [backup] blend_start, blend_end). */
+#define SLIPGUARD_F32_BK_BLEND_START 0.20000000298023224f
+#define SLIPGUARD_F32_BK_BLEND_WIDTH 0.30000001192092896f
 /*
- * The backup variant's QP: one linear constraint on the backup barrier h_b (relative degree
- * one), the actuator box and a slack,
- *     L_f h_b + L_g h_b u + alpha h_b + eps >= 0,
- * which is the bounded QP below with A = [L_g h_b, 1] = [t[3], t[4], 1] and
- * b = L_f h_b + alpha h_b = t[1] + BK_ALPHA t[0] (templates/backup.c.in forms t): the same
- * exact closed form (qp_bounded.c.in's text, only b formed differently), no iteration.
- */
-/*
- * The paper's QP with the actuator ranges inside it: over z = [delta_dot, tau_dot, eps],
- *     min 1/2 sum_i w_i (z_i - zd_i)^2   s.t.   A z + b >= 0,   lo <= z_(0,1) <= hi,
- * zd = [request, 0], A = [LgLf h, 1], b = Lf^2 h + p0 h + p1 Lf h. The box keeps the commanded
- * angle and torque after one control period inside their ranges:
- *     (-delta_max - delta)/dt <= delta_dot <= (delta_max - delta)/dt,
- *     (tau_lo - tau)/dt       <= tau_dot   <= (tau_hi - tau)/dt,
- * tau_hi the vehicle file's, or mu Fz,r r_w at the estimate mu for the scheduled filter.
- * It is never empty (lo < hi for any finite state), so a measured angle or torque beyond its
- * range gives a box that pulls it back in.
- * KKT (diagonal H, separable box): z_i(lam) = clip(zd_i + lam A_i / w_i, lo_i, hi_i),
- * eps(lam) = lam / w_eps, lam >= 0, lam phi(lam) = 0 with phi(lam) = A z(lam) + b.
- * phi is piecewise linear and increasing (slope >= 1/w_eps), with at most four kinks where a
- * component meets a bound. If phi(0) >= 0 the clipped request is the answer; otherwise walk the
- * kinks in order until phi changes sign and interpolate on that linear piece: exact.
- * clipped: 1 when phi(0) >= 0 (barrier inactive) and the box changed the request.
+ * The look-ahead filter's intervention law: a continuous blend of the request toward the
+ * recovery policy, by how close the backup barrier h_b is to zero. No iteration:
+ *     lambda = clip((BK_BLEND_START - h_b) / BK_BLEND_WIDTH, 0, 1),
+ *     z      = zd_c + lambda (u_b_c - zd_c),
+ * zd_c the request and u_b_c the recovery policy u_b(x) (slipguard_f32_backup_policy, CasADi's), each
+ * kept in the actuator box of one control period. lambda = 0 (h_b >= BK_BLEND_START): the
+ * request passes (clipped only by the box). lambda = 1 (h_b <= BK_BLEND_START -
+ * BK_BLEND_WIDTH): the policy itself, the command h_b certifies. In between the output slides along the segment from the request to
+ * the policy, so it is a continuous function of the state (h_b, u_b and the box are), never
+ * more violent than the policy, and a noisy h_b moves it by (noise / BK_BLEND_WIDTH) times
+ * |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate condition would
+ * (L_g h_b is small: the policy soon overrides the rollout's first angle and torque).
+ * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), SLIPGUARD_F32_ACTIVE_RECOVERY (lambda = 1:
+ * z is u_b_c exactly); blend = lambda; slack = how far z falls short of the rate condition
+ * L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds; a diagnostic, the law does not use
+ * it); clipped = the box changed the request while lambda = 0.
  */
 static slipguard_f32_real slipguard_f32_clip(slipguard_f32_real v, slipguard_f32_real lo, slipguard_f32_real hi) {
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
-static slipguard_f32_real slipguard_f32_qp_phi(slipguard_f32_real lam, const slipguard_f32_real A[SLIPGUARD_F32_NU], slipguard_f32_real b,
-                           const slipguard_f32_real zd[SLIPGUARD_F32_NU], const slipguard_f32_real w[SLIPGUARD_F32_NU],
-                           const slipguard_f32_real lo[SLIPGUARD_F32_NU], const slipguard_f32_real hi[SLIPGUARD_F32_NU]) {
-  slipguard_f32_real phi = b + lam / SLIPGUARD_F32_W_EPS;
-  int i;
-  for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-    phi += A[i] * slipguard_f32_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
-  }
-  return phi;
-}
-
-/* The box on z = (delta_dot, tau_dot) of the comment above, for the state x. */
+/* The box on z = (delta_dot, tau_dot) for the state x: the commanded angle and torque after one
+ * control period stay in their ranges (tau_hi the file's, or mu Fz,r r_w when scheduled). */
 static void slipguard_f32_qp_box(const slipguard_f32_real x[SLIPGUARD_F32_NX], slipguard_f32_real tau_hi, slipguard_f32_real lo[SLIPGUARD_F32_NU],
                        slipguard_f32_real hi[SLIPGUARD_F32_NU]) {
   lo[0] = (-SLIPGUARD_F32_DELTA_MAX - x[3]) / SLIPGUARD_F32_DT;
@@ -2908,98 +2896,35 @@ static void slipguard_f32_qp_box(const slipguard_f32_real x[SLIPGUARD_F32_NX], s
   hi[1] = (tau_hi - x[4]) / SLIPGUARD_F32_DT;
 }
 
-static void slipguard_f32_solve_qp_box(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
-                         const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
-                         slipguard_f32_real *slack, int *active, int *clipped) {
-  const slipguard_f32_real A[SLIPGUARD_F32_NU] = {t[3], t[4]};
-  const slipguard_f32_real w[SLIPGUARD_F32_NU] = {SLIPGUARD_F32_W_DELTA, SLIPGUARD_F32_W_TAU};
-  const slipguard_f32_real b = t[1] + SLIPGUARD_F32_BK_ALPHA * t[0];
-  slipguard_f32_real lo[SLIPGUARD_F32_NU], hi[SLIPGUARD_F32_NU], kinks[2 * SLIPGUARD_F32_NU], lam, lam_prev, phi, phi_prev;
-  int i, j, n_kinks = 0;
-  slipguard_f32_qp_box(x, tau_hi, lo, hi);
-  phi_prev = slipguard_f32_qp_phi(SLIPGUARD_F32_ZERO, A, b, zd, w, lo, hi);
-  if (phi_prev >= SLIPGUARD_F32_ZERO) {
-    for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-      z[i] = slipguard_f32_clip(zd[i], lo[i], hi[i]);
-    }
-    *slack = SLIPGUARD_F32_ZERO;
-    *active = 0;
-    *clipped = z[0] != zd[0] || z[1] != zd[1];
-    return;
-  }
-  for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-    if (A[i] != SLIPGUARD_F32_ZERO) {
-      const slipguard_f32_real to_lo = (lo[i] - zd[i]) * w[i] / A[i];
-      const slipguard_f32_real to_hi = (hi[i] - zd[i]) * w[i] / A[i];
-      /* A kink beyond every finite multiplier (A_i tiny, e.g. subnormal) is never reached. */
-      if (to_lo > SLIPGUARD_F32_ZERO && isfinite(to_lo)) {
-        kinks[n_kinks] = to_lo;
-        ++n_kinks;
-      }
-      if (to_hi > SLIPGUARD_F32_ZERO && isfinite(to_hi)) {
-        kinks[n_kinks] = to_hi;
-        ++n_kinks;
-      }
-    }
-  }
-  for (i = 1; i < n_kinks; ++i) { /* insertion sort of at most four values */
-    const slipguard_f32_real v = kinks[i];
-    for (j = i; j > 0 && kinks[j - 1] > v; --j) {
-      kinks[j] = kinks[j - 1];
-    }
-    kinks[j] = v;
-  }
-  lam_prev = SLIPGUARD_F32_ZERO;
-  lam = -SLIPGUARD_F32_ONE;
-  for (i = 0; i < n_kinks; ++i) {
-    phi = slipguard_f32_qp_phi(kinks[i], A, b, zd, w, lo, hi);
-    if (phi >= SLIPGUARD_F32_ZERO) {
-      /* the fraction first: it lies in (0, 1], so a kink near DBL_MAX cannot overflow */
-      lam = lam_prev + (kinks[i] - lam_prev) * ((-phi_prev) / (phi - phi_prev));
-      break;
-    }
-    lam_prev = kinks[i];
-    phi_prev = phi;
-  }
-  if (lam < SLIPGUARD_F32_ZERO) {
-    /* Past the last kink every component that moves is at a bound: phi' = 1/w_eps. */
-    lam = lam_prev - phi_prev * SLIPGUARD_F32_W_EPS;
-  }
-  for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-    z[i] = slipguard_f32_clip(zd[i] + lam * A[i] / w[i], lo[i], hi[i]);
-  }
-  *slack = lam / SLIPGUARD_F32_W_EPS;
-  *active = 1;
-  *clipped = 0;
-}
-
-/*
- * Recovery. h_b >= 0 certifies that the recovery policy, applied from x, keeps the model in
- * the set; the QP keeps h_b there while some input of the box can. When none can (the best
- * input of the box, each rate at the bound its L_g h_b entry favours, still leaves
- * L_f h_b + L_g h_b u + alpha h_b < 0) or h_b < 0 already, the certificate is all that is
- * left: the filter commands the policy itself, u_b(x) (slipguard_f32_backup_policy, CasADi's), kept in
- * the box (it only leaves it from a measured angle or torque beyond its range).
- * active = SLIPGUARD_F32_ACTIVE_RECOVERY then; slack stays the QP's (how far the constraint fell short).
- */
 static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
                          const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
-                         slipguard_f32_real *slack, int *active, int *clipped) {
-  const slipguard_f32_real b = t[1] + SLIPGUARD_F32_BK_ALPHA * t[0];
-  slipguard_f32_real lo[SLIPGUARD_F32_NU], hi[SLIPGUARD_F32_NU], best = b, ub[SLIPGUARD_F32_NU];
+                         slipguard_f32_real *slack, int *active, int *clipped, slipguard_f32_real *blend) {
+  slipguard_f32_real lo[SLIPGUARD_F32_NU], hi[SLIPGUARD_F32_NU], ub[SLIPGUARD_F32_NU], lam, rate;
   int i;
-  slipguard_f32_solve_qp_box(t, x, zd, tau_hi, z, slack, active, clipped);
   slipguard_f32_qp_box(x, tau_hi, lo, hi);
+  slipguard_f32_backup_policy(x, ub);
+  lam = (SLIPGUARD_F32_BK_BLEND_START - t[0]) / SLIPGUARD_F32_BK_BLEND_WIDTH;
+  lam = slipguard_f32_clip(lam, SLIPGUARD_F32_ZERO, SLIPGUARD_F32_ONE);
+  rate = t[1] + SLIPGUARD_F32_BK_ALPHA * t[0];
   for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-    best += t[3 + i] * (t[3 + i] > SLIPGUARD_F32_ZERO ? hi[i] : lo[i]);
+    const slipguard_f32_real req = slipguard_f32_clip(zd[i], lo[i], hi[i]);
+    const slipguard_f32_real pol = slipguard_f32_clip(ub[i], lo[i], hi[i]);
+    /* lambda = 0 and 1 give the request and the policy exactly, not up to rounding */
+    z[i] = lam == SLIPGUARD_F32_ONE ? pol : (lam == SLIPGUARD_F32_ZERO ? req : slipguard_f32_clip(req + lam * (pol - req),
+                                                                        lo[i], hi[i]));
+    rate += t[3 + i] * z[i];
   }
-  if (t[0] < SLIPGUARD_F32_ZERO || best < SLIPGUARD_F32_ZERO) {
-    slipguard_f32_backup_policy(x, ub);
-    for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
-      z[i] = slipguard_f32_clip(ub[i], lo[i], hi[i]);
-    }
+  *slack = rate < SLIPGUARD_F32_ZERO ? -rate : SLIPGUARD_F32_ZERO;
+  *blend = lam;
+  if (lam == SLIPGUARD_F32_ONE) {
     *active = SLIPGUARD_F32_ACTIVE_RECOVERY;
     *clipped = 0;
+  } else if (lam > SLIPGUARD_F32_ZERO) {
+    *active = 1;
+    *clipped = 0;
+  } else {
+    *active = 0;
+    *clipped = z[0] != zd[0] || z[1] != zd[1];
   }
 }
 
@@ -3041,7 +2966,7 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
                     slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
   slipguard_f32_info scratch;
   slipguard_f32_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
-  slipguard_f32_real u_req[SLIPGUARD_F32_NU], t[SLIPGUARD_F32_NTERMS], slack = SLIPGUARD_F32_ZERO;
+  slipguard_f32_real u_req[SLIPGUARD_F32_NU], t[SLIPGUARD_F32_NTERMS], slack = SLIPGUARD_F32_ZERO, blend = SLIPGUARD_F32_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   if (info != NULL) {
     out = info;
@@ -3065,7 +2990,8 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
     }
   }
   if (status == SLIPGUARD_F32_OK) {
-    slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active, &clipped);
+    slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active, &clipped,
+                   &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
       status = SLIPGUARD_F32_ERR_NUMERIC;
@@ -3088,6 +3014,7 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
   out->active = active;
   out->clipped = clipped;
   out->status = status;
+  out->blend = blend;
   return status;
 }
 

@@ -10,7 +10,7 @@ extern "C" {
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
 /* Build identity (also returned by slipguard_build_id()): an ECU can check at start-up
  * which car, safe-set inputs, gains and variant this filter was generated for. */
-#define SLIPGUARD_BUILD_ID "marty inputs=ffbc7b35323860d5 variant=backup real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
+#define SLIPGUARD_BUILD_ID "marty inputs=7589197c36ad258e variant=backup real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
 
 typedef double slipguard_real;
 
@@ -46,6 +46,7 @@ typedef struct slipguard_info {
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */
+  slipguard_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } slipguard_info;
 
 int slipguard_filter_step(const slipguard_real x[5], const slipguard_real u_des[2], slipguard_real u_out[2], slipguard_info *info);

@@ -548,6 +548,7 @@ static void slipguard_paper_clear_info(slipguard_paper_info *info, int status) {
   info->active = 0;
   info->clipped = 0;
   info->status = status;
+  info->blend = SLIPGUARD_PAPER_ZERO;
 }
 
 /* ---- The QP, solved in closed form. ---- */
@@ -563,13 +564,15 @@ static void slipguard_paper_clear_info(slipguard_paper_info *info, int status) {
  */
 static void slipguard_paper_solve_qp(const slipguard_paper_real t[SLIPGUARD_PAPER_NTERMS], const slipguard_paper_real x[SLIPGUARD_PAPER_NX],
                          const slipguard_paper_real zd[SLIPGUARD_PAPER_NU], slipguard_paper_real tau_hi, slipguard_paper_real z[SLIPGUARD_PAPER_NU],
-                         slipguard_paper_real *slack, int *active, int *clipped) {
+                         slipguard_paper_real *slack, int *active, int *clipped,
+                         slipguard_paper_real *blend) {
   const slipguard_paper_real b = t[2] + SLIPGUARD_PAPER_P0 * t[0] + SLIPGUARD_PAPER_P1 * t[1];
   const slipguard_paper_real residual = t[3] * zd[0] + t[4] * zd[1] + b;
   slipguard_paper_real lam;
   (void)x; /* the paper's filter has no input bounds */
   (void)tau_hi;
   *clipped = 0; /* no box, nothing is ever clipped */
+  *blend = SLIPGUARD_PAPER_ZERO; /* no recovery policy to blend toward */
   if (residual >= SLIPGUARD_PAPER_ZERO) {
     z[0] = zd[0];
     z[1] = zd[1];
@@ -622,7 +625,7 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
                     slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
   slipguard_paper_info scratch;
   slipguard_paper_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
-  slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack = SLIPGUARD_PAPER_ZERO;
+  slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack = SLIPGUARD_PAPER_ZERO, blend = SLIPGUARD_PAPER_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   if (info != NULL) {
     out = info;
@@ -646,7 +649,8 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
     }
   }
   if (status == SLIPGUARD_PAPER_OK) {
-    slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active, &clipped);
+    slipguard_paper_solve_qp(t, x, u_req, SLIPGUARD_PAPER_ZERO, u_out, &slack, &active, &clipped,
+                   &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
       status = SLIPGUARD_PAPER_ERR_NUMERIC;
@@ -669,6 +673,7 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
   out->active = active;
   out->clipped = clipped;
   out->status = status;
+  out->blend = blend;
   return status;
 }
 

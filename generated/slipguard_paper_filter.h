@@ -46,6 +46,7 @@ typedef struct slipguard_paper_info {
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */
+  slipguard_paper_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } slipguard_paper_info;
 
 int slipguard_paper_filter_step(const slipguard_paper_real x[5], const slipguard_paper_real u_des[2], slipguard_paper_real u_out[2], slipguard_paper_info *info);

@@ -22,6 +22,9 @@ same car, driver, noise, bias and latency:
 - ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
 - ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
+- ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
+- ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
+  (the projection onto the rate condition and the policy where it fails), side by side;
 - ``bounded``, ``bounded-sched-true``, ``bounded-sched-MU``, ``bounded-friction-aware``: the
   same with the one-step ECBF filter (``vehicles/marty-bounded.toml``, the default before the
   backup variant). ``bounded`` is the reference of the drift comparison when it runs.
@@ -96,6 +99,25 @@ def margin_variant(d_margin: float, folder: Path) -> str:
     return str(path)
 
 
+def switch_variant(folder: Path) -> str:
+    """A copy of the default vehicle file with the switch law (``[backup] law = "switch"``:
+    the projection onto the rate condition, the policy where it fails), every build of it, for
+    runs beside the blend law; returns its path."""
+    path = write_vehicle_variant(folder / "marty-switch.toml", "slipguard_switch_",
+                                 law="switch", scheduled=True, friction_aware=True)
+    return str(path)
+
+
+def blend_variant(start: float, end: float, folder: Path) -> str:
+    """A copy of the default vehicle file whose blend runs from h_b = start to h_b = end (the
+    double build only), for tuning the law; returns its path."""
+    tag = f"b{int(round(start * 100)):+04d}{int(round(end * 100)):+04d}".replace("+", "p")
+    tag = tag.replace("-", "m")
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 blend_start=start, blend_end=end)
+    return str(path)
+
+
 def available_filters() -> tuple[str, ...]:
     """The default filter list: the base ones and both friction-aware ones."""
     return BASE_FILTERS + ("friction-aware", "bounded-sched-true", "bounded-friction-aware")
@@ -118,6 +140,15 @@ def named_filter(name: str):
             _NAMED[name] = SafetyFilter(committed(PAPER_PREFIX))
         elif name == "bounded":
             _NAMED[name] = SafetyFilter.bounded()
+        elif name == "fixed-switch":
+            _NAMED[name] = SafetyFilter.from_config(switch_variant(margin_folder()),
+                                                    envelope_path=envelope_path_for("marty"))
+        elif name == "friction-aware-switch":
+            _NAMED[name] = FrictionAwareFilter.from_config(
+                switch_variant(margin_folder()), envelope_path=envelope_path_for("marty"))
+        elif name.startswith("blend:"):
+            start, end = (float(v) for v in name[6:].split(":"))
+            _NAMED[name] = campaign_filter(blend_variant(start, end, margin_folder()))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
@@ -126,7 +157,8 @@ def named_filter(name: str):
             _NAMED[name] = (FrictionAwareFilter() if family == "default"
                             else FrictionAwareFilter.bounded())
         else:
-            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, sched-true, "
+            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
+                             "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, bounded, and bounded- before sched-true, "
                              "sched-MU or friction-aware")
     mode = None
@@ -326,9 +358,10 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
             row["reference_drift_s"] = (float(np.mean([r[f"{reference}_drift_s"]
                                                        for r in both]))
                                         if both else float("nan"))
-        row["intervention"] = intervention_figures(
-            [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
-            [r[f"{name}_spun"] for r in results])
+        if f"{name}_iv_live_steps" in results[0]:
+            row["intervention"] = intervention_figures(
+                [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
+                [r[f"{name}_spun"] for r in results])
         table["filters"][name] = row
     return table
 

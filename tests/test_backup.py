@@ -1,15 +1,16 @@
 """The backup variant (symbolic/backup.py, templates/backup.c.in): the C loop's barrier and
 gradient against CasADi's AD of the unrolled rollout and against finite differences, the
-rollout's integration error against the filter's model, the QP against Clarabel, bad input."""
+rollout's integration error against the filter's model, the blend law against the same law
+computed from CasADi's barrier and policy, its continuity, bad input. The switch law's QP
+against Clarabel: tests/test_switch_law.py."""
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from conftest import QP_RTOL, random_states
+from conftest import random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
-from slipguard.reference import solve_clarabel
 from slipguard.codegen.backup import ACTIVE_RECOVERY
 from slipguard.symbolic.backup import closed_loop, policy_function, stage_map, unrolled_terms
 from slipguard.symbolic.model import state_symbol
@@ -94,37 +95,6 @@ def test_rollout_error_against_the_filters_model(config):
     assert worst < 0.05  # measured 0.016 rad (README, "The filter")
 
 
-def test_qp_matches_clarabel(backup_filter):
-    """The closed form on one constraint + box + slack against Clarabel's solve of the same QP."""
-    f = backup_filter
-    rng = np.random.default_rng(11)
-    X = np.vstack([NAMED, random_states(rng, 2400, f)])
-    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
-    _, info = f.step_batch(X, U)
-    # half the requests push against the barrier (each rate opposite its L_g h_b entry at
-    # full range), so that the constraint binds without being out of reach
-    push = -np.sign(np.column_stack([info["lglfh"][:, 0], info["lglfh"][:, 1]])) * [8.0, 4.0e4]
-    U[1::2] = push[1::2]
-    u_c, info = f.step_batch(X, U)
-    # every state the QP answers, and 40 where the filter recovers (for the slack; a slack of
-    # 1e12, far outside the set, is beyond Clarabel's conditioning: left out)
-    recovering = (info["active"] == ACTIVE_RECOVERY) & (info["slack"] < 1e3)
-    keep = (info["active"] != ACTIVE_RECOVERY) | (recovering & (np.cumsum(recovering) <= 40))
-    X, U, u_c, info = X[keep], U[keep], u_c[keep], info[keep]
-    ok = info["status"] == Status.OK
-    ref = np.array([np.append(*solve_clarabel(f, x, u)) for x, u in zip(X[ok], U[ok])])
-    got = np.column_stack([u_c[ok], info["slack"][ok]])
-    w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
-    floor = QP_RTOL * np.sqrt(w[0]) / np.sqrt(w)
-    bad = np.abs(got - ref) > QP_RTOL * np.abs(ref) + floor
-    qp = info["active"][ok] != ACTIVE_RECOVERY  # a recovery row commands the policy instead
-    bad[~qp, :2] = False  # ...but reports the QP's slack all the same
-    assert ok.sum() > 0.9 * len(X)
-    # the constraint binds in a thin layer (a request is at most 8 rad/s): a few dozen rows
-    assert qp.sum() > 100 and (info["active"][ok][qp] == 1).sum() >= 25
-    assert not bad.any(), np.column_stack([got, ref])[bad.any(axis=1)][:5]
-
-
 def _box(f, x, mu=None):
     """The actuator box on (delta_dot, tau_dot) at x (qp_bounded.c.in's), from the record; for
     a scheduled build at friction mu its top is mu tau_per_mu."""
@@ -135,37 +105,90 @@ def _box(f, x, mu=None):
     return lo, hi
 
 
-def test_recovery_commands_the_policy_exactly_when_the_constraint_cannot_hold(backup_filter,
-                                                                               config):
-    """Recovery (active == ACTIVE_RECOVERY) exactly where h_b < 0 or no input of the box meets
-    L_f h_b + L_g h_b u + alpha h_b >= 0, judged on CasADi's unrolled AD (not the C's terms);
-    its output is CasADi's policy (symbolic/backup.py) in the box, whatever the request."""
+def _blend_reference(f, x, u_des, hb, policy, mu=None):
+    """The blend law computed here, from h_b and u_b given (CasADi's), not from the C: (u, lambda)
+    with lambda = clip((start - h_b) / (start - end), 0, 1) and u on the segment from the
+    request to the policy, each kept in the box."""
+    b = f.backup
+    lam = float(np.clip((b["blend_start"] - hb) / (b["blend_start"] - b["blend_end"]), 0, 1))
+    lo, hi = _box(f, x, mu)
+    req, pol = np.clip(u_des, lo, hi), np.clip(policy, lo, hi)
+    return req + lam * (pol - req), lam
+
+
+def _requests(rng, n, f, X):
+    """Random requests, half of them pushing against the barrier at full range (each rate
+    opposite its L_g h_b entry), so that the blend's whole range is reached."""
+    U = np.column_stack([rng.uniform(-8.0, 8.0, n), rng.uniform(-4.0e4, 4.0e4, n)])
+    _, info = f.step_batch(X, U) if not hasattr(f, "schedule_range") else (None, None)
+    if info is not None:
+        push = -np.sign(np.column_stack([info["lglfh"][:, 0], info["lglfh"][:, 1]]))
+        U[1::2] = (push * [8.0, 4.0e4])[1::2]
+    return U
+
+
+def test_blend_law_against_casadi(backup_filter, config):
+    """Every output of the default's law against the law computed from CasADi's unrolled h_b and
+    CasADi's policy (symbolic/backup.py), not the C's: the command, blend = lambda, active (0
+    at lambda = 0, ACTIVE_RECOVERY exactly where lambda = 1, else 1), recovery's command is the
+    policy in the box bit for bit, and slack = the shortfall of the rate condition."""
     f = backup_filter
     s = load_backup_settings(config)
+    assert s.law == "blend" and s.blend_end < 0.0 < s.blend_start
     terms, policy = unrolled_terms(config), policy_function(config, s)
     rng = np.random.default_rng(12)
-    X = np.vstack([NAMED, random_states(rng, 300, f)])
-    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
+    X = np.vstack([NAMED, random_states(rng, 600, f)])
+    U = _requests(rng, len(X), f, X)
     u_c, info = f.step_batch(X, U)
-    n_recovery = n_judged = 0
-    for x, u, row in zip(X, u_c, info):
+    counts = {0: 0, 1: 0, ACTIVE_RECOVERY: 0}
+    for x, ud, u, row in zip(X, U, u_c, info):
         if row["status"] != Status.OK:
             continue
         hb, lfh, _, *lg = np.array(terms(x)).ravel()
-        lo, hi = _box(f, x)
-        best = lfh + s.alpha * hb + sum(max(a * l, a * h) for a, l, h in zip(lg, lo, hi))
-        margin = 1e-6 * (1.0 + abs(lfh) + abs(s.alpha * hb))
-        if min(abs(hb), abs(best)) < margin:
-            continue  # on the boundary of the rule: rounding may go either way
-        n_judged += 1
-        recovers = hb < 0 or best < 0
-        assert (row["active"] == ACTIVE_RECOVERY) == recovers, (x, hb, best, row["active"])
-        if recovers:
-            n_recovery += 1
-            want = np.clip(np.array(policy(x)).ravel(), lo, hi)
-            np.testing.assert_allclose(u, want, rtol=1e-12, atol=1e-9)
-            assert row["clipped"] == 0
-    assert n_judged > 250 and 50 < n_recovery < n_judged - 50
+        pol = np.array(policy(x)).ravel()
+        want, lam = _blend_reference(f, x, ud, hb, pol)
+        # h_b is CasADi's to ~1e-9 relative (test_loop_matches_casadi_ad_...): lambda to that
+        # over the width, the command to that times the segment's length
+        tol = 1e-8 * (1 + abs(hb)) / (s.blend_start - s.blend_end)
+        assert abs(row["blend"] - lam) <= tol, (x, row["blend"], lam)
+        assert np.all(np.abs(u - want) <= tol * (1 + np.abs(ud - pol)) + 1e-9), (x, u, want)
+        if abs(hb - s.blend_start) > 1e-6 and abs(hb - s.blend_end) > 1e-6:
+            code = 0 if hb > s.blend_start else ACTIVE_RECOVERY if hb < s.blend_end else 1
+            assert row["active"] == code, (x, hb, row["active"])
+            counts[code] += 1
+        if row["active"] == ACTIVE_RECOVERY:
+            lo, hi = _box(f, x)
+            np.testing.assert_allclose(u, np.clip(pol, lo, hi), rtol=1e-12, atol=1e-9)
+        rate = lfh + s.alpha * hb + float(np.dot(lg, u))
+        assert row["slack"] == pytest.approx(max(0.0, -rate), rel=1e-6, abs=1e-9)
+        assert row["clipped"] == 0 or row["active"] == 0
+    assert min(counts.values()) > 40, counts
+
+
+def test_blend_law_is_continuous_along_paths(backup_filter):
+    """The output is a continuous function of the state: along straight paths between random
+    states of a run's range (through the blend's whole range of h_b), the largest change of the
+    command between neighbouring points falls ~10x when the path is sampled 10x finer (a jump
+    would not fall). The switch law (``[backup] law = "switch"``) is measured beside it in
+    docs/design.md ("Intervention law")."""
+    f = backup_filter
+    rng = np.random.default_rng(41)
+    ratios = []
+    for _ in range(12):
+        a = np.array([rng.uniform(0.2, 1.0), rng.uniform(-0.7, -0.2), 7.0, -0.3, 600.0])
+        b = a + np.array([rng.uniform(0.2, 0.6), rng.uniform(-0.4, -0.1), 0.0, 0.1, 100.0])
+        ud = np.array([2.0, 5000.0])
+        jumps = []
+        for n in (400, 4000):
+            P = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+            u, info = f.step_batch(P, np.tile(ud, (n, 1)))
+            assert np.all(info["status"] == Status.OK)
+            w = np.sqrt([f.gains["w_delta"], f.gains["w_tau"]])
+            jumps.append(np.max(np.linalg.norm(np.diff(u, axis=0) * w, axis=1)))
+            blend = info["blend"]
+        assert blend.min() < 0.05 or blend.max() > 0.95  # the path crosses the blend's range
+        ratios.append(jumps[1] / jumps[0])
+    assert np.max(ratios) < 0.2, ratios
 
 
 def test_bad_input_rules(backup_filter):
@@ -247,33 +270,28 @@ def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, confi
                                    atol=1e-12 * (1 + np.abs(ref).max()))
 
 
-def test_scheduled_qp_and_recovery_at_other_frictions(backup_sched, config):
-    """Random (state, request, mu): the QP rows against Clarabel at that mu; the recovery rows
-    command CasADi's policy (which does not depend on mu) in the box at mu."""
+def test_scheduled_blend_law_at_other_frictions(backup_sched, config):
+    """Random (state, request, mu): the scheduled build's command and blend against the law
+    computed from CasADi's h_b unrolled at mu and CasADi's policy (which does not depend on mu),
+    in the box at mu."""
     s = load_backup_settings(config)
-    policy = policy_function(config, s)
+    terms, policy = unrolled_terms(config, scheduled=True), policy_function(config, s)
     rng = np.random.default_rng(22)
     X = np.vstack([NAMED, random_states(rng, 400, backup_sched)])
     U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
     mus = rng.uniform(0.2, 1.0, len(X))
     u_c, info = backup_sched.step_batch(X, U, mus)
-    n_qp = n_rec = 0
-    w = np.array([backup_sched.gains[k] for k in ("w_delta", "w_tau", "w_eps")])
-    floor = QP_RTOL * np.sqrt(w[0]) / np.sqrt(w)
+    seen = set()
     for x, u, row, mu, ud in zip(X, u_c, info, mus, U):
         if row["status"] != Status.OK:
             continue
-        if row["active"] == ACTIVE_RECOVERY:
-            lo, hi = _box(backup_sched, x, mu)
-            np.testing.assert_allclose(u, np.clip(np.array(policy(x)).ravel(), lo, hi),
-                                       rtol=1e-12, atol=1e-9)
-            n_rec += 1
-            continue
-        ref = np.append(*solve_clarabel(backup_sched, x, ud, mu))
-        got = np.append(u, row["slack"])
-        assert np.all(np.abs(got - ref) <= QP_RTOL * np.abs(ref) + floor), (x, mu, got, ref)
-        n_qp += 1
-    assert n_qp > 40 and n_rec > 40, (n_qp, n_rec)
+        hb = float(np.array(terms(x, mu)).ravel()[0])
+        want, lam = _blend_reference(backup_sched, x, ud, hb, np.array(policy(x)).ravel(), mu)
+        tol = 1e-8 * (1 + abs(hb)) / (s.blend_start - s.blend_end)
+        assert abs(row["blend"] - lam) <= tol, (x, mu, row["blend"], lam)
+        assert np.all(np.abs(u - want) <= tol * (1 + np.abs(ud) + [3.0, 1e4]) + 1e-9), (x, u, want)
+        seen.add(int(row["active"]))
+    assert seen == {0, 1, ACTIVE_RECOVERY}, seen
 
 
 def test_scheduled_mu_outside_the_range_is_held_and_reported(backup_sched):

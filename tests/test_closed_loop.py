@@ -37,11 +37,13 @@ def test_filtered_scenarios_stay_safe(runs, name):
 
 @pytest.mark.parametrize("clockwise", [False, True])
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
-def test_filters_own_barrier_on_nominal_runs(runs, name, clockwise):
+def test_filters_own_barrier_on_nominal_runs(runs, name, clockwise, default_filter):
     """On the nominal scenarios (the car is the filter's model, no noise) the filter's own
     barrier as info.h reports it holds (the default filter's: h_b, the soft-min of
     h = (d - d_margin) - (a beta^2 + b beta r + c r^2) along its recovery rollout):
-    - a run that starts inside the filter's set (h0 >= 0) keeps h >= -0.02 at every tick;
+    - a run that starts inside the filter's set (h0 >= 0) keeps h >= blend_end - 0.02 at every
+      tick (the blend law commands the full policy only from [backup] blend_end = -0.1 down:
+      measured -0.054 on the initiation);
     - a run that starts outside it (the transition, h0 = -1.2) never lets h fall more than 0.02
       below its start, and once h has reached -0.02 it stays >= -0.02 (measured on the
       transition: h_b reaches -0.02 after 1.3 s and ends the 10 s at about 0; the one-step
@@ -49,8 +51,9 @@ def test_filters_own_barrier_on_nominal_runs(runs, name, clockwise):
     log, _ = runs[(name, clockwise, True)]
     h = log.h
     assert np.all(np.isfinite(h)) and len(h) == 2000
+    floor = min(0.0, default_filter.backup["blend_end"]) - H_TOLERANCE
     if h[0] >= 0:
-        assert h.min() >= -H_TOLERANCE, h.min()
+        assert h.min() >= floor, h.min()
     else:
         assert h.min() >= h[0] - H_TOLERANCE, (h[0], h.min())
         entered = np.flatnonzero(h >= -H_TOLERANCE)
@@ -148,35 +151,33 @@ def test_deep_inside_the_request_passes_exactly(ecbf_filter):
 
 
 def test_deep_inside_the_backup_request_passes_exactly(default_filter):
-    """The same for the default filter (backup variant): where CasADi's AD of the rollout
-    unrolled (symbolic/backup.py, not the C's loop) finds h_b > 0 and the backup constraint
-    satisfied with room, A z_des + b >= 0.1 |b| (A = [L_g h_b, 1], b = L_f h_b + alpha h_b),
-    and the request inside the actuator box, the request passes through bit for bit."""
+    """The same for the default filter (the look-ahead filter's blend law): where CasADi's AD
+    of the rollout unrolled (symbolic/backup.py, not the C's loop) finds h_b above the blend's
+    start ([backup] blend_start) and the request is inside the actuator box, the request
+    passes through bit for bit, with blend 0."""
     from slipguard.symbolic.backup import unrolled_terms
     from slipguard.vehicles.config import load_vehicle
 
     f = default_filter
-    assert f.variant == "backup"
+    assert f.variant == "backup" and f.backup["law"] == "blend"
     rng = np.random.default_rng(8)
     n = 4000
     X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.8, 0.8, n),
                          rng.uniform(4.0, 12.0, n), rng.uniform(-0.6, 0.6, n),
                          rng.uniform(0.0, 850.0, n)])
     U = np.column_stack([rng.uniform(-3.0, 3.0, n), rng.uniform(-2e4, 2e4, n)])
-    T = np.asarray(unrolled_terms(load_vehicle(f.vehicle_file)).map(n)(X.T)).T
-    h, lfh, lg = T[:, 0], T[:, 1], T[:, 3:5]
-    b = lfh + f.backup["alpha"] * h
-    margin_ok = (np.sum(lg * U, axis=1) + b >= 0.1 * np.abs(b)) & (h > 0)
+    h = np.asarray(unrolled_terms(load_vehicle(f.vehicle_file)).map(n)(X.T)).T[:, 0]
+    above = h > f.backup["blend_start"] + 1e-6
     bd, dt = f.input_bounds, f.dt
     box_ok = ((-bd["delta_max"] - X[:, 3]) / dt <= U[:, 0]) & (
         U[:, 0] <= (bd["delta_max"] - X[:, 3]) / dt) & (
         (bd["tau_lo"] - X[:, 4]) / dt <= U[:, 1]) & (U[:, 1] <= (bd["tau_hi"] - X[:, 4]) / dt)
-    chosen = np.flatnonzero(margin_ok & box_ok)
-    assert len(chosen) >= 1000, len(chosen)  # measured: 1545 of the 4000
-    assert np.mean(margin_ok) < 0.9  # the draw also reaches where the constraint binds
+    chosen = np.flatnonzero(above & box_ok)
+    assert len(chosen) >= 1000, len(chosen)
+    assert np.mean(above) < 0.9  # the draw also reaches where the filter blends
     for k in chosen:
         u, info = f.step(X[k], U[k])
-        assert info.ok and not info.recovery, (X[k], info)
+        assert info.ok and not info.active and info.blend == 0.0, (X[k], info)  # exact: pass-through (a documented constant)
         np.testing.assert_array_equal(u, U[k])  # exact: pass-through
     u_batch, info_batch = f.step_batch(X[chosen], U[chosen])
     np.testing.assert_array_equal(u_batch, U[chosen])  # exact: pass-through

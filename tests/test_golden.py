@@ -84,11 +84,19 @@ def test_golden_files_cover_the_cases(golden):
         assert not lf2h.any()  # exact: structural-zero
         h = data["real"][:, data["real_names"].index("h")]
         assert (h < 0).any() and (h > 0).any()
-        # recovery: where the filter judged the state and h_b < 0 (status OK or a repaired
-        # request), the recovery policy is commanded
+        # the blend law: where the filter judged the state (status OK or a repaired request),
+        # the recovery policy below blend_end, the request above blend_start, a blend between
+        law = vectors.record(name)["backup"]
+        start, end = law["blend_start"], law["blend_end"]
+        blend = data["real"][:, data["real_names"].index("blend")]
         judged = np.isin(ints["status"], [0, 6, 7, 9])
-        assert (ints["active"][judged & (h < 0)] == 2).all()
-        assert (judged & (h < 0)).sum() >= 10
+        below, above = judged & (h < end), judged & (h > start)
+        inside = judged & (h > end) & (h < start)
+        assert (ints["active"][below] == 2).all() and (blend[below] == 1.0).all()  # exact: pass-through (documented constants)
+        assert (ints["active"][above] == 0).all() and (blend[above] == 0.0).all()  # exact: pass-through (documented constants)
+        assert (ints["active"][inside] == 1).all()
+        assert ((blend[inside] > 0) & (blend[inside] < 1)).all()
+        assert below.sum() >= 10 and above.sum() >= 10 and inside.sum() >= 5
 
 
 def test_every_committed_build_has_golden_vectors():

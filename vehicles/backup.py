@@ -26,6 +26,12 @@ class BackupSettings:
     kappa: float  # soft-min sharpness: min h - ln(N + 1) / kappa <= h_b <= min h [1/-]
     terminal_level: float  # the rollout must end in {q(beta, r) <= terminal_level} [-]
     alpha: float  # class-K gain of L_f h_b + L_g h_b u + alpha h_b >= 0 [1/s]
+    # the intervention law: "blend" slides the request toward the policy as h_b falls from
+    # blend_start to blend_end (templates/qp_blend.c.in); "switch" projects the request onto
+    # the rate condition above and commands the policy where that fails (qp_backup.c.in)
+    law: str = "blend"
+    blend_start: float | None = None  # h_b below which the output leaves the request [-]
+    blend_end: float | None = None  # h_b at and below which the output is the policy [-]
     # the friction range of the scheduled build ([codegen] scheduled = true), whose rollout
     # runs at the host's mu: outside it mu is held at the edge and the status says so [-]
     mu_lo: float | None = None
@@ -45,6 +51,7 @@ _POS = (lambda v: v > 0.0, "must be > 0")
 _CHECKS = {k: _POS for k in ("horizon", "stages", "delta_rate", "tau_rate", "eps_r",
                               "eps_delta", "eps_tau", "kappa", "terminal_level", "alpha")}
 MAX_STAGES = 200  # the C keeps per-stage values on the stack
+LAWS = ("blend", "switch")
 
 
 def load_backup_settings(config: VehicleConfig) -> BackupSettings:
@@ -59,6 +66,18 @@ def load_backup_settings(config: VehicleConfig) -> BackupSettings:
                                f"1..{MAX_STAGES} (got {stages!r})")
     values["stages"] = int(stages)
     section = data["backup"]
+    law = section.get("law", "blend")
+    if law not in LAWS:
+        raise VehicleFileError(f"{path}: [backup] key 'law' must be one of {', '.join(LAWS)} "
+                               f"(got {law!r})")
+    values["law"] = law
+    if law == "blend":
+        finite = (math.isfinite, "must be a finite number")
+        values.update(_checked(data, "backup", {"blend_start": finite, "blend_end": finite},
+                               path))
+        if not values["blend_end"] < values["blend_start"]:
+            raise VehicleFileError(f"{path}: [backup] needs blend_end < blend_start (got "
+                                   f"{values['blend_end']!r}, {values['blend_start']!r})")
     if config.scheduled or "mu_lo" in section or "mu_hi" in section:
         values.update(_checked(data, "backup", {"mu_lo": _POS, "mu_hi": _POS}, path))
         if not values["mu_lo"] < values["mu_hi"]:

@@ -57,6 +57,7 @@
     r[5] = (double)info.lglfh[0];                                                        \
     r[6] = (double)info.lglfh[1];                                                        \
     r[7] = (double)info.slack;                                                           \
+    r[8] = (double)info.blend;                                                           \
     k[0] = info.active;                                                                  \
     k[1] = info.clipped;                                                                 \
     k[2] = info.status;                                                                  \
@@ -82,6 +83,7 @@ FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
     r[5] = info.lglfh[0];                                                                \
     r[6] = info.lglfh[1];                                                                \
     r[7] = info.slack;                                                                   \
+    r[8] = info.blend;                                                                   \
     k[0] = info.active;                                                                  \
     k[1] = info.clipped;                                                                 \
     k[2] = info.status;                                                                  \
@@ -134,10 +136,11 @@ EST_RUNNER(slipguard_bounded_f32_est_, float)
     r[5] = info.lglfh[0];                                                                \
     r[6] = info.lglfh[1];                                                                \
     r[7] = info.slack;                                                                   \
-    r[8] = info.mu_hat;                                                                  \
-    r[9] = info.mu_sigma;                                                                \
-    r[10] = info.mu_used;                                                                \
-    r[11] = info.sensitivity;                                                            \
+    r[8] = info.blend;                                                                   \
+    r[9] = info.mu_hat;                                                                  \
+    r[10] = info.mu_sigma;                                                               \
+    r[11] = info.mu_used;                                                                \
+    r[12] = info.sensitivity;                                                            \
     k[0] = info.active;                                                                  \
     k[1] = info.clipped;                                                                 \
     k[2] = info.status;                                                                  \

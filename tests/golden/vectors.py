@@ -113,7 +113,7 @@ STATEFUL = tuple(n for n in NAMES if kind_of(n) in ("estimator", "friction_aware
 
 X_NAMES = ("r", "beta", "V", "delta", "tau")
 FILTER_REAL = (("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
-               ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0))
+               ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0), ("blend", 1.0))
 FILTER_INT = ("active", "clipped", "status")
 EST_REAL = (("mu_hat", 1.0), ("mu_sigma", 1.0), ("sensitivity", 1.0), ("z_r", 1.0),
             ("z_beta", 1.0), ("z_V", 10.0))
@@ -312,7 +312,7 @@ def _filter_runner(f, scheduled: bool):
             u, info = f.step(row[:5], row[5:7], row[7])
         else:
             u, info = f.step(row[:5], row[5:7])
-        real = [u[0], u[1], info.h, info.lfh, info.lf2h, *info.lglfh, info.slack]
+        real = [u[0], u[1], info.h, info.lfh, info.lf2h, *info.lglfh, info.slack, info.blend]
         ints = [_active(info), int(info.clipped), int(info.status)]
         if scheduled:
             ints.append(int(info.schedule_status))
@@ -336,7 +336,7 @@ def _f32_runner(prefix: str):
         ret = step(x, u, out, info)
         assert ret == info.status
         real = [out[0], out[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
-                info.slack]
+                info.slack, info.blend]
         return [float(v) for v in real], [info.active, info.clipped, info.status]
     return run
 
@@ -379,7 +379,8 @@ def _fa_runner(prefix: str):
         ret = step(state, x, u, int(row[9]), o, info)
         assert ret == info.status
         real = [o[0], o[1], info.h, info.lfh, info.lf2h, info.lglfh[0], info.lglfh[1],
-                info.slack, info.mu_hat, info.mu_sigma, info.mu_used, info.sensitivity]
+                info.slack, info.blend, info.mu_hat, info.mu_sigma, info.mu_used,
+                info.sensitivity]
         return [float(v) for v in real], [info.active, info.clipped, info.status,
                                           info.schedule_status, info.excited, info.jumped,
                                           info.est_status]
