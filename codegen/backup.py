@@ -62,14 +62,9 @@ def backup_qp(spec, build) -> str:
 
 
 def backup_defines(spec, build) -> str:
-    """The backup constraint's gain (vehicle file, [backup] alpha) and, for the blend law, the
-    h_b at which the blend starts ([backup] blend_width)."""
+    """The backup constraint's gain (vehicle file, [backup] alpha); the blend law's numbers
+    are the header's (render._recovery_define)."""
     P, s = build.prefix.upper(), spec.backup
     out = (f"/* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, "
            f"[backup]). */\n#define {P}BK_ALPHA {build.lit(s.alpha)}\n")
-    if s.law == "blend":  # lambda = (START - h_b) / WIDTH, WIDTH = START - END > 0
-        out += (f"/* The blend toward the recovery policy runs from h_b = START (lambda = 0) "
-                f"to h_b = START - WIDTH\n * (lambda = 1; vehicle file, [backup] blend_start, "
-                f"blend_end). */\n#define {P}BK_BLEND_START {build.lit(s.blend_start)}\n"
-                f"#define {P}BK_BLEND_WIDTH {build.lit(s.blend_start - s.blend_end)}\n")
     return out

@@ -163,13 +163,25 @@ def build_id(spec: FilterSpec, build: Build) -> str:
 
 
 def _recovery_define(spec: FilterSpec, build: Build) -> list[str]:
-    """The backup variant's value of info.active when it commands its recovery policy."""
+    """The backup variant's value of info.active when it commands its recovery policy and, for
+    the blend law, where the blend runs (the law's numbers, for the host and the C checks)."""
     if spec.config.variant != "backup":
         return []
-    return ["", "/* Backup variant: info.active is 0 (constraint inactive), 1 (active) or this: "
-            "the constraint", " * could not be met in the actuator box, or h_b < 0, and the "
-            "output is the recovery policy. */",
-            f"#define {build.prefix.upper()}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}"]
+    P, s = build.prefix.upper(), spec.backup
+    if s.law == "switch":
+        return ["", "/* Backup variant, switch law: info.active is 0 (constraint inactive), 1 "
+                "(active) or this: the", " * constraint could not be met in the actuator box, "
+                "or h_b < 0, and the output is the recovery policy. */",
+                f"#define {P}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}"]
+    return ["", "/* Backup variant, blend law: the output slides from the request to the "
+            "recovery policy as h_b", " * falls from BLEND_START to BLEND_START - BLEND_WIDTH "
+            "(= BLEND_END; vehicle file, [backup]):", " * info.blend = clip((BLEND_START - h_b) "
+            "/ BLEND_WIDTH, 0, 1). info.active is 0 (blend 0), 1", " * (0 < blend < 1) or "
+            "ACTIVE_RECOVERY (blend 1: the output is the recovery policy). */",
+            f"#define {P}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}",
+            f"#define {P}BLEND_START {build.lit(s.blend_start)}",
+            f"#define {P}BLEND_END {build.lit(s.blend_end)}",
+            f"#define {P}BLEND_WIDTH {build.lit(s.blend_start - s.blend_end)}"]
 
 
 def render_header(spec: FilterSpec, build: Build, banner: str) -> str:

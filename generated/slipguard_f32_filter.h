@@ -68,9 +68,14 @@ const char *slipguard_f32_build_id(void);
 #define SLIPGUARD_F32_TAU_RATE_MAX 50000.0f  /* N m/s */
 #define SLIPGUARD_F32_DT 0.004999999888241291f  /* s: the control period the filter was generated for */
 
-/* Backup variant: info.active is 0 (constraint inactive), 1 (active) or this: the constraint
- * could not be met in the actuator box, or h_b < 0, and the output is the recovery policy. */
+/* Backup variant, blend law: the output slides from the request to the recovery policy as h_b
+ * falls from BLEND_START to BLEND_START - BLEND_WIDTH (= BLEND_END; vehicle file, [backup]):
+ * info.blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1). info.active is 0 (blend 0), 1
+ * (0 < blend < 1) or ACTIVE_RECOVERY (blend 1: the output is the recovery policy). */
 #define SLIPGUARD_F32_ACTIVE_RECOVERY 2
+#define SLIPGUARD_F32_BLEND_START 0.20000000298023224f
+#define SLIPGUARD_F32_BLEND_END (-0.10000000149011612f)
+#define SLIPGUARD_F32_BLEND_WIDTH 0.30000001192092896f
 
 #ifdef __cplusplus
 }

@@ -2860,27 +2860,24 @@ static void slipguard_clear_info(slipguard_info *info, int status) {
 /* ---- The QP, solved in closed form. ---- */
 /* Backup constraint L_f h_b + L_g h_b u + alpha h_b + eps >= 0 (vehicle file, [backup]). */
 #define SLIPGUARD_BK_ALPHA 5.0
-/* The blend toward the recovery policy runs from h_b = START (lambda = 0) to h_b = START - WIDTH
- * (lambda = 1; vehicle file, [backup] blend_start, blend_end). */
-#define SLIPGUARD_BK_BLEND_START 0.2
-#define SLIPGUARD_BK_BLEND_WIDTH 0.30000000000000004
 /*
  * The look-ahead filter's intervention law: a continuous blend of the request toward the
  * recovery policy, by how close the backup barrier h_b is to zero. No iteration:
- *     lambda = clip((BK_BLEND_START - h_b) / BK_BLEND_WIDTH, 0, 1),
+ *     lambda = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1)   (the header's numbers),
  *     z      = zd_c + lambda (u_b_c - zd_c),
  * zd_c the request and u_b_c the recovery policy u_b(x) (slipguard_backup_policy, CasADi's), each
- * kept in the actuator box of one control period. lambda = 0 (h_b >= BK_BLEND_START): the
- * request passes (clipped only by the box). lambda = 1 (h_b <= BK_BLEND_START -
- * BK_BLEND_WIDTH): the policy itself, the command h_b certifies. In between the output slides along the segment from the request to
- * the policy, so it is a continuous function of the state (h_b, u_b and the box are), never
- * more violent than the policy, and a noisy h_b moves it by (noise / BK_BLEND_WIDTH) times
- * |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate condition would
- * (L_g h_b is small: the policy soon overrides the rollout's first angle and torque).
+ * kept in the actuator box of one control period. lambda = 0 (h_b >= BLEND_START): the
+ * request passes (clipped only by the box). lambda = 1 (h_b <= BLEND_END): the policy
+ * itself, the command h_b certifies. In between the output slides along the segment from the
+ * request to the policy, so it is a continuous function of the state (h_b, u_b and the box
+ * are), never more violent than the policy, and a noisy h_b moves it by
+ * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
+ * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
+ * torque).
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), SLIPGUARD_ACTIVE_RECOVERY (lambda = 1:
- * z is u_b_c exactly); blend = lambda; slack = how far z falls short of the rate condition
- * L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds; a diagnostic, the law does not use
- * it); clipped = the box changed the request while lambda = 0.
+ * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
+ * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
+ * diagnostic, the law does not use it); clipped = the box changed the request at lambda = 0.
  */
 static slipguard_real slipguard_clip(slipguard_real v, slipguard_real lo, slipguard_real hi) {
   return v < lo ? lo : (v > hi ? hi : v);
@@ -2903,7 +2900,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   int i;
   slipguard_qp_box(x, tau_hi, lo, hi);
   slipguard_backup_policy(x, ub);
-  lam = (SLIPGUARD_BK_BLEND_START - t[0]) / SLIPGUARD_BK_BLEND_WIDTH;
+  lam = (SLIPGUARD_BLEND_START - t[0]) / SLIPGUARD_BLEND_WIDTH;
   lam = slipguard_clip(lam, SLIPGUARD_ZERO, SLIPGUARD_ONE);
   rate = t[1] + SLIPGUARD_BK_ALPHA * t[0];
   for (i = 0; i < SLIPGUARD_NU; ++i) {
@@ -2914,7 +2911,7 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
                                                                         lo[i], hi[i]));
     rate += t[3 + i] * z[i];
   }
-  *slack = rate < SLIPGUARD_ZERO ? -rate : SLIPGUARD_ZERO;
+  *slack = (lam > SLIPGUARD_ZERO && rate < SLIPGUARD_ZERO) ? -rate : SLIPGUARD_ZERO;
   *blend = lam;
   if (lam == SLIPGUARD_ONE) {
     *active = SLIPGUARD_ACTIVE_RECOVERY;

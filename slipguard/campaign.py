@@ -327,9 +327,13 @@ def _rate(k: int, n: int) -> dict:
 
 
 def drift_reference(names) -> str:
-    """The filter whose drift time the others are held against: the one-step filter
-    (``bounded``, the default before the backup variant) when it ran, else ``fixed``."""
-    return "bounded" if "bounded" in names else "fixed"
+    """The filter whose drift time the others are held against: the switch law
+    (``fixed-switch``) when it ran, else the one-step filter (``bounded``) when it ran, else
+    ``fixed``."""
+    for name in ("fixed-switch", "bounded"):
+        if name in names:
+            return name
+    return "fixed"
 
 
 def summary_table(results: list[dict], reference: str | None = None) -> dict:
@@ -358,6 +362,8 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
             row["reference_drift_s"] = (float(np.mean([r[f"{reference}_drift_s"]
                                                        for r in both]))
                                         if both else float("nan"))
+        unspun = [r[f"{name}_drift_s"] for r in results if not r[f"{name}_spun"]]
+        row["unspun_drift_s"] = float(np.mean(unspun)) if unspun else float("nan")
         if f"{name}_iv_live_steps" in results[0]:
             row["intervention"] = intervention_figures(
                 [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
@@ -420,6 +426,23 @@ def markdown(tables: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def intervention_markdown(tables: dict[str, dict]) -> str:
+    """What a driver feels of each filter (``sim.metrics``): one row per set and filter."""
+    lines = ["| set | filter | takeover | switches /s | steering roughness | torque roughness | "
+             "angle jitter rad | mean correction | drift s (all unspun) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for set_name, t in tables.items():
+        for name, f in t["filters"].items():
+            iv = f.get("intervention")
+            if iv is None or name == "driver":
+                continue
+            lines.append(f"| {set_name} | {name} | {100 * iv['takeover']:.1f} % | "
+                         f"{iv['switches_per_s']:.2f} | {iv['steer_roughness']:.2f}× | "
+                         f"{iv['torque_roughness']:.2f}× | {iv['angle_jitter_rad']:.2e} | "
+                         f"{iv['mean_correction']:.2f} | {f.get('unspun_drift_s', float('nan')):.2f} |")
+    return "\n".join(lines)
+
+
 def targets_markdown(tables: dict[str, dict]) -> str:
     rows = targets(tables)
     keys = ("constant_saved", "worst_bin", "drop_saved", "driver_spins_most",
@@ -470,7 +493,8 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
         tables[name] = (write_report(results, out, f"campaign-{name}") if out is not None
                         else summary_table(results))
     wall = time.perf_counter() - t0
-    text = (markdown(tables) + "\n\n" + targets_markdown(tables)
+    text = (markdown(tables) + "\n\n" + intervention_markdown(tables) + "\n\n"
+            + targets_markdown(tables)
             + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}, "
               f"{executor} ({workers} workers): {wall:.0f} s wall time\n")
     if out is not None:

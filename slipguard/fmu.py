@@ -105,6 +105,9 @@ OUTPUTS = (
     _output("tau_dot", "Real", "u_out[1]", "filtered torque rate", "N.m/s"),
     _output("h", "Real", "info.h", "barrier value (>= 0 inside the filter's safe set)"),
     _output("slack", "Real", "info.slack", "QP slack eps", "1/s2"),
+    _output("blend", "Real", "info.blend",
+            "blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 for a "
+            "filter without one)"),
     _output("active", "Boolean", "info.active",
             "the barrier constraint bound the answer, or the filter commanded its recovery "
             "policy (then recovery is true too): C's info.active != 0"),

@@ -160,7 +160,8 @@ def test_blend_law_against_casadi(backup_filter, config):
             lo, hi = _box(f, x)
             np.testing.assert_allclose(u, np.clip(pol, lo, hi), rtol=1e-12, atol=1e-9)
         rate = lfh + s.alpha * hb + float(np.dot(lg, u))
-        assert row["slack"] == pytest.approx(max(0.0, -rate), rel=1e-6, abs=1e-9)
+        short = max(0.0, -rate) if row["active"] else 0.0
+        assert row["slack"] == pytest.approx(short, rel=1e-6, abs=1e-9)
         assert row["clipped"] == 0 or row["active"] == 0
     assert min(counts.values()) > 40, counts
 

@@ -31,7 +31,7 @@ from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 DRIVE = REPO_ROOT / "examples" / "ecu" / "drive.csv"
-REAL_OUT = ("delta_dot", "tau_dot", "h", "slack")
+REAL_OUT = ("delta_dot", "tau_dot", "h", "slack", "blend")
 BOOL_OUT = ("active", "clipped", "recovery")
 FA_AVAILABLE = (GENERATED_DIR / "slipguard_fa_filter.h").exists()
 
@@ -104,6 +104,7 @@ def hosts(built, tmp_path_factory):
 def reference(f, x, u, mu=None) -> dict:
     u_out, info = f.step(x, u) if mu is None else f.step(x, u, mu=mu)
     ref = {"delta_dot": u_out[0], "tau_dot": u_out[1], "h": info.h, "slack": info.slack,
+           "blend": info.blend,
            "status": int(info.status), "active": bool(info.active),
            "clipped": bool(info.clipped), "recovery": bool(info.recovery)}
     if mu is not None:
@@ -153,6 +154,7 @@ def test_contents_and_variables(built, kind, ident, filter_c):
             "delta_dot": ("output", "Real", "rad/s"), "tau_dot": ("output", "Real", "N.m/s"),
             # the backup variant's slack: L_f h_b + L_g h_b u + alpha h_b + eps >= 0, in 1/s
             "h": ("output", "Real", None), "slack": ("output", "Real", "1/s"),
+            "blend": ("output", "Real", None),
             "active": ("output", "Boolean", None), "clipped": ("output", "Boolean", None),
             "recovery": ("output", "Boolean", None), "status": ("output", "Integer", None)}
     if kind == "scheduled":
@@ -406,7 +408,7 @@ STAND_IN_H = """#ifndef SLIPGUARD_FA_FILTER_H
 typedef double slipguard_fa_real;
 typedef struct slipguard_fa_state { long steps; } slipguard_fa_state;
 typedef struct slipguard_fa_info {
-  slipguard_fa_real h, slack, mu_hat, mu_sigma, mu_used;
+  slipguard_fa_real h, slack, blend, mu_hat, mu_sigma, mu_used;
   int active, clipped, status, schedule_status, est_status;
 } slipguard_fa_info;
 int slipguard_fa_init(slipguard_fa_state *s, slipguard_fa_real mu0);
@@ -428,6 +430,7 @@ int slipguard_fa_step(slipguard_fa_state *s, const slipguard_fa_real x[5],
   u_out[1] = u_des[1];
   info->h = x[0];
   info->slack = 0.0;
+  info->blend = 0.0;
   info->mu_hat = (slipguard_fa_real)s->steps;
   info->mu_sigma = (slipguard_fa_real)tick;
   info->mu_used = 0.3;

@@ -5,7 +5,9 @@
  * at and beyond the fitted range, NaN, +-Inf, huge, subnormal). fuzz.c's input generator
  * (fuzz_draw.h, the same draws) and the shared checker fuzz_body.h, which classifies each
  * answer from the documented status rules and, for these builds, also allows and checks
- * active = ACTIVE_RECOVERY (the recovery policy commanded; where h_b < 0 it must be).
+ * the blend law: blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), active =
+ * ACTIVE_RECOVERY exactly at blend 1 (the recovery policy commanded; below BLEND_END it must
+ * be), 1 inside, 0 at blend 0.
  * Usage: fuzz_backup N SEED. Run under ASan+UBSan by the tests. */
 #include <float.h>
 #include <math.h>
@@ -44,6 +46,9 @@ static int failed_shown = 0;
 #define slipguard_DELTA_RATE_MAX_V SLIPGUARD_DELTA_RATE_MAX
 #define slipguard_TAU_RATE_MAX_V SLIPGUARD_TAU_RATE_MAX
 #define slipguard_ACTIVE_RECOVERY_V SLIPGUARD_ACTIVE_RECOVERY
+#define slipguard_BLEND_START_V SLIPGUARD_BLEND_START
+#define slipguard_BLEND_END_V SLIPGUARD_BLEND_END
+#define slipguard_BLEND_WIDTH_V SLIPGUARD_BLEND_WIDTH
 #include "fuzz_body.h"
 #undef SG
 #undef SG_REAL
@@ -75,6 +80,9 @@ static int failed_shown = 0;
 #define slipguard_f32_DELTA_RATE_MAX_V SLIPGUARD_F32_DELTA_RATE_MAX
 #define slipguard_f32_TAU_RATE_MAX_V SLIPGUARD_F32_TAU_RATE_MAX
 #define slipguard_f32_ACTIVE_RECOVERY_V SLIPGUARD_F32_ACTIVE_RECOVERY
+#define slipguard_f32_BLEND_START_V SLIPGUARD_F32_BLEND_START
+#define slipguard_f32_BLEND_END_V SLIPGUARD_F32_BLEND_END
+#define slipguard_f32_BLEND_WIDTH_V SLIPGUARD_F32_BLEND_WIDTH
 #include "fuzz_body.h"
 #undef SG
 #undef SG_REAL
@@ -107,6 +115,9 @@ static int failed_shown = 0;
 #define slipguard_sched_SCHED_V_LO_V SLIPGUARD_SCHED_SCHED_V_LO
 #define slipguard_sched_SCHED_V_HI_V SLIPGUARD_SCHED_SCHED_V_HI
 #define slipguard_sched_ACTIVE_RECOVERY_V SLIPGUARD_SCHED_ACTIVE_RECOVERY
+#define slipguard_sched_BLEND_START_V SLIPGUARD_SCHED_BLEND_START
+#define slipguard_sched_BLEND_END_V SLIPGUARD_SCHED_BLEND_END
+#define slipguard_sched_BLEND_WIDTH_V SLIPGUARD_SCHED_BLEND_WIDTH
 #include "fuzz_body.h"
 #undef SG
 #undef SG_REAL

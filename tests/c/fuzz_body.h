@@ -124,11 +124,24 @@ static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, lon
 #endif
       ;
 #ifdef SG_BACKUP
-  /* the backup variant: recovery where h_b < 0 (the certificate is all that is left), never
-   * with clipped; counted in slot 13 */
+  /* the backup variant's blend law: blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1) (the
+   * same expression, so the same bits), recovery exactly at blend 1 and wherever h_b is below
+   * BLEND_END, active 1 strictly inside, 0 at blend 0; never clipped with blend > 0. Counted in
+   * slot 13 (recovery). */
   counts[13] += info.active == SG(ACTIVE_RECOVERY_V);
-  if (!passed_through && info.h < 0 && info.active != SG(ACTIVE_RECOVERY_V)) {
-    SG(show)("h_b < 0 without recovery", status, x, u);
+  if (!passed_through) {
+    SG_REAL want = (SG(BLEND_START_V) - info.h) / SG(BLEND_WIDTH_V);
+    want = want < (SG_REAL)0 ? (SG_REAL)0 : (want > (SG_REAL)1 ? (SG_REAL)1 : want);
+    if (info.blend != want ||
+        (info.h < SG(BLEND_END_V) && info.active != SG(ACTIVE_RECOVERY_V)) ||
+        ((info.active == SG(ACTIVE_RECOVERY_V)) != (info.blend == (SG_REAL)1)) ||
+        ((info.active == 0) != (info.blend == (SG_REAL)0)) ||
+        (info.clipped && info.blend != (SG_REAL)0)) {
+      SG(show)("blend law broken", status, x, u);
+      ++failed;
+    }
+  } else if (info.blend != (SG_REAL)0) {
+    SG(show)("blend on a passed-through step", status, x, u);
     ++failed;
   }
 #define SG_ACTIVE_VALUE(a) ((a) == 0 || (a) == 1 || (a) == SG(ACTIVE_RECOVERY_V))

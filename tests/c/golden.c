@@ -165,19 +165,19 @@ struct kind {
   int (*run)(const double *, double *, long *);
 };
 static const struct kind KINDS[] = {
-    {"slipguard_", 7, 8, 3, run_slipguard_},
-    {"slipguard_f32_", 7, 8, 3, run_slipguard_f32_},
-    {"slipguard_sched_", 8, 8, 4, run_slipguard_sched_},
+    {"slipguard_", 7, 9, 3, run_slipguard_},
+    {"slipguard_f32_", 7, 9, 3, run_slipguard_f32_},
+    {"slipguard_sched_", 8, 9, 4, run_slipguard_sched_},
     {"slipguard_est_", 8, 6, 3, run_slipguard_est_},
     {"slipguard_f32_est_", 8, 6, 3, run_slipguard_f32_est_},
-    {"slipguard_fa_", 10, 12, 7, run_slipguard_fa_},
-    {"slipguard_bounded_", 7, 8, 3, run_slipguard_bounded_},
-    {"slipguard_bounded_f32_", 7, 8, 3, run_slipguard_bounded_f32_},
-    {"slipguard_bounded_sched_", 8, 8, 4, run_slipguard_bounded_sched_},
+    {"slipguard_fa_", 10, 13, 7, run_slipguard_fa_},
+    {"slipguard_bounded_", 7, 9, 3, run_slipguard_bounded_},
+    {"slipguard_bounded_f32_", 7, 9, 3, run_slipguard_bounded_f32_},
+    {"slipguard_bounded_sched_", 8, 9, 4, run_slipguard_bounded_sched_},
     {"slipguard_bounded_est_", 8, 6, 3, run_slipguard_bounded_est_},
     {"slipguard_bounded_f32_est_", 8, 6, 3, run_slipguard_bounded_f32_est_},
-    {"slipguard_bounded_fa_", 10, 12, 7, run_slipguard_bounded_fa_},
-    {"slipguard_paper_", 7, 8, 3, run_slipguard_paper_},
+    {"slipguard_bounded_fa_", 10, 13, 7, run_slipguard_bounded_fa_},
+    {"slipguard_paper_", 7, 9, 3, run_slipguard_paper_},
     {"plant", 27, 5, 0, run_plant},
 };
 

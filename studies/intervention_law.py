@@ -1,0 +1,118 @@
+"""The intervention law's evidence: the blend law (the default) beside the switch law.
+
+    .venv/bin/python -m studies.intervention_law [--episodes N] [--seed S]
+
+Prints, for both laws (the default filter and the same vehicle file with ``[backup] law =
+"switch"``):
+1. continuity: along 12 straight paths through the blend's range of h_b, the largest change of
+   the command (W^1/2 norm) between neighbouring points at 400 and at 4000 points per path
+   (a continuous law falls ~10x; a jump does not fall);
+2. noise gain: along noise-free campaign runs (tuning seed), the median and 90th percentile
+   change of the command when r, beta or V moves by one standard deviation of the sensor noise
+   (``SensorNoise()``), over the ticks where the filter changes the request;
+3. the intervention figures of the same episodes run noise-free and with the campaign's noise,
+   bias and latency.
+Tuning seeds only (< 10 000).
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_episode,
+                                episode_plant, margin_folder, switch_variant)
+from slipguard.sim.driver import phased_ask
+from slipguard.sim.loop import SPIN_BETA, SensorNoise, simulate
+from slipguard.sim.metrics import intervention_figures, intervention_sums
+from slipguard.sim.policy import RecoveryPolicy
+from slipguard.sim.sensors import SensorPath
+from slipguard.vehicles.config import load_vehicle
+
+
+def continuity(f) -> tuple[float, float]:
+    """(largest jump at 400 points, at 4000 points) over the paths, in W^1/2 units."""
+    rng = np.random.default_rng(41)
+    w = np.sqrt([f.gains["w_delta"], f.gains["w_tau"]])
+    worst = [0.0, 0.0]
+    for _ in range(12):
+        a = np.array([rng.uniform(0.2, 1.0), rng.uniform(-0.7, -0.2), 7.0, -0.3, 600.0])
+        b = a + np.array([rng.uniform(0.2, 0.6), rng.uniform(-0.4, -0.1), 0.0, 0.1, 100.0])
+        for i, n in enumerate((400, 4000)):
+            P = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+            u, _ = f.step_batch(P, np.tile([2.0, 5000.0], (n, 1)))
+            worst[i] = max(worst[i], float(np.max(np.linalg.norm(np.diff(u, axis=0) * w, 1))))
+    return worst[0], worst[1]
+
+
+def noise_gain(f, episodes: int, seed: int) -> dict:
+    """Per state r, beta, V: (median, p90) |du| per one noise standard deviation, steering
+    rate [rad/s] and torque rate [N m/s], over the changed ticks of noise-free runs."""
+    sigma = np.array(SensorNoise().std)
+    vehicle = load_vehicle(f.vehicle_file).vehicle
+    rows = {k: [] for k in range(3)}
+    for i in range(episodes):
+        ep = draw_episode(f, seed, i)
+        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER,
+                       episode_plant(vehicle, ep), f, EPISODE_SECONDS, None, seed=i,
+                       actuator_state="command")
+        for k in range(0, len(log.x), 5):
+            x, ud = log.x_filter[k], log.u_des[k]
+            u0, info = f.step(x, ud)
+            if not info.active:
+                continue
+            for j in range(3):
+                xp = x.copy()
+                xp[j] += sigma[j]
+                rows[j].append(np.abs(f.step(xp, ud)[0] - u0))
+    return {name: (np.median(rows[j], axis=0), np.percentile(rows[j], 90, axis=0))
+            for j, name in enumerate(("r", "beta", "V"))}
+
+
+def figures(f, episodes: int, seed: int, noisy: bool) -> dict:
+    vehicle = load_vehicle(f.vehicle_file).vehicle
+    policy = RecoveryPolicy.of(campaign_filter(None))
+    weights = (f.gains["w_delta"], f.gains["w_tau"])
+    sums, spun = [], []
+    for i in range(episodes):
+        ep = draw_episode(f, seed, i)
+        path = SensorPath(f, ep.bias if noisy else (0.0, 0.0, 0.0), ep.latency if noisy else 0)
+        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER,
+                       episode_plant(vehicle, ep), path, EPISODE_SECONDS,
+                       ep.noise if noisy else None, seed=seed * 1_000_003 + i,
+                       actuator_state="command")
+        sums.append(intervention_sums(log, policy, weights))
+        spun.append(bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA))
+    out = intervention_figures(sums, spun)
+    out["spun"] = sum(spun)
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=3)
+    args = ap.parse_args(argv)
+    if args.seed >= 10_000:
+        raise SystemExit("tuning seeds only (< 10000)")
+    laws = {"blend (default)": campaign_filter(None),
+            "switch": campaign_filter(switch_variant(margin_folder()))}
+    for name, f in laws.items():
+        coarse, fine = continuity(f)
+        print(f"{name}: continuity, largest jump along 12 paths: {coarse:.4g} at 400 points, "
+              f"{fine:.4g} at 4000 (ratio {fine / coarse:.3f})")
+        for state, (med, p90) in noise_gain(f, args.episodes, args.seed).items():
+            print(f"  noise gain, 1 sigma of {state:>4}: median |du| {med[0]:.3f} rad/s, "
+                  f"{med[1]:.0f} N m/s; p90 {p90[0]:.3f} rad/s, {p90[1]:.0f} N m/s")
+        for noisy in (False, True):
+            fig = figures(f, args.episodes, args.seed, noisy)
+            print(f"  {'noisy     ' if noisy else 'noise-free'}: spun {fig['spun']}/"
+                  f"{args.episodes}, takeover {100 * fig['takeover']:.1f} %, switches "
+                  f"{fig['switches_per_s']:.2f}/s, roughness {fig['steer_roughness']:.2f}x "
+                  f"steering, {fig['torque_roughness']:.2f}x torque, jitter "
+                  f"{fig['angle_jitter_rad']:.2e} rad, mean correction "
+                  f"{fig['mean_correction']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
