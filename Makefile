@@ -113,11 +113,12 @@ bench-peers: install
 	  | xargs $(PY) -m pip install -q
 	$(PY) -m slipguard.bench_peers
 
-# The robustness campaign on held-out seed 10000: 1000 constant-friction + 500 friction-drop
-# episodes, each by the oracle and every available filter (wall time: README).
+# The robustness campaign on held-out seed 20000 (10000-19999 have been reported on): 1000
+# constant-friction + 500 friction-drop episodes, each by the oracle and every available filter
+# (wall time: README).
 campaign: install
 	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
-		--seed 10000 --out $(OUT)/campaign
+		--seed 20000 --out $(OUT)/campaign
 
 # The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
 # come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.

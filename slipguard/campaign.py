@@ -33,7 +33,8 @@ A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Ever
 intervention (takeover, switches, command roughness, angle jitter, mean correction:
 ``sim.metrics``) is measured against the same yardstick, the default's recovery policy and QP
 weights. Seeds below 10 000
-are for tuning; the reported campaign (``make campaign``) uses seed 10 000.
+are for tuning; 10 000-19 999 have been reported on; the reported campaign (``make
+campaign``) uses seed 20 000.
 Episodes run serially, on a ``concurrent.futures`` process pool, or on a Dask cluster
 (``dask.distributed``) by address: the same (set, seed, index) gives the same numbers everywhere.
 """
@@ -59,10 +60,10 @@ from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
 from .sim.sensors import SensorPath
+from .sim.variants import blend_variant, margin_folder, margin_variant, switch_variant
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import (Ellipse, envelope_path_for, load_vehicle,
-                               write_vehicle_variant)
+from .vehicles.config import Ellipse, envelope_path_for, load_vehicle
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -90,41 +91,11 @@ def campaign_filter(vehicle_file: str | None):
     return _FILTERS[vehicle_file]
 
 
-def margin_variant(d_margin: float, folder: Path) -> str:
-    """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
-    margins; returns its path. Build it once (``campaign_filter``) before starting workers."""
-    tag = f"m{int(round(d_margin * 100)):03d}"
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 d_margin=d_margin)
-    return str(path)
-
-
-def switch_variant(folder: Path) -> str:
-    """A copy of the default vehicle file with the switch law (``[backup] law = "switch"``:
-    the projection onto the rate condition, the policy where it fails), every build of it, for
-    runs beside the blend law; returns its path."""
-    path = write_vehicle_variant(folder / "marty-switch.toml", "slipguard_switch_",
-                                 law="switch", scheduled=True, friction_aware=True)
-    return str(path)
-
-
-def blend_variant(start: float, end: float, folder: Path) -> str:
-    """A copy of the default vehicle file whose blend runs from h_b = start to h_b = end (the
-    double build only), for tuning the law; returns its path."""
-    tag = f"b{int(round(start * 100)):+04d}{int(round(end * 100)):+04d}".replace("+", "p")
-    tag = tag.replace("-", "m")
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 blend_start=start, blend_end=end)
-    return str(path)
-
-
 def available_filters() -> tuple[str, ...]:
-    """The default filter list: the base ones and both friction-aware ones."""
-    return BASE_FILTERS + ("friction-aware", "bounded-sched-true", "bounded-friction-aware")
-
-
-def margin_folder() -> Path:
-    return Path("out/campaign/vehicles")
+    """The default filter list: the base ones, the paper's, both friction-aware ones, and the
+    switch law beside the default's blend law."""
+    return BASE_FILTERS + ("paper", "friction-aware", "bounded-sched-true",
+                           "bounded-friction-aware", "fixed-switch", "friction-aware-switch")
 
 
 def named_filter(name: str):

@@ -207,8 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="constant friction, the friction-drop set, or both")
     camp.add_argument("--drop-episodes", type=int, default=500,
                       help="episodes of the drop set (--episodes: of the constant set)")
-    camp.add_argument("--filters", help="comma list of driver, fixed, fixed:D_MARGIN, "
-                      "sched-true, sched-MU, friction-aware, backup (default: all but backup)")
+    camp.add_argument("--filters", help="comma list of driver, paper, bounded, fixed, "
+                      "fixed-switch, friction-aware, friction-aware-switch, fixed:D_MARGIN, "
+                      "blend:START:END, sched-true, sched-MU, and bounded- before sched-true, "
+                      "sched-MU or friction-aware (default: campaign.available_filters())")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.set_defaults(run=cmd_campaign, vehicle=None)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")

@@ -17,7 +17,9 @@ COLUMNS = ("run", "filter", "spun_out", "left_set", "min_h", "min_filter_h", "ma
            "max_V", "drift_held_s", "transitions", "max_torque_reduction_Nm",
            "torque_reduction_at_beta", "max_steer_augmentation_hw_rad",
            "steer_augmentation_at_beta", "mean_abs_steer_diff_hw_rad", "mean_abs_torque_diff_Nm",
-           "mean_step_us", "max_step_us", "final_state", "paper")
+           "mean_step_us", "max_step_us", "takeover", "takeover_switches", "switches_per_s",
+           "steer_roughness", "torque_roughness", "angle_jitter_rad", "mean_correction",
+           "final_state", "paper")
 
 
 def _paper_text(run: str) -> str:
@@ -43,7 +45,8 @@ def print_table(results: list[dict]) -> None:
     head = (f"{'run':<22}{'filter':<10}{'spun':>5}{'min h':>8}{'max|b|':>8}{'maxV':>6}"
             f"{'drift s':>8}{'trans':>6}{'dTau max':>9}{'@beta':>7}{'dSteer hw':>10}"
             f"{'@beta':>7}"
-            f"{'us/step':>8}  paper (dTau @beta, dSteer, us)")
+            f"{'us/step':>8}{'takeover':>9}{'sw/s':>6}{'rough':>7}"
+            f"  paper (dTau @beta, dSteer, us)")
     print(head)
     for r in rows_for(results):
         mean_us = r["mean_step_us"]
@@ -53,7 +56,17 @@ def print_table(results: list[dict]) -> None:
               f"{r['drift_held_s']:>8.1f}{r['transitions']:>6}"
               f"{r['max_torque_reduction_Nm']:>9.0f}"
               f"{r['torque_reduction_at_beta']:>7.2f}{r['max_steer_augmentation_hw_rad']:>10.2f}"
-              f"{r['steer_augmentation_at_beta']:>7.2f}{us:>8}  {r['paper']}")
+              f"{r['steer_augmentation_at_beta']:>7.2f}{us:>8}"
+              f"{_pct(r.get('takeover')):>9}{_num(r.get('switches_per_s')):>6}"
+              f"{_num(r.get('steer_roughness')):>7}  {r['paper']}")
+
+
+def _pct(v) -> str:
+    return "-" if v is None or v != v else f"{100 * v:.1f}%"
+
+
+def _num(v) -> str:
+    return "-" if v is None or v != v else f"{v:.1f}"
 
 
 def write(results: list[dict], out: Path, stem: str = "results") -> tuple[Path, Path]:

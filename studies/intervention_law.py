@@ -4,9 +4,9 @@
 
 Prints, for both laws (the default filter and the same vehicle file with ``[backup] law =
 "switch"``):
-1. continuity: along 12 straight paths through the blend's range of h_b, the largest change of
-   the command (W^1/2 norm) between neighbouring points at 400 and at 4000 points per path
-   (a continuous law falls ~10x; a jump does not fall);
+1. continuity: along 12 straight paths from h_b > 0.3 to h_b < -0.2, the largest change of
+   the command (W^1/2 norm) between neighbouring points at 400 and at 4000 points per path,
+   and the largest fine/coarse ratio over the paths (continuous: ~0.1; a jump: ~1);
 2. noise gain: along noise-free campaign runs (tuning seed), the median and 90th percentile
    change of the command when r, beta or V moves by one standard deviation of the sensor noise
    (``SensorNoise()``), over the ticks where the filter changes the request;
@@ -21,28 +21,37 @@ import argparse
 import numpy as np
 
 from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_episode,
-                                episode_plant, margin_folder, switch_variant)
+                                episode_plant)
 from slipguard.sim.driver import phased_ask
 from slipguard.sim.loop import SPIN_BETA, SensorNoise, simulate
-from slipguard.sim.metrics import intervention_figures, intervention_sums
+from slipguard.sim.metrics import intervention_figures, intervention_sums, path_jump
 from slipguard.sim.policy import RecoveryPolicy
 from slipguard.sim.sensors import SensorPath
+from slipguard.sim.variants import margin_folder, switch_variant
 from slipguard.vehicles.config import load_vehicle
 
 
-def continuity(f) -> tuple[float, float]:
-    """(largest jump at 400 points, at 4000 points) over the paths, in W^1/2 units."""
+def continuity(f, judge) -> tuple[float, float, float]:
+    """Along 12 straight paths from a state with h_b > 0.3 to one with h_b < -0.2 (judged by
+    ``judge``, the default filter, so both laws walk the same paths): the largest command
+    change between neighbouring points at 400 and at 4000 points, and the smallest ratio of
+    the two over the paths (a path whose jump did not fall gives ~1)."""
     rng = np.random.default_rng(41)
-    w = np.sqrt([f.gains["w_delta"], f.gains["w_tau"]])
-    worst = [0.0, 0.0]
+    w = (f.gains["w_delta"], f.gains["w_tau"])
+    worst, ratios = [0.0, 0.0], []
+
+    def draw(keep):
+        while True:
+            x = np.array([rng.uniform(-1.2, 1.2), rng.uniform(-0.8, 0.8), rng.uniform(5.0, 9.0),
+                          rng.uniform(-0.5, 0.5), rng.uniform(0.0, 800.0)])
+            if keep(judge.terms(x)[0]):
+                return x
     for _ in range(12):
-        a = np.array([rng.uniform(0.2, 1.0), rng.uniform(-0.7, -0.2), 7.0, -0.3, 600.0])
-        b = a + np.array([rng.uniform(0.2, 0.6), rng.uniform(-0.4, -0.1), 0.0, 0.1, 100.0])
-        for i, n in enumerate((400, 4000)):
-            P = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-            u, _ = f.step_batch(P, np.tile([2.0, 5000.0], (n, 1)))
-            worst[i] = max(worst[i], float(np.max(np.linalg.norm(np.diff(u, axis=0) * w, 1))))
-    return worst[0], worst[1]
+        a, b = draw(lambda h: h > 0.3), draw(lambda h: h < -0.2)
+        jumps = [path_jump(f, a, b, n, [2.0, 5000.0], w)[0] for n in (400, 4000)]
+        worst = [max(worst[0], jumps[0]), max(worst[1], jumps[1])]
+        ratios.append(jumps[1] / jumps[0] if jumps[0] > 0 else float("nan"))
+    return worst[0], worst[1], float(np.nanmax(ratios))
 
 
 def noise_gain(f, episodes: int, seed: int) -> dict:
@@ -98,9 +107,9 @@ def main(argv=None) -> None:
     laws = {"blend (default)": campaign_filter(None),
             "switch": campaign_filter(switch_variant(margin_folder()))}
     for name, f in laws.items():
-        coarse, fine = continuity(f)
+        coarse, fine, ratio = continuity(f, laws["blend (default)"])
         print(f"{name}: continuity, largest jump along 12 paths: {coarse:.4g} at 400 points, "
-              f"{fine:.4g} at 4000 (ratio {fine / coarse:.3f})")
+              f"{fine:.4g} at 4000 (largest fine/coarse ratio of a path {ratio:.3f})")
         for state, (med, p90) in noise_gain(f, args.episodes, args.seed).items():
             print(f"  noise gain, 1 sigma of {state:>4}: median |du| {med[0]:.3f} rad/s, "
                   f"{med[1]:.0f} N m/s; p90 {p90[0]:.3f} rad/s, {p90[1]:.0f} N m/s")

@@ -19,6 +19,7 @@ The scheduled builds are told mu = 0.3 in the paper's scenarios and the accelera
 """
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,9 +31,11 @@ from ..bindings.scheduled import ScheduledFilter
 from .driver import TrackingDriver
 from .experiment import FIGURE8_TRANSITIONS, MismatchedCar, run_experiment
 from .friction_aware import Recorder, run_mu_drop_estimated, run_mu_drop_told
-from .metrics import summarize
+from .metrics import intervention_figures, summarize
 from .runs import reference_h, run_scenario
+from .variants import margin_folder, switch_variant
 from .scenarios import SCENARIO_NAMES
+from ..vehicles.config import envelope_path_for
 from .scheduled import WithFixedEstimate, run_accelerate, run_accelerate_scripted, run_mu_drop
 
 DRIVER_T = (0.05, 0.1, 0.2)  # s: the driver's steering and torque time constants
@@ -51,12 +54,18 @@ class Family:
     friction_aware: FrictionAwareFilter | None = None
 
 
-def families() -> list[Family]:
-    """The paper's, the one-step (bounded) and the default backup-set filters."""
-    return [Family("paper", SafetyFilter(committed(PAPER_PREFIX))),
-            Family("bounded", SafetyFilter.bounded(), ScheduledFilter.bounded(),
-                   FrictionAwareFilter.bounded()),
-            Family("backup", SafetyFilter(), ScheduledFilter(), FrictionAwareFilter())]
+def families(switch: bool = False) -> list[Family]:
+    """The paper's, the one-step (bounded) and the default backup-set filters; ``switch``
+    adds the default vehicle file with ``[backup] law = "switch"`` (built on demand)."""
+    out = [Family("paper", SafetyFilter(committed(PAPER_PREFIX))),
+           Family("bounded", SafetyFilter.bounded(), ScheduledFilter.bounded(),
+                  FrictionAwareFilter.bounded()),
+           Family("backup", SafetyFilter(), ScheduledFilter(), FrictionAwareFilter())]
+    if switch:
+        path, env = switch_variant(margin_folder()), envelope_path_for("marty")
+        out.append(Family("switch", SafetyFilter.from_config(path, envelope_path=env), None,
+                          FrictionAwareFilter.from_config(path, envelope_path=env)))
+    return out
 
 
 def _variants(fam: Family, mu_told: float) -> list[tuple[str, object]]:
@@ -140,9 +149,9 @@ def drift_rows(fams: list[Family]) -> list[dict]:
     return rows
 
 
-def compare(seeds=range(10_000, 10_010)) -> dict[str, list[dict]]:
+def compare(seeds=range(10_000, 10_010), switch: bool = False) -> dict[str, list[dict]]:
     """Every run of the module's doc: {"scenarios", "figure8", "drift"} -> rows."""
-    fams = families()
+    fams = families(switch)
     return {"scenarios": scenario_rows(fams), "figure8": figure8_rows(fams, seeds),
             "drift": drift_rows(fams)}
 
@@ -153,8 +162,9 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
     names = list(dict.fromkeys(r["filter"] for r in runs["scenarios"]))
     drift_runs = list(dict.fromkeys(r["run"] for r in runs["drift"]))
     head = ("| filter | paper scenarios × CCW/CW × T 0.05/0.1/0.2: failed | figure-8 seeds "
-            "passed | " + " | ".join(drift_runs) + " |")
-    lines = [head, "|---|---|---|" + "---|" * len(drift_runs)]
+            "passed | figure-8 takeover, switches per 60 s, steering roughness | "
+            + " | ".join(drift_runs) + " |")
+    lines = [head, "|---|---|---|---|" + "---|" * len(drift_runs)]
     for name in names:
         sc = [r for r in runs["scenarios"] if r["filter"] == name]
         bad = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in sc if r["verdict"]]
@@ -165,15 +175,24 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
             hit = [r for r in runs["drift"] if r["filter"] == name and r["run"] == run]
             cells.append("–" if not hit else (
                 "spun" if hit[0]["spun_out"] else f"no spin, min h {hit[0]['min_h']:.2f}"))
+        iv = intervention_figures([r["iv_sums"] for r in f8], [r["spun_out"] for r in f8])
+        felt = (f"{100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f}, "
+                f"{iv['steer_roughness']:.1f}×")
         lines.append(f"| {name} | {len(bad)} of {len(sc)}"
                      + (f": {', '.join(bad)}" if bad else "")
-                     + f" | {passed} of {len(f8)} | " + " | ".join(cells) + " |")
+                     + f" | {passed} of {len(f8)} | {felt} | " + " | ".join(cells) + " |")
     return lines
 
 
-def main() -> None:
-    """``python -m slipguard.sim.compare``: the table, printed."""
-    print("\n".join(summary_lines(compare())))
+def main(argv=None) -> None:
+    """``python -m slipguard.sim.compare [--switch] [--seeds A-B]``: the table, printed
+    (``--switch``: the switch law beside the default's blend law)."""
+    ap = argparse.ArgumentParser(prog="python -m slipguard.sim.compare")
+    ap.add_argument("--switch", action="store_true")
+    ap.add_argument("--seeds", default="10000-10009", help="figure-8 noise seeds, A-B")
+    args = ap.parse_args(argv)
+    lo, hi = (int(v) for v in args.seeds.split("-"))
+    print("\n".join(summary_lines(compare(range(lo, hi + 1), args.switch))))
 
 
 if __name__ == "__main__":

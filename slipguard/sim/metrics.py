@@ -6,6 +6,7 @@ from typing import Callable
 import numpy as np
 
 from .loop import SPIN_BETA, Log
+from .policy import default_yardstick
 
 DRIFT_BETA = 0.3  # rad: |beta| at or above this counts as drifting
 H_TOLERANCE = 0.02  # min h >= -H_TOLERANCE counts as staying in the set (see README)
@@ -80,7 +81,23 @@ def summarize(log: Log, h_of: Callable[[np.ndarray], float] | None,
         "active_fraction": float(np.mean(log.active)) if filtered else 0.0,
         "mean_step_us": float(np.mean(log.step_ns) / 1e3) if filtered else float("nan"),
         "max_step_us": float(np.max(log.step_ns) / 1e3) if filtered else float("nan"),
+        **_intervention_columns(log),
     }
+
+
+def _intervention_columns(log: Log) -> dict:
+    """A run's intervention figures against the default's yardstick (``sim.policy``)."""
+    policy, weights = default_yardstick()
+    sums = intervention_sums(log, policy, weights)
+    spun = bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA)
+    figures = intervention_figures([sums], [spun])
+    return {"takeover": figures["takeover"], "takeover_switches": sums["switches"],
+            "switches_per_s": figures["switches_per_s"],
+            "steer_roughness": figures["steer_roughness"],
+            "torque_roughness": figures["torque_roughness"],
+            "angle_jitter_rad": figures["angle_jitter_rad"],
+            "mean_correction": figures["mean_correction"],
+            "iv_sums": sums}
 
 
 # ---- Intervention: what a driver feels of the filter ------------------------------------------
@@ -166,3 +183,17 @@ def intervention(log: Log, policy, weights, dt: float | None = None) -> dict:
     """The intervention figures of one run (its own sums, see ``intervention_figures``)."""
     spun = bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA)
     return intervention_figures([intervention_sums(log, policy, weights, dt)], [spun])
+
+
+def path_jump(f, a, b, n: int, u_des, weights) -> tuple[float, int]:
+    """Continuity along a path: the largest change of ``f``'s command (W^1/2 norm) between
+    neighbouring points of the straight path from state a to state b sampled at n points, and
+    how many of them blend (0 < blend < 1). A continuous law's largest change falls as 1/n; a
+    jump's does not. Points whose status is not OK are refused (ValueError)."""
+    P = np.asarray(a, float) + np.linspace(0.0, 1.0, n)[:, None] * (np.asarray(b, float)
+                                                                   - np.asarray(a, float))
+    u, info = f.step_batch(P, np.tile(np.asarray(u_des, float), (n, 1)))
+    if np.any(info["status"] != 0):
+        raise ValueError("path_jump: the path leaves the states the filter judges")
+    steps = np.linalg.norm(np.diff(u, axis=0) * np.sqrt(np.asarray(weights, float)), axis=1)
+    return float(steps.max()), int(np.count_nonzero((info["blend"] > 0) & (info["blend"] < 1)))

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bindings.filter import SafetyFilter
+
 
 def smooth_sign(z):
     """z / sqrt(1 + z^2)."""
@@ -58,3 +60,15 @@ class RecoveryPolicy:
         lo = np.stack([(-self.delta_max - delta) / self.dt, (self.tau_lo - tau) / self.dt], -1)
         hi = np.stack([(self.delta_max - delta) / self.dt, (self.tau_hi - tau) / self.dt], -1)
         return np.clip(u, lo, hi)
+
+
+_YARDSTICK: list = []
+
+
+def default_yardstick() -> tuple[RecoveryPolicy, tuple[float, float]]:
+    """(u_b, QP weights (w_delta, w_tau)) of the committed default filter: the yardstick every
+    filter's intervention is measured against (loaded once)."""
+    if not _YARDSTICK:
+        f = SafetyFilter()
+        _YARDSTICK.append((RecoveryPolicy.of(f), (f.gains["w_delta"], f.gains["w_tau"])))
+    return _YARDSTICK[0]

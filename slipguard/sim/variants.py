@@ -1,0 +1,42 @@
+"""Copies of the default vehicle file that differ in one setting, for runs side by side.
+
+Each is written (only when its text changes, so an identical file keeps its cached build) into
+a folder of run outputs and returns the path; ``SafetyFilter.from_config`` builds it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..vehicles.config import write_vehicle_variant
+
+
+def margin_folder() -> Path:
+    return Path("out/campaign/vehicles")
+
+
+def margin_variant(d_margin: float, folder: Path) -> str:
+    """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
+    margins; returns its path. Build it once (``campaign_filter``) before starting workers."""
+    tag = f"m{int(round(d_margin * 100)):03d}"
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 d_margin=d_margin)
+    return str(path)
+
+
+def switch_variant(folder: Path) -> str:
+    """A copy of the default vehicle file with the switch law (``[backup] law = "switch"``:
+    the projection onto the rate condition, the policy where it fails), every build of it, for
+    runs beside the blend law; returns its path."""
+    path = write_vehicle_variant(folder / "marty-switch.toml", "slipguard_switch_",
+                                 law="switch", scheduled=True, friction_aware=True)
+    return str(path)
+
+
+def blend_variant(start: float, end: float, folder: Path) -> str:
+    """A copy of the default vehicle file whose blend runs from h_b = start to h_b = end (the
+    double build only), for tuning the law; returns its path."""
+    tag = f"b{int(round(start * 100)):+04d}{int(round(end * 100)):+04d}".replace("+", "p")
+    tag = tag.replace("-", "m")
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 blend_start=start, blend_end=end)
+    return str(path)
