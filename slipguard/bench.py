@@ -196,15 +196,17 @@ def agreement(f, X, U, u_c, slack_c, active) -> tuple[list[tuple], np.ndarray]:
         iters_tight.append(clarabel.DefaultSolver(*problem).solve().iterations)
     ref = np.array(ref)
     out = []
-    for name, got, note in (
-            (CLARABEL_DEFAULT, np.array(default),
+    blend = f.backup is not None and f.backup.get("law") == "blend"
+    rows = [(CLARABEL_DEFAULT, np.array(default),
              f"statuses: {', '.join(f'{s} {status.count(s)}' for s in sorted(set(status)))}; "
              f"iterations median {statistics.median(iters):.0f}, max {max(iters)} (reference: "
-             f"median {statistics.median(iters_tight):.0f}, max {max(iters_tight)})"),
-            ("C step", np.column_stack([u_c, slack_c]),
-             f"over the {int(qp_rows.sum())} states it answers by the QP (the other "
-             f"{int((~qp_rows).sum())} command the recovery policy)"
-             if not qp_rows.all() else "")):
+             f"median {statistics.median(iters_tight):.0f}, max {max(iters_tight)})")]
+    if not blend:  # the blend law solves no QP: tests/test_backup.py checks it against CasADi
+        rows.append(("C step", np.column_stack([u_c, slack_c]),
+                     f"over the {int(qp_rows.sum())} states it answers by the QP (the other "
+                     f"{int((~qp_rows).sum())} command the recovery policy)"
+                     if not qp_rows.all() else ""))
+    for name, got, note in rows:
         err = np.abs(got - ref)
         if name == "C step":
             err[~qp_rows, :2] = 0.0

@@ -250,6 +250,24 @@ def run_episode(seed: int, index: int, set: str = "constant",
     return out
 
 
+def episode_log(name: str, seed: int, index: int, set: str = "constant"):
+    """The closed-loop Log of filter ``name`` (``named_filter``'s) on episode (set, seed,
+    index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
+    f = campaign_filter(None)
+    ep = draw_episode(f, seed, index, set)
+    plant = episode_plant(load_vehicle(f.vehicle_file).vehicle, ep)
+    filt, mode = named_filter(name)
+    if filt is not None and hasattr(filt, "reset"):
+        filt.reset()
+    wrapped = None if filt is None else SensorPath(filt, ep.bias, ep.latency)
+    mu_estimate = (None if mode is None else ep.mu_at if mode == "true"
+                   else (lambda t, m=mode: m))
+    noise_seed = seed * 1_000_003 + index if set == "constant" else [seed, index, 1]
+    return simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, plant, wrapped,
+                    EPISODE_SECONDS, ep.noise, seed=noise_seed, actuator_state="command",
+                    mu_estimate=mu_estimate)
+
+
 def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  filters: tuple[str, ...] = BASE_FILTERS, executor: str = "serial",
                  workers: int = 2, progress: bool = False) -> list[dict]:

@@ -29,6 +29,7 @@ from .bindings.scheduled import ScheduledFilter
 from .cli import cmd_envelope
 from .sim.compare import compare, summary_lines
 from .sim.friction_aware import friction_aware_report, requirement_lines
+from .intervention_figures import intervention_report
 from .sim.report import full_report
 from .sim.scheduled import mu_drop_delay_sweep, scheduled_report
 from .vehicles.config import DEFAULT_VEHICLE
@@ -72,6 +73,9 @@ def main(argv: list[str] | None = None) -> None:
     print("\n== 3. closed loop: the paper's scenarios and the figure-8 emulation")
     rows = full_report(f, args.out, progress=True)
     print(f"(figures, results.csv/json and the drive log under {args.out}/)")
+    intervention_report(args.out / "intervention")
+    print(f"(what a driver feels, paper / one-step / default side by side: "
+          f"{args.out}/intervention/intervention-figure8.png, intervention-episode.png)")
     bounded = SafetyFilter.bounded()
     print(f"\n== 3'. the same with the one-step filter ({bounded.name}, variant "
           f"{bounded.variant})")

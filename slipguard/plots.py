@@ -183,3 +183,40 @@ def mu_estimate(t: np.ndarray, trace: np.ndarray, mu_true: np.ndarray, title: st
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def intervention_side_by_side(logs: dict, steering_ratio: float, title: str, path: Path,
+                              window: tuple[float, float] | None = None):
+    """What a driver feels, one column per filter (``logs``: name -> Log of the same run):
+    the driver's request (``driver_cmd``: the driver model's own command, as if nothing stood
+    between driver and car) against the commanded road-wheel angle at the handwheel, and the
+    torque request against the command,
+    with the blend factor toward the recovery policy shaded (grey, darker = closer to u_b;
+    full grey where the output is the policy). ``window``: (t0, t1) [s] to show."""
+    fig, axes = plt.subplots(2, len(logs), figsize=(4.2 * len(logs), 5.6), sharex=True,
+                             sharey="row", constrained_layout=True, squeeze=False)
+    for col, (name, log) in enumerate(logs.items()):
+        t = log.t
+        keep = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
+        for row, (k, scale, unit) in enumerate(((0, steering_ratio, "handwheel [rad]"),
+                                                (1, 1.0, "torque [N m]"))):
+            ax = axes[row, col]
+            lo = min(np.min(log.driver_cmd[keep, k]), np.min(log.cmd[keep, k])) * scale
+            hi = max(np.max(log.driver_cmd[keep, k]), np.max(log.cmd[keep, k])) * scale
+            ax.fill_between(t[keep], lo, lo + (hi - lo) * log.blend[keep], color="0.6",
+                            alpha=0.5, lw=0, step="post", label="blend toward u_b")
+            ax.plot(t[keep], log.driver_cmd[keep, k] * scale, color="tab:green", lw=0.8,
+                    label="driver's request")
+            ax.plot(t[keep], log.cmd[keep, k] * scale, color="tab:blue", lw=0.8,
+                    label="command")
+            ax.grid(alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(unit)
+            if row == 0:
+                ax.set_title(name, fontsize=10)
+            if row == 1:
+                ax.set_xlabel("time [s]")
+        axes[0, col].legend(loc="upper right", fontsize=7)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
