@@ -24,7 +24,8 @@ from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_e
                                 episode_plant)
 from slipguard.sim.driver import phased_ask
 from slipguard.sim.loop import SPIN_BETA, SensorNoise, simulate
-from slipguard.sim.metrics import intervention_figures, intervention_sums, path_jump
+from slipguard.sim.metrics import (crossing_endpoints, intervention_figures,
+                                   intervention_sums, path_jump)
 from slipguard.sim.policy import RecoveryPolicy
 from slipguard.sim.sensors import SensorPath
 from slipguard.sim.variants import margin_folder, switch_variant
@@ -34,20 +35,13 @@ from slipguard.vehicles.config import load_vehicle
 def continuity(f, judge) -> tuple[float, float, float]:
     """Along 12 straight paths from a state with h_b > 0.3 to one with h_b < -0.2 (judged by
     ``judge``, the default filter, so both laws walk the same paths): the largest command
-    change between neighbouring points at 400 and at 4000 points, and the smallest ratio of
+    change between neighbouring points at 400 and at 4000 points, and the largest ratio of
     the two over the paths (a path whose jump did not fall gives ~1)."""
     rng = np.random.default_rng(41)
     w = (f.gains["w_delta"], f.gains["w_tau"])
     worst, ratios = [0.0, 0.0], []
-
-    def draw(keep):
-        while True:
-            x = np.array([rng.uniform(-1.2, 1.2), rng.uniform(-0.8, 0.8), rng.uniform(5.0, 9.0),
-                          rng.uniform(-0.5, 0.5), rng.uniform(0.0, 800.0)])
-            if keep(judge.terms(x)[0]):
-                return x
     for _ in range(12):
-        a, b = draw(lambda h: h > 0.3), draw(lambda h: h < -0.2)
+        a, b = crossing_endpoints(judge, rng, 0.3, -0.2)
         jumps = [path_jump(f, a, b, n, [2.0, 5000.0], w)[0] for n in (400, 4000)]
         worst = [max(worst[0], jumps[0]), max(worst[1], jumps[1])]
         ratios.append(jumps[1] / jumps[0] if jumps[0] > 0 else float("nan"))

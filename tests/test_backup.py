@@ -12,7 +12,7 @@ import pytest
 from conftest import random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
 from slipguard.codegen.backup import ACTIVE_RECOVERY
-from slipguard.sim.metrics import path_jump
+from slipguard.sim.metrics import crossing_endpoints, path_jump
 from slipguard.symbolic.backup import closed_loop, policy_function, stage_map, unrolled_terms
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.backup import load_backup_settings
@@ -167,17 +167,6 @@ def test_blend_law_against_casadi(backup_filter, config):
     assert min(counts.values()) > 40, counts
 
 
-def _crossing_endpoints(f, rng, inside: float, outside: float):
-    """A state with h_b > inside and one with h_b < outside (random, in the range of runs)."""
-    def draw(keep):
-        while True:
-            x = np.array([rng.uniform(-1.2, 1.2), rng.uniform(-0.8, 0.8), rng.uniform(5.0, 9.0),
-                          rng.uniform(-0.5, 0.5), rng.uniform(0.0, 800.0)])
-            if keep(f.terms(x)[0]):
-                return x
-    return draw(lambda h: h > inside), draw(lambda h: h < outside)
-
-
 def test_blend_law_is_continuous_along_paths(backup_filter):
     """The output is a continuous function of the state: along 12 straight paths from a state
     with h_b above the blend's start (+0.1) to one below its end (-0.1), the largest change of
@@ -188,109 +177,12 @@ def test_blend_law_is_continuous_along_paths(backup_filter):
     rng = np.random.default_rng(41)
     w = (f.gains["w_delta"], f.gains["w_tau"])
     for _ in range(12):
-        a, b = _crossing_endpoints(f, rng, f.backup["blend_start"] + 0.1,
+        a, b = crossing_endpoints(f, rng, f.backup["blend_start"] + 0.1,
                                    f.backup["blend_end"] - 0.1)
         (coarse, _), (fine, blending) = (path_jump(f, a, b, n, [2.0, 5000.0], w)
                                          for n in (400, 4000))
         assert blending >= 200 and coarse > 0.0
         assert fine <= 0.12 * coarse, (a, b, coarse, fine)
-
-
-def _box(f, x, mu=None):
-    """The actuator box on (delta_dot, tau_dot) at x (qp_bounded.c.in's), from the record; for
-    a scheduled build at friction mu its top is mu tau_per_mu."""
-    dt, bounds = f.dt, f.input_bounds
-    tau_hi = bounds["tau_hi"] if mu is None else bounds["tau_per_mu"] * mu
-    lo = np.array([(-bounds["delta_max"] - x[3]) / dt, (bounds["tau_lo"] - x[4]) / dt])
-    hi = np.array([(bounds["delta_max"] - x[3]) / dt, (tau_hi - x[4]) / dt])
-    return lo, hi
-
-
-def _blend_reference(f, x, u_des, hb, policy, mu=None):
-    """The blend law computed here, from h_b and u_b given (CasADi's), not from the C: (u, lambda)
-    with lambda = clip((start - h_b) / (start - end), 0, 1) and u on the segment from the
-    request to the policy, each kept in the box."""
-    b = f.backup
-    lam = float(np.clip((b["blend_start"] - hb) / (b["blend_start"] - b["blend_end"]), 0, 1))
-    lo, hi = _box(f, x, mu)
-    req, pol = np.clip(u_des, lo, hi), np.clip(policy, lo, hi)
-    return req + lam * (pol - req), lam
-
-
-def _requests(rng, n, f, X):
-    """Random requests, half of them pushing against the barrier at full range (each rate
-    opposite its L_g h_b entry), so that the blend's whole range is reached."""
-    U = np.column_stack([rng.uniform(-8.0, 8.0, n), rng.uniform(-4.0e4, 4.0e4, n)])
-    _, info = f.step_batch(X, U) if not hasattr(f, "schedule_range") else (None, None)
-    if info is not None:
-        push = -np.sign(np.column_stack([info["lglfh"][:, 0], info["lglfh"][:, 1]]))
-        U[1::2] = (push * [8.0, 4.0e4])[1::2]
-    return U
-
-
-def test_blend_law_against_casadi(backup_filter, config):
-    """Every output of the default's law against the law computed from CasADi's unrolled h_b and
-    CasADi's policy (symbolic/backup.py), not the C's: the command, blend = lambda, active (0
-    at lambda = 0, ACTIVE_RECOVERY exactly where lambda = 1, else 1), recovery's command is the
-    policy in the box bit for bit, and slack = the shortfall of the rate condition."""
-    f = backup_filter
-    s = load_backup_settings(config)
-    assert s.law == "blend" and s.blend_end < 0.0 < s.blend_start
-    terms, policy = unrolled_terms(config), policy_function(config, s)
-    rng = np.random.default_rng(12)
-    X = np.vstack([NAMED, random_states(rng, 600, f)])
-    U = _requests(rng, len(X), f, X)
-    u_c, info = f.step_batch(X, U)
-    counts = {0: 0, 1: 0, ACTIVE_RECOVERY: 0}
-    for x, ud, u, row in zip(X, U, u_c, info):
-        if row["status"] != Status.OK:
-            continue
-        hb, lfh, _, *lg = np.array(terms(x)).ravel()
-        pol = np.array(policy(x)).ravel()
-        want, lam = _blend_reference(f, x, ud, hb, pol)
-        # h_b is CasADi's to ~1e-9 relative (test_loop_matches_casadi_ad_...): lambda to that
-        # over the width, the command to that times the segment's length
-        tol = 1e-8 * (1 + abs(hb)) / (s.blend_start - s.blend_end)
-        assert abs(row["blend"] - lam) <= tol, (x, row["blend"], lam)
-        assert np.all(np.abs(u - want) <= tol * (1 + np.abs(ud - pol)) + 1e-9), (x, u, want)
-        if abs(hb - s.blend_start) > 1e-6 and abs(hb - s.blend_end) > 1e-6:
-            code = 0 if hb > s.blend_start else ACTIVE_RECOVERY if hb < s.blend_end else 1
-            assert row["active"] == code, (x, hb, row["active"])
-            counts[code] += 1
-        if row["active"] == ACTIVE_RECOVERY:
-            lo, hi = _box(f, x)
-            np.testing.assert_allclose(u, np.clip(pol, lo, hi), rtol=1e-12, atol=1e-9)
-        rate = lfh + s.alpha * hb + float(np.dot(lg, u))
-        short = max(0.0, -rate) if row["active"] else 0.0
-        assert row["slack"] == pytest.approx(short, rel=1e-6, abs=1e-9)
-        assert row["clipped"] == 0 or row["active"] == 0
-    assert min(counts.values()) > 40, counts
-
-
-def test_blend_law_is_continuous_along_paths(backup_filter):
-    """The output is a continuous function of the state: along straight paths between random
-    states of a run's range (through the blend's whole range of h_b), the largest change of the
-    command between neighbouring points falls ~10x when the path is sampled 10x finer (a jump
-    would not fall). The switch law (``[backup] law = "switch"``) is measured beside it in
-    docs/design.md ("Intervention law")."""
-    f = backup_filter
-    rng = np.random.default_rng(41)
-    ratios = []
-    for _ in range(12):
-        a = np.array([rng.uniform(0.2, 1.0), rng.uniform(-0.7, -0.2), 7.0, -0.3, 600.0])
-        b = a + np.array([rng.uniform(0.2, 0.6), rng.uniform(-0.4, -0.1), 0.0, 0.1, 100.0])
-        ud = np.array([2.0, 5000.0])
-        jumps = []
-        for n in (400, 4000):
-            P = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-            u, info = f.step_batch(P, np.tile(ud, (n, 1)))
-            assert np.all(info["status"] == Status.OK)
-            w = np.sqrt([f.gains["w_delta"], f.gains["w_tau"]])
-            jumps.append(np.max(np.linalg.norm(np.diff(u, axis=0) * w, axis=1)))
-            blend = info["blend"]
-        assert blend.min() < 0.05 or blend.max() > 0.95  # the path crosses the blend's range
-        ratios.append(jumps[1] / jumps[0])
-    assert np.max(ratios) < 0.2, ratios
 
 
 def test_bad_input_rules(backup_filter):

@@ -197,3 +197,16 @@ def path_jump(f, a, b, n: int, u_des, weights) -> tuple[float, int]:
         raise ValueError("path_jump: the path leaves the states the filter judges")
     steps = np.linalg.norm(np.diff(u, axis=0) * np.sqrt(np.asarray(weights, float)), axis=1)
     return float(steps.max()), int(np.count_nonzero((info["blend"] > 0) & (info["blend"] < 1)))
+
+
+def crossing_endpoints(judge, rng: np.random.Generator, inside: float, outside: float):
+    """Two random states in the range of runs (|r| <= 1.2 rad/s, |beta| <= 0.8 rad, V 5-9 m/s,
+    |delta| <= 0.5 rad, tau 0-800 N m): one with ``judge``'s barrier above ``inside``, one below
+    ``outside`` (the ends of a ``path_jump`` path across the blend)."""
+    def draw(keep):
+        while True:
+            x = np.array([rng.uniform(-1.2, 1.2), rng.uniform(-0.8, 0.8), rng.uniform(5.0, 9.0),
+                          rng.uniform(-0.5, 0.5), rng.uniform(0.0, 800.0)])
+            if keep(judge.terms(x)[0]):
+                return x
+    return draw(lambda h: h > inside), draw(lambda h: h < outside)
