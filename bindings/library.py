@@ -169,20 +169,25 @@ def build_key(vehicle_path: Path, envelope_path: Path) -> str:
 
 
 def build(vehicle_path: Path, envelope_path: Path | None = None,
-          cache: Path | None = None) -> CompiledFilter:
-    """Generate and compile the double-precision filter of ``vehicle_path``, reusing an
-    identical earlier build. Its ellipse: ``envelope_path`` if given (refused if its recorded
-    inputs are not the vehicle file's), else the envelope file matching its inputs, fitted into
-    the cache when there is none."""
+          cache: Path | None = None, scheduled: bool = False) -> CompiledFilter:
+    """Generate and compile the double-precision filter of ``vehicle_path`` (``scheduled``:
+    its speed- and friction-scheduled build, refused when the file does not ask for one),
+    reusing an identical earlier build. Its ellipse: ``envelope_path`` if given (refused if its
+    recorded inputs are not the vehicle file's), else the envelope file matching its inputs,
+    fitted into the cache when there is none."""
     folder_root = cache or cache_dir()
     if envelope_path is None:
         envelope_path = _envelope_for(vehicle_path, folder_root)
     config = load_vehicle(vehicle_path, envelope_path)
     key = build_key(vehicle_path, config.envelope_path)
     folder = folder_root / f"{config.name}-{key}"
-    module_name = f"_slipguard_{config.prefix}{key}"
-    # the double build only: a float build is for C hosts, the scheduled one has its own class
-    files = generate(config, folder, builds_of(config)[:1])[0]
+    # a float build is for C hosts; the fixed and the scheduled builds have their own classes
+    chosen = [b for b in builds_of(config) if b.scheduled == scheduled and not b.single]
+    if not chosen:
+        raise ValueError(f"{vehicle_path}: asks for no scheduled build "
+                         "(set scheduled = true in its [codegen] table)")
+    module_name = f"_slipguard_{chosen[0].prefix}{key}"
+    files = generate(config, folder, chosen[:1])[0]
     return compile_generated(files.source, module_name)
 
 

@@ -10,6 +10,7 @@ hides the other.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -20,7 +21,7 @@ from ..symbolic.schedule_form import scheduled_ellipse
 from ..vehicles.config import Envelope, Vehicle
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
-from .library import bounded_prefix, committed
+from .library import bounded_prefix, build, committed
 
 
 class ScheduledFilter(SafetyFilter):
@@ -41,6 +42,13 @@ class ScheduledFilter(SafetyFilter):
             check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
                                                                Envelope(**rec["envelope"])),
                          self.vehicle_file, "make schedule, then make codegen and make install")
+
+    @classmethod
+    def from_config(cls, path, envelope_path=None, cache=None) -> "ScheduledFilter":
+        """Generate, compile (cached) and load the scheduled build of a vehicle file (it must
+        set ``scheduled = true``)."""
+        return cls(build(Path(path), Path(envelope_path) if envelope_path else None,
+                         Path(cache) if cache else None, scheduled=True))
 
     @classmethod
     def bounded(cls) -> "ScheduledFilter":
