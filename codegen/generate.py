@@ -1,6 +1,6 @@
 """Write a vehicle file's filter into a folder: ``<prefix>filter.{h,c}``, the cffi cdef, a record.
 
-``python -m slipguard.codegen [VEHICLE.toml ...] [--out DIR]`` is what ``make codegen`` runs.
+``python -m slipguard.cli codegen [VEHICLE.toml ...]`` (``make codegen``) calls it per file.
 """
 from __future__ import annotations
 

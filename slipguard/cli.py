@@ -200,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
     camp.add_argument("--episodes", type=int, default=1000)
     camp.add_argument("--seed", type=int, default=0, help="below 10000: tuning; make "
-                      "campaign reports seed 10000")
+                      "campaign reports seed 20000")
     camp.add_argument("--workers", type=int, default=2, help="processes (1: serial)")
     camp.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     camp.add_argument("--set", choices=("constant", "drop", "both"), default="both",

@@ -18,7 +18,7 @@ min h >= -0.02 on the MPREl (d = 1) and makes all five drift transitions
 
 Held out. The compiled default filter (the vehicle file's gains, no retuning) on figure-8
 noise seeds from HELD_OUT_SEED = 10 000 on (disjoint from 1-4) and on campaign episodes of
-campaign seed 10 000 (the README's campaign is seed 0, the tests' seed 5); prints a row per
+campaign seed 10 000 (``make campaign`` reports seed 20 000, the tests use seed 5); prints a row per
 figure-8 seed and the campaign's spins with 95 % Wilson intervals.
 
 Plateau (the friction-aware filter's target: "every +-1-step neighbour of the chosen point passes the nominal scenarios
@@ -250,7 +250,7 @@ def held_out(n_seeds: int = 50, episodes: int = 1000, workers: int = 2,
              first_seed: int = HELD_OUT_SEED, campaign_seed: int = HELD_OUT_SEED) -> dict:
     """Today's gains (the compiled default filter) on held-out data: the figure-8 on noise
     seeds first_seed.. (the search uses 1-4, the tests 1) and ``episodes`` campaign episodes of
-    ``campaign_seed`` (the README's campaign is seed 0, the tests' seed 5). Prints the tables;
+    ``campaign_seed`` (``make campaign`` reports seed 20 000, the tests use seed 5). Prints the tables;
     returns their numbers."""
     f = SafetyFilter.bounded()
     g = f.gains
