@@ -10,10 +10,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..codegen.backup import ACTIVE_RECOVERY
-from ..codegen.status import Status, describe
-from ..symbolic.model import NU, NX
-from ..symbolic.spec import TERM_NAMES
+from ..codegen.status import ACTIVE_RECOVERY, Status, describe
+from ..symbolic.interface import NU, NX, TERM_NAMES
 from ..vehicles.config import recorded_path
 from .library import CompiledFilter, bounded_prefix, build, committed
 

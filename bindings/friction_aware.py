@@ -15,11 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..codegen.backup import ACTIVE_RECOVERY
-from ..codegen.estimator_render import EstStatus
-from ..codegen.generate import generate
-from ..codegen.render import Build
-from ..codegen.status import Status
+from ..codegen.status import ACTIVE_RECOVERY, EstStatus, Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
 from .build_ffi import make_ffibuilder
 from .filter import NU, NX, _matrix, _vector, info_dtype
@@ -136,6 +132,9 @@ class FrictionAwareFilter:
         from_config``'s build is (``library.build_key``). The scheduled build reads the
         committed schedule of the file's ``[vehicle] name`` and is refused when its recorded
         inputs are not the file's (the gains and d_margin are not schedule inputs)."""
+        # codegen (and CasADi with it) only when a filter is built: stepping never needs it
+        from ..codegen.generate import generate
+        from ..codegen.render import Build
         path, root = Path(path), Path(cache) if cache else cache_dir()
         envelope = Path(envelope_path) if envelope_path else _envelope_for(path, root)
         config = load_vehicle(path, envelope)

@@ -19,9 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import casadi
-
-from ..codegen.generate import builds_of, generate
 from ..vehicles.config import (BOUNDED_VEHICLE, GENERATED_DIR, Ellipse, envelope_path_for,
                                load_vehicle, package_folder)
 from ..vehicles.provenance import envelope_inputs, input_differences, inputs_digest
@@ -160,6 +157,7 @@ def build_key(vehicle_path: Path, envelope_path: Path) -> str:
     content and where it lies (recorded in the C), the envelope file's parsed content, the
     text of every source file that feeds the C (``_code_files``), the compile flags, the
     compiler's version and CasADi's."""
+    import casadi  # its version is part of the key; only a build needs it, never a step
     parts = [str(vehicle_path.resolve()).encode(), _canonical(_toml(vehicle_path)),
              _canonical(_toml(envelope_path)), _canonical(COMPILE_ARGS),
              compiler_version().encode(), casadi.__version__.encode()]
@@ -175,6 +173,8 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     reusing an identical earlier build. Its ellipse: ``envelope_path`` if given (refused if its
     recorded inputs are not the vehicle file's), else the envelope file matching its inputs,
     fitted into the cache when there is none."""
+    # codegen (and CasADi with it) only when a filter is built: stepping never needs it
+    from ..codegen.generate import builds_of, generate
     folder_root = cache or cache_dir()
     if envelope_path is None:
         envelope_path = _envelope_for(vehicle_path, folder_root)

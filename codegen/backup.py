@@ -18,8 +18,6 @@ _BACKUP_B = "const ${p}real b = t[1] + ${P}BK_ALPHA * t[0];"
 # The bounded QP's entry point, renamed: qp_backup.c.in's solve_qp wraps it with the recovery.
 _BOUNDED_ENTRY = "static void ${p}solve_qp("
 _BACKUP_ENTRY = "static void ${p}solve_qp_box("
-# active = this when the filter commands the recovery policy (header and info doc)
-ACTIVE_RECOVERY = 2
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-from enum import IntEnum
 from pathlib import Path
 from string import Template
 
@@ -17,24 +16,9 @@ import casadi as ca
 
 from ..symbolic.estimator import EstimatorSpec
 from .emit import c_literal, emit_function
-from .status import STATUS_CODES
+from .status import EST_STATUS_CODES, STATUS_CODES
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
-
-# (name, value, meaning). The estimator's own status, beside the filter's.
-EST_STATUS_CODES = (
-    ("EST_OK", 0, "the measurement was used"),
-    ("EST_ERR_NULL", 1, "a pointer argument was NULL"),
-    ("EST_STARTED", 2, "first call after init: the state was started from this measurement"),
-    ("EST_MEAS_NONFINITE", 3, "a measured entry is NaN or infinite: skipped, state untouched"),
-    ("EST_MEAS_RANGE", 4, "the measurement is outside [limits]: skipped, state untouched"),
-    ("EST_TICK_GAP", 5, "2..MAX_GAP periods since the last accepted call: predicted through, "
-     "then used"),
-    ("EST_TICK_RESET", 6, "a repeated or earlier tick, or a longer gap: restarted from this "
-     "measurement, mu kept, its variance reset"),
-    ("EST_NUMERIC", 7, "the update came out non-finite: skipped, state untouched"),
-)
-EstStatus = IntEnum("EstStatus", [(name, value) for name, value, _ in EST_STATUS_CODES])
 
 EST_OUT_FIELDS = (("real", "mu_hat"), ("real", "mu_sigma"), ("real", "sensitivity"),
                   ("int", "excited"), ("int", "jumped"), ("int", "status"))

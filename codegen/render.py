@@ -14,8 +14,8 @@ from string import Template
 
 import casadi as ca
 
-from ..symbolic.model import NU, NX
-from ..symbolic.spec import TERM_NAMES, FilterSpec
+from ..symbolic.interface import NU, NX, TERM_NAMES
+from ..symbolic.spec import FilterSpec
 from ..symbolic.tomlfile import repo_relative
 from ..vehicles.config import TAU_BELOW_SLIP
 from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs

@@ -1,4 +1,6 @@
-"""Status codes of a filter step: the same numbers in C (``SLIPGUARD_<NAME>``) and Python."""
+"""Status codes of a filter step and of the friction estimator, and the info code of the
+recovery: the same numbers in C (``SLIPGUARD_<NAME>``) and Python. No CasADi: the runtime
+reads them."""
 from __future__ import annotations
 
 from enum import IntEnum
@@ -38,3 +40,23 @@ def describe(status: int) -> str:
         if value == status:
             return f"{name}: {meaning}"
     return f"unknown status {status}"
+
+
+# info.active == this when the look-ahead filter commands its recovery policy (C:
+# <P>ACTIVE_RECOVERY; 0 = inactive, 1 = the constraint bound or the output blends).
+ACTIVE_RECOVERY = 2
+
+# The friction estimator's status codes (C: <P>EST_<NAME>): (name, value, meaning).
+EST_STATUS_CODES = (
+    ("EST_OK", 0, "the measurement was used"),
+    ("EST_ERR_NULL", 1, "a pointer argument was NULL"),
+    ("EST_STARTED", 2, "first call after init: the state was started from this measurement"),
+    ("EST_MEAS_NONFINITE", 3, "a measured entry is NaN or infinite: skipped, state untouched"),
+    ("EST_MEAS_RANGE", 4, "the measurement is outside [limits]: skipped, state untouched"),
+    ("EST_TICK_GAP", 5, "2..MAX_GAP periods since the last accepted call: predicted through, "
+     "then used"),
+    ("EST_TICK_RESET", 6, "a repeated or earlier tick, or a longer gap: restarted from this "
+     "measurement, mu kept, its variance reset"),
+    ("EST_NUMERIC", 7, "the update came out non-finite: skipped, state untouched"),
+)
+EstStatus = IntEnum("EstStatus", [(name, value) for name, value, _ in EST_STATUS_CODES])

@@ -31,8 +31,8 @@ from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
-from .codegen.backup import ACTIVE_RECOVERY
-from .codegen.estimator_render import EstStatus
+from .codegen.status import ACTIVE_RECOVERY
+from .codegen.status import EstStatus
 from .codegen.status import Status
 from .reference import (TOLERANCE, clarabel_problem, default_settings, reference_settings,
                         solve_clarabel, solve_clarabel_default)

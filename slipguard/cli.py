@@ -22,7 +22,7 @@ import casadi as ca
 
 from . import campaign, fmu, plots, results
 from .bindings.filter import SafetyFilter
-from .codegen.backup import ACTIVE_RECOVERY
+from .codegen.status import ACTIVE_RECOVERY
 from .codegen.generate import generate_file
 from .codegen.plant import generate_plant
 from .envelope_plot import plot_phase_portraits

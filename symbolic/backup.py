@@ -34,7 +34,8 @@ import casadi as ca
 from ..vehicles.backup import BackupSettings, load_backup_settings
 from ..vehicles.config import VehicleConfig
 from .barrier import ellipse_barrier
-from .model import NX, drift_dynamics, input_matrix, state_symbol
+from .interface import NX
+from .model import drift_dynamics, input_matrix, state_symbol
 from .spec import FilterSpec, build_spec
 
 N_DIRECTIONS = 3  # f(x0), e_delta, e_tau: L_f h_b and L_g h_b

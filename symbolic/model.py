@@ -13,15 +13,12 @@ from typing import Union
 import casadi as ca
 
 from ..vehicles.config import Vehicle
+from .interface import NU, NX
 
 # An SX expression or a number: the model's functions take either (the plant passes symbols
 # for every vehicle number, the filter's model passes the vehicle file's floats).
 SXLike = Union[ca.SX, float]
 
-NX = 5
-NU = 2
-STATE_NAMES = ("r", "beta", "V", "delta", "tau")
-INPUT_NAMES = ("delta_dot", "tau_dot")
 
 
 def lateral_force(alpha: SXLike, Fy_max: SXLike, C: SXLike) -> ca.SX:

@@ -14,7 +14,6 @@ from .barrier import LieTerms, ellipse_barrier, lie_terms
 from .model import drift_dynamics, input_matrix, state_symbol
 from .schedule_form import Schedule, scheduled_ellipse_sx
 
-TERM_NAMES = ("h", "lfh", "lf2h", "lglfh_delta", "lglfh_tau")
 
 
 @dataclass
@@ -22,7 +21,7 @@ class FilterSpec:
     """Everything codegen needs for one filter."""
 
     config: VehicleConfig
-    terms: ca.Function  # x[5] -> terms[5] in the order of TERM_NAMES
+    terms: ca.Function  # x[5] -> terms[5] in the order of interface.TERM_NAMES
     dynamics: ca.Function  # x[5] -> f(x)[5]
     lgh: ca.Function  # x[5] -> L_g h [2] (identically zero; kept for the tests)
     schedule: Schedule | None = None  # the scheduled filter's data (its Functions take x and mu)

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
-from slipguard.codegen.backup import ACTIVE_RECOVERY
+from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.sim.metrics import crossing_endpoints, path_jump
 from slipguard.symbolic.backup import closed_loop, policy_function, stage_map, unrolled_terms
 from slipguard.symbolic.model import state_symbol

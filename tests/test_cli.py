@@ -9,7 +9,7 @@ import pytest
 
 import slipguard
 from slipguard.cli import main
-from slipguard.codegen.backup import ACTIVE_RECOVERY
+from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.vehicles.config import REPO_ROOT
 
 ROADSTER = REPO_ROOT / "tests" / "data" / "roadster.toml"

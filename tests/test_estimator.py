@@ -27,7 +27,7 @@ import pytest
 from numpy_model import NumpyModel
 
 import slipguard
-from slipguard.codegen.estimator_render import EstStatus
+from slipguard.codegen.status import EstStatus
 from slipguard.sim.friction_aware import (SEEDS, coverage, run_grip, run_mu_drop_estimated,
                                           time_to_track)
 from slipguard.sim.loop import SPIN_BETA, SensorNoise

@@ -11,7 +11,7 @@ from slipguard import Status
 from slipguard import _generated as G
 from slipguard.bindings.filter import info_dtype
 from slipguard.bindings.library import bounded_prefix
-from slipguard.codegen.backup import ACTIVE_RECOVERY
+from slipguard.codegen.status import ACTIVE_RECOVERY
 
 # Stated bounds on |u_float - u_double| / max(|u_double|, floor): the worst case comes from
 # states with a saturated front tire, where L_gL_f h's steering entry is a small difference

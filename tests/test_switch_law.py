@@ -12,7 +12,7 @@ import pytest
 from conftest import QP_RTOL, random_states
 from slipguard import SafetyFilter, Status
 from slipguard.sim.variants import switch_variant
-from slipguard.codegen.backup import ACTIVE_RECOVERY
+from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.reference import solve_clarabel
 from slipguard.symbolic.backup import policy_function, unrolled_terms
 from slipguard.vehicles.backup import load_backup_settings

@@ -301,7 +301,7 @@ def _est_cases(rng: np.random.Generator, with_request: bool) -> list[list[float]
 
 def _active(info) -> int:
     """C's info.active from a StepInfo: 0, 1, or ACTIVE_RECOVERY (the backup's recovery)."""
-    from slipguard.codegen.backup import ACTIVE_RECOVERY
+    from slipguard.codegen.status import ACTIVE_RECOVERY
 
     return ACTIVE_RECOVERY if info.recovery else int(info.active)
 
