@@ -8,8 +8,6 @@ owns) and a tick counter: one call is one control period.
 """
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import MappingProxyType
 
@@ -17,10 +15,9 @@ import numpy as np
 
 from ..codegen.status import ACTIVE_RECOVERY, EstStatus, Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
-from .build_ffi import make_ffibuilder
 from .filter import NU, NX, _matrix, _vector, info_dtype
 from .library import (CompiledFilter, _envelope_for, _record, bounded_prefix, build_key,
-                      cache_dir, committed)
+                      cache_dir, committed, load_extension)
 from .scheduled import ScheduledFilter
 
 _STATUS = {int(s): s for s in Status}
@@ -37,23 +34,6 @@ def _committed_fa(prefix: str) -> CompiledFilter:
         raise LookupError(f"no friction-aware build {prefix!r} installed: make codegen, make "
                           "install")
     return CompiledFilter(_generated.ffi, _generated.lib, _record(source), source)
-
-
-def _compile(sources: list[Path], module_name: str):
-    """(ffi, lib) of the cffi extension ``module_name`` built from ``sources`` (each with its
-    .h and .cdef) in their folder, reusing an earlier build of that name
-    (``library.compile_generated``, several sources linked into one module)."""
-    folder = sources[0].parent
-    built = list(folder.glob(f"{module_name}*.so"))
-    if not built:
-        built = [Path(make_ffibuilder(module_name, sources).compile(tmpdir=str(folder)))]
-    if module_name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(module_name, built[0])
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        sys.modules[module_name] = module
-    module = sys.modules[module_name]
-    return module.ffi, module.lib
 
 
 class FAInfo:
@@ -150,7 +130,7 @@ class FrictionAwareFilter:
         missing = [s for s in sources if s not in {f.source for f in files}]
         if missing:
             raise RuntimeError(f"{path}: codegen did not write {missing}")
-        ffi, lib = _compile(sources, f"_slipguard_{p}fa_{key}")
+        ffi, lib = load_extension(sources, f"_slipguard_{p}fa_{key}")
         sched = ScheduledFilter(CompiledFilter(ffi, lib, _record(sources[0]), sources[0]))
         return cls(mu0, CompiledFilter(ffi, lib, _record(sources[2]), sources[2]), sched)
 

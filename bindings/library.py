@@ -191,20 +191,26 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     return compile_generated(files.source, module_name)
 
 
-def compile_generated(source: Path, module_name: str) -> CompiledFilter:
-    """Compile a generated ``<prefix>filter.c`` (with its .h, .cdef and .json beside it) into
-    the cffi extension ``module_name`` in its folder, reusing an earlier build of that name,
-    and load it."""
-    folder = source.parent
+def load_extension(sources: list[Path], module_name: str):
+    """(ffi, lib) of the cffi extension ``module_name`` built from generated ``sources`` (each
+    with its .h and .cdef; several are linked into one module) in the first one's folder,
+    with the package's flags (``build_ffi.COMPILE_ARGS``), reusing an earlier build of that
+    name. The one compile path of every filter built at run time."""
+    folder = sources[0].parent
     built = list(folder.glob(f"{module_name}*.so"))
     if not built:
-        ffibuilder = make_ffibuilder(module_name, [source])
-        built = [Path(ffibuilder.compile(tmpdir=str(folder)))]
-    if module_name in sys.modules:
-        module = sys.modules[module_name]
-    else:
+        built = [Path(make_ffibuilder(module_name, sources).compile(tmpdir=str(folder)))]
+    if module_name not in sys.modules:
         spec = importlib.util.spec_from_file_location(module_name, built[0])
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         sys.modules[module_name] = module
-    return CompiledFilter(module.ffi, module.lib, _record(source), source)
+    module = sys.modules[module_name]
+    return module.ffi, module.lib
+
+
+def compile_generated(source: Path, module_name: str) -> CompiledFilter:
+    """Compile a generated ``<prefix>filter.c`` (with its .h, .cdef and .json beside it) into
+    the cffi extension ``module_name`` in its folder, reusing an earlier build of that name,
+    and load it."""
+    return CompiledFilter(*load_extension([source], module_name), _record(source), source)
