@@ -16,6 +16,8 @@ from types import MappingProxyType
 import numpy as np
 
 from ..codegen.status import Status, describe
+from ..symbolic.schedule_file import load_schedule, schedule_path_for
+from ..symbolic.schedule_form import scheduled_ellipse
 from ..vehicles.config import Envelope, Vehicle
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
@@ -33,9 +35,6 @@ class ScheduledFilter(SafetyFilter):
             raise ValueError(f"{self.prefix}: not a scheduled build")
         self._schedule = None  # the backup variant schedules no ellipse: its rollout takes mu
         if self.variant != "backup":
-            # the one-step build's ellipse schedule (its reader needs CasADi; the default,
-            # whose rollout takes mu, never loads it)
-            from ..symbolic.schedule_file import load_schedule, schedule_path_for
             path = schedule_path_for(self.name)
             self._schedule = load_schedule(path)
             # the schedule file must still be the one of the car this C was generated for
@@ -67,9 +66,6 @@ class ScheduledFilter(SafetyFilter):
         the vehicle file's ellipse at every V and mu (only its rollout's model takes mu)."""
         if self._schedule is None:
             return {k: float(self._c.record["ellipse"][k]) for k in "abcd"}
-        # the schedule's form is CasADi's (one expression for C and Python); only the
-        # one-step build has a schedule
-        from ..symbolic.schedule_form import scheduled_ellipse
         mu = self.vehicle["mu"] if mu is None else mu
         a, b, c, d = (float(v) for v in scheduled_ellipse(V, mu, self._schedule))
         return {"a": a, "b": b, "c": c, "d": d}

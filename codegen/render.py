@@ -21,7 +21,7 @@ from ..vehicles.config import TAU_BELOW_SLIP
 from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs
 from . import backup
 from .emit import c_literal, emit_function
-from .status import STATUS_CODES
+from .status import ACTIVE_RECOVERY, STATUS_CODES
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -172,13 +172,13 @@ def _recovery_define(spec: FilterSpec, build: Build) -> list[str]:
         return ["", "/* Backup variant, switch law: info.active is 0 (constraint inactive), 1 "
                 "(active) or this: the", " * constraint could not be met in the actuator box, "
                 "or h_b < 0, and the output is the recovery policy. */",
-                f"#define {P}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}"]
+                f"#define {P}ACTIVE_RECOVERY {ACTIVE_RECOVERY}"]
     return ["", "/* Backup variant, blend law: the output slides from the request to the "
             "recovery policy as h_b", " * falls from BLEND_START to BLEND_START - BLEND_WIDTH "
             "(= BLEND_END; vehicle file, [backup]):", " * info.blend = clip((BLEND_START - h_b) "
             "/ BLEND_WIDTH, 0, 1). info.active is 0 (blend 0), 1", " * (0 < blend < 1) or "
             "ACTIVE_RECOVERY (blend 1: the output is the recovery policy). */",
-            f"#define {P}ACTIVE_RECOVERY {backup.ACTIVE_RECOVERY}",
+            f"#define {P}ACTIVE_RECOVERY {ACTIVE_RECOVERY}",
             f"#define {P}BLEND_START {build.lit(s.blend_start)}",
             f"#define {P}BLEND_END {build.lit(s.blend_end)}",
             f"#define {P}BLEND_WIDTH {build.lit(s.blend_start - s.blend_end)}"]

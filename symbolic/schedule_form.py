@@ -27,13 +27,17 @@ the held ellipse is checked there by simulating the recovery policy
 """
 from __future__ import annotations
 
-from typing import Any, TypedDict, Union
+from typing import TYPE_CHECKING, Any, TypedDict, Union
 
-import casadi as ca
 import numpy as np
 
+if TYPE_CHECKING:
+    import casadi as ca
+
 # A number, a numpy array (broadcasting) or a CasADi expression: the form is evaluated on all.
-Real = Union[float, np.ndarray, ca.SX, ca.MX]
+# CasADi is imported only where an expression is built, so that the runtime (the one-step
+# scheduled filter reads its schedule here) never loads it.
+Real = Union[float, np.ndarray, "ca.SX", "ca.MX"]
 
 
 class ScheduleRange(TypedDict):
@@ -105,9 +109,14 @@ class _NP:
     fmin, fmax = staticmethod(np.minimum), staticmethod(np.maximum)
 
 
-class _CA:
-    exp, tanh, sqrt = staticmethod(ca.exp), staticmethod(ca.tanh), staticmethod(ca.sqrt)
-    fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
+def _casadi_lib():
+    """The form's functions on CasADi expressions."""
+    import casadi as ca  # only where an expression is built: the runtime never needs it
+
+    class _CA:
+        exp, tanh, sqrt = staticmethod(ca.exp), staticmethod(ca.tanh), staticmethod(ca.sqrt)
+        fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
+    return _CA
 
 
 def _smin(x, m, eps, lib):
@@ -189,7 +198,7 @@ def scheduled_ellipse_sx(V: Real, mu: Real, data: Schedule
                          ) -> tuple[Real, Real, Real, Real]:
     """(a, b, c, d) as CasADi expressions of V and mu (SX or MX symbols, or numbers), built from
     +, -, *, /, sqrt, exp and tanh only: smooth, so CasADi can differentiate h w.r.t. V."""
-    return _abcd(V, mu, data, _CA)
+    return _abcd(V, mu, data, _casadi_lib())
 
 
 def mu_hi(V: Real, data: Schedule) -> np.ndarray:
@@ -213,6 +222,7 @@ def schedule_status(V: Real, mu: Real, data: Schedule) -> np.ndarray:
 
 def scheduled_function(data: Schedule, name: str = "scheduled_ellipse") -> ca.Function:
     """CasADi Function (V, mu) -> (a, b, c, d), SX inside."""
+    import casadi as ca  # only where an expression is built: the runtime never needs it
     V, mu = ca.SX.sym("V"), ca.SX.sym("mu")
     return ca.Function(name, [V, mu], list(scheduled_ellipse_sx(V, mu, data)),
                        ["V", "mu"], ["a", "b", "c", "d"])
