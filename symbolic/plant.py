@@ -5,7 +5,8 @@ body equations are the same functions (every vehicle number an input here, so on
 plant serves any vehicle file) — with, on top, per ``PlantParams``:
 a friction and masses that may differ from the filter's, longitudinal load transfer (CG height
 h_cg), and first-order actuator lags. One call of the CasADi Function built
-here integrates one control period with fixed-step RK4 sub-steps (1 kHz by default).
+here integrates one control period with fixed-step RK4 sub-steps (1 kHz by default) on the
+body, the actuators on their exact paths (stable for any lag, 0 included).
 """
 from __future__ import annotations
 
@@ -60,9 +61,9 @@ class PlantParams:
         return [float(getattr(vehicle, k)) for k in VEHICLE_PARAMS] + list(astuple(self))
 
 
-def plant_rhs(x: ca.SX, rate: ca.SX, cmd: ca.SX, p: ca.SX) -> ca.SX:
-    """x_dot of the plant. x = [r, beta, V, delta, tau]; rate = the held command rates (ideal
-    actuators); cmd = [delta_cmd, tau_cmd] (lagged actuators track it)."""
+def plant_rhs(x: ca.SX, p: ca.SX) -> ca.SX:
+    """(r_dot, beta_dot, V_dot) of the plant at x = [r, beta, V, delta, tau]; the actuators'
+    own motion is ``actuator_path``'s."""
     P = dict(zip(PARAM_NAMES, (p[i] for i in range(len(PARAM_NAMES)))))
     r, beta, V, delta, tau = (x[i] for i in range(5))
     m, Iz = P["m"] * P["mass_scale"], P["Iz"] * P["Iz_scale"]
@@ -80,10 +81,17 @@ def plant_rhs(x: ca.SX, rate: ca.SX, cmd: ca.SX, p: ca.SX) -> ca.SX:
     Fy_f = lateral_force(alpha_f, mu * Fz_f, P["Cf"] * P["Cf_scale"])
     Fy_r = lateral_force(alpha_r, Fy_max_r, P["Cr"] * P["Cr_scale"])
     r_dot, beta_dot, V_dot = body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr)
-    lag_d, lag_t = P["T_delta"], P["T_tau"]
-    delta_dot = ca.if_else(lag_d > 0, (cmd[0] - delta) / ca.fmax(lag_d, 1e-9), rate[0], True)
-    tau_dot = ca.if_else(lag_t > 0, (cmd[1] - tau) / ca.fmax(lag_t, 1e-9), rate[1], True)
-    return ca.vertcat(r_dot, beta_dot, V_dot, delta_dot, tau_dot)
+    return ca.vertcat(r_dot, beta_dot, V_dot)
+
+
+def actuator_path(start: ca.SX, cmd: ca.SX, rate: ca.SX, lag: ca.SX, s: float) -> ca.SX:
+    """The actuator's position s seconds after ``start``, exactly: with a first-order lag
+    ``lag`` [s] toward ``cmd``, cmd + (start - cmd) exp(-s/lag); ideal (lag 0), the held
+    ``rate``'s ramp start + rate s. Exact rather than integrated, because an explicit step
+    is unstable for lags below about h/2.8 (0.36 ms at a 1 ms sub-step: the campaign draws
+    lags from 0) and the lag's path does not depend on the body's state."""
+    decay = ca.exp(-s / ca.fmax(lag, 1e-12))
+    return ca.if_else(lag > 0, cmd + (start - cmd) * decay, start + rate * s, True)
 
 
 def plant_period_function(dt: float, substeps: int) -> ca.Function:
@@ -91,7 +99,8 @@ def plant_period_function(dt: float, substeps: int) -> ca.Function:
 
     cmd = [delta_cmd, tau_cmd], clipped to the actuator ranges in p. With ideal actuators the
     angle and torque move linearly to cmd over the period (rate = (cmd - x)/dt, held); with
-    lags they track cmd. The angle and torque are kept inside their ranges after each sub-step.
+    lags they follow the lag's exact exponential toward cmd (``actuator_path``), at every
+    RK4 stage's time. The angle and torque are kept inside their ranges after each sub-step.
     """
     x = ca.SX.sym("x", 5)
     cmd_in = ca.SX.sym("cmd", 2)
@@ -100,16 +109,20 @@ def plant_period_function(dt: float, substeps: int) -> ca.Function:
     cmd = ca.vertcat(ca.fmin(ca.fmax(cmd_in[0], -P["delta_max"]), P["delta_max"]),
                      ca.fmin(ca.fmax(cmd_in[1], P["tau_min"]), P["tau_max"]))
     rate = ca.vertcat((cmd[0] - x[3]) / dt, (cmd[1] - x[4]) / dt)
+    lag = ca.vertcat(P["T_delta"], P["T_tau"])
     h = dt / substeps
-    state = x
+    body, act = x[0:3], x[3:5]
     for _ in range(substeps):
-        k1 = plant_rhs(state, rate, cmd, p)
-        k2 = plant_rhs(state + h / 2 * k1, rate, cmd, p)
-        k3 = plant_rhs(state + h / 2 * k2, rate, cmd, p)
-        k4 = plant_rhs(state + h * k3, rate, cmd, p)
-        state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        state = ca.vertcat(state[0], state[1], state[2],
-                           ca.fmin(ca.fmax(state[3], -P["delta_max"]), P["delta_max"]),
-                           ca.fmin(ca.fmax(state[4], P["tau_min"]), P["tau_max"]))
+        # RK4 on the body; the actuators at each stage's time on their exact path
+        path = [ca.vertcat(*(actuator_path(act[i], cmd[i], rate[i], lag[i], s)
+                             for i in range(2))) for s in (h / 2, h)]
+        k1 = plant_rhs(ca.vertcat(body, act), p)
+        k2 = plant_rhs(ca.vertcat(body + h / 2 * k1, path[0]), p)
+        k3 = plant_rhs(ca.vertcat(body + h / 2 * k2, path[0]), p)
+        k4 = plant_rhs(ca.vertcat(body + h * k3, path[1]), p)
+        body = body + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        act = ca.vertcat(ca.fmin(ca.fmax(path[1][0], -P["delta_max"]), P["delta_max"]),
+                         ca.fmin(ca.fmax(path[1][1], P["tau_min"]), P["tau_max"]))
+    state = ca.vertcat(body, act)
     return ca.Function("plant_period", [x, cmd_in, p], [state], ["x", "cmd", "p"], ["x_next"],
                        {"cse": True})
