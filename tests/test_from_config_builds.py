@@ -27,7 +27,7 @@ def test_scheduled_from_config_is_the_scheduled_build(tmp_path):
         got, gi = g.step(x, u, mu)
         want, wi = ref.step(x, u, mu)
         np.testing.assert_allclose(got, want, rtol=RTOL, atol=1e-12)
-        assert gi.status == wi.status and gi.recovery == wi.recovery
+        assert gi.status == wi.status and gi.recovery == wi.recovery  # exact: integer
         np.testing.assert_allclose([gi.h, gi.blend], [wi.h, wi.blend], rtol=RTOL, atol=1e-12)
 
 

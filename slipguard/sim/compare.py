@@ -176,8 +176,9 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
             cells.append("–" if not hit else (
                 "spun" if hit[0]["spun_out"] else f"no spin, min h {hit[0]['min_h']:.2f}"))
         iv = intervention_figures([r["iv_sums"] for r in f8], [r["spun_out"] for r in f8])
+        rough = iv["steer_roughness"]  # nan when every seed spun: no unspun run to pool
         felt = (f"{100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f}, "
-                f"{iv['steer_roughness']:.1f}×")
+                + (f"{rough:.1f}×" if np.isfinite(rough) else "– (every run spun)"))
         lines.append(f"| {name} | {len(bad)} of {len(sc)}"
                      + (f": {', '.join(bad)}" if bad else "")
                      + f" | {passed} of {len(f8)} | {felt} | " + " | ".join(cells) + " |")
