@@ -125,6 +125,8 @@ class SafetyFilter:
     [rad/s, rad, m/s, rad, N m]; request u_des = [delta_dot, tau_dot] [rad/s, N m/s].
     """
 
+    _SCHEDULED_BUILD = False  # which build of a vehicle file from_config makes
+
     def __init__(self, compiled: CompiledFilter | None = None):
         self._c = compiled if compiled is not None else committed("slipguard_")
         rec = self._c.record
@@ -160,9 +162,10 @@ class SafetyFilter:
     @classmethod
     def from_config(cls, path: str | Path, envelope_path: str | Path | None = None,
                     cache: str | Path | None = None) -> "SafetyFilter":
-        """Generate, compile (cached) and load the filter of a vehicle file."""
+        """Generate, compile (cached) and load the filter of a vehicle file: the build of this
+        class's kind (``ScheduledFilter.from_config``: the scheduled one)."""
         return cls(build(Path(path), Path(envelope_path) if envelope_path else None,
-                         Path(cache) if cache else None))
+                         Path(cache) if cache else None, scheduled=cls._SCHEDULED_BUILD))
 
     # ---- what it was generated with -----------------------------------------------------
     @property

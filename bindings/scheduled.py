@@ -10,7 +10,6 @@ hides the other.
 """
 from __future__ import annotations
 
-from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -21,13 +20,15 @@ from ..symbolic.schedule_form import scheduled_ellipse
 from ..vehicles.config import Envelope, Vehicle
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .filter import _STATUS, NTERMS, NU, NX, SafetyFilter, StepInfo, _matrix, _vector
-from .library import bounded_prefix, build, committed
+from .library import bounded_prefix, committed
 
 
 class ScheduledFilter(SafetyFilter):
     """The compiled scheduled filter of the default vehicle (prefix slipguard_sched_: the
     backup variant's rollout at the host's mu); ``ScheduledFilter.bounded()`` the one-step
     filter's, whose ellipse is scheduled on speed and friction."""
+
+    _SCHEDULED_BUILD = True  # from_config makes the file's scheduled build
 
     def __init__(self, compiled=None):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
@@ -42,13 +43,6 @@ class ScheduledFilter(SafetyFilter):
             check_inputs(path, self._schedule, schedule_inputs(Vehicle(**rec["vehicle"]),
                                                                Envelope(**rec["envelope"])),
                          self.vehicle_file, "make schedule, then make codegen and make install")
-
-    @classmethod
-    def from_config(cls, path, envelope_path=None, cache=None) -> "ScheduledFilter":
-        """Generate, compile (cached) and load the scheduled build of a vehicle file (it must
-        set ``scheduled = true``)."""
-        return cls(build(Path(path), Path(envelope_path) if envelope_path else None,
-                         Path(cache) if cache else None, scheduled=True))
 
     @classmethod
     def bounded(cls) -> "ScheduledFilter":

@@ -109,15 +109,6 @@ class _NP:
     fmin, fmax = staticmethod(np.minimum), staticmethod(np.maximum)
 
 
-def _casadi_lib():
-    """The form's functions on CasADi expressions."""
-    import casadi as ca  # only where an expression is built: the runtime never needs it
-
-    class _CA:
-        exp, tanh, sqrt = staticmethod(ca.exp), staticmethod(ca.tanh), staticmethod(ca.sqrt)
-        fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
-    return _CA
-
 
 def _smin(x, m, eps, lib):
     """Smooth min(x, m) (C-infinity, at most min(x, m), within eps / 2 of it)."""
@@ -198,7 +189,8 @@ def scheduled_ellipse_sx(V: Real, mu: Real, data: Schedule
                          ) -> tuple[Real, Real, Real, Real]:
     """(a, b, c, d) as CasADi expressions of V and mu (SX or MX symbols, or numbers), built from
     +, -, *, /, sqrt, exp and tanh only: smooth, so CasADi can differentiate h w.r.t. V."""
-    return _abcd(V, mu, data, _casadi_lib())
+    import casadi as ca  # only where an expression is built: the runtime never needs it
+    return _abcd(V, mu, data, ca)  # casadi itself has exp, tanh, sqrt, fmin, fmax
 
 
 def mu_hi(V: Real, data: Schedule) -> np.ndarray:
