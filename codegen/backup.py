@@ -21,12 +21,13 @@ _BACKUP_ENTRY = "static void ${p}solve_qp_box("
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:
-    """The stage, point and policy functions (CasADi's) and the rollout loop
+    """The stage, adjoint, point and policy functions (CasADi's) and the rollout loop
     ``<prefix>eval_terms``."""
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
     stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
+    adjoint = emit_function(spec.adjoint, f"{p}backup_stage_adjoint", real, single, names)
     point = emit_function(spec.point, f"{p}backup_point", real, single, names)
     policy = emit_function(spec.policy, f"{p}backup_policy", real, single, names)
     mu = dict(mu_param="", mu_arg="", mu_doc="")
@@ -38,7 +39,7 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
         horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", **mu)
-    return stage + "\n" + point + "\n" + policy + "\n" + loop
+    return "\n".join((stage, adjoint, point, policy, loop))
 
 
 def backup_qp(spec, build) -> str:

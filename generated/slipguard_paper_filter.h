@@ -10,7 +10,7 @@ extern "C" {
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
 /* Build identity (also returned by slipguard_paper_build_id()): an ECU can check at start-up
  * which car, safe-set inputs, gains and variant this filter was generated for. */
-#define SLIPGUARD_PAPER_BUILD_ID "marty-paper inputs=fe38a917192c1ba1 variant=paper real=double alpha0=2.0 alpha1=4.0 w_delta=1.0 w_tau=1e-06 w_eps=10000.0 d_margin=0.0 dt=0.005 generator=3 casadi=3.8.2"
+#define SLIPGUARD_PAPER_BUILD_ID "marty-paper inputs=d753b533f2f28118 variant=paper real=double alpha0=2.0 alpha1=4.0 w_delta=1.0 w_tau=1e-06 w_eps=10000.0 d_margin=0.0 dt=0.005 generator=3 casadi=3.8.2"
 
 typedef double slipguard_paper_real;
 

@@ -19,11 +19,14 @@ Where the filter cannot keep that (h_b < 0 already, or no input in the actuator 
 the constraint) it applies the policy itself, the command h_b was computed for: the
 backup-set filter's own fallback. So codegen also gets the policy as a Function.
 
-What crosses to codegen: ONE stage Function (x, S) -> (Phi(x), dPhi/dx S) with S the 5x3
-sensitivity in the directions [f(x_0), e_delta, e_tau] (one Jacobian-vector product per
-stage: the variational equation of the discrete rollout), and a point Function (x, S) ->
-(h, dh S, h_T, dh_T S). The C template loops over the stages (codegen/templates/backup.c.in).
-``unrolled_terms`` is the same barrier unrolled in CasADi, for the tests only.
+What crosses to codegen: a stage Function x -> Phi(x), its adjoint (x, lam) -> dPhi/dx(x)^T lam
+(CasADi's reverse mode of one stage), and a point Function x -> (h, grad h, h_T, grad h_T). The
+C template (codegen/templates/backup.c.in) rolls out forward, keeping the points, then sweeps
+back once: lam_N = w_N grad h_T(x_N), lam_k = w_k grad h(x_k) + dPhi/dx(x_k)^T lam_(k+1), with
+w_k the soft-min's weights, so lam_0 = dh_b/dx_0 (h_b is a scalar: one reverse sweep gives the
+whole gradient, where a forward sensitivity carries one column per direction), and L_f h_b =
+lam_0 . f(x_0), L_g h_b = lam_0's delta and tau entries. ``unrolled_terms`` is the same barrier
+unrolled in CasADi, for the tests only.
 """
 from __future__ import annotations
 
@@ -37,8 +40,6 @@ from .barrier import ellipse_barrier
 from .interface import NX
 from .model import drift_dynamics, input_matrix, state_symbol
 from .spec import FilterSpec, build_spec
-
-N_DIRECTIONS = 3  # f(x0), e_delta, e_tau: L_f h_b and L_g h_b
 
 
 def smooth_sign(z):
@@ -78,31 +79,34 @@ def _quad(x, config: VehicleConfig):
 
 @dataclass
 class BackupSpec(FilterSpec):
-    """A FilterSpec with the rollout's stage and point Functions and its settings."""
+    """A FilterSpec with the rollout's stage, adjoint and point Functions and its settings."""
 
     backup: BackupSettings | None = None
-    stage: ca.Function | None = None  # (x[5], S[5x3]) -> (Phi(x)[5], dPhi/dx S [5x3])
-    point: ca.Function | None = None  # (x[5], S[5x3]) -> [h, dh S (3), h_T, dh_T S (3)]
+    stage: ca.Function | None = None  # x[5] -> Phi(x)[5]
+    adjoint: ca.Function | None = None  # (x[5], lam[5]) -> dPhi/dx(x)^T lam [5]
+    point: ca.Function | None = None  # x[5] -> [h, grad h (5), h_T, grad h_T (5)]
     policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
 
 def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None):
-    """(stage, point) CasADi Functions of the rollout (see the module's doc). With a symbol
-    ``mu`` the stage takes it as a third input: the rollout's model at that friction (the
-    scheduled build's; h and h_T keep the vehicle file's ellipse)."""
-    x = state_symbol()
-    S = ca.SX.sym("S", NX, N_DIRECTIONS)
+    """(stage, adjoint, point) CasADi Functions of the rollout (see the module's doc). With a
+    symbol ``mu`` the stage and its adjoint take it as their last input: the rollout's model at
+    that friction (the scheduled build's; h and h_T keep the vehicle file's ellipse)."""
+    x, lam = state_symbol(), ca.SX.sym("lam", NX)
     xn = stage_map(x, config, s, mu)
     opts = {"cse": True}
-    ins, names = ([x, S], ["x", "S"]) if mu is None else ([x, S, mu], ["x", "S", "mu"])
-    stage = ca.Function("stage", ins, [ca.densify(xn), ca.densify(ca.jtimes(xn, x, S))],
-                        names, ["x_next", "S_next"], opts)
+    extra, extra_names = ([], []) if mu is None else ([mu], ["mu"])
+    stage = ca.Function("stage", [x, *extra], [ca.densify(xn)], ["x", *extra_names],
+                        ["x_next"], opts)
+    adjoint = ca.Function("stage_adjoint", [x, lam, *extra],
+                          [ca.densify(ca.jtimes(xn, x, lam, True))],
+                          ["x", "lam", *extra_names], ["lam_prev"], opts)
     q = _quad(x, config)
     h = (config.ellipse.d - config.d_margin) - q
     h_t = s.terminal_level - q
-    out = ca.vertcat(h, (ca.jacobian(h, x) @ S).T, h_t, (ca.jacobian(h_t, x) @ S).T)
-    point = ca.Function("point", [x, S], [ca.densify(out)], ["x", "S"], ["p"], opts)
-    return stage, point
+    out = ca.vertcat(h, ca.jacobian(h, x).T, h_t, ca.jacobian(h_t, x).T)
+    point = ca.Function("point", [x], [ca.densify(out)], ["x"], ["p"], opts)
+    return stage, adjoint, point
 
 
 def policy_function(config: VehicleConfig, s: BackupSettings) -> ca.Function:
@@ -158,13 +162,14 @@ def backup_range(config: VehicleConfig, s: BackupSettings) -> dict:
 
 def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupSpec:
     """The spec of a backup-variant filter: the plain model's dynamics (and the ellipse terms,
-    for the record) plus the rollout's stage, point and policy Functions. ``scheduled``: the
-    build whose rollout and f take the host's friction mu (dynamics (x, mu), stage (x, S, mu));
+    for the record) plus the rollout's stage, adjoint, point and policy Functions.
+    ``scheduled``: the build whose rollout and f take the host's friction mu (dynamics (x, mu),
+    stage (x, mu), adjoint (x, lam, mu));
     its ``schedule`` holds only the range (:func:`backup_range`)."""
     s = load_backup_settings(config)
     base = build_spec(config)
     mu = ca.SX.sym("mu") if scheduled else None
-    stage, point = stage_functions(config, s, mu)
+    stage, adjoint, point = stage_functions(config, s, mu)
     dynamics, schedule = base.dynamics, None
     if scheduled:
         x = state_symbol()
@@ -173,5 +178,5 @@ def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupS
                                ["x", "mu"], ["f"], {"cse": True})
         schedule = {"range": backup_range(config, s)}
     return BackupSpec(config=config, terms=base.terms, dynamics=dynamics, lgh=base.lgh,
-                      schedule=schedule, backup=s, stage=stage, point=point,
+                      schedule=schedule, backup=s, stage=stage, adjoint=adjoint, point=point,
                       policy=policy_function(config, s))

@@ -1,8 +1,9 @@
 """The simulated car (plant), in CasADi SX: the filter's model plus what the filter does not know.
 
 The plant is the single-track model of ``model.py`` — its slip angles, coupled-slip tire and
-body equations are the same functions (every vehicle number an input here, so one generated
-plant serves any vehicle file) — with, on top, per ``PlantParams``:
+body equations are the same functions, in their reference form (atan2 slip angles, the tire in
+tan alpha: the filter's model evaluates the same tire without them), with every vehicle number
+an input here, so one generated plant serves any vehicle file — with, on top, per ``PlantParams``:
 a friction and masses that may differ from the filter's, longitudinal load transfer (CG height
 h_cg), and first-order actuator lags. One call of the CasADi Function built
 here integrates one control period with fixed-step RK4 sub-steps (1 kHz by default) on the
@@ -15,7 +16,7 @@ from dataclasses import astuple, dataclass
 import casadi as ca
 
 from ..vehicles.config import Vehicle
-from .model import body_dynamics, lateral_force, slip_angles
+from .model import body_dynamics, lateral_force, reference_angles, slip_angles
 
 # Order of the plant parameter vector p: the vehicle's numbers first, then the plant's own.
 VEHICLE_PARAMS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "g", "gamma")
@@ -80,7 +81,8 @@ def plant_rhs(x: ca.SX, p: ca.SX) -> ca.SX:
     Fy_max_r = ca.sqrt(ca.fmax((mu * Fz_r) ** 2 - P["gamma"] * Fx_r**2, 1e-6))
     Fy_f = lateral_force(alpha_f, mu * Fz_f, P["Cf"] * P["Cf_scale"])
     Fy_r = lateral_force(alpha_r, Fy_max_r, P["Cr"] * P["Cr_scale"])
-    r_dot, beta_dot, V_dot = body_dynamics(r, beta, V, delta, Fx_r, Fy_f, Fy_r, m, Iz, lf, lr)
+    r_dot, beta_dot, V_dot = body_dynamics(r, V, reference_angles(beta, delta), Fx_r, Fy_f,
+                                           Fy_r, m, Iz, lf, lr)
     return ca.vertcat(r_dot, beta_dot, V_dot)
 
 

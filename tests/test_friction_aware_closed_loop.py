@@ -10,6 +10,7 @@ import pytest
 
 from slipguard import bench, costs, plots
 from slipguard.bindings.filter import SafetyFilter
+from slipguard.bindings.friction_aware import FrictionAwareFilter
 from slipguard.sim.friction_aware import friction_aware_report, requirement_lines
 from slipguard.vehicles.config import GENERATED_DIR
 
@@ -32,7 +33,13 @@ def test_harness_links_the_friction_aware_build():
 def test_friction_aware_step_counted_stateful():
     X, U = bench.bench_states(SafetyFilter(), 6)
     fa, fa_status = costs.step_counts("slipguard_fa_", X, U)
-    sched, _ = costs.step_counts("slipguard_sched_", X, U)
+    # the scheduled step at the friction the friction-aware step used on each row (its cost
+    # depends on mu: the rollout's path, and libm's sincos by its argument); the same sequence
+    # as count_step.c's: init at the rows' mu (costs.SCHED_MU), ticks 1, 2, ...
+    py = FrictionAwareFilter()
+    py.reset(mu0=costs.SCHED_MU)
+    mu_used = np.array([py.step(x, u)[1].mu_used for x, u in zip(X, U)])
+    sched, _ = costs.step_counts("slipguard_sched_", X, U, mu=mu_used)
     est, est_status = costs.step_counts("slipguard_est_", X, U)
     assert len(fa) == len(X)
     assert np.all(fa_status == 0)  # exact: integer

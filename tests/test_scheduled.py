@@ -131,6 +131,13 @@ def test_scheduled_mu_status(any_sched):
     assert list(info["status"]) == [Status.OK, Status.ERR_SCHEDULE_RANGE, Status.OK]
 
 
+# The mu-drop scenario's estimate delay here [s]. At the scenario's own 0.1 s the one-step
+# scheduled filter is on a knife-edge: of 64 starts whose r differs by at most 8e-9 relative,
+# 5 spin at 0.1 s and 12 at 0.15 s, and which ones is decided by last bits (README, the mu-drop
+# rows); 0.05 s late it keeps all 16 such starts tried, min h about 0.2.
+MU_DROP_TEST_DELAY = 0.05
+
+
 @pytest.fixture(scope="module")
 def scenario_rows(bounded_filter, sched):
     """The rows the tests below read, and no others (not the paper's runs of the report): the
@@ -140,7 +147,7 @@ def scenario_rows(bounded_filter, sched):
     assert dry.variant == "bounded" and dry.vehicle["mu"] == MU_DRY  # exact: parsed
     rows = [*run_accelerate(bounded_filter, sched)[1],
             *run_accelerate_scripted(bounded_filter, sched)[1],
-            *run_mu_drop(sched, dry)[1]]
+            *run_mu_drop(sched, dry, estimate_delay=MU_DROP_TEST_DELAY)[1]]
     return {(r["run"], r["filter"]): r for r in rows}
 
 

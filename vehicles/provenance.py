@@ -18,8 +18,10 @@ from .errors import StaleDerivedDataError
 # change to its method or to its default settings changes what it computes: every derived file
 # recorded with another version is then refused until refit. (A version number, not a hash of
 # source files: moving or reformatting code must not invalidate data.)
-ENVELOPE_FIT_VERSION = 1  # MPRE curves + MPREl fit + certificate (symbolic/mpre, mprel)
-SCHEDULE_FIT_VERSION = 1  # the grid of MPREl fits over (V, mu) and its smooth fit (schedule)
+ENVELOPE_FIT_VERSION = 2  # MPRE curves + MPREl fit + certificate (symbolic/mpre, mprel); 2: the
+# model without atan2 or tan (its fits moved in the last bits)
+SCHEDULE_FIT_VERSION = 2  # the grid of MPREl fits over (V, mu) and its smooth fit (schedule); 2: as
+# the envelope's
 
 # The model parameters a fit reads (name and steering_ratio do not enter the model).
 MODEL_KEYS = ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu", "g", "gamma")

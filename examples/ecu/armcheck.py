@@ -346,7 +346,11 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
 
     golden_files = (sorted(golden.glob("*.csv")) if golden is not None
                     and (arm / "golden").exists() else [])
-    golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else [])
+    # the stateful files at RTOL_STATEFUL; the backup's scheduled build by its -gen rule
+    # (RTOL_BACKUP, and only the commands and integers where its h is below H_DIVERGED)
+    sched_rule = BUILDS["sched"][:2]
+    golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else
+                         [repr(v) for v in sched_rule] if vec.stem == GOLDEN["sched"] else [])
                    for vec in golden_files}
     # start everything, the slowest (the backup builds on ARM) first
     for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):

@@ -1,6 +1,6 @@
 /* Golden vectors (tests/golden/<name>.csv, written by tests/golden/vectors.py from the Python
  * API): run the C step of each committed build and of the simulated car on the file's inputs
- * and compare with its outputs. Usage: golden FILE [RTOL] (the file's first line names the
+ * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW]] (the file's first line names the
  * build by its prefix: the default vehicle file's backup builds slipguard_, slipguard_f32_,
  * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
  * the same under slipguard_bounded_; slipguard_paper_; plant).
@@ -13,7 +13,10 @@
  * ACTIVE_RECOVERY 2; clipped, status, schedule_status, ...) must be equal, and each step's
  * return value must equal info.status. The summary line also gives the worst
  * |got - want| / (|want| + SCALE) over the finite values (0 when bit for bit): how much of the
- * tolerance a build used.
+ * tolerance a build used. With H_BELOW, rows whose h (column real:h) is below it are compared on
+ * the commands (real:u_out*) and the integers only: for a backup build run against another
+ * platform's libm, whose rollout diverges far outside the set and carries a last bit there to
+ * large differences in h_b and its derivatives (examples/ecu/armcheck.py, the same rule).
  * Built with the strict flags and -O2 -ffp-contract=off (as the extension): on this machine
  * the answers are the files' bit for bit; the tolerance is for a refactor that moves a bit. */
 #include <math.h>
@@ -214,20 +217,28 @@ int main(int argc, char **argv) {
   const struct kind *kind = NULL;
   FILE *fh;
   long rows = 0, expected_rows = 0, bad_rows = 0, bad_values = 0, lineno = 3, identical = 0,
-       n_values = 0;
-  int n, i;
-  /* golden FILE [RTOL]: RTOL replaces the file's tolerance, for a run against another
-   * platform's libm (a stateful sequence carries last-bit differences forward) */
-  if ((argc != 2 && argc != 3) || (fh = fopen(argv[1], "r")) == NULL) {
-    printf("usage: golden FILE [RTOL]\n");
+       n_values = 0, commands_only = 0;
+  int n, i, h_col = -1, floor_given = 0;
+  double h_below = 0.0;
+  /* golden FILE [RTOL [H_BELOW]]: RTOL replaces the file's tolerance, for a run against another
+   * platform's libm (a stateful sequence carries last-bit differences forward); H_BELOW above */
+  if (argc < 2 || argc > 4 || (fh = fopen(argv[1], "r")) == NULL) {
+    printf("usage: golden FILE [RTOL [H_BELOW]]\n");
     return 2;
+  }
+  if (argc == 4) {
+    if (sscanf(argv[3], "%lf", &h_below) != 1 || !isfinite(h_below)) {
+      printf("golden: H_BELOW must be a finite number\n");
+      return 2;
+    }
+    floor_given = 1;
   }
   if (!fgets(line, sizeof line, fh) ||
       sscanf(line, "# kind=%63s rtol=%lf rows=%ld", kind_name, &rtol, &expected_rows) != 3) {
     printf("golden: %s: first line is not '# kind=... rtol=... rows=...'\n", argv[1]);
     return 2;
   }
-  if (argc == 3 && (sscanf(argv[2], "%lf", &rtol) != 1 || !(rtol > 0.0))) {
+  if (argc >= 3 && (sscanf(argv[2], "%lf", &rtol) != 1 || !(rtol > 0.0))) {
     printf("golden: RTOL must be a positive number\n");
     return 2;
   }
@@ -250,11 +261,16 @@ int main(int argc, char **argv) {
       printf("golden: %s: column '%s' is not real:NAME@SCALE\n", argv[1], col);
       return 2;
     }
+    if (strncmp(col, "real:h@", 7) == 0) h_col = i;
+  }
+  if (floor_given && h_col < 0) {
+    printf("golden: %s: H_BELOW given but the file has no real:h column\n", argv[1]);
+    return 2;
   }
   while (fgets(line, sizeof line, fh)) {
     double in[MAXCOL], want[MAXCOL], got[MAXCOL];
     long want_int[MAXCOL], got_int[MAXCOL];
-    int row_bad = 0;
+    int row_bad = 0, diverged;
     ++lineno;
     if (split(line, fields) != n) {
       printf("golden: %s:%ld: wrong number of fields\n", argv[1], lineno);
@@ -274,7 +290,10 @@ int main(int argc, char **argv) {
       printf("golden: %s:%ld: return value differs from info.status\n", argv[1], lineno);
       row_bad = 1;
     }
+    diverged = floor_given && want[h_col] < h_below;
+    commands_only += diverged;
     for (i = 0; i < kind->n_real; ++i) {
+      if (diverged && strncmp(names[kind->n_in + i], "real:u_out", 10) != 0) continue;
       /* reported, not required: how many came out bit for bit (memcmp: NaN == NaN, 0 != -0) */
       identical += memcmp(&got[i], &want[i], sizeof got[i]) == 0 ||
                    (isnan(got[i]) && isnan(want[i]));
@@ -310,7 +329,11 @@ int main(int argc, char **argv) {
     return 1;
   }
   printf("golden %s: %ld rows, %ld outside rtol %g (+ rtol x column scale), %ld values off; "
-         "%ld of %ld reals bit for bit, worst |got - want| / (|want| + scale) %.3g\n", kind_name,
+         "%ld of %ld reals bit for bit, worst |got - want| / (|want| + scale) %.3g", kind_name,
          rows, bad_rows, rtol, bad_values, identical, n_values, worst);
+  if (floor_given)
+    printf("; %ld rows with h < %g compared on u_out and the integers only", commands_only,
+           h_below);
+  printf("\n");
   return bad_rows != 0;
 }
