@@ -29,6 +29,11 @@ same car, driver, noise, bias and latency:
   same with the one-step ECBF filter (``vehicles/marty-bounded.toml``, the default before the
   backup variant). ``bounded`` is the reference of the drift comparison when it runs.
 
+The numbers above are the default car's (MARTY); on another vehicle file (``vehicle_file``,
+``slipguard campaign --vehicle FILE``) the driver's asks and the start scale with the car
+(``ask_scales``: speeds with its v_ref, steering with its road-wheel stop, torques with its rear
+friction-limit torque mu Fz,r r_w), and its filters are built from that file (``car_filter``).
+
 A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Every filter's
 intervention (takeover, switches, command roughness, angle jitter, mean correction:
 ``sim.metrics``) is measured against the same yardstick, the default's recovery policy and QP
@@ -42,6 +47,7 @@ from __future__ import annotations
 
 import csv
 import json
+import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -63,7 +69,7 @@ from .sim.sensors import SensorPath
 from .sim.variants import blend_variant, margin_folder, margin_variant, switch_variant
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import Ellipse, envelope_path_for, load_vehicle
+from .vehicles.config import Ellipse, Vehicle, envelope_path_for, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -91,6 +97,40 @@ def campaign_filter(vehicle_file: str | None):
     return _FILTERS[vehicle_file]
 
 
+# The filters a campaign on another vehicle file can run (``car_filter``).
+CAR_FILTERS = ("driver", "fixed", "sched-true", "friction-aware", "fixed-switch",
+               "friction-aware-switch")
+
+
+def car_filter(name: str, vehicle_file: str):
+    """Filter ``name`` (one of CAR_FILTERS but driver) of another vehicle file, built from that
+    file (``from_config``: its envelope fitted into the cache when not committed) once per
+    process: the look-ahead default's fixed, scheduled and friction-aware builds, and the switch
+    law's beside them (a copy of the file with ``[backup] law = "switch"``)."""
+    key = (vehicle_file, name)
+    if key not in _NAMED:
+        path = Path(vehicle_file)
+        if name.endswith("-switch"):
+            prefix = load_vehicle_prefix(path) + "switch_"
+            path = write_vehicle_variant(margin_folder() / f"{path.stem}-switch.toml", prefix,
+                                         source=path, law="switch", scheduled=True,
+                                         friction_aware=True)
+        kind = name.removesuffix("-switch")
+        classes = {"fixed": SafetyFilter, "sched-true": ScheduledFilter,
+                   "friction-aware": FrictionAwareFilter}
+        if kind not in classes:
+            raise ValueError(f"unknown filter {name!r} for {vehicle_file}: one of "
+                             f"{', '.join(CAR_FILTERS)}")
+        _NAMED[key] = classes[kind].from_config(path)
+    return _NAMED[key]
+
+
+def load_vehicle_prefix(path: Path) -> str:
+    """The C prefix a vehicle file names ([codegen] prefix), without fitting anything."""
+    with open(path, "rb") as fh:  # the prefix only: load_vehicle needs the envelope file
+        return tomllib.load(fh)["codegen"]["prefix"]
+
+
 def available_filters() -> tuple[str, ...]:
     """The default filter list: the base ones, the paper's, both friction-aware ones, and the
     switch law beside the default's blend law."""
@@ -98,10 +138,13 @@ def available_filters() -> tuple[str, ...]:
                            "bounded-friction-aware", "fixed-switch", "friction-aware-switch")
 
 
-def named_filter(name: str):
-    """(filter or None, mode) for a filter name; mode is None, 'true' or a fixed friction."""
+def named_filter(name: str, vehicle_file: str | None = None):
+    """(filter or None, mode) for a filter name; mode is None, 'true' or a fixed friction.
+    ``vehicle_file``: the filters of another vehicle file (``car_filter``, CAR_FILTERS)."""
     if name == "driver":
         return None, None
+    if vehicle_file is not None:
+        return car_filter(name, vehicle_file), ("true" if name == "sched-true" else None)
     family, rest = ("bounded", name[len("bounded-"):]) if name.startswith("bounded-") else (
         "default", name)
     if name not in _NAMED:
@@ -160,21 +203,41 @@ class Episode:
         return self.plant.mu if self.t_drop is None or t < self.t_drop else self.mu_after
 
 
+def _ask_measures(f) -> tuple[float, float, float]:
+    """(v_ref [m/s], road-wheel stop [rad], rear friction-limit torque mu Fz,r r_w [N m]) of
+    filter f's car."""
+    v = f.vehicle
+    fz_r = v["m"] * v["g"] * v["lf"] / (v["lf"] + v["lr"])
+    return f.envelope["v_ref"], f.envelope["delta_max"], v["mu"] * fz_r * v["rw"]
+
+
+def ask_scales(f) -> tuple[float, float, float]:
+    """(speed, steering, torque) scales of filter f's car against the default car's (MARTY,
+    whose numbers the episode's draws state): its v_ref, road-wheel stop and rear friction-limit
+    torque, each over MARTY's. Exactly 1 for MARTY (each a number over itself), so its
+    episodes are the same draws to the last bit."""
+    ref = _ask_measures(campaign_filter(None))
+    return tuple(mine / theirs for mine, theirs in zip(_ask_measures(f), ref))
+
+
 def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:
     """Episode ``index`` of set ``set`` of campaign ``seed`` for filter f (its ellipse,
-    vehicle, ranges). The drop set draws from its own stream."""
+    vehicle, ranges; the asks and the start scaled to its car, ``ask_scales``). The drop set
+    draws from its own stream."""
     if set not in SETS:
         raise ValueError(f"set must be one of {SETS}, not {set!r}")
     rng = np.random.default_rng([seed, index] if set == "constant" else [seed, index, 1])
     e, v = Ellipse(*(f.ellipse[k] for k in "abcd")), f.vehicle
+    speed, steer, torque = ask_scales(f)
     while True:  # a start inside the set, with a little room
         beta, r = rng.uniform(-0.9, 0.9), rng.uniform(-1.0, 1.0)
         if e.h(beta, r) >= 0.05 * e.d:
             break
-    x0 = (r, beta, rng.uniform(6.0, 8.0), rng.uniform(-0.3, 0.3), rng.uniform(0.0, 500.0))
+    x0 = (r, beta, rng.uniform(6.0 * speed, 8.0 * speed), rng.uniform(-0.3 * steer, 0.3 * steer),
+          rng.uniform(0.0, 500.0 * torque))
     n_phases = int(rng.integers(3, 6))
-    phases = tuple((float(rng.uniform(1.5, 4.0)), float(rng.uniform(-3.0, 3.0)),
-                    float(rng.uniform(500.0, 900.0))) for _ in range(n_phases))
+    phases = tuple((float(rng.uniform(1.5, 4.0)), float(rng.uniform(-3.0 * steer, 3.0 * steer)),
+                    float(rng.uniform(500.0 * torque, 900.0 * torque))) for _ in range(n_phases))
     mass = rng.uniform(0.9, 1.1)
     ratio = float(rng.uniform(0.8, 1.2))
     plant = PlantParams(mu=v["mu"] * ratio, mass_scale=mass, Iz_scale=mass,
@@ -210,13 +273,18 @@ def _run_figures(x: np.ndarray, stopped: bool, e: Ellipse) -> dict:
             "min_h": float(np.min(e.h(beta, x[:, 0])))}
 
 
+def _campaign_car(vehicle_file: str | None):
+    """The fixed filter whose car, ellipse and ranges an episode is drawn for."""
+    return campaign_filter(None) if vehicle_file is None else car_filter("fixed", vehicle_file)
+
+
 def run_episode(seed: int, index: int, set: str = "constant",
-                filters: tuple[str, ...] = BASE_FILTERS) -> dict:
-    """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results."""
-    f = campaign_filter(None)
+                filters: tuple[str, ...] = BASE_FILTERS, vehicle_file: str | None = None) -> dict:
+    """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results.
+    ``vehicle_file``: another car (its filters and scaled asks; module doc)."""
+    f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    loaded = load_vehicle(f.vehicle_file)
-    vehicle = loaded.vehicle
+    vehicle = Vehicle(**f.vehicle)  # the numbers its C was generated with
     e = Ellipse(*(f.ellipse[k] for k in "abcd"))
     plant = episode_plant(vehicle, ep)
     out = {"set": set, "index": index, "mu": ep.plant.mu, "mu_ratio": ep.mu_ratio,
@@ -232,7 +300,7 @@ def run_episode(seed: int, index: int, set: str = "constant",
     policy = RecoveryPolicy.of(f)
     weights = (f.gains["w_delta"], f.gains["w_tau"])
     for name in filters:
-        filt, mode = named_filter(name)
+        filt, mode = named_filter(name, vehicle_file)
         if filt is not None and hasattr(filt, "reset"):
             filt.reset()  # a per-car state (the friction estimate) starts afresh each run
         wrapped = None if filt is None else SensorPath(filt, ep.bias, ep.latency)
@@ -250,13 +318,14 @@ def run_episode(seed: int, index: int, set: str = "constant",
     return out
 
 
-def episode_log(name: str, seed: int, index: int, set: str = "constant"):
+def episode_log(name: str, seed: int, index: int, set: str = "constant",
+                vehicle_file: str | None = None):
     """The closed-loop Log of filter ``name`` (``named_filter``'s) on episode (set, seed,
     index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
-    f = campaign_filter(None)
+    f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    plant = episode_plant(load_vehicle(f.vehicle_file).vehicle, ep)
-    filt, mode = named_filter(name)
+    plant = episode_plant(Vehicle(**f.vehicle), ep)
+    filt, mode = named_filter(name, vehicle_file)
     if filt is not None and hasattr(filt, "reset"):
         filt.reset()
     wrapped = None if filt is None else SensorPath(filt, ep.bias, ep.latency)
@@ -270,13 +339,16 @@ def episode_log(name: str, seed: int, index: int, set: str = "constant"):
 
 def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  filters: tuple[str, ...] = BASE_FILTERS, executor: str = "serial",
-                 workers: int = 2, progress: bool = False) -> list[dict]:
+                 workers: int = 2, progress: bool = False,
+                 vehicle_file: str | None = None) -> list[dict]:
     """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address."""
     filters = tuple(filters)
+    _campaign_car(vehicle_file)
     for name in filters:
-        named_filter(name)  # build (and cache, compile) in this process before workers start
+        # build (and cache, compile) in this process before workers start
+        named_filter(name, vehicle_file)
     indices = list(range(n))
-    args = ([seed] * n, indices, [set] * n, [filters] * n)
+    args = ([seed] * n, indices, [set] * n, [filters] * n, [vehicle_file] * n)
     desc = f"campaign {set}"
     if executor == "serial":
         results = [run_episode(*a) for a in tqdm(list(zip(*args)), desc=desc,
@@ -466,30 +538,35 @@ def write_report(results: list[dict], out: Path, label: str) -> dict:
 
 
 def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str = "serial",
-             workers: int = 2, out: Path | None = None, progress: bool = False) -> str:
-    """Run each set (``episodes[set]`` episodes of ``seed``) by the oracle and the filters;
-    write each set's episodes and the summary (JSON, markdown) into ``out``; return the
-    markdown: the table, the targets and the wall time."""
+             workers: int = 2, out: Path | None = None, progress: bool = False,
+             vehicle_file: str | None = None) -> str:
+    """Run each set (``episodes[set]`` episodes of ``seed``) by the oracle and the filters, on
+    the default car or ``vehicle_file``'s; write each set's episodes and the summary (JSON,
+    markdown) into ``out``; return the markdown: the table, the targets and the wall time."""
     import time  # the wall time of the whole run is part of the report
 
     t0 = time.perf_counter()
     tables = {}
     for name in sets:
         n = episodes[name]
-        print(f"campaign {name}: {n} episodes, seed {seed}, filters {', '.join(filters)}, "
+        car = f" on {vehicle_file}" if vehicle_file else ""
+        print(f"campaign {name}: {n} episodes, seed {seed}, filters {', '.join(filters)}{car}, "
               f"on {executor}", flush=True)
-        results = run_campaign(n, seed, name, tuple(filters), executor, workers, progress)
+        results = run_campaign(n, seed, name, tuple(filters), executor, workers, progress,
+                               vehicle_file)
         tables[name] = (write_report(results, out, f"campaign-{name}") if out is not None
                         else summary_table(results))
     wall = time.perf_counter() - t0
     text = (markdown(tables) + "\n\n" + intervention_markdown(tables) + "\n\n"
             + targets_markdown(tables)
-            + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}, "
+            + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}"
+              + (f", vehicle {vehicle_file}" if vehicle_file else "") + ", "
               f"{executor} ({workers} workers): {wall:.0f} s wall time\n")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "campaign-summary.json").write_text(json.dumps(
-            {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall},
+            {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall,
+             "vehicle_file": vehicle_file},
             indent=1) + "\n")
         (out / "campaign-summary.md").write_text(text)
     return text

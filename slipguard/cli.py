@@ -87,10 +87,13 @@ def cmd_replay(args) -> int:
 
 def cmd_campaign(args) -> int:
     executor = args.dask or ("process" if args.workers > 1 else "serial")
-    filters = args.filters.split(",") if args.filters else campaign.available_filters()
+    vehicle = str(args.vehicle) if args.vehicle else None
+    filters = (args.filters.split(",") if args.filters else
+               campaign.CAR_FILTERS if vehicle else campaign.available_filters())
     sets = campaign.SETS if args.set == "both" else (args.set,)
     print(campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
-                            args.seed, filters, executor, args.workers, args.out, progress=True))
+                            args.seed, filters, executor, args.workers, args.out, progress=True,
+                            vehicle_file=vehicle))
     return 0
 
 
@@ -212,7 +215,10 @@ def build_parser() -> argparse.ArgumentParser:
                       "blend:START:END, sched-true, sched-MU, and bounded- before sched-true, "
                       "sched-MU or friction-aware (default: campaign.available_filters())")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
-    camp.set_defaults(run=cmd_campaign, vehicle=None)
+    camp.add_argument("--vehicle", type=Path, help="another car's vehicle file (e.g. "
+                      "vehicles/cars/bmw-320i.toml): its filters, the asks scaled to it; "
+                      "filters: " + ", ".join(campaign.CAR_FILTERS) + " (the default list)")
+    camp.set_defaults(run=cmd_campaign)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")
     env.add_argument("--out", type=Path, default=Path("out/envelope"))
     env.set_defaults(run=cmd_envelope)

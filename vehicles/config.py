@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import VehicleFileError
 from .provenance import check_inputs, envelope_inputs
+from .tire import MagicFormula, read_tire
 
 
 def package_folder(package: str) -> Path:
@@ -276,6 +277,7 @@ class VehicleConfig:
     d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
     scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
     friction_aware: bool = False  # also the friction estimator and '<prefix>fa_' (needs scheduled)
+    tire: MagicFormula | None = None  # the file's [tire], when it gives Cf, Cr, mu (tire.py)
 
     @property
     def schedule_path(self) -> Path:
@@ -318,6 +320,37 @@ def _checked(data: dict[str, Any], name: str, checks: dict, path: Path) -> dict[
             raise VehicleFileError(f"{where} key '{key}' {demand} (got {value!r})")
         values[key] = value
     return values
+
+
+# The numbers a [tire] section gives the model (vehicles/tire.py's rule) instead of [vehicle].
+TIRE_DERIVED = ("Cf", "Cr", "mu")
+
+
+def _vehicle_numbers(data: dict[str, Any], path: Path) -> dict[str, float]:
+    """[vehicle]'s numbers; with a [tire] section, Cf, Cr and mu come from it by the rule of
+    ``vehicles/tire.py`` (C_axle = k_y Fz,axle at the static load, mu = mu_y) and must not
+    also be in [vehicle] (one home for each number)."""
+    if "tire" not in data:
+        return _checked(data, "vehicle", _VEHICLE_CHECKS, path)
+    both = [k for k in TIRE_DERIVED if k in _section(data, "vehicle", path)]
+    if both:
+        raise VehicleFileError(f"{path}: [vehicle] keys {both} come from [tire] (its rule: "
+                               "vehicles/tire.py); remove them from [vehicle]")
+    checks = {k: v for k, v in _VEHICLE_CHECKS.items() if k not in TIRE_DERIVED}
+    values = _checked(data, "vehicle", checks, path)
+    tire = vehicle_tire(data, path)
+    wheelbase = values["lf"] + values["lr"]
+    weight = values["m"] * values["g"]
+    values.update(Cf=tire.axle_stiffness(weight * values["lr"] / wheelbase),
+                  Cr=tire.axle_stiffness(weight * values["lf"] / wheelbase), mu=tire.mu_y)
+    return values
+
+
+def vehicle_tire(data: dict[str, Any], path: Path) -> MagicFormula | None:
+    """The file's magic-formula tire ([tire]), or None when the file states Cf, Cr, mu."""
+    if "tire" not in data:
+        return None
+    return read_tire(_section(data, "tire", path), f"{path}: [tire]")
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -414,7 +447,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     name = vsec.get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
         raise VehicleFileError(f"{path}: [vehicle] key 'name' must be a word (got {name!r})")
-    vehicle = Vehicle(name=name, **_checked(data, "vehicle", _VEHICLE_CHECKS, path))
+    vehicle = Vehicle(name=name, **_vehicle_numbers(data, path))
     envelope = Envelope(**_checked(data, "envelope", _ENVELOPE_CHECKS, path))
     gains = Gains(**_checked(data, "filter", _GAINS_CHECKS, path))
     fsec = _section(data, "filter", path)
@@ -473,4 +506,4 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
                          single_precision=flags["single_precision"],
                          scheduled=flags["scheduled"], d_margin=d_margin,
-                         friction_aware=flags["friction_aware"])
+                         friction_aware=flags["friction_aware"], tire=vehicle_tire(data, path))
