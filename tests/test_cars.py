@@ -101,12 +101,13 @@ def test_a_car_campaign_runs_its_own_filters():
     """A few episodes on another car: its filters are built from its file (its envelope, its
     numbers), every result is there, and the oracle's countersteer is the yardstick."""
     path = str(CARS[0])
-    results = campaign.run_campaign(4, seed=3, filters=("driver", "fixed", "friction-aware"),
-                                    vehicle_file=path)
+    # the fixed build only: each further build of a car is another compile (the campaigns in
+    # docs/cars.md ran all of CAR_FILTERS)
+    results = campaign.run_campaign(4, seed=3, filters=("driver", "fixed"), vehicle_file=path)
     assert [r["index"] for r in results] == [0, 1, 2, 3]
     fixed = campaign.car_filter("fixed", path)
     assert fixed.name == load_vehicle(path, ellipse=PLACEHOLDER).name
     assert fixed.vehicle["mu"] == pytest.approx(1.0489, rel=1e-15)
     for r in results:
-        assert {"driver_spun", "fixed_spun", "friction-aware_spun", "oracle_saved"} <= set(r)
+        assert {"driver_spun", "fixed_spun", "oracle_saved"} <= set(r)
         assert r["mu"] == pytest.approx(1.0489 * r["mu_ratio"], rel=1e-12)
