@@ -26,8 +26,8 @@ same car, driver, noise, bias and latency:
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
 - ``bounded``, ``bounded-sched-true``, ``bounded-sched-MU``, ``bounded-friction-aware``: the
-  same with the one-step ECBF filter (``vehicles/marty-bounded.toml``, the default before the
-  backup variant). ``bounded`` is the reference of the drift comparison when it runs.
+  same with the one-step ECBF filter (``vehicles/marty-bounded.toml``). ``bounded`` is the
+  reference of the drift comparison when it runs.
 
 The numbers above are the default car's (MARTY); on another vehicle file (``vehicle_file``,
 ``slipguard campaign --vehicle FILE``) the driver's asks and the start scale with the car

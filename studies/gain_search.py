@@ -2,9 +2,8 @@
 gains, and ``python -m studies.gain_search --held-out``: today's gains on data the search never
 saw, and ``python -m studies.gain_search --plateau``: is the chosen point on a plateau?
 
-The filter searched is the one-step ECBF filter (variant "bounded", vehicles/marty-bounded.toml:
-the default before the backup variant, ``SafetyFilter.bounded()``); "the default vehicle file"
-below is that file.
+The filter searched is the one-step ECBF filter (variant "bounded", vehicles/marty-bounded.toml,
+``SafetyFilter.bounded()``); "the default vehicle file" below is that file.
 
 Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped bounded filter with
 those gains (a copy of the default vehicle file with the four keys set, generated and compiled

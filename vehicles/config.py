@@ -39,8 +39,8 @@ def package_folder(package: str) -> Path:
 VEHICLES_DIR = Path(__file__).resolve().parent
 GENERATED_DIR = package_folder("slipguard.generated")
 DEFAULT_VEHICLE = VEHICLES_DIR / "marty.toml"
-# The same car with the one-step ECBF filter (variant "bounded"; the default before the backup
-# variant): the comparisons' reference and the scheduled ellipse's owner.
+# The same car with the one-step ECBF filter (variant "bounded"): the comparisons' reference and
+# the scheduled ellipse's owner.
 BOUNDED_VEHICLE = VEHICLES_DIR / "marty-bounded.toml"
 # The folder that the subpackages' folders share: the checkout's root (where tests/, the C
 # harness and examples/ live) under an editable install, the installed slipguard/ folder
