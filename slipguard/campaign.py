@@ -65,6 +65,7 @@ from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, in
 from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
+from .sim.scaling import ask_scales
 from .sim.sensors import SensorPath
 from .sim.variants import blend_variant, margin_folder, margin_variant, switch_variant
 from .stats import wilson
@@ -201,23 +202,6 @@ class Episode:
 
     def mu_at(self, t: float) -> float:
         return self.plant.mu if self.t_drop is None or t < self.t_drop else self.mu_after
-
-
-def _ask_measures(f) -> tuple[float, float, float]:
-    """(v_ref [m/s], road-wheel stop [rad], rear friction-limit torque mu Fz,r r_w [N m]) of
-    filter f's car."""
-    v = f.vehicle
-    fz_r = v["m"] * v["g"] * v["lf"] / (v["lf"] + v["lr"])
-    return f.envelope["v_ref"], f.envelope["delta_max"], v["mu"] * fz_r * v["rw"]
-
-
-def ask_scales(f) -> tuple[float, float, float]:
-    """(speed, steering, torque) scales of filter f's car against the default car's (MARTY,
-    whose numbers the episode's draws state): its v_ref, road-wheel stop and rear friction-limit
-    torque, each over MARTY's. Exactly 1 for MARTY (each a number over itself), so its
-    episodes are the same draws to the last bit."""
-    ref = _ask_measures(campaign_filter(None))
-    return tuple(mine / theirs for mine, theirs in zip(_ask_measures(f), ref))
 
 
 def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:

@@ -111,3 +111,23 @@ def test_a_car_campaign_runs_its_own_filters():
     for r in results:
         assert {"driver_spun", "fixed_spun", "oracle_saved"} <= set(r)
         assert r["mu"] == pytest.approx(1.0489 * r["mu_ratio"], rel=1e-12)
+
+
+def test_the_papers_scenarios_scale_with_the_car():
+    """The scenarios' asks are MARTY's times the car's scales (exactly MARTY's on MARTY), and on
+    another car the default filter keeps the initiation the driver alone spins."""
+    from slipguard.sim.runs import run_scenario, vehicle_of
+    from slipguard.sim.scaling import ask_scales
+    from slipguard.sim.scenarios import scenario
+
+    marty = campaign.campaign_filter(None)
+    car = campaign.car_filter("fixed", str(CARS[0]))
+    mine = scenario("initiation", vehicle_of(marty), scales=ask_scales(marty))
+    assert (mine.x0[2], mine.handwheel, mine.torque) == (7.0, 1.5, 856.0)  # exact: same-machine
+    speed, steer, torque = ask_scales(car)
+    s = scenario("transition", vehicle_of(car), scales=(speed, steer, torque))
+    assert s.x0[2] == pytest.approx(7.0 * speed, rel=1e-15)
+    assert (s.handwheel, s.torque) == pytest.approx((1.5 * steer, 800.0 * torque), rel=1e-15)
+    _, alone = run_scenario(car, "initiation", filtered=False)
+    _, kept = run_scenario(car, "initiation")
+    assert alone["spun_out"] and not kept["spun_out"] and kept["min_h"] >= -0.02

@@ -12,6 +12,7 @@ from .driver import TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
 from .plant import Plant
+from .scaling import ask_scales
 from .scenarios import SCENARIO_NAMES, scenario
 
 # The scenarios' car is the filter's own model (the paper's simulations): same friction, static
@@ -42,9 +43,9 @@ def reference_h(f):
 
 def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
                  driver: TrackingDriver = SCENARIO_DRIVER) -> tuple[Log, dict]:
-    """One scenario run; returns its log and summary."""
+    """One scenario run (its asks scaled to f's car); returns its log and summary."""
     vehicle = vehicle_of(f)
-    s = scenario(name, vehicle, clockwise)
+    s = scenario(name, vehicle, clockwise, scales=ask_scales(f))
     log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f),
                    f if filtered else None, s.duration)
     summary = summarize(log, reference_h(f), vehicle.steering_ratio)

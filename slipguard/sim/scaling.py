@@ -1,0 +1,36 @@
+"""How the drivers' asks scale from the default car (MARTY) to another car.
+
+The paper's scenarios and the campaign's episodes state their asks for MARTY: speeds, road-wheel
+and handwheel angles, torques. On another car they scale by three ratios of that car's numbers
+over MARTY's: its envelope speed v_ref, its road-wheel stop delta_max, and its rear friction-limit
+torque mu Fz,r r_w. Each ratio is a number over itself on MARTY, so exactly 1: MARTY's runs are
+the same to the last bit.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+from ..vehicles.config import load_vehicle
+
+
+def ask_measures(vehicle, envelope) -> tuple[float, float, float]:
+    """(v_ref [m/s], road-wheel stop [rad], rear friction-limit torque mu Fz,r r_w [N m]) of a
+    car, from mappings of its vehicle and envelope numbers (a filter's ``vehicle`` and
+    ``envelope``)."""
+    fz_r = vehicle["m"] * vehicle["g"] * vehicle["lf"] / (vehicle["lf"] + vehicle["lr"])
+    return envelope["v_ref"], envelope["delta_max"], vehicle["mu"] * fz_r * vehicle["rw"]
+
+
+@lru_cache(maxsize=1)
+def _marty() -> tuple[float, float, float]:
+    """MARTY's measures, from the default vehicle file."""
+    config = load_vehicle()
+    v, e = config.vehicle, config.envelope
+    return ask_measures({k: getattr(v, k) for k in ("m", "g", "lf", "lr", "mu", "rw")},
+                        {"v_ref": e.v_ref, "delta_max": e.delta_max})
+
+
+def ask_scales(f) -> tuple[float, float, float]:
+    """(speed, steering, torque) scales of filter f's car against MARTY's (module doc)."""
+    return tuple(mine / theirs for mine, theirs in zip(ask_measures(f.vehicle, f.envelope),
+                                                        _marty()))
