@@ -63,6 +63,7 @@ from .sim.driver import TrackingDriver, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
 from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
 from .sim.policy import RecoveryPolicy
+from .sim.runs import vehicle_of
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
 from .sim.scaling import ask_scales
@@ -70,7 +71,7 @@ from .sim.sensors import SensorPath
 from .sim.variants import blend_variant, margin_folder, margin_variant, switch_variant
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import Ellipse, Vehicle, envelope_path_for, write_vehicle_variant
+from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
@@ -268,7 +269,7 @@ def run_episode(seed: int, index: int, set: str = "constant",
     ``vehicle_file``: another car (its filters and scaled asks; module doc)."""
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    vehicle = Vehicle(**f.vehicle)  # the numbers its C was generated with
+    vehicle = vehicle_of(f)  # the numbers its C was generated with
     e = Ellipse(*(f.ellipse[k] for k in "abcd"))
     plant = episode_plant(vehicle, ep)
     out = {"set": set, "index": index, "mu": ep.plant.mu, "mu_ratio": ep.mu_ratio,
@@ -308,7 +309,7 @@ def episode_log(name: str, seed: int, index: int, set: str = "constant",
     index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    plant = episode_plant(Vehicle(**f.vehicle), ep)
+    plant = episode_plant(vehicle_of(f), ep)
     filt, mode = named_filter(name, vehicle_file)
     if filt is not None and hasattr(filt, "reset"):
         filt.reset()

@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import VehicleFileError
 from .provenance import check_inputs, envelope_inputs
-from .tire import MagicFormula, read_tire
+from .tire import TIRE_KEYS, MagicFormula, read_tire
 
 
 def package_folder(package: str) -> Path:
@@ -339,10 +339,9 @@ def _vehicle_numbers(data: dict[str, Any], path: Path) -> dict[str, float]:
     checks = {k: v for k, v in _VEHICLE_CHECKS.items() if k not in TIRE_DERIVED}
     values = _checked(data, "vehicle", checks, path)
     tire = vehicle_tire(data, path)
-    wheelbase = values["lf"] + values["lr"]
-    weight = values["m"] * values["g"]
-    values.update(Cf=tire.axle_stiffness(weight * values["lr"] / wheelbase),
-                  Cr=tire.axle_stiffness(weight * values["lf"] / wheelbase), mu=tire.mu_y)
+    loads = Vehicle(name="", Cf=math.nan, Cr=math.nan, mu=tire.mu_y, **values)  # Fz_f, Fz_r
+    values.update(Cf=tire.axle_stiffness(loads.Fz_f), Cr=tire.axle_stiffness(loads.Fz_r),
+                  mu=tire.mu_y)
     return values
 
 
@@ -350,7 +349,9 @@ def vehicle_tire(data: dict[str, Any], path: Path) -> MagicFormula | None:
     """The file's magic-formula tire ([tire]), or None when the file states Cf, Cr, mu."""
     if "tire" not in data:
         return None
-    return read_tire(_section(data, "tire", path), f"{path}: [tire]")
+    section, where = _section(data, "tire", path), f"{path}: [tire]"
+    return read_tire(section.get("model"), {k: _number(section, k, where) for k in TIRE_KEYS},
+                     where)
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

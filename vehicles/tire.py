@@ -49,24 +49,19 @@ class MagicFormula:
         return self.k_y * Fz_axle
 
 
-# [tire] keys: the file's name for each field (CommonRoad's p_*y1 names), and the checks
-TIRE_KEYS = {"C": "p_cy1", "mu_y": "p_dy1", "E": "p_ey1", "k_y": "p_ky1"}
+# [tire] keys: the file's name (CommonRoad's p_*y1) of each field
+TIRE_FIELDS = {"p_cy1": "C", "p_dy1": "mu_y", "p_ey1": "E", "p_ky1": "k_y"}
+TIRE_KEYS = tuple(TIRE_FIELDS)
 
 
-def read_tire(section: dict, where: str) -> MagicFormula:
-    """The [tire] section's formula, checked: model = "magic-formula", a shape factor in (1, 2)
-    (so the curve has a single peak), a positive peak friction, E < 1 and a nonzero k_y (the
-    files' sign convention varies: its magnitude is used)."""
-    if section.get("model") != "magic-formula":
-        raise VehicleFileError(f"{where} key 'model' must be \"magic-formula\" "
-                               f"(got {section.get('model')!r})")
-    values = {}
-    for field, key in TIRE_KEYS.items():
-        value = section.get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
-            raise VehicleFileError(f"{where}: key '{key}' must be a finite number (got {value!r})")
-        values[field] = float(value)
+def read_tire(model, numbers: dict[str, float], where: str) -> MagicFormula:
+    """The [tire] section's formula from its model name and its numbers (TIRE_KEYS, already
+    read as finite numbers), checked: model = "magic-formula", a shape factor in (1, 2) (so the
+    curve has a single peak), a positive peak friction, E < 1 and a nonzero k_y (the files'
+    sign convention varies: its magnitude is used)."""
+    if model != "magic-formula":
+        raise VehicleFileError(f"{where} key 'model' must be \"magic-formula\" (got {model!r})")
+    values = {TIRE_FIELDS[key]: value for key, value in numbers.items()}
     if not 1.0 < values["C"] < 2.0:
         raise VehicleFileError(f"{where} key 'p_cy1' must be in (1, 2) (got {values['C']!r})")
     if not values["mu_y"] > 0.0:

@@ -10,27 +10,24 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..vehicles.config import load_vehicle
+from ..vehicles.config import Vehicle, load_vehicle
 
 
-def ask_measures(vehicle, envelope) -> tuple[float, float, float]:
+def ask_measures(vehicle: Vehicle, envelope) -> tuple[float, float, float]:
     """(v_ref [m/s], road-wheel stop [rad], rear friction-limit torque mu Fz,r r_w [N m]) of a
-    car, from mappings of its vehicle and envelope numbers (a filter's ``vehicle`` and
-    ``envelope``)."""
-    fz_r = vehicle["m"] * vehicle["g"] * vehicle["lf"] / (vehicle["lf"] + vehicle["lr"])
-    return envelope["v_ref"], envelope["delta_max"], vehicle["mu"] * fz_r * vehicle["rw"]
+    car: its model numbers and a mapping of its envelope's."""
+    return envelope["v_ref"], envelope["delta_max"], vehicle.tau_friction_limit
 
 
 @lru_cache(maxsize=1)
 def _marty() -> tuple[float, float, float]:
     """MARTY's measures, from the default vehicle file."""
     config = load_vehicle()
-    v, e = config.vehicle, config.envelope
-    return ask_measures({k: getattr(v, k) for k in ("m", "g", "lf", "lr", "mu", "rw")},
-                        {"v_ref": e.v_ref, "delta_max": e.delta_max})
+    e = config.envelope
+    return ask_measures(config.vehicle, {"v_ref": e.v_ref, "delta_max": e.delta_max})
 
 
 def ask_scales(f) -> tuple[float, float, float]:
     """(speed, steering, torque) scales of filter f's car against MARTY's (module doc)."""
-    return tuple(mine / theirs for mine, theirs in zip(ask_measures(f.vehicle, f.envelope),
-                                                        _marty()))
+    mine = ask_measures(Vehicle(**dict(f.vehicle)), f.envelope)  # the numbers of f's C
+    return tuple(m / theirs for m, theirs in zip(mine, _marty()))
