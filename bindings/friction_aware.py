@@ -17,7 +17,7 @@ from ..codegen.status import ACTIVE_RECOVERY, EstStatus, Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
 from .filter import NU, NX, _matrix, _vector, info_dtype
 from .library import (CompiledFilter, _envelope_for, _record, bounded_prefix, build_key,
-                      cache_dir, committed, load_extension)
+                      cache_dir, committed, compile_extension, load_extension, publish)
 from .scheduled import ScheduledFilter
 
 _STATUS = {int(s): s for s in Status}
@@ -122,15 +122,21 @@ class FrictionAwareFilter:
             raise ValueError(f"{path}: a friction-aware filter needs [codegen] scheduled = true "
                              "and friction_aware = true")
         key = build_key(path, config.envelope_path)
-        folder = root / f"{config.name}-fa-{key}"
-        # the scheduled build only; generate adds the estimator(s) and the friction-aware step
-        files = generate(config, folder, [Build(config.prefix + "sched_", scheduled=True)])
         p = config.prefix
-        sources = [folder / f"{p}{b}filter.c" for b in ("sched_", "est_", "fa_")]
-        missing = [s for s in sources if s not in {f.source for f in files}]
-        if missing:
-            raise RuntimeError(f"{path}: codegen did not write {missing}")
-        ffi, lib = load_extension(sources, f"_slipguard_{p}fa_{key}")
+        names = [f"{p}{b}filter.c" for b in ("sched_", "est_", "fa_")]
+        module_name = f"_slipguard_{p}fa_{key}"
+
+        def make(tmp: Path) -> None:
+            # the scheduled build only; generate adds the estimator(s) and the friction-aware step
+            files = generate(config, tmp, [Build(p + "sched_", scheduled=True)])
+            missing = [n for n in names if tmp / n not in {f.source for f in files}]
+            if missing:
+                raise RuntimeError(f"{path}: codegen did not write {missing}")
+            compile_extension([tmp / n for n in names], module_name)
+
+        folder = publish(root / f"{config.name}-fa-{key}", make)
+        sources = [folder / n for n in names]
+        ffi, lib = load_extension(sources, module_name)
         sched = ScheduledFilter(CompiledFilter(ffi, lib, _record(sources[0]), sources[0]))
         return cls(mu0, CompiledFilter(ffi, lib, _record(sources[2]), sources[2]), sched)
 

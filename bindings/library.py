@@ -2,7 +2,9 @@
 
 A compiled filter is a cffi ``(ffi, lib)`` pair plus the JSON record it was generated with.
 ``from_config`` builds for a vehicle file that has no committed filter: codegen into a cache
-folder (``$SLIPGUARD_CACHE``, default ``~/.cache/slipguard``), compile with cffi, import.
+folder (``$SLIPGUARD_CACHE``, default ``~/.cache/slipguard``), compile with cffi, import. Each
+cache folder is filled privately and renamed into place whole (``publish``), so processes that
+build the same filter at once never see each other's half-written files.
 """
 from __future__ import annotations
 
@@ -11,13 +13,15 @@ import importlib.util
 import json
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 import sysconfig
+import tempfile
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from ..vehicles.config import (BOUNDED_VEHICLE, GENERATED_DIR, Ellipse, envelope_path_for,
                                load_vehicle, package_folder)
@@ -130,6 +134,27 @@ def _code_name(path: Path) -> str:
     raise ValueError(f"{path} is in none of {_CODE_PACKAGES}")
 
 
+def publish(folder: Path, make: Callable[[Path], object]) -> Path:
+    """``folder``, made once: ``make`` fills a private temporary sibling, which is then renamed
+    to ``folder`` in one step, so a cache folder that exists is complete. When several
+    processes race for the same folder, the first rename wins and the others discard their
+    copies and use it."""
+    if folder.is_dir():
+        return folder
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    try:
+        make(tmp)
+        try:
+            os.rename(tmp, folder)
+        except OSError:
+            if not folder.is_dir():  # not a lost race: a real error
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return folder
+
+
 def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
     """The envelope file whose recorded inputs are this vehicle file's: the committed one of
     its name if it matches, else one fitted earlier into the cache (keyed by those inputs,
@@ -145,11 +170,12 @@ def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
     if committed_file.exists() and not input_differences(_toml(committed_file).get("inputs"),
                                                          expected):
         return committed_file
-    folder = cache / f"envelope-{inputs_digest(expected)}"
+    folder = publish(cache / f"envelope-{inputs_digest(expected)}",
+                     lambda tmp: write_envelope(compute_envelope(config), tmp))
     for found in sorted(folder.glob("*.envelope.toml")):
         if not input_differences(_toml(found).get("inputs"), expected):
             return found
-    return write_envelope(compute_envelope(config), folder)
+    raise RuntimeError(f"{folder} holds no envelope file of {vehicle_path}'s inputs")
 
 
 def build_key(vehicle_path: Path, envelope_path: Path) -> str:
@@ -187,19 +213,28 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
         raise ValueError(f"{vehicle_path}: asks for no scheduled build "
                          "(set scheduled = true in its [codegen] table)")
     module_name = f"_slipguard_{chosen[0].prefix}{key}"
-    files = generate(config, folder, chosen[:1])[0]
-    return compile_generated(files.source, module_name)
+    source_name = f"{chosen[0].prefix}filter.c"
+
+    def make(tmp: Path) -> None:
+        source = generate(config, tmp, chosen[:1])[0].source
+        compile_extension([source], module_name)
+
+    return compile_generated(publish(folder, make) / source_name, module_name)
+
+
+def compile_extension(sources: list[Path], module_name: str) -> Path:
+    """Compile generated ``sources`` (each with its .h and .cdef; several are linked into one
+    module) into the cffi extension ``module_name`` in the first one's folder, with the
+    package's flags (``build_ffi.COMPILE_ARGS``): the one compile path of every filter built at
+    run time. Returns the shared object."""
+    return Path(make_ffibuilder(module_name, sources).compile(tmpdir=str(sources[0].parent)))
 
 
 def load_extension(sources: list[Path], module_name: str):
-    """(ffi, lib) of the cffi extension ``module_name`` built from generated ``sources`` (each
-    with its .h and .cdef; several are linked into one module) in the first one's folder,
-    with the package's flags (``build_ffi.COMPILE_ARGS``), reusing an earlier build of that
-    name. The one compile path of every filter built at run time."""
+    """(ffi, lib) of the cffi extension ``module_name`` of generated ``sources``, compiled
+    (``compile_extension``) unless an earlier build of that name is in their folder."""
     folder = sources[0].parent
-    built = list(folder.glob(f"{module_name}*.so"))
-    if not built:
-        built = [Path(make_ffibuilder(module_name, sources).compile(tmpdir=str(folder)))]
+    built = list(folder.glob(f"{module_name}*.so")) or [compile_extension(sources, module_name)]
     if module_name not in sys.modules:
         spec = importlib.util.spec_from_file_location(module_name, built[0])
         module = importlib.util.module_from_spec(spec)
