@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope schedule test test-quick demo bench bench-peers campaign clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test test-quick demo reproduce bench bench-peers campaign clean tools ctest fuzz
 
 all: install
 
@@ -68,11 +68,12 @@ fuzz:
 # The generated C on 32-bit ARM (examples/ecu, make cross and make qemu there): bare-metal
 # objects for Cortex-M7 and Cortex-R5 (sizes, .data/.bss 0, stack) and the ARM Linux build run
 # under qemu-arm against x86-64. Its Debian toolchains (about 800 MB) are installed with apt-get
-# when missing and we are root; make test runs these checks only when they are already there.
+# when missing and we are root; then the tables are printed and tests/test_cross.py (marked
+# cross, which make test leaves out: about 100 s) checks them.
 CROSS_TOOLS := arm-none-eabi-gcc:gcc-arm-none-eabi \
                arm-linux-gnueabihf-gcc:gcc-arm-linux-gnueabihf qemu-arm:qemu-user
-.PHONY: cross cross-status
-cross:
+.PHONY: cross
+cross: install
 	@missing=""; for t in $(CROSS_TOOLS); do command -v $${t%%:*} >/dev/null || \
 	  missing="$$missing $${t#*:}"; done; \
 	[ -f /usr/include/newlib/math.h ] || missing="$$missing libnewlib-arm-none-eabi"; \
@@ -84,23 +85,27 @@ cross:
 	  else echo "cross: missing$$missing and not root: install them (Debian)"; exit 1; fi; \
 	fi
 	$(MAKE) -s -C examples/ecu cross qemu
+	$(PY) -m pytest -q -m cross tests/test_cross.py
 
-cross-status:
-	@for t in $(CROSS_TOOLS); do command -v $${t%%:*} >/dev/null || \
-	  { echo "cross: $${t%%:*} missing: the 32-bit ARM checks (tests/test_cross.py) are" \
-	    "skipped; make cross installs the toolchains and runs them"; exit 0; }; done
-
-# The full gate: the C harness with sanitizers, then every test (tests/test_codegen.py checks
-# that codegen writes exactly the committed generated/, so no separate codegen run).
-test: tools install ctest cross-status
-	$(PY) -m pytest -q tests
+# The full gate: the C harness with sanitizers, then every test but the ARM toolchain checks
+# (make cross), on both cores (tests/test_codegen.py checks that codegen writes exactly the
+# committed generated/, so no separate codegen run).
+test: tools install ctest
+	$(PY) -m pytest -q -n 2 --dist loadfile -m "not cross" tests
 
 # The inner loop: the Python tests not marked slow, without the C harness (about 40 s).
 test-quick: install
 	$(PY) -m pytest -q -m "not slow" tests
 
+# The main job: the safe set, the paper's scenarios, the figure-8, the intervention figures and
+# the headline table on a sample of the held-out campaign (a few minutes).
 demo: install
 	$(PY) -m slipguard.demo --out $(OUT)
+
+# The rest behind docs/results.md: the scheduled and friction-aware runs, every filter side by
+# side, a short benchmark (the campaign is make campaign).
+reproduce: install
+	$(PY) -m slipguard.reproduce --out $(OUT)
 
 bench: install
 	$(PY) -m slipguard.bench
@@ -114,11 +119,12 @@ bench-peers: install
 	$(PY) -m slipguard.bench_peers
 
 # The robustness campaign on held-out seed 20000 (10000-19999 have been reported on): 1000
-# constant-friction + 500 friction-drop episodes, each by the oracle and every available filter
-# (wall time: README).
+# constant-friction + 500 friction-drop episodes, each by the oracle and the filters of the
+# README's table and docs/results.md's, then the headline table (about 25 min on 2 cores).
+CAMPAIGN_FILTERS ?= driver,paper,bounded,fixed,fixed-switch,friction-aware,friction-aware-switch
 campaign: install
 	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
-		--seed 20000 --out $(OUT)/campaign
+		--seed 20000 --filters $(CAMPAIGN_FILTERS) --out $(OUT)/campaign
 
 # The filter as FMI 2.0 co-simulation FMUs (sources inside, a linux64 binary; the FMI headers
 # come from fmpy, a test dependency): out/fmu/marty.fmu (fixed) and out/fmu/marty_sched.fmu.

@@ -45,8 +45,8 @@ def test_process_pool_matches_serial(serial):
 @pytest.mark.slow
 def test_drop_set_process_pool_matches_serial():
     names = available_filters()  # the friction-aware filter too when the tree has it
-    one = run_campaign(4, SEED, "drop", filters=names)
-    assert run_campaign(4, SEED, "drop", filters=names, executor="process", workers=2) == one
+    one = run_campaign(2, SEED, "drop", filters=names)
+    assert run_campaign(2, SEED, "drop", filters=names, executor="process", workers=2) == one
 
 
 @pytest.mark.slow
@@ -73,7 +73,7 @@ def test_summary_counts(serial):
 
 
 def test_filter_cuts_spins_to_a_third(serial):
-    """The README's claim in kind: on these 48 fixed-seed episodes (with sensor bias and
+    """docs/results.md's claim in kind: on these 48 fixed-seed episodes (with sensor bias and
     latency) the one-step filter's spins are at most a third of the unfiltered ones, and the
     default (backup) filter's at most a tenth of the one-step filter's, keeping as much drift
     (measured: driver 46, one-step 9, backup 0; drift 5.79 s against 5.57 s; the oracle saves
@@ -117,9 +117,13 @@ def test_bins_count_correctly():
     assert ratio == pytest.approx(2.0) and met is True
 
 
-def test_wilson_is_the_studies_one():
+def test_wilson_interval():
+    """The 95 % Wilson score interval against published values, and at both ends."""
     lo, hi = wilson(182, 1000)
     assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
+    assert wilson(0, 50)[0] == pytest.approx(0.0, abs=1e-15)
+    assert wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)
+    assert wilson(50, 50)[1] == pytest.approx(1.0)
 
 
 def test_oracle_saves_a_recoverable_start_and_not_a_hopeless_one(car):

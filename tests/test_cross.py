@@ -2,9 +2,10 @@
 .data/.bss, static stack) and the ARM Linux build under qemu-arm against x86-64
 (examples/ecu: make cross, make qemu; the rules are in examples/ecu/armcheck.py).
 
-Skipped, saying so, when the toolchains are not installed: the top-level `make cross` installs
-them (Debian gcc-arm-none-eabi libnewlib-arm-none-eabi gcc-arm-linux-gnueabihf qemu-user,
-about 800 MB) and runs both targets."""
+The toolchain checks are marked `cross`: the top-level `make cross` installs the toolchains
+(Debian gcc-arm-none-eabi libnewlib-arm-none-eabi gcc-arm-linux-gnueabihf qemu-user, about
+800 MB) and runs them; `make test` runs only the rules' own tests here. Without the toolchains
+the checks are skipped, saying so."""
 from __future__ import annotations
 
 import importlib.util
@@ -20,9 +21,15 @@ ECU = Path(__file__).resolve().parents[1] / "examples" / "ecu"
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-size", "arm-none-eabi-nm",
          "arm-linux-gnueabihf-gcc", "qemu-arm", "make")
 MISSING = [t for t in TOOLS if shutil.which(t) is None]
-needs_tools = pytest.mark.skipif(
+_skip_without_tools = pytest.mark.skipif(
     bool(MISSING), reason=f"{', '.join(MISSING)} not installed: the 32-bit ARM cross-build and "
     "qemu checks are skipped (`make cross` installs the Debian toolchains and runs them)")
+
+
+def needs_tools(test):
+    """A check on the ARM toolchains: marked ``cross`` (the long tier, run by ``make cross``,
+    not ``make test``) and skipped, saying so, where the toolchains are missing."""
+    return pytest.mark.cross(_skip_without_tools(test))
 
 
 def _armcheck():
@@ -104,8 +111,8 @@ def test_qemu_arm_matches_x86_64(build):
     for b in ("f32", "bounded_f32"):  # the float builds: the same bits on ARM
         assert re.search(rf"{b} +drive.csv, ARM vs x86-64: ok  4000 rows, (\d+) of \1 reals "
                          r"bit-identical \(all\)", text)
-    assert "bounded_f32 vs bounded on ARM, -gen-valid 100000 (the README's class): ok" in text
-    assert f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (the README's class): ok" in text
+    assert "bounded_f32 vs bounded on ARM, -gen-valid 100000 (docs/verification.md's class): ok" in text
+    assert f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (docs/verification.md's class): ok" in text
 
 
 # ---- the comparison rules themselves (no toolchain needed) --------------------------------

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_schedule import check_grid_points
+from schedule_checks import check_grid_points
 
 from slipguard.symbolic.envelope_file import read_settings
 from slipguard.symbolic.envelope_fit import compute_envelope, load_config

@@ -33,7 +33,6 @@ from fmpy.validation import validate_fmu  # noqa: E402
 DRIVE = REPO_ROOT / "examples" / "ecu" / "drive.csv"
 REAL_OUT = ("delta_dot", "tau_dot", "h", "slack", "blend")
 BOOL_OUT = ("active", "clipped", "recovery")
-FA_AVAILABLE = (GENERATED_DIR / "slipguard_fa_filter.h").exists()
 
 
 def bits(a) -> np.ndarray:
@@ -395,14 +394,6 @@ def test_cli_writes_the_fmu(tmp_path, capsys):
     assert "marty.fmu" in capsys.readouterr().out
 
 
-@pytest.mark.skipif(FA_AVAILABLE, reason="the friction-aware filter exists")
-def test_friction_aware_says_it_is_not_available_yet(tmp_path, capsys):
-    assert cli.main(["fmu", "--filter", "friction-aware", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
-    assert "not available yet" in err and "slipguard_fa_filter.h" in err
-    assert not list(tmp_path.glob("*.fmu"))
-
-
 STAND_IN_H = """#ifndef SLIPGUARD_FA_FILTER_H
 #define SLIPGUARD_FA_FILTER_H
 typedef double slipguard_fa_real;
@@ -473,7 +464,6 @@ def test_a_filter_with_state_advances_once_per_step(tmp_path):
 FA_OUT = ("mu_hat", "mu_sigma", "mu_used")
 
 
-@pytest.mark.skipif(not FA_AVAILABLE, reason="generated/slipguard_fa_filter.h not there yet")
 def test_friction_aware_fmu_on_the_drive_log(tmp_path):
     """The friction-aware FMU validates, carries the estimator's and the scheduled filter's
     sources, and on the drive log answers as FrictionAwareFilter.step does, bit for bit, its

@@ -41,19 +41,53 @@ def deviations() -> dict[str, str]:
     return {rule: reason.strip() for rule, reason in rows}
 
 
+def code_of(source) -> str:
+    """The source and the headers it includes from generated/, without comments and with the
+    file's own symbol prefix replaced by one placeholder: two files with the same code_of are
+    token for token the same C under another prefix, so a checker finds the same in both."""
+    prefix = source.name[: -len("filter.c")]
+    parts = []
+    for path in [source, *(GENERATED_DIR / h for h in sorted(set(re.findall(
+            r'^#include "([^"]+)"', source.read_text(), re.M))))]:
+        text = re.sub(r"/\*.*?\*/|//[^\n]*", "", path.read_text(), flags=re.S)
+        parts.append(text.replace(prefix, "P_").replace(prefix.upper(), "P_"))
+    return "\n".join(parts)
+
+
+def representatives() -> dict[str, str]:
+    """Each source's name -> the name of the first source with the same ``code_of`` (itself
+    for the first): the estimators of the two families are one code under two prefixes."""
+    first: dict[str, str] = {}
+    return {s.name: first.setdefault(code_of(s), s.name) for s in SOURCES}
+
+
+def test_sources_share_code_only_when_identical_under_the_prefix():
+    """A file is represented by another only when their code, comments aside, differs by
+    nothing but the prefix: the estimators of the two families, float and double; every other
+    build (fixed, float, scheduled, friction-aware of each family, the paper's, the car) has
+    code of its own."""
+    rep = representatives()
+    shared = {name: r for name, r in rep.items() if name != r}
+    assert shared == {"slipguard_est_filter.c": "slipguard_bounded_est_filter.c",  # exact: codegen-text
+                      "slipguard_f32_est_filter.c": "slipguard_bounded_f32_est_filter.c"}
+
+
 @pytest.fixture(scope="module")
 def findings() -> dict[str, list[tuple[str, str]]]:
-    """source name -> [(rule, 'file:line: text')], from one cppcheck run per file."""
-    def check(source):
+    """source name -> [(rule, 'file:line: text')], from one cppcheck run per distinct code
+    (``representatives``; a represented file gets its representative's findings)."""
+    def check(name):
         run = subprocess.run(["cppcheck", "--addon=misra", "--std=c99", f"-I{GENERATED_DIR}",
-                              "--quiet", str(source)], capture_output=True, text=True,
-                             timeout=600)
+                              "--quiet", str(GENERATED_DIR / name)], capture_output=True,
+                             text=True, timeout=600)
         hits = re.findall(r"^(\S+:\d+):\d+: style: misra violation.*\[misra-c2012-([\d.]+)\]",
                           run.stderr, re.M)
-        return source.name, [(rule, where) for where, rule in hits]
+        return name, [(rule, where) for where, rule in hits]
 
+    rep = representatives()
     with ThreadPoolExecutor(2) as pool:  # one cppcheck per core
-        return dict(pool.map(check, SOURCES))
+        checked = dict(pool.map(check, sorted(set(rep.values()))))
+    return {name: checked[r] for name, r in rep.items()}
 
 
 def test_the_documented_cppcheck_is_the_one_run():

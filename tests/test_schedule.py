@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 
 import casadi as ca
@@ -13,21 +12,21 @@ import numpy as np
 import pytest
 
 from slipguard.symbolic.schedule_file import load_schedule, render_schedule
-from slipguard.symbolic.schedule_fit import grid_point, recover_point, settings_from, wall_scale
-from slipguard.symbolic.schedule_form import (CERTIFIED, DEGENERATE, STATUS_OK, STATUS_OUT_OF_RANGE,
+from slipguard.symbolic.schedule_fit import grid_point, recover_point, settings_from
+from slipguard.symbolic.schedule_form import (CERTIFIED, STATUS_OK, STATUS_OUT_OF_RANGE,
                                               STATUS_SPEED_HELD, mu_hi, schedule_status,
                                               scheduled_ellipse, scheduled_ellipse_sx,
                                               scheduled_function, v_lo_of)
-from slipguard.vehicles.config import BOUNDED_VEHICLE, GENERATED_DIR, load_vehicle
+from slipguard.vehicles.config import GENERATED_DIR, load_vehicle
 from slipguard.vehicles.provenance import input_differences, schedule_inputs
 
-# The vehicle file whose filter is scheduled, and its schedule (the fits read the car from it)
-SCHEDULED = BOUNDED_VEHICLE
+from schedule_checks import FILE_RTOL, SCHEDULED, check_grid_points
+
+# The schedule of the vehicle file whose filter is scheduled (SCHEDULED)
 SCHEDULE = GENERATED_DIR / "marty-bounded.schedule.toml"
 
 # Tolerances, named once.
 RECOMPUTE_RTOL = 1e-6  # a recomputed grid fit against the committed one
-FILE_RTOL = 1e-12  # a committed number against the same formula evaluated here (libm, CPU)
 FIXED_COEF_RTOL = 0.08  # scheduled (a, b, c)/d at (v_ref, mu) against the fixed fit
 FIXED_AREA_RTOL = 0.06  # and its area (the scheduled one is smaller: shrink d + fit error)
 SX_ATOL = 1e-12  # CasADi expressions against the numpy twin
@@ -100,34 +99,6 @@ def test_scheduled_matches_the_fixed_fit_at_the_vehicle_files_point():
     area = math.pi * d / math.sqrt(a * c - b * b / 4)
     area_fixed = math.pi * fixed.d / math.sqrt(fixed.a * fixed.c - fixed.b**2 / 4)
     assert area_fixed * (1 - FIXED_AREA_RTOL) <= area <= area_fixed
-
-
-def check_grid_points(d: dict, points: list[dict], workers: int = 2) -> None:
-    """Recompute the MPRE curves of ``points`` of the schedule ``d``: at each certified one no
-    curve node or segment lies inside the scheduled ellipse (min q >= d, exact on segments);
-    each degenerate one really has its forward curve captured, and recovered in the committed
-    simulation. (Also run on a copy of the file moved by a few ulp: test_float_policy.py.)"""
-    _, curves, fit = settings_from(d)
-    tasks = [(str(SCHEDULED), p["V"], p["mu"], asdict(curves), asdict(fit),
-              (p["fit_a"], p["fit_b"], p["fit_c"])) for p in points]
-    with ProcessPoolExecutor(workers) as ex:
-        scales = list(ex.map(wall_scale, tasks))
-    for p, sc in zip(points, scales):
-        a, b, c, dd = (float(v) for v in scheduled_ellipse(p["V"], p["mu"], d))
-        # the file's own numbers, recomputed here: equal within FILE_RTOL, not to the bit (the
-        # polynomial's last bit depends on the CPU's exp/tanh)
-        assert (a, b, c) == pytest.approx((p["fit_a"], p["fit_b"], p["fit_c"]), rel=FILE_RTOL)
-        if p["status"] == CERTIFIED:
-            assert sc["forward_exits"]
-            assert sc["scale"] >= dd * (1 - FILE_RTOL), \
-                f"MPRE sample inside at V={p['V']}, mu={p['mu']}"
-            assert sc["scale"] == pytest.approx(p["scale"], rel=1e-9)
-            assert p["certificate"]["ok"] and p["certificate"]["grid_points_outside"] == 0
-        else:
-            assert p["status"] == DEGENERATE and not sc["forward_exits"]
-            assert p["status_code"] == STATUS_SPEED_HELD
-            assert p["recovery"]["recovered"] == pytest.approx(1.0, rel=FILE_RTOL)
-            assert p["recovery"]["starts"] > 100
 
 
 @pytest.mark.slow

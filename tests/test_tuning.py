@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from studies.gain_search import (GAIN_KEYS, HELD_OUT_SEED, PLATEAU_STEP, SEARCH_SEEDS,
-                                 figure8_failure, plateau_grid, scenario_failure, wilson)
+                                 figure8_failure, plateau_grid, scenario_failure)
 
 
 def _run(**changes):
@@ -29,13 +29,6 @@ def test_search_says_why_a_run_failed():
 
 def test_held_out_seeds_are_disjoint_from_the_searched_and_tested_ones():
     assert HELD_OUT_SEED >= 10_000 > max(SEARCH_SEEDS)
-
-
-def test_wilson_interval():
-    lo, hi = wilson(182, 1000)  # the README's campaign
-    assert lo == pytest.approx(0.1593, abs=1e-4) and hi == pytest.approx(0.2071, abs=1e-4)
-    assert wilson(0, 50)[0] == 0.0 and wilson(0, 50)[1] == pytest.approx(0.0714, abs=1e-4)  # exact: pass-through
-    assert wilson(50, 50)[1] == pytest.approx(1.0)
 
 
 def test_plateau_grid_is_the_centre_and_its_eight_25_percent_neighbours():
