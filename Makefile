@@ -95,7 +95,7 @@ test: tools install ctest
 
 # The inner loop: the Python tests not marked slow, without the C harness (about 40 s).
 test-quick: install
-	$(PY) -m pytest -q -m "not slow" tests
+	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow and not cross" tests
 
 # The main job: the safe set, the paper's scenarios, the figure-8, the intervention figures and
 # the headline table on a sample of the held-out campaign (a few minutes).

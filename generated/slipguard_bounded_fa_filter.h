@@ -15,7 +15,7 @@ extern "C" {
  * pick mu_used = clip(mu_hat - K_SIGMA max(0, mu_sigma - SIGMA_OK), MU_FLOOR, the schedule's
  * SCHED_MU_HI) (while not excited mu_sigma grows, so mu_used falls to MU_FLOOR; never the last
  * estimate unchanged), then filter u_des at mu_used. The return value and info.status are the
- * filter's (the command's safety: its table, README "Bad input"); schedule_status is the
+ * filter's (the command's safety: its table, docs/filter.md, "Bad input"); schedule_status is the
  * schedule's own check; est_status the estimator's (EST_* codes): nothing is hidden. */
 typedef double slipguard_bounded_fa_real;  /* = slipguard_bounded_sched_real */
 

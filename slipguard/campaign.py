@@ -418,7 +418,7 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
     return table
 
 
-# the friction-aware filter's targets on the held-out episodes (README, "Robustness campaign")
+# the friction-aware filter's targets on the held-out episodes (docs/results.md, "Robustness campaign")
 TARGET_CONSTANT, TARGET_BIN, TARGET_DROP, TARGET_DRIFT = 0.02, 0.05, 0.05, 0.8
 
 

@@ -15,12 +15,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 import casadi as ca
 
-from . import campaign, fmu, plots, results
+from . import campaign, fmu, headline, plots, results
 from .bindings.filter import SafetyFilter
 from .codegen.status import ACTIVE_RECOVERY
 from .codegen.generate import generate_file
@@ -91,9 +92,14 @@ def cmd_campaign(args) -> int:
     filters = (args.filters.split(",") if args.filters else
                campaign.CAR_FILTERS if vehicle else campaign.available_filters())
     sets = campaign.SETS if args.set == "both" else (args.set,)
-    print(campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
-                            args.seed, filters, executor, args.workers, args.out, progress=True,
-                            vehicle_file=vehicle))
+    text = campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
+                             args.seed, filters, executor, args.workers, args.out, progress=True,
+                             vehicle_file=vehicle)
+    print(text)
+    if vehicle is None and len(sets) == 2 and set(headline.FILTERS) <= set(filters):
+        tables = json.loads((args.out / "campaign-summary.json").read_text())["tables"]
+        print("The headline table (README), instructions per step from callgrind on make "
+              "bench's states:\n" + headline.markdown(tables, headline.instruction_medians()))
     return 0
 
 

@@ -281,9 +281,8 @@ def filter_sources(kind: Kind, vehicle: Path | None, work: Path) -> FilterSource
         return _checked(kind, source)
     if kind.name == "friction-aware":
         if default:
-            raise FmuError("--filter friction-aware is not available yet: the friction-aware "
-                           "filter (generated/slipguard_fa_filter.h, slipguard_fa_init/"
-                           "slipguard_fa_step) has not been generated; use fixed or scheduled")
+            raise FmuError("--filter friction-aware: generated/slipguard_fa_filter.c of "
+                           f"{repo_relative(DEFAULT_VEHICLE)} is missing (run make codegen)")
         raise FmuError("--filter friction-aware: only for a vehicle file whose friction-aware "
                        f"filter is committed in generated/ (friction_aware = true), not {path}")
     if default:

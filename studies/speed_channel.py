@@ -1,6 +1,6 @@
 """``python -m studies.speed_channel [--scan]``: why the scheduled one-step filter
 (vehicles/marty-bounded.toml's, ``ScheduledFilter.bounded()``) spins the paper's transition
-scenario (the fixed one keeps it). Prints the evidence the README quotes.
+scenario (the fixed one keeps it). Prints the evidence docs/results.md quotes.
 
 The scheduled set shrinks as the car slows, and the transition loses speed in its deep slide.
 Through h's dependence on V the ECBF sees that torque keeps the speed up (tau -> V_dot -> V), so

@@ -93,7 +93,7 @@ def test_rollout_error_against_the_filters_model(config):
         b = np.array(fine(x0))[:, per - 1::per]
         worst = max(worst, float(np.abs(a[:2] - b[:2]).max()))
     print(f"rollout error (r, beta) vs 1 ms RK4: {worst:.3g}")
-    assert worst < 0.05  # measured 0.016 rad (README, "The filter")
+    assert worst < 0.05  # measured 0.016 rad (docs/filter.md)
 
 
 def _box(f, x, mu=None):

@@ -212,7 +212,7 @@ def test_figure8_filtered_never_spins(figure8):
 
 
 def test_figure8_makes_all_five_transitions(figure8):
-    """The README's "five transitions", counted by the metric on the filtered run's true
+    """docs/results.md's "five transitions", counted by the metric on the filtered run's true
     beta; the replayed driver alone spins before the first."""
     _, _, s, s_unfiltered = figure8
     assert FIGURE8_TRANSITIONS == 5

@@ -27,7 +27,7 @@ REQUEST = st.tuples(_value(-12, 12), _value(-6e4, 6e4))
 
 
 def expected_status(f, x, u):
-    """The README's status rules, written independently of the C code."""
+    """docs/filter.md's status rules, written independently of the C code."""
     lim = f.limits
     if not all(math.isfinite(v) for v in x):
         return Status.ERR_STATE_NONFINITE

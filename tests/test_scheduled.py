@@ -133,8 +133,8 @@ def test_scheduled_mu_status(any_sched):
 
 # The mu-drop scenario's estimate delay here [s]. At the scenario's own 0.1 s the one-step
 # scheduled filter is on a knife-edge: of 64 starts whose r differs by at most 8e-9 relative,
-# 5 spin at 0.1 s and 12 at 0.15 s, and which ones is decided by last bits (README, the mu-drop
-# rows); 0.05 s late it keeps all 16 such starts tried, min h about 0.2.
+# 5 spin at 0.1 s and 12 at 0.15 s, and which ones is decided by last bits (docs/results.md, the
+# mu-drop rows); 0.05 s late it keeps all 16 such starts tried, min h about 0.2.
 MU_DROP_TEST_DELAY = 0.05
 
 

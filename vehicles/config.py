@@ -274,7 +274,7 @@ class VehicleConfig:
     tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
     tau_hi: float | None = None
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
-    d_margin: float = 0.0  # the filter's barrier uses d - d_margin (README, "The filter")
+    d_margin: float = 0.0  # the filter's barrier uses d - d_margin (docs/filter.md)
     scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
     friction_aware: bool = False  # also the friction estimator and '<prefix>fa_' (needs scheduled)
     tire: MagicFormula | None = None  # the file's [tire], when it gives Cf, Cr, mu (tire.py)

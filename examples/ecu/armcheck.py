@@ -11,7 +11,7 @@ line first). ``same``: every integer output (active, clipped, status, schedule_s
 equal, and every real one equal bit for bit or, with --rtol R, within
 ``|arm - host| <= R |host| + R SCALE`` (SCALE the column's natural unit, as the golden vectors:
 1e4 N m/s for the torque rate, 1e3 N m for torque, 1e-4 per N m/s for L_gL_f h's torque entry,
-1 elsewhere); NaN matches NaN. ``float``: on the rows where both builds say OK, the README's
+1 elsewhere); NaN matches NaN. ``float``: on the rows where both builds say OK, docs/verification.md's
 float-vs-double rule: |u_f32 - u_double| / max(|u_double|, (1e-3 rad/s, 1 N m/s)) at most 2 %
 worst case and 1e-4 at the 99.9th percentile, and both builds give the same status on every row.
 ``same`` and ``float`` print one line; every subcommand exits with 0 when its rules hold, 1 when
@@ -281,7 +281,7 @@ BUILDS = {"filter": (RTOL_DOUBLE, None, N_GEN_BACKUP),
           "bounded": (RTOL_DOUBLE, None, N_GEN), "bounded_f32": (RTOL_FLOAT, None, N_GEN),
           "bounded_sched": (RTOL_DOUBLE, None, N_GEN), "paper": (RTOL_DOUBLE, None, N_GEN)}
 GOLDEN = {b: "slipguard_filter" if b == "filter" else f"slipguard_{b}_filter" for b in BUILDS}
-# float against double under the README's rule, each pair on its own number of valid states
+# float against double under docs/verification.md's rule, each pair on its own number of valid states
 # (the backup's: seen on 20000, worst relative |du| 6.8e-4, 99.9th percentile 1.7e-5)
 FLOAT_PAIRS = (("bounded_f32", "bounded", N_VALID, N_GEN), ("f32", "filter", N_VALID_BACKUP, None))
 # x86-64 glibc picks FMA/AVX2 builds of sin, cos, tan, atan2, exp... at run time; off, the host
@@ -399,7 +399,7 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
             valid = label.startswith("-gen-valid")
             ok, text = float_vs_double(vectors("arm", a32), vectors("arm", adbl),
                                        p999_rule=valid or not counts)
-            report(f"{f32} vs {dbl} on ARM, {label}" + (" (the README's class)" if valid else ""),
+            report(f"{f32} vs {dbl} on ARM, {label}" + (" (docs/verification.md's class)" if valid else ""),
                    ok, text, counts)
     pool.shutdown()
     print(f"qemu: {sum(results)} of {len(results)} comparisons hold"

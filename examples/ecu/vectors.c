@@ -19,7 +19,7 @@
  * doubles exactly, so both machines see the same inputs bit for bit. -gen-valid N: the
  * distribution of tests/test_single_precision.py (tests/conftest.py random_states: a quarter
  * mild, a quarter with the torque within 5 % of the rear friction limit, torque then clipped
- * to [0, 858] N m; requests +-8 rad/s, +-4e4 N m/s), the one the README's float-vs-double
+ * to [0, 858] N m; requests +-8 rad/s, +-4e4 N m/s), the one docs/verification.md's float-vs-double
  * bound is stated on.
  *
  * Output, one line per row: u_out0,u_out1,h,lfh,lf2h,lglfh0,lglfh1,slack,active,clipped,

@@ -47,7 +47,7 @@ FIGURE8_TRANSITIONS = 5
 
 @dataclass(frozen=True)
 class MismatchedCar:
-    """The emulated car's differences from the filter's model (stated in the README)."""
+    """The emulated car's differences from the filter's model (stated in docs/results.md, "The figure-8 emulation")."""
 
     mu: float = 0.27
     h_cg: float = 0.45  # m

@@ -9,7 +9,7 @@ from .loop import SPIN_BETA, Log
 from .policy import default_yardstick
 
 DRIFT_BETA = 0.3  # rad: |beta| at or above this counts as drifting
-H_TOLERANCE = 0.02  # min h >= -H_TOLERANCE counts as staying in the set (see README)
+H_TOLERANCE = 0.02  # min h >= -H_TOLERANCE counts as staying in the set (docs/results.md, "Simulation")
 
 
 def longest_run(mask: np.ndarray, dt: float) -> float:

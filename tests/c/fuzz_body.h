@@ -5,7 +5,7 @@
  * allowed ERR_NUMERIC (terms non-finite: the request passed through, as documented) where the
  * rules expect a filtered status, each such answer counted in slot 12 and its pass-through
  * checked. The classifier below is
- * written from the documented status rules (README, "Bad input"; the header's comments on the
+ * written from the documented status rules (docs/filter.md, "Bad input"; the header's comments on the
  * info struct and ACTIVE_RECOVERY), not from the filter's code. */
 #ifdef SG_SCHED
 #define SG_MU_PARAM , double mud
