@@ -121,7 +121,7 @@ bench-peers: install
 # The robustness campaign on held-out seed 20000 (10000-19999 have been reported on): 1000
 # constant-friction + 500 friction-drop episodes, each by the oracle and the filters of the
 # README's table and docs/results.md's, then the headline table (about 25 min on 2 cores).
-CAMPAIGN_FILTERS ?= driver,paper,bounded,fixed,fixed-switch,friction-aware,friction-aware-switch
+CAMPAIGN_FILTERS ?= driver,paper,one-step,fixed,fixed-switch,friction-aware,friction-aware-switch
 campaign: install
 	nice $(PY) -m slipguard.cli campaign --set both --episodes 1000 --drop-episodes 500 \
 		--seed 20000 --filters $(CAMPAIGN_FILTERS) --out $(OUT)/campaign

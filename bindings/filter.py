@@ -116,6 +116,16 @@ def _matrix(value, n: int, what: str) -> np.ndarray:
     return arr
 
 
+# The vehicle file's [filter] variant -> the method's name in tables, figures and the campaign
+METHODS = {"paper": "paper", "bounded": "one-step", "backup": "look-ahead"}
+
+
+def method_of(variant: str) -> str:
+    """A filter's label for tables: its method's name, or ``variant`` itself when it names no
+    method (e.g. 'friction-aware', a build)."""
+    return METHODS.get(variant, variant)
+
+
 class SafetyFilter:
     """The compiled safety filter of one vehicle file.
 
@@ -180,8 +190,14 @@ class SafetyFilter:
 
     @property
     def variant(self) -> str:
-        """Which filter variant was generated ('paper', 'bounded' or 'backup')."""
+        """Which filter variant was generated ('paper', 'bounded' or 'backup': the vehicle
+        file's key)."""
         return self._c.record["variant"]
+
+    @property
+    def method(self) -> str:
+        """The method by its name in tables and figures: 'paper', 'one-step' or 'look-ahead'."""
+        return method_of(self.variant)
 
     @property
     def vehicle(self) -> MappingProxyType:

@@ -333,7 +333,7 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
               f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5); "
               f"friction-aware / scheduled {np.median(fa[0][0]) / np.median(sched[0][0]):.2f} "
               f"(target <= 2)")
-    print("(goals: the one-step filters <= 3000 instructions per step, the backup variant "
+    print("(goals: the one-step filters <= 3000 instructions per step, the look-ahead "
           "<= 250 000; worst within 1.5x of the median over valid states; the friction-aware "
           "step <= 2x the scheduled one)")
 

@@ -17,7 +17,7 @@ same car, driver, noise, bias and latency:
 - ``driver``: the driver alone, no filter;
 - ``paper``: the paper's filter (``vehicles/marty-paper.toml``: the ECBF-QP on the ellipse,
   no actuator box);
-- ``fixed``: ``SafetyFilter()``, the default (backup) filter at the file's friction
+- ``fixed``: ``SafetyFilter()``, the default (look-ahead) filter at the file's friction
   (``fixed:M`` the default vehicle file with d_margin M);
 - ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
@@ -25,9 +25,13 @@ same car, driver, noise, bias and latency:
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
-- ``bounded``, ``bounded-sched-true``, ``bounded-sched-MU``, ``bounded-friction-aware``: the
-  same with the one-step ECBF filter (``vehicles/marty-bounded.toml``). ``bounded`` is the
-  reference of the drift comparison when it runs.
+- ``one-step``, ``one-step-sched-true``, ``one-step-sched-MU``, ``one-step-friction-aware``: the
+  same with the one-step ECBF filter (``vehicles/marty-bounded.toml``). ``one-step`` is the
+  reference of the drift comparison when it runs and ``fixed-switch`` does not.
+
+A name without a method is the look-ahead filter's build (fixed friction, scheduled,
+friction-aware); ``one-step-`` and ``paper`` name the other methods. The retired names
+``bounded`` and ``bounded-...`` are read as ``one-step`` and ``one-step-...`` (``canonical``).
 
 The numbers above are the default car's (MARTY); on another vehicle file (``vehicle_file``,
 ``slipguard campaign --vehicle FILE``) the driver's asks and the start scale with the car
@@ -83,7 +87,7 @@ DROP_FRACTION = (0.10, 0.35)  # the road's friction falls by this fraction...
 DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
 MU_RATIO_BINS = (("0.8-0.9", 0.8, 0.9), ("0.9-1.0", 0.9, 1.0), ("1.0-1.2", 1.0, 1.2 + 1e-9))
-BASE_FILTERS = ("driver", "bounded", "fixed", "sched-true")
+BASE_FILTERS = ("driver", "one-step", "fixed", "sched-true")
 PAPER_PREFIX = "slipguard_paper_"  # the paper's filter (vehicles/marty-paper.toml), committed
 
 _FILTERS: dict = {}  # per process: vehicle file -> SafetyFilter (cffi objects do not pickle)
@@ -136,25 +140,38 @@ def load_vehicle_prefix(path: Path) -> str:
 def available_filters() -> tuple[str, ...]:
     """The default filter list: the base ones, the paper's, both friction-aware ones, and the
     switch law beside the default's blend law."""
-    return BASE_FILTERS + ("paper", "friction-aware", "bounded-sched-true",
-                           "bounded-friction-aware", "fixed-switch", "friction-aware-switch")
+    return BASE_FILTERS + ("paper", "friction-aware", "one-step-sched-true",
+                           "one-step-friction-aware", "fixed-switch", "friction-aware-switch")
+
+
+ONE_STEP = "one-step"
+_RETIRED = "bounded"  # the one-step filter's campaign name before the one vocabulary
+
+
+def canonical(name: str) -> str:
+    """A campaign filter name in the one vocabulary: the retired ``bounded`` and
+    ``bounded-...`` become ``one-step`` and ``one-step-...``; every other name is itself."""
+    if name == _RETIRED or name.startswith(_RETIRED + "-"):
+        return ONE_STEP + name[len(_RETIRED):]
+    return name
 
 
 def named_filter(name: str, vehicle_file: str | None = None):
     """(filter or None, mode) for a filter name; mode is None, 'true' or a fixed friction.
     ``vehicle_file``: the filters of another vehicle file (``car_filter``, CAR_FILTERS)."""
+    name = canonical(name)
     if name == "driver":
         return None, None
     if vehicle_file is not None:
         return car_filter(name, vehicle_file), ("true" if name == "sched-true" else None)
-    family, rest = ("bounded", name[len("bounded-"):]) if name.startswith("bounded-") else (
-        "default", name)
+    family, rest = ((ONE_STEP, name[len(ONE_STEP) + 1:]) if name.startswith(ONE_STEP + "-")
+                    else ("default", name))
     if name not in _NAMED:
         if name == "fixed":
             _NAMED[name] = campaign_filter(None)
         elif name == "paper":
             _NAMED[name] = SafetyFilter(committed(PAPER_PREFIX))
-        elif name == "bounded":
+        elif name == ONE_STEP:
             _NAMED[name] = SafetyFilter.bounded()
         elif name == "fixed-switch":
             _NAMED[name] = SafetyFilter.from_config(switch_variant(margin_folder()),
@@ -175,8 +192,8 @@ def named_filter(name: str, vehicle_file: str | None = None):
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
                              "fixed-switch, friction-aware-switch, sched-true, "
-                             "sched-MU, friction-aware, bounded, and bounded- before sched-true, "
-                             "sched-MU or friction-aware")
+                             "sched-MU, friction-aware, one-step, and one-step- before "
+                             "sched-true, sched-MU or friction-aware")
     mode = None
     if rest == "sched-true":
         mode = "true"
@@ -267,6 +284,7 @@ def run_episode(seed: int, index: int, set: str = "constant",
                 filters: tuple[str, ...] = BASE_FILTERS, vehicle_file: str | None = None) -> dict:
     """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results.
     ``vehicle_file``: another car (its filters and scaled asks; module doc)."""
+    filters = tuple(canonical(name) for name in filters)
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
     vehicle = vehicle_of(f)  # the numbers its C was generated with
@@ -327,7 +345,7 @@ def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  workers: int = 2, progress: bool = False,
                  vehicle_file: str | None = None) -> list[dict]:
     """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address."""
-    filters = tuple(filters)
+    filters = tuple(canonical(name) for name in filters)
     _campaign_car(vehicle_file)
     for name in filters:
         # build (and cache, compile) in this process before workers start
@@ -374,9 +392,9 @@ def _rate(k: int, n: int) -> dict:
 
 def drift_reference(names) -> str:
     """The filter whose drift time the others are held against: the switch law
-    (``fixed-switch``) when it ran, else the one-step filter (``bounded``) when it ran, else
+    (``fixed-switch``) when it ran, else the one-step filter (``one-step``) when it ran, else
     ``fixed``."""
-    for name in ("fixed-switch", "bounded"):
+    for name in ("fixed-switch", ONE_STEP):
         if name in names:
             return name
     return "fixed"
@@ -531,6 +549,12 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
     import time  # the wall time of the whole run is part of the report
 
     t0 = time.perf_counter()
+    retired = [name for name in filters if canonical(name) != name]
+    if retired:
+        print(f"campaign: {', '.join(retired)} read as "
+              f"{', '.join(canonical(n) for n in retired)} (the retired names of the one-step "
+              "filter; accepted for one release)", flush=True)
+    filters = [canonical(name) for name in filters]
     tables = {}
     for name in sets:
         n = episodes[name]

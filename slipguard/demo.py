@@ -6,7 +6,7 @@ minutes.
 3. the paper's three scenarios, both directions, with and without the filter, and the
    figure-8 emulation on a mismatched car with its post-hoc replay: figures, results table
    (printed, CSV, JSON) and the drive log, for the default (look-ahead) filter and, under
-   ``bounded/``, the one-step filter; the intervention figures (request against command, the
+   ``one-step/``, the one-step filter; the intervention figures (request against command, the
    paper, one-step and look-ahead filters side by side);
 4. the headline table on a sample of the held-out campaign (the first ``--episodes`` constant
    and ``--drop-episodes`` drop episodes of seed 20000; ``make campaign`` runs all 1500).
@@ -87,8 +87,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"(figures, results.csv/json and the drive log under {args.out}/)")
     bounded = SafetyFilter.bounded()
     print(f"\n== 3'. the same with the one-step filter ({bounded.name})")
-    full_report(bounded, args.out / "bounded", progress=True)
-    print(f"(under {args.out}/bounded/)")
+    full_report(bounded, args.out / "one-step", progress=True)
+    print(f"(under {args.out}/one-step/)")
     intervention_report(args.out / "intervention")
     print(f"(what a driver feels, paper / one-step / look-ahead side by side: "
           f"{args.out}/intervention/intervention-figure8.png, intervention-episode.png)")

@@ -115,7 +115,7 @@ OUTPUTS = (
             "the barrier was inactive and the actuator box changed the request"),
     # the expression is the variant's (``variables``): None, a constant false, without a policy
     _output("recovery", "Boolean", None,
-            "the filter commanded its recovery policy (backup variant: C's info.active == "
+            "the filter commanded its recovery policy (look-ahead filters: C's info.active == "
             "ACTIVE_RECOVERY, 2); always false for a filter without one"),
     _output("status", "Integer", "info.status",
             "step status (0 OK; the codes of the C header, SLIPGUARD_*)"),
@@ -316,7 +316,7 @@ def recovery_macro(src: FilterSources) -> str | None:
     macro = f"{(rec.get('filter_prefix') or rec['prefix']).upper()}ACTIVE_RECOVERY"
     headers = [p for p in src.files if p.suffix == ".h"]
     if not any(re.search(rf"^#define {macro}\b", p.read_text(), re.M) for p in headers):
-        raise FmuError(f"{src.header.name}: a backup-variant filter whose headers do not "
+        raise FmuError(f"{src.header.name}: a look-ahead filter whose headers do not "
                        f"define {macro} (run make codegen)")
     return macro
 

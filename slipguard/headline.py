@@ -16,7 +16,7 @@ from .bindings.filter import SafetyFilter
 ROWS = (
     ("driver", "driver alone", None),
     ("paper", "paper", "slipguard_paper_"),
-    ("bounded", "one-step", "slipguard_bounded_"),
+    ("one-step", "one-step", "slipguard_bounded_"),
     ("fixed", "look-ahead, fixed friction `SafetyFilter()`", "slipguard_"),
     ("friction-aware", "look-ahead, friction-aware `FrictionAwareFilter()`", "slipguard_fa_"),
 )

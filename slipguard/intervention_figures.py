@@ -24,7 +24,7 @@ def intervention_report(out: Path, figure8_seed: int = 10_000, episode=(20_000, 
     plots.intervention_side_by_side(laps, ratio, f"figure 8 (noise seed {figure8_seed}): "
                                     "request vs command", out / "intervention-figure8.png",
                                     window=(0.0, 20.0))
-    campaign_names = {"paper": "paper", "one-step": "bounded", "default (look-ahead)": "fixed"}
+    campaign_names = {"paper": "paper", "one-step": "one-step", "default (look-ahead)": "fixed"}
     runs = {name: episode_log(key, *episode) for name, key in campaign_names.items()}
     plots.intervention_side_by_side(runs, ratio, f"campaign episode {episode[1]} of seed "
                                     f"{episode[0]}: request vs command",

@@ -83,7 +83,7 @@ H_B_LABEL = ("filter's barrier h_b [-]: the soft-min along the recovery rollout 
 
 
 def h_label(f) -> str:
-    """What filter f reports as h (info.h): h_b for the backup variant, else h."""
+    """What filter f reports as h (info.h): h_b for the look-ahead filter, else h."""
     return H_B_LABEL if f.variant == "backup" else H_LABEL
 STEER_LABEL = "steering [rad, handwheel]"
 TORQUE_LABEL = "torque [N m]"

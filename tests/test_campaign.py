@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from slipguard.bindings.filter import SafetyFilter
-from slipguard.campaign import (MU_RATIO_BINS, available_filters,
+from slipguard.campaign import (MU_RATIO_BINS, available_filters, canonical, named_filter,
                                 bin_of, campaign_filter, draw_episode, episode_plant,
                                 run_campaign, run_episode, summary_table, targets)
 from slipguard.cli import build_parser
@@ -22,7 +22,7 @@ from slipguard.vehicles.config import load_vehicle
 
 N, SEED = 48, 5  # 48 episodes serially (oracle, driver alone, two filters): ~9 s on one core
 N_EXECUTORS = 6  # the executor comparisons rerun the first few of them
-FILTERS = ("driver", "bounded", "fixed")
+FILTERS = ("driver", "one-step", "fixed")
 
 
 @pytest.fixture(scope="module")
@@ -80,8 +80,8 @@ def test_filter_cuts_spins_to_a_third(serial):
     all 48)."""
     table = summary_table(serial)["filters"]
     assert table["driver"]["all"]["spun"] >= N // 2  # the drivers do spin the car alone
-    assert 3 * table["bounded"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
-    assert 10 * table["fixed"]["all"]["spun"] <= table["bounded"]["all"]["spun"], table
+    assert 3 * table["one-step"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
+    assert 10 * table["fixed"]["all"]["spun"] <= table["one-step"]["all"]["spun"], table
     assert table["fixed"]["drift_s"] >= 0.8 * table["fixed"]["reference_drift_s"], table
 
 
@@ -101,7 +101,7 @@ def test_bins_count_correctly():
         (0, 1), (1, 2), (0, 2)]
     assert t["filters"]["fixed"]["all"]["spun"] == 1 and t["oracle_saved"] == 5
     assert t["filters"]["driver"]["drift_episodes"] == 0  # the driver spins every episode
-    assert t["filters"]["fixed"]["drift_episodes"] == 5  # no bounded run: fixed is the reference
+    assert t["filters"]["fixed"]["drift_episodes"] == 5  # no one-step run: fixed is the reference
     assert t["drift_reference"] == "fixed"
     assert t["filters"]["fixed"]["drift_s"] == pytest.approx(4.0)
     ok = targets({"constant": t})["fixed"]
@@ -109,9 +109,9 @@ def test_bins_count_correctly():
     assert ok["driver_spins_most"] == [1.0, True]  # exact: integer ratio
     # with the one-step filter in the run, it is the drift reference
     for row in rows:
-        row.update(bounded_spun=False, bounded_drift_s=2.0)
+        row.update({"one-step_spun": False, "one-step_drift_s": 2.0})
     t = summary_table(rows)
-    assert t["drift_reference"] == "bounded"
+    assert t["drift_reference"] == "one-step"
     assert t["filters"]["fixed"]["reference_drift_s"] == pytest.approx(2.0)
     ratio, met = targets({"constant": t})["fixed"]["drift_vs_reference"]
     assert ratio == pytest.approx(2.0) and met is True
@@ -232,3 +232,13 @@ def test_friction_aware_by_name():
     one = run_episode(SEED, 0, "drop", ("friction-aware",))
     again = run_episode(SEED, 0, "drop", ("friction-aware",))
     assert one == again  # exact: same-machine (reset() between runs: the same numbers)
+
+
+def test_retired_names_are_read_as_the_one_step_filter():
+    """``bounded`` and ``bounded-...`` (the retired campaign names) name the one-step filter's
+    builds; every other name is itself."""
+    assert canonical("bounded") == "one-step"
+    assert canonical("bounded-sched-0.24") == "one-step-sched-0.24"
+    assert canonical("fixed-switch") == "fixed-switch" and canonical("paper") == "paper"
+    assert named_filter("bounded")[0] is named_filter("one-step")[0]
+    assert named_filter("bounded-sched-true") == named_filter("one-step-sched-true")

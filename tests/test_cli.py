@@ -16,17 +16,17 @@ ROADSTER = REPO_ROOT / "tests" / "data" / "roadster.toml"
 
 
 def test_simulate_writes_figures_and_table(tmp_path, capsys):
-    """The default filter (the backup variant) names the files and the table's filter column;
+    """The default filter (the look-ahead method) names the files and the table's filter column;
     the run's figures: its own barrier h_b as min_filter_h, the ellipse's h as min_h."""
     assert main(["simulate", "--scenario", "equilibrium", "--clockwise", "--out",
                  str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert re.search(r"^equilibrium-cw\s+backup\s", out, re.M), out
-    assert (tmp_path / "equilibrium-cw-backup-phase.png").stat().st_size > 10_000
-    assert (tmp_path / "equilibrium-cw-backup-traces.png").stat().st_size > 10_000
-    assert (tmp_path / "equilibrium-cw-backup.csv").exists()
-    [row] = json.loads((tmp_path / "equilibrium-cw-backup.json").read_text())
-    assert row["filter"] == "backup" and row["run"] == "equilibrium-cw"  # exact: codegen-text
+    assert re.search(r"^equilibrium-cw\s+look-ahead\s", out, re.M), out
+    assert (tmp_path / "equilibrium-cw-look-ahead-phase.png").stat().st_size > 10_000
+    assert (tmp_path / "equilibrium-cw-look-ahead-traces.png").stat().st_size > 10_000
+    assert (tmp_path / "equilibrium-cw-look-ahead.csv").exists()
+    [row] = json.loads((tmp_path / "equilibrium-cw-look-ahead.json").read_text())
+    assert row["filter"] == "look-ahead" and row["run"] == "equilibrium-cw"  # exact: codegen-text
     assert not row["spun_out"] and np.isfinite([row["min_h"], row["min_filter_h"]]).all()
     # h_b <= min of h along the rollout, whose first point is the measured state: here the
     # true one (no sensor noise), and h there is the ellipse's h less d_margin

@@ -19,7 +19,7 @@ def test_scenario_verdict_rules():
 
 def test_families_and_a_few_runs_in_the_table():
     fams = compare.families()
-    assert [f.name for f in fams] == ["paper", "bounded", "backup"]
+    assert [f.name for f in fams] == ["paper", "one-step", "look-ahead"]
     assert fams[2].fixed.variant == "backup" and fams[1].fixed.variant == "bounded"
     assert fams[2].friction_aware.scheduled.prefix == fams[2].scheduled.prefix
     # the fast driver's transition: the one-step filter spins it, the backup filter keeps it
@@ -27,12 +27,12 @@ def test_families_and_a_few_runs_in_the_table():
     _, one_step = run_scenario(fams[1].fixed, "transition", driver=fast)
     _, backup = run_scenario(fams[2].fixed, "transition", driver=fast)
     assert one_step["spun_out"] and not backup["spun_out"]
-    runs = {"scenarios": [dict(one_step, filter="bounded", driver_T=0.05, verdict="spun"),
-                          dict(backup, filter="backup", driver_T=0.05, verdict="")],
+    runs = {"scenarios": [dict(one_step, filter="one-step", driver_T=0.05, verdict="spun"),
+                          dict(backup, filter="look-ahead", driver_T=0.05, verdict="")],
             "figure8": [], "drift": compare.drift_rows([fams[2]])}
     lines = compare.summary_lines(runs)
-    assert lines[2].startswith("| bounded | 1 of 1: transition-ccw T=0.05 (spun)")
-    assert lines[3].startswith("| backup | 0 of 1 |")
-    drift = [r for r in runs["drift"] if r["filter"].startswith("backup")]
-    assert {r["filter"] for r in drift} == {"backup", "backup-told", "backup-fa"}
+    assert lines[2].startswith("| one-step | 1 of 1: transition-ccw T=0.05 (spun)")
+    assert lines[3].startswith("| look-ahead | 0 of 1 |")
+    drift = [r for r in runs["drift"] if r["filter"].startswith("look-ahead")]
+    assert {r["filter"] for r in drift} == {"look-ahead", "look-ahead-told", "look-ahead-fa"}
     assert not any(r["spun_out"] for r in drift)

@@ -78,7 +78,7 @@ def test_requirement_lines():
     lines = requirement_lines([_row("initiation-ccw"), _row("equilibrium-cw", held=1.0),
                                _row("transition-ccw", spun=True, beta=1.5),
                                _row("initiation-cw", vmax=11.0), _row("figure8"),
-                               {**_row("transition-cw"), "filter": "bounded"}], v_ref=7.0)
+                               {**_row("transition-cw"), "filter": "one-step"}], v_ref=7.0)
     assert len(lines) == 4
     assert lines[0].endswith(": met") and lines[1].endswith("NOT MET")
     assert lines[2].endswith("NOT MET") and lines[3].endswith("NOT MET")

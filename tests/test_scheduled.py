@@ -141,7 +141,7 @@ MU_DROP_TEST_DELAY = 0.05
 @pytest.fixture(scope="module")
 def scenario_rows(bounded_filter, sched):
     """The rows the tests below read, and no others (not the paper's runs of the report): the
-    scheduled one-step filter against the fixed one-step filter ("bounded"; "fixed-mu0.6": the
+    scheduled one-step filter against the fixed one-step filter ("one-step"; "fixed-mu0.6": the
     one-step filter generated for the dry road)."""
     dry = fixed_filter_for_mu(MU_DRY, source=BOUNDED_VEHICLE)
     assert dry.variant == "bounded" and dry.vehicle["mu"] == MU_DRY  # exact: parsed
@@ -156,7 +156,7 @@ def test_accelerating_drift_stays_safe(scenario_rows):
     """The drift driver accelerates 5 -> 12 m/s in the drift: both filters let it (it stays
     recoverable, so they pass it through) and it stays in the set; the scripted greedy ask
     spins the car without a filter and neither filter lets it."""
-    for name in ("scheduled", "bounded"):
+    for name in ("scheduled", "one-step"):
         r = scenario_rows[("accelerate-5-to-12", name)]
         assert not r["spun_out"] and r["min_h"] >= -0.02 and r["drift_held_s"] >= 14.0
         assert r["time_to_12_s"] < 12.0 and r["mean_abs_torque_diff_Nm"] < 5.0, name

@@ -55,12 +55,12 @@ class Family:
 
 
 def families(switch: bool = False) -> list[Family]:
-    """The paper's, the one-step (bounded) and the default backup-set filters; ``switch``
+    """The paper's, the one-step and the default look-ahead filters; ``switch``
     adds the default vehicle file with ``[backup] law = "switch"`` (built on demand)."""
     out = [Family("paper", SafetyFilter(committed(PAPER_PREFIX))),
-           Family("bounded", SafetyFilter.bounded(), ScheduledFilter.bounded(),
+           Family("one-step", SafetyFilter.bounded(), ScheduledFilter.bounded(),
                   FrictionAwareFilter.bounded()),
-           Family("backup", SafetyFilter(), ScheduledFilter(), FrictionAwareFilter())]
+           Family("look-ahead", SafetyFilter(), ScheduledFilter(), FrictionAwareFilter())]
     if switch:
         path, env = switch_variant(margin_folder()), envelope_path_for("marty")
         out.append(Family("switch", SafetyFilter.from_config(path, envelope_path=env), None,
@@ -135,7 +135,7 @@ def drift_rows(fams: list[Family]) -> list[dict]:
             fam.friction_aware.reset()
             _, fa_part = run(Recorder(fam.friction_aware), fam.scheduled)
             for row in part:
-                if row["filter"] in (fam.fixed.variant, "scheduled"):
+                if row["filter"] in (fam.fixed.method, "scheduled"):
                     row["filter"] = fam.name if row["filter"] != "scheduled" else f"{fam.name}-told"
                     rows.append(row)
             rows += [dict(r, filter=f"{fam.name}-fa") for r in fa_part

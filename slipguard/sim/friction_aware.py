@@ -14,7 +14,7 @@ import numpy as np
 from pathlib import Path
 
 from .. import plots
-from ..bindings.filter import SafetyFilter
+from ..bindings.filter import SafetyFilter, method_of
 from ..bindings.friction_aware import FrictionAwareFilter
 from ..bindings.scheduled import ScheduledFilter
 from ..vehicles.config import load_vehicle
@@ -140,7 +140,7 @@ def _figure8(filt, seed: int) -> tuple[Log, dict]:
     """The figure-8 emulation (its filtered run) with filt; reference as the scheduled runs'."""
     log, _ = run_experiment(filt, seed=seed)
     row = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
-    row.update(run="figure8" if seed == 1 else f"figure8-seed{seed}", filter=filt.variant)
+    row.update(run="figure8" if seed == 1 else f"figure8-seed{seed}", filter=method_of(filt.variant))
     return log, row
 
 

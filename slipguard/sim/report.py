@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import plots, results
+from ..bindings.filter import method_of
 from ..replay import write_log
 from .experiment import run_experiment
 from .metrics import summarize
@@ -16,7 +17,7 @@ def experiment_report(f, out: Path, progress: bool = False) -> list[dict]:
     filtered, unfiltered = run_experiment(f, progress=progress)
     ratio = f.vehicle["steering_ratio"]
     rows = []
-    for log, name in ((filtered, f.variant), (unfiltered, "none")):
+    for log, name in ((filtered, method_of(f.variant)), (unfiltered, "none")):
         summary = summarize(log, reference_h(f), ratio)
         summary.update(run="figure8", filter=name)
         rows.append(summary)

@@ -6,6 +6,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from .. import plots
+from ..bindings.filter import method_of
 from ..symbolic.plant import PlantParams
 from ..vehicles.config import Ellipse, Vehicle
 from .driver import TrackingDriver, constant_ask
@@ -49,7 +50,7 @@ def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
     log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f),
                    f if filtered else None, s.duration)
     summary = summarize(log, reference_h(f), vehicle.steering_ratio)
-    summary.update(run=s.label, filter=f.variant if filtered else "none")
+    summary.update(run=s.label, filter=method_of(f.variant) if filtered else "none")
     return log, summary
 
 

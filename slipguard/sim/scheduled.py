@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import plots
-from ..bindings.filter import SafetyFilter
+from ..bindings.filter import SafetyFilter, method_of
 from ..symbolic.plant import PlantParams
 from ..vehicles.config import (DEFAULT_VEHICLE, Ellipse, Vehicle, load_vehicle,
                                write_vehicle_variant)
@@ -85,7 +85,7 @@ def _accelerate_runs(f, g, label, x0, ask, duration):
     plant = _plant(vehicle, vehicle.mu, f.envelope["delta_max"])
     h_at = scheduled_reference(g, lambda t: vehicle.mu)
     logs, rows = {}, []
-    for name, filt, mu_est in (("scheduled", g, lambda t: vehicle.mu), (f.variant, f, None),
+    for name, filt, mu_est in (("scheduled", g, lambda t: vehicle.mu), (method_of(f.variant), f, None),
                                ("none", None, None)):
         log = simulate(x0, ask, DRIVER, plant, filt, duration, mu_estimate=mu_est)
         logs[name] = log
