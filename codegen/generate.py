@@ -12,7 +12,7 @@ import casadi as ca
 from ..symbolic.backup import build_backup_spec
 from ..symbolic.schedule_file import load_schedule
 from ..symbolic.spec import build_scheduled_spec, build_spec
-from ..symbolic.tomlfile import repo_relative
+from ..vehicles.paths import repo_relative
 from ..vehicles.config import VehicleConfig, load_vehicle
 from .friction_aware import generate_friction_aware
 from .render import Build, render_cdef, render_header, render_record, render_source

@@ -16,7 +16,7 @@ import casadi as ca
 
 from ..symbolic.interface import NU, NX, TERM_NAMES
 from ..symbolic.spec import FilterSpec
-from ..symbolic.tomlfile import repo_relative
+from ..vehicles.paths import repo_relative
 from ..vehicles.config import TAU_BELOW_SLIP
 from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs
 from . import backup

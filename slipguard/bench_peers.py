@@ -318,7 +318,8 @@ def run(n: int = 2000, rounds: int = 31, c_passes: int = 10, seed: int = 7) -> d
     agreement rows."""
     f = SafetyFilter.bounded()  # the one-step filter (the default vehicle file's is the backup)
     if f.variant != "bounded":
-        raise RuntimeError(f"the peers are written for the one-step filter (variant "bounded"), not {f.variant!r}")
+        raise RuntimeError("the peers are written for the one-step filter (variant 'bounded'), "
+                           f"not {f.variant!r}")
     X, U = bench_states(f, n, seed)
     u_c, info = f.step_batch(X, U)
     shipped = np.column_stack([u_c, info["slack"]])

@@ -36,7 +36,7 @@ from .symbolic import envelope_file, schedule_file
 from .symbolic.envelope_fit import EnvelopeError, compute_envelope, load_config, with_mu
 from .symbolic.recoverability import RecoverySettings, check_recoverability, describe_report
 from .symbolic.schedule_fit import compute_schedule
-from .symbolic.tomlfile import repo_relative
+from .vehicles.paths import repo_relative
 from .vehicles.config import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle,
                               vehicle_files)
 

@@ -49,7 +49,7 @@ from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.library import build as build_filter
 from .codegen.generate import builds_of, generate
 from .codegen.render import TEMPLATES
-from .symbolic.tomlfile import repo_relative
+from .vehicles.paths import repo_relative
 from .vehicles.config import DEFAULT_VEHICLE, GENERATED_DIR, load_vehicle
 
 # Strict C99 on top of the extension's own flags (-O2 -ffp-contract=off -fno-fast-math), so the

@@ -16,7 +16,8 @@ from ..vehicles.provenance import envelope_inputs
 from .envelope_fit import EnvelopeResult
 from .mpre import CurveSettings
 from .mprel import FitSettings
-from .tomlfile import repo_relative, toml_table
+from ..vehicles.paths import repo_relative
+from ..vehicles.tomltext import toml_table
 
 
 def _table(name: str, values: dict) -> list[str]:

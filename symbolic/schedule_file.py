@@ -8,7 +8,7 @@ from pathlib import Path
 from ..vehicles.config import BOUNDED_VEHICLE, GENERATED_DIR, VehicleConfig, VehicleFileError
 from ..vehicles.provenance import check_inputs, schedule_inputs
 from .schedule_form import CERTIFIED, Schedule
-from .tomlfile import toml_table
+from ..vehicles.tomltext import toml_table
 
 
 def render_schedule(data: Schedule) -> str:

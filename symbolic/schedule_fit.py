@@ -29,7 +29,7 @@ from .mprel import FitSettings, certify, fit_ellipse, segment_min_q
 from .recoverability import RecoverySettings, check_recoverability
 from .schedule_form import (CERTIFIED, DEGENERATE, Schedule, monomials, schedule_status,
                             scheduled_ellipse)
-from .tomlfile import repo_relative
+from ..vehicles.paths import repo_relative
 
 
 @dataclass(frozen=True)

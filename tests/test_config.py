@@ -94,3 +94,24 @@ def test_ellipse_must_be_positive_definite(tmp_path, abcd, message):
     with pytest.raises(VehicleFileError, match=message) as err:
         load_ellipse(path)
     assert str(path) in str(err.value)
+
+
+def test_backup_settings_are_read_with_the_file_and_checked_on_load(tmp_path):
+    """load_vehicle parses [backup] (the look-ahead variant's) with the rest of the file: a
+    bad key is refused on load, naming the file and the key, and the settings do not change
+    when the file changes afterwards (they are not read again from disk)."""
+    from slipguard.vehicles.backup import load_backup_settings
+
+    cfg = load_vehicle()
+    assert cfg.backup is not None and cfg.backup.stages == 30 and cfg.backup.law == "blend"
+    assert load_backup_settings(cfg) is cfg.backup
+    env = cfg.envelope_path
+    path = _write(tmp_path, BASE)
+    copy = load_vehicle(path, envelope_path=env)
+    path.write_text(_replace("stages", "15"))
+    assert load_backup_settings(copy).stages == 30
+    assert load_vehicle(path, envelope_path=env).backup.stages == 15
+    with pytest.raises(VehicleFileError, match=r"v\.toml.*\[backup\] key 'stages'"):
+        load_vehicle(_write(tmp_path, _replace("stages", "2.5")), envelope_path=env)
+    with pytest.raises(VehicleFileError, match=r"\[backup\] key 'law'"):
+        load_vehicle(_write(tmp_path, _replace("law", '"jump"')), envelope_path=env)

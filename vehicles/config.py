@@ -1,325 +1,40 @@
-"""Vehicle files: load, validate and hold a vehicle's parameters, envelope, gains and limits.
+"""Vehicle files: load and validate a vehicle's parameters, envelope, gains, limits and, for the
+look-ahead method, its ``[backup]`` settings.
 
 A vehicle file (``vehicles/*.toml``) has the sections ``[vehicle]``, ``[envelope]``,
-``[filter]``, ``[limits]`` and ``[codegen]``. Its ellipse lives in the derived-data file
+``[filter]``, ``[limits]`` and ``[codegen]`` (and ``[backup]`` for ``variant = "backup"``, an
+optional ``[tire]``). Its ellipse lives in the derived-data file
 ``generated/<name>.envelope.toml`` (written by ``make envelope``). Every field is checked on
-load; a bad one raises :class:`VehicleFileError` naming the file and the key.
+load; a bad one raises :class:`VehicleFileError` naming the file and the key. The types are in
+``types.py``, the package's paths in ``paths.py``, the field readers in ``fields.py`` and the
+TOML writers in ``tomltext.py``; this module re-exports their names, which the rest of the
+package imports from here.
 """
 from __future__ import annotations
 
-import importlib.resources
 import math
 import re
-import tomllib
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-import numpy as np
-
+from .backup import BackupSettings, parse_backup
 from .errors import VehicleFileError
+from .fields import _checked, _number, _read_toml, _section
+from .paths import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR, REPO_ROOT, VEHICLES_DIR,
+                    envelope_path_for, package_folder, recorded_path, repo_relative)
 from .provenance import check_inputs, envelope_inputs
 from .tire import TIRE_KEYS, MagicFormula, read_tire
-
-
-def package_folder(package: str) -> Path:
-    """The folder of one of slipguard's subpackages, found through the import system: the
-    checkout's folder under an editable install, the installed one under a plain ``pip
-    install``. What the package reads at run time (vehicle files, templates, derived data, the
-    committed C) ships in these folders as package data and is read there in place (gcc and
-    cffi need real files, so a zipped install is refused)."""
-    folder = importlib.resources.files(package)
-    if not isinstance(folder, Path):
-        raise RuntimeError(f"{package} is not installed as plain files ({folder!r})")
-    return folder.resolve()
-
-
-# The vehicle files (slipguard.vehicles, this file's package) and the derived data and
-# committed C (slipguard.generated): found through the package, never through the checkout.
-VEHICLES_DIR = Path(__file__).resolve().parent
-GENERATED_DIR = package_folder("slipguard.generated")
-DEFAULT_VEHICLE = VEHICLES_DIR / "marty.toml"
-# The same car with the one-step ECBF filter (variant "bounded"): the comparisons' reference and
-# the scheduled ellipse's owner.
-BOUNDED_VEHICLE = VEHICLES_DIR / "marty-bounded.toml"
-# The folder that the subpackages' folders share: the checkout's root (where tests/, the C
-# harness and examples/ live) under an editable install, the installed slipguard/ folder
-# otherwise. The committed files record names relative to it ("vehicles/marty.toml"), which an
-# installed package reads back through the package with ``recorded_path``.
-REPO_ROOT = VEHICLES_DIR.parent
-# The folders that recorded names start with, as the subpackages that hold them.
-_RECORDED_FOLDERS = {"vehicles": VEHICLES_DIR, "generated": GENERATED_DIR}
-
-
-def recorded_path(name: str | Path) -> Path:
-    """The file that a generated record names (a build's ``vehicle_file``): an absolute path as
-    it is; ``vehicles/...`` and ``generated/...`` in the package's own vehicle files and derived
-    data, wherever the package is installed; another relative name (a checkout's
-    ``tests/data/...``) under REPO_ROOT."""
-    path = Path(name)
-    if path.is_absolute():
-        return path
-    head, *rest = path.parts
-    if head in _RECORDED_FOLDERS and rest:
-        return _RECORDED_FOLDERS[head].joinpath(*rest)
-    return REPO_ROOT / path
-
-
-FILTER_VARIANTS = ("paper", "bounded", "backup")  # backup: vehicles/backup.py, symbolic/backup.py
-
-def _positive(v: float) -> bool:
-    return v > 0.0
-
-
-def _unit_open(v: float) -> bool:
-    return 0.0 <= v < 1.0
-
-
-def _below_half_pi(v: float) -> bool:
-    return 0.0 < v < math.pi / 2
-
-
-# Each checked field maps to (check, what the check demands); units are in the vehicle files.
-_POS = (_positive, "must be > 0")
-
-
-@dataclass(frozen=True)
-class Vehicle:
-    """Single-track model parameters (SI units)."""
-
-    name: str
-    m: float  # mass [kg]
-    Iz: float  # yaw inertia [kg m^2]
-    lf: float  # CG to front axle [m]
-    lr: float  # CG to rear axle [m]
-    Cf: float  # front cornering stiffness [N/rad]
-    Cr: float  # rear cornering stiffness [N/rad]
-    rw: float  # wheel radius [m]
-    mu: float  # friction coefficient [-]
-    g: float  # gravity [m/s^2]
-    gamma: float  # coupled-slip factor [-]
-    steering_ratio: float  # handwheel / road wheel [-]
-
-    @property
-    def wheelbase(self) -> float:
-        """lf + lr [m]."""
-        return self.lf + self.lr
-
-    @property
-    def Fz_f(self) -> float:
-        """Static front axle load [N]."""
-        return self.m * self.g * self.lr / self.wheelbase
-
-    @property
-    def Fz_r(self) -> float:
-        """Static rear axle load [N]."""
-        return self.m * self.g * self.lf / self.wheelbase
-
-    @property
-    def tau_filter_max(self) -> float:
-        """Highest torque a filter may command [N m]: TAU_BELOW_SLIP of the friction limit.
-        At and above the limit the model's rear force is clamped (the wheel spins), so the
-        derivative of f in tau is zero there and the filter would see no torque authority:
-        a box top at the limit is a trap where the filter cannot take torque away."""
-        return TAU_BELOW_SLIP * self.tau_friction_limit
-
-    @property
-    def tau_box_top(self) -> float:
-        """The bounded filter's default torque box top [N m]: tau_filter_max floored to
-        0.1 N m (856.8 N m for the default car), so the C carries a round number."""
-        return math.floor(self.tau_filter_max * 10.0) / 10.0
-
-    @property
-    def tau_friction_limit(self) -> float:
-        """Rear torque at which the rear tire reaches mu Fz,r [N m]."""
-        return self.mu * self.Fz_r * self.rw
-
-
-# The torque box ends this fraction below the rear friction limit (Vehicle.tau_filter_max).
-TAU_BELOW_SLIP = 0.999
-
-
-_VEHICLE_CHECKS: dict[str, tuple[Callable[[float], bool], str]] = {
-    "m": _POS, "Iz": _POS, "lf": _POS, "lr": _POS, "Cf": _POS, "Cr": _POS, "rw": _POS,
-    "mu": _POS, "g": _POS, "gamma": (_unit_open, "must be in [0, 1)"),
-    "steering_ratio": _POS,
-}
-
-
-@dataclass(frozen=True)
-class Envelope:
-    """Settings of the safe-set construction."""
-
-    beta_max: float  # sideslip seeding the MPRE [rad]
-    v_ref: float  # envelope speed [m/s]
-    delta_max: float  # steering stop [rad]
-
-
-_ENVELOPE_CHECKS = {
-    "beta_max": (_below_half_pi, "must be in (0, pi/2)"),
-    "v_ref": _POS,
-    "delta_max": (_below_half_pi, "must be in (0, pi/2)"),
-}
-
-
-@dataclass(frozen=True)
-class Gains:
-    """ECBF poles and QP weights."""
-
-    alpha0: float  # [1/s]
-    alpha1: float  # [1/s]
-    w_delta: float
-    w_tau: float
-    w_eps: float
-
-    @property
-    def p0(self) -> float:
-        """alpha0 * alpha1 [1/s^2]."""
-        return self.alpha0 * self.alpha1
-
-    @property
-    def p1(self) -> float:
-        """alpha0 + alpha1 [1/s]."""
-        return self.alpha0 + self.alpha1
-
-
-_GAINS_CHECKS = {k: _POS for k in ("alpha0", "alpha1", "w_delta", "w_tau", "w_eps")}
-
-
-@dataclass(frozen=True)
-class Limits:
-    """The range in which the filter judges states and requests."""
-
-    v_min: float
-    v_max: float
-    r_max: float
-    delta_abs_max: float
-    tau_min: float
-    tau_max: float
-    delta_rate_max: float
-    tau_rate_max: float
-
-
-_LIMITS_CHECKS = {
-    "v_min": _POS, "v_max": _POS, "r_max": _POS, "delta_abs_max": _POS,
-    "tau_min": (math.isfinite, "must be finite"), "tau_max": (math.isfinite, "must be finite"),
-    "delta_rate_max": _POS, "tau_rate_max": _POS,
-}
-
-
-@dataclass(frozen=True)
-class Ellipse:
-    """The safe set's ellipse {h >= 0}, h = d - (a beta^2 + b beta r + c r^2); beta [rad],
-    r [rad/s]: the one type that owns h, its boundary, area and extents (the fit's MPREl has
-    d = 1; a filter's barrier may keep a margin, ``h(beta, r, d_margin)``)."""
-
-    a: float  # [1/rad^2]
-    b: float  # [s/rad^2]
-    c: float  # [s^2/rad^2]
-    d: float = 1.0
-    placeholder: bool = False  # a stand-in, before a fit replaces it
-
-    def h(self, beta: float | np.ndarray, r: float | np.ndarray,
-          d_margin: float = 0.0) -> float | np.ndarray:
-        """Barrier value(s) at (beta, r) (numbers or numpy arrays), tightened by d_margin."""
-        return (self.d - d_margin) - (self.a * beta**2 + self.b * beta * r + self.c * r**2)
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """Q with q = p^T Q p, p = (beta, r)."""
-        return np.array([[self.a, self.b / 2], [self.b / 2, self.c]])
-
-    @property
-    def det(self) -> float:
-        """ac - b^2/4 (> 0 for a positive definite ellipse)."""
-        return self.a * self.c - self.b * self.b / 4
-
-    @property
-    def area(self) -> float:
-        """Area of {h >= 0} [rad^2/s]."""
-        return math.pi * self.d / math.sqrt(self.det)
-
-    @property
-    def beta_extent(self) -> float:
-        """Largest |beta| on the ellipse [rad]."""
-        return math.sqrt(self.d * self.c / self.det)
-
-    @property
-    def r_extent(self) -> float:
-        """Largest |r| on the ellipse [rad/s]."""
-        return math.sqrt(self.d * self.a / self.det)
-
-    def boundary(self, n: int = 721, d_margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """(beta, r) of n points around {h = 0} (closed: the last is the first) [rad, rad/s]."""
-        t = np.linspace(0.0, 2.0 * np.pi, n)
-        q = self.a * np.cos(t) ** 2 + self.b * np.cos(t) * np.sin(t) + self.c * np.sin(t) ** 2
-        rho = np.sqrt((self.d - d_margin) / q)
-        return rho * np.cos(t), rho * np.sin(t)
-
-
-@dataclass(frozen=True)
-class VehicleConfig:
-    """Everything a vehicle file and its envelope file say."""
-
-    path: Path
-    vehicle: Vehicle
-    envelope: Envelope
-    variant: str
-    gains: Gains
-    dt: float  # control period [s]
-    limits: Limits
-    prefix: str
-    ellipse: Ellipse
-    envelope_path: Path
-    tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
-    tau_hi: float | None = None
-    single_precision: bool = False  # also generate a float build under '<prefix>f32_'
-    d_margin: float = 0.0  # the filter's barrier uses d - d_margin (docs/filter.md)
-    scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
-    friction_aware: bool = False  # also the friction estimator and '<prefix>fa_' (needs scheduled)
-    tire: MagicFormula | None = None  # the file's [tire], when it gives Cf, Cr, mu (tire.py)
-
-    @property
-    def schedule_path(self) -> Path:
-        """The committed schedule data: generated/<name>.schedule.toml."""
-        return GENERATED_DIR / f"{self.name}.schedule.toml"
-
-    @property
-    def name(self) -> str:
-        """The vehicle's name."""
-        return self.vehicle.name
-
-
-def _number(section: dict[str, Any], key: str, where: str) -> float:
-    if key not in section:
-        raise VehicleFileError(f"{where}: missing key '{key}'")
-    value = section[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise VehicleFileError(f"{where}: key '{key}' must be a number (got {value!r})")
-    value = float(value)
-    if not math.isfinite(value):
-        raise VehicleFileError(f"{where}: key '{key}' must be finite (got {value!r})")
-    return value
-
-
-def _section(data: dict[str, Any], name: str, path: Path) -> dict[str, Any]:
-    section = data.get(name)
-    if not isinstance(section, dict):
-        raise VehicleFileError(f"{path}: missing section [{name}]")
-    return section
-
-
-def _checked(data: dict[str, Any], name: str, checks: dict, path: Path) -> dict[str, float]:
-    """The numbers of section [name], each checked; raises VehicleFileError on the first bad one."""
-    section = _section(data, name, path)
-    where = f"{path}: [{name}]"
-    values = {}
-    for key, (check, demand) in checks.items():
-        value = _number(section, key, where)
-        if not check(value):
-            raise VehicleFileError(f"{where} key '{key}' {demand} (got {value!r})")
-        values[key] = value
-    return values
+from .tomltext import toml_table, toml_value, write_vehicle_variant
+from .types import (_ENVELOPE_CHECKS, _GAINS_CHECKS, _LIMITS_CHECKS, _VEHICLE_CHECKS,
+                    FILTER_VARIANTS, TAU_BELOW_SLIP, Ellipse, Envelope, Gains, Limits, Vehicle,
+                    VehicleConfig)
+
+__all__ = ["BOUNDED_VEHICLE", "DEFAULT_VEHICLE", "FILTER_VARIANTS", "GENERATED_DIR",
+           "REPO_ROOT", "TAU_BELOW_SLIP", "TIRE_DERIVED", "VEHICLES_DIR", "BackupSettings",
+           "Ellipse", "Envelope", "Gains", "Limits", "Vehicle", "VehicleConfig",
+           "VehicleFileError", "envelope_path_for", "load_ellipse", "load_vehicle",
+           "package_folder", "recorded_path", "repo_relative", "toml_table", "toml_value",
+           "vehicle_files", "vehicle_tire", "write_vehicle_variant"]
 
 
 # The numbers a [tire] section gives the model (vehicles/tire.py's rule) instead of [vehicle].
@@ -354,46 +69,6 @@ def vehicle_tire(data: dict[str, Any], path: Path) -> MagicFormula | None:
                      where)
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise VehicleFileError(f"{path}: file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise VehicleFileError(f"{path}: not valid TOML ({exc})") from None
-
-
-def _toml_scalar(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f'"{value}"'
-    return repr(float(value))
-
-
-def write_vehicle_variant(path: Path, prefix: str, name: str | None = None,
-                          source: Path = DEFAULT_VEHICLE, **keys) -> Path:
-    """A copy of the vehicle file ``source`` for one extra filter: its own C prefix (and
-    vehicle name, which picks the envelope file, if given), the double build only (no float or
-    scheduled twin), and the given keys set (``mu=0.6, d_margin=0.3``...). Each key must
-    appear once at the start of a line; its value is replaced and the line's comment kept.
-    Written only when the text changes (an identical file keeps its cached build)."""
-    text = source.read_text()
-    keys = {"prefix": prefix, **({"name": name} if name else {}), "single_precision": False,
-            "scheduled": False, "friction_aware": False, **keys}
-    for key, value in keys.items():
-        text, found = re.subn(rf"(?m)^{key} = \S+", f"{key} = {_toml_scalar(value)}", text,
-                              count=1)
-        if not found:
-            raise VehicleFileError(f"{source}: no key {key!r} to replace")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not path.exists() or path.read_text() != text:
-        path.write_text(text)
-    return path
-
-
 def vehicle_files(folder: Path = VEHICLES_DIR) -> list[Path]:
     """The vehicle files of ``folder`` (sorted), refused (VehicleFileError) if two share a
     ``[vehicle] name``: the name picks the derived data files in generated/."""
@@ -406,11 +81,6 @@ def vehicle_files(folder: Path = VEHICLES_DIR) -> list[Path]:
                                    f"{name!r}: vehicle names must be unique in {folder}")
         seen[name] = path
     return paths
-
-
-def envelope_path_for(name: str) -> Path:
-    """Where the derived ellipse of a vehicle file lives: generated/<name>.envelope.toml."""
-    return GENERATED_DIR / f"{name}.envelope.toml"
 
 
 def load_ellipse(path: Path) -> Ellipse:
@@ -502,9 +172,12 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     if not 0.0 <= d_margin < ellipse.d:
         raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "
                                f"{d_margin!r}, d = {ellipse.d!r})")
+    backup = (parse_backup(data, path, flags["scheduled"], ellipse.d - d_margin)
+              if variant == "backup" else None)
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
                          single_precision=flags["single_precision"],
                          scheduled=flags["scheduled"], d_margin=d_margin,
-                         friction_aware=flags["friction_aware"], tire=vehicle_tire(data, path))
+                         friction_aware=flags["friction_aware"], tire=vehicle_tire(data, path),
+                         backup=backup)
