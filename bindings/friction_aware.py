@@ -15,12 +15,11 @@ import numpy as np
 
 from ..codegen.status import ACTIVE_RECOVERY, EstStatus, Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
-from .filter import NU, NX, _matrix, _vector, info_dtype
+from .filter import _STATUS, NU, NX, _matrix, _vector, info_dtype
 from .library import (CompiledFilter, _envelope_for, _record, bounded_prefix, build_key,
                       cache_dir, committed, compile_extension, load_extension, publish)
 from .scheduled import ScheduledFilter
 
-_STATUS = {int(s): s for s in Status}
 _EST = {int(s): s for s in EstStatus}
 
 

@@ -6,18 +6,11 @@ Called by ``render.render_source`` for ``variant = "backup"``; everything else o
 """
 from __future__ import annotations
 
-from pathlib import Path
 from string import Template
 
 from .emit import emit_function
-
-TEMPLATES = Path(__file__).resolve().parent / "templates"
-# The one line of the bounded QP that forms the constraint's offset from the ECBF terms.
-_BOUNDED_B = "const ${p}real b = t[2] + ${P}P0 * t[0] + ${P}P1 * t[1];"
-_BACKUP_B = "const ${p}real b = t[1] + ${P}BK_ALPHA * t[0];"
-# The bounded QP's entry point, renamed: qp_backup.c.in's solve_qp wraps it with the recovery.
-_BOUNDED_ENTRY = "static void ${p}solve_qp("
-_BACKUP_ENTRY = "static void ${p}solve_qp_box("
+from .qp import BACKUP_OFFSET, bounded_qp, offset
+from .text import TEMPLATES
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:
@@ -49,15 +42,12 @@ def backup_qp(spec, build) -> str:
     p, P = build.prefix, build.prefix.upper()
     if spec.backup.law == "blend":
         return Template((TEMPLATES / "qp_blend.c.in").read_text()).substitute(p=p, P=P)
-    bounded = (TEMPLATES / "qp_bounded.c.in").read_text()
-    if bounded.count(_BOUNDED_B) != 1 or bounded.count(_BOUNDED_ENTRY) != 1:
-        raise RuntimeError("qp_bounded.c.in no longer forms b or names solve_qp as qp_backup "
-                           "expects")
-    bounded = bounded.replace(_BOUNDED_B, _BACKUP_B).replace(_BOUNDED_ENTRY, _BACKUP_ENTRY)
-    solver = Template(bounded).substitute(p=p, P=P)
-    # the wrapper forms the same offset: one home for it, _BACKUP_B
+    # the bounded QP with the rate condition's offset, entered as solve_qp_box: qp_backup.c.in's
+    # solve_qp wraps it with the recovery and forms the same offset (one home: BACKUP_OFFSET)
+    solver = bounded_qp(build, BACKUP_OFFSET, "solve_qp_box")
     return Template((TEMPLATES / "qp_backup.c.in").read_text()).substitute(
-        p=p, P=P, bounded_qp=solver, backup_b=Template(_BACKUP_B).substitute(p=p, P=P))
+        p=p, P=P, bounded_qp=solver,
+        backup_b=f"const {p}real b = {offset(build, BACKUP_OFFSET)};")
 
 
 def backup_defines(spec, build) -> str:

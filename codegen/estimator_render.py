@@ -17,8 +17,8 @@ import casadi as ca
 from ..symbolic.estimator import EstimatorSpec
 from .emit import c_literal, emit_function
 from .status import EST_STATUS_CODES, STATUS_CODES
+from .text import TEMPLATES
 
-TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 EST_OUT_FIELDS = (("real", "mu_hat"), ("real", "mu_sigma"), ("real", "sensitivity"),
                   ("int", "excited"), ("int", "jumped"), ("int", "status"))

@@ -22,8 +22,9 @@ from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_input
 from . import backup
 from .emit import c_literal, emit_function
 from .status import ACTIVE_RECOVERY, STATUS_CODES
+from .qp import bounded_qp
+from .text import TEMPLATES
 
-TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
 @dataclass(frozen=True)
@@ -319,6 +320,8 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
     if cfg.variant == "backup":  # eval_terms is the rollout loop, after eval_dynamics it calls
         terms, dynamics = dynamics, backup.backup_term_functions(spec, build, names)
         qp = backup.backup_defines(spec, build) + backup.backup_qp(spec, build)
+    elif cfg.variant == "bounded":
+        qp = bounded_qp(build)
     else:
         qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
     gains = cfg.gains

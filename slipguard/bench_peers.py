@@ -42,7 +42,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import statistics  # noqa: E402
-import textwrap  # noqa: E402
 import time  # noqa: E402
 from importlib.metadata import version  # noqa: E402
 
@@ -56,7 +55,8 @@ import osqp  # noqa: E402
 import qpax  # noqa: E402
 from scipy import sparse  # noqa: E402
 
-from .bench import CLoop, bench_states, clarabel_round, python_step_round  # noqa: E402
+from .bench import (CLoop, _say, _shown, bench_states, clarabel_round,  # noqa: E402
+                    python_step_round)
 from .bindings.filter import SafetyFilter  # noqa: E402
 from .reference import clarabel_problem, default_settings  # noqa: E402
 
@@ -299,14 +299,6 @@ def cbfpy_terms_error(f: SafetyFilter, X) -> tuple[float, float]:
         err_a = max(err_a, float(np.max(np.abs(a_j - lglfh) / (np.abs(lglfh) + 1.0))))
         err_b = max(err_b, abs(float(b_j) - b) / (abs(b) + 1.0))
     return err_a, err_b
-
-
-def _say(text: str) -> None:
-    print(textwrap.fill(text, 100, subsequent_indent="  "))
-
-
-def _shown(ns: float) -> str:
-    return f"{ns:.0f} ns" if ns < 1e4 else f"{ns / 1e3:.1f} us"
 
 
 def _times(r: float) -> str:

@@ -63,7 +63,7 @@ from .bindings.filter import SafetyFilter
 from .bindings.library import committed
 from .bindings.friction_aware import FrictionAwareFilter
 from .bindings.scheduled import ScheduledFilter
-from .sim.driver import TrackingDriver, phased_ask
+from .sim.driver import PAPER_DRIVER, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
 from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
 from .sim.policy import RecoveryPolicy
@@ -78,7 +78,7 @@ from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
-DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+DRIVER = PAPER_DRIVER
 SETS = ("constant", "drop")
 REPORT_SEED = 10_000  # seeds below this are for tuning
 BIAS_MAX = (0.005, 0.02)  # |bias| on r [rad/s], beta [rad]

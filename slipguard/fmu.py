@@ -29,7 +29,6 @@ file is generated on demand (fixed and scheduled only).
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import platform
 import re
@@ -46,6 +45,7 @@ from xml.sax.saxutils import quoteattr
 
 from . import __version__
 from .bindings.build_ffi import COMPILE_ARGS
+from .bindings.library import _record as _read_record
 from .bindings.library import build as build_filter
 from .codegen.generate import builds_of, generate
 from .codegen.render import TEMPLATES
@@ -224,10 +224,6 @@ class FilterSources:
     @property
     def files(self) -> tuple[Path, ...]:
         return (self.source, self.header, *self.linked)
-
-
-def _read_record(source: Path) -> dict:
-    return json.loads(source.with_suffix(".json").read_text())
 
 
 def _toml_prefix(vehicle: Path) -> str | None:

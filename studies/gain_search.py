@@ -47,7 +47,7 @@ from pathlib import Path
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.bindings.friction_aware import FrictionAwareFilter
 from slipguard.campaign import run_campaign, summary_table
-from slipguard.sim.driver import TrackingDriver
+from slipguard.sim.driver import PAPER_DRIVER, TrackingDriver
 from slipguard.sim.experiment import FIGURE8_TRANSITIONS, run_experiment
 from slipguard.sim.metrics import H_TOLERANCE as H_TOL, summarize
 from slipguard.sim.runs import reference_h, run_scenario
@@ -123,7 +123,7 @@ def nominal_failures(f, reset=None) -> dict[str, str]:
     for name in SCENARIO_NAMES:
         if reset is not None:
             reset()
-        _, s = run_scenario(f, name, driver=TrackingDriver(T_steer=0.1, T_torque=0.1))
+        _, s = run_scenario(f, name, driver=PAPER_DRIVER)
         failed[name] = scenario_failure(s)
     return failed
 

@@ -44,6 +44,11 @@ class TrackingDriver:
                          (torque - x_meas[4]) / self.T_torque])
 
 
+
+# The driver of the paper's scenarios, the figure-8 and the campaign: both asks tracked with a
+# 0.1 s time constant (docs/results.md, "Simulation").
+PAPER_DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+
 def constant_ask(handwheel: float, torque: float) -> Ask:
     """The paper's scenario drivers: one handwheel angle and one torque, held."""
     return lambda t, x: (handwheel, torque)

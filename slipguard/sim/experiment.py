@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
-from .driver import Ask, TrackingDriver, phased_ask, replayed_ask
+from .driver import PAPER_DRIVER, Ask, TrackingDriver, phased_ask, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
 from .runs import vehicle_of
@@ -70,7 +70,7 @@ def figure8_ask(schedule=FIGURE8_SCHEDULE) -> tuple[Ask, float]:
 
 
 def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
-                   driver: TrackingDriver = TrackingDriver(T_steer=0.1, T_torque=0.1),
+                   driver: TrackingDriver = PAPER_DRIVER,
                    v0: float = 7.0, progress: bool = False) -> tuple[Log, Log]:
     """(filtered run, post-hoc unfiltered replay of the same asks) on the mismatched car."""
     vehicle = vehicle_of(f)

@@ -9,7 +9,7 @@ from .. import plots
 from ..bindings.filter import method_of
 from ..symbolic.plant import PlantParams
 from ..vehicles.config import Ellipse, Vehicle
-from .driver import TrackingDriver, constant_ask
+from .driver import PAPER_DRIVER, TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
 from .plant import Plant
@@ -19,7 +19,7 @@ from .scenarios import SCENARIO_NAMES, scenario
 # The scenarios' car is the filter's own model (the paper's simulations): same friction, static
 # loads, ideal actuators. Torque: a rear motor that drives up to 1000 N m and can cut to zero,
 # no braking (braking the rear axle eats its lateral grip like drive torque does).
-SCENARIO_DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+SCENARIO_DRIVER = PAPER_DRIVER
 
 
 def vehicle_of(f) -> Vehicle:

@@ -24,7 +24,7 @@ from ..symbolic.plant import PlantParams
 from ..vehicles.config import (DEFAULT_VEHICLE, Ellipse, Vehicle, load_vehicle,
                                write_vehicle_variant)
 from .drift_driver import DriftDriver, accelerating_drift
-from .driver import TrackingDriver
+from .driver import PAPER_DRIVER
 from .experiment import run_experiment
 from .loop import Log, simulate
 from .metrics import summarize
@@ -35,7 +35,7 @@ from .scenarios import SCENARIO_NAMES
 MU_DRY, MU_WET, T_DROP = 0.6, 0.3, 3.0
 MU_ESTIMATE_DELAY = 0.1  # s: the host's friction estimate lags the road by this much (how much
 #                          later still recovers: mu_drop_delay_sweep, printed by make demo)
-DRIVER = TrackingDriver(T_steer=0.1, T_torque=0.1)
+DRIVER = PAPER_DRIVER
 
 
 def equilibrium_at(vehicle: Vehicle, beta: float, V: float, mu: float) -> np.ndarray:
