@@ -93,7 +93,8 @@ cross: install
 test: tools install ctest
 	$(PY) -m pytest -q -n 2 --dist loadfile -m "not cross" tests
 
-# The inner loop: the Python tests not marked slow, without the C harness (about 40 s).
+# The inner loop: the Python tests not marked slow (no codegen, no compiling), without the C
+# harness (33 s here).
 test-quick: install
 	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow and not cross" tests
 

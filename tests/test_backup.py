@@ -167,6 +167,7 @@ def test_blend_law_against_casadi(backup_filter, config):
     assert min(counts.values()) > 40, counts
 
 
+@pytest.mark.slow
 def test_blend_law_is_continuous_along_paths(backup_filter):
     """The output is a continuous function of the state: along 12 straight paths from a state
     with h_b above the blend's start (+0.1) to one below its end (-0.1), the largest change of

@@ -58,6 +58,7 @@ def test_dask_cluster_matches_serial(serial):
                              executor=cluster.scheduler_address) == serial[:N_EXECUTORS])
 
 
+@pytest.mark.slow
 def test_summary_counts(serial):
     table = summary_table(serial)
     assert table["episodes"] == N
@@ -72,6 +73,7 @@ def test_summary_counts(serial):
     assert table["filters"]["driver"]["all"]["spun"] >= 1  # the random drivers are aggressive
 
 
+@pytest.mark.slow
 def test_filter_cuts_spins_to_a_third(serial):
     """docs/results.md's claim in kind: on these 48 fixed-seed episodes (with sensor bias and
     latency) the one-step filter's spins are at most a third of the unfiltered ones, and the

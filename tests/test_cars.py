@@ -76,6 +76,7 @@ def test_one_home_for_the_tire_numbers(tmp_path):
         load_vehicle(other, ellipse=PLACEHOLDER)
 
 
+@pytest.mark.slow
 def test_the_campaign_asks_scale_with_the_car_and_are_martys_on_marty():
     marty = campaign.campaign_filter(None)
     assert campaign.ask_scales(marty) == (1.0, 1.0, 1.0)  # exact: same-machine (x / x)

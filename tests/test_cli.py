@@ -15,6 +15,7 @@ from slipguard.vehicles.config import REPO_ROOT
 ROADSTER = REPO_ROOT / "tests" / "data" / "roadster.toml"
 
 
+@pytest.mark.slow
 def test_simulate_writes_figures_and_table(tmp_path, capsys):
     """The default filter (the look-ahead method) names the files and the table's filter column;
     the run's figures: its own barrier h_b as min_filter_h, the ellipse's h as min_h."""
@@ -33,6 +34,7 @@ def test_simulate_writes_figures_and_table(tmp_path, capsys):
     assert row["min_filter_h"] <= row["min_h"] - slipguard.SafetyFilter().d_margin + 1e-9
 
 
+@pytest.mark.slow
 def test_replay_filters_a_logged_drive(tmp_path, capsys):
     """The commands CSV keeps C's active (0, 1, 2 = the backup's recovery); the summary line
     counts the ticks with the barrier active, recovery among them, each tick once."""
@@ -56,6 +58,7 @@ def test_replay_rejects_a_bad_log(tmp_path, capsys):
     assert "missing columns" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_from_config_fits_and_builds_a_new_vehicle(tmp_path):
     """A vehicle file with no committed envelope: fitted, generated and compiled on demand."""
     f = slipguard.SafetyFilter.from_config(ROADSTER, cache=tmp_path)

@@ -23,6 +23,7 @@ def runs(default_filter):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_filtered_scenarios_stay_safe(runs, name):
     log, s = runs[(name, False, True)]
@@ -150,6 +151,7 @@ def test_deep_inside_the_request_passes_exactly(ecbf_filter):
     assert np.all(info_batch["status"] == 0)
 
 
+@pytest.mark.slow
 def test_deep_inside_the_backup_request_passes_exactly(default_filter):
     """The same for the default filter (the look-ahead filter's blend law): where CasADi's AD
     of the rollout unrolled (symbolic/backup.py, not the C's loop) finds h_b above the blend's
@@ -205,12 +207,14 @@ def figure8(default_filter):
     return filtered, unfiltered, summarize(filtered, h_of), summarize(unfiltered, h_of)
 
 
+@pytest.mark.slow
 def test_figure8_filtered_never_spins(figure8):
     filtered, _, s, _ = figure8
     assert len(filtered.t) >= 60 / 0.005 and not filtered.stopped
     assert not s["spun_out"], s
 
 
+@pytest.mark.slow
 def test_figure8_makes_all_five_transitions(figure8):
     """docs/results.md's "five transitions", counted by the metric on the filtered run's true
     beta; the replayed driver alone spins before the first."""
@@ -220,6 +224,7 @@ def test_figure8_makes_all_five_transitions(figure8):
     assert s_unfiltered["transitions"] == 0
 
 
+@pytest.mark.slow
 def test_figure8_stays_in_the_fitted_ellipse(default_filter, figure8):
     """On the mismatched car the d = 1 ellipse (the MPREl itself) holds to the tolerance; the
     filter's own barrier (d - d_margin) is reported, not asserted: the car is not its model."""
@@ -232,6 +237,7 @@ def test_figure8_stays_in_the_fitted_ellipse(default_filter, figure8):
           f"(info.h, measured state) {s['min_filter_h']:.3f}")
 
 
+@pytest.mark.slow
 def test_figure8_replayed_inputs_spin(figure8):
     _, unfiltered, _, s = figure8
     assert s["spun_out"], s

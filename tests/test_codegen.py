@@ -10,6 +10,9 @@ from ctools import LIBM, compile_c, symbols
 from slipguard.codegen.generate import generate
 from slipguard.vehicles.config import GENERATED_DIR, VEHICLES_DIR, load_vehicle
 
+# every test here runs codegen or compiles C: the slow tier (make test, not test-quick)
+pytestmark = pytest.mark.slow
+
 VEHICLE_FILES = sorted(VEHICLES_DIR.glob("*.toml"))
 C_HARNESS = GENERATED_DIR.parent / "tests" / "c"
 

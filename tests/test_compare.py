@@ -1,6 +1,8 @@
 """The side-by-side closed-loop table (slipguard/sim/compare.py): its rules and its table on a
-few runs (the full table is make demo's step 3d)."""
+few runs (the full table is make reproduce's step 3)."""
 from __future__ import annotations
+
+import pytest
 
 from slipguard.sim import compare
 from slipguard.sim.driver import TrackingDriver
@@ -17,6 +19,7 @@ def test_scenario_verdict_rules():
     assert compare.scenario_verdict(dict(base, run="transition-cw", drift_held_s=0.0), 7.0) == ""
 
 
+@pytest.mark.slow
 def test_families_and_a_few_runs_in_the_table():
     fams = compare.families()
     assert [f.name for f in fams] == ["paper", "one-step", "look-ahead"]

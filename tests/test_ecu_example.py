@@ -12,6 +12,9 @@ from slipguard import Status
 from slipguard.replay import filter_log, read_log
 from slipguard.vehicles.config import REPO_ROOT
 
+# every test here runs codegen or compiles C: the slow tier (make test, not test-quick)
+pytestmark = pytest.mark.slow
+
 ECU = REPO_ROOT / "examples" / "ecu"
 
 

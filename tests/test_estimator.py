@@ -468,6 +468,7 @@ def test_info_fields(fa):
         assert name in infos.dtype.names
 
 
+@pytest.mark.slow
 def test_from_config_builds_a_gains_copy_that_answers_as_the_committed_build(tmp_path, fa):
     """A copy of the vehicle file (own prefix, scheduled + friction-aware on, same name: the
     committed envelope and schedule) builds into the cache and steps as the committed one."""

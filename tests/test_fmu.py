@@ -30,6 +30,9 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
+# every test here runs codegen or compiles C: the slow tier (make test, not test-quick)
+pytestmark = pytest.mark.slow
+
 DRIVE = REPO_ROOT / "examples" / "ecu" / "drive.csv"
 REAL_OUT = ("delta_dot", "tau_dot", "h", "slack", "blend")
 BOOL_OUT = ("active", "clipped", "recovery")

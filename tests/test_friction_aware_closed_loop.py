@@ -51,6 +51,7 @@ def test_friction_aware_step_counted_stateful():
     assert bound > costs.step_stack_bound("slipguard_sched_")[0]
 
 
+@pytest.mark.slow
 def test_friction_aware_c_loop_times():
     X, U = bench.bench_states(SafetyFilter(), 50)
     loop = bench.CLoop(X, U, "slipguard_fa_")

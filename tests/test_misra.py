@@ -112,6 +112,7 @@ def test_every_advisory_finding_is_a_documented_deviation(findings):
     assert not bad, "advisory findings not listed in docs/misra.md:\n" + "\n".join(bad)
 
 
+@pytest.mark.slow
 def test_the_checker_sees_a_violation(tmp_path):
     """The addon really runs: a file with a required-rule violation (15.6: a body without
     braces; 11.9: 0 as a null pointer) is reported."""

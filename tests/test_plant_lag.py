@@ -35,6 +35,7 @@ def test_the_lag_follows_its_exponential(lag):
         assert 0.0 <= x[4] <= X0[4] and X0[3] <= x[3] <= cmd[0]  # never past the command
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lag_d, lag_t", [(0.0, 0.0), (3e-4, 2e-4), (0.05, 0.03)])
 def test_the_body_converges_with_the_sub_step(lag_d, lag_t):
     params = PlantParams(mu=0.27, h_cg=0.3, T_delta=lag_d, T_tau=lag_t, delta_max=0.71,

@@ -66,6 +66,7 @@ def test_inputs_that_do_not_enter_the_fit_change_nothing(tmp_path):
     assert load_vehicle(path).ellipse == load_vehicle(DEFAULT_VEHICLE).ellipse  # exact: parsed
 
 
+@pytest.mark.slow
 def test_codegen_refuses_a_changed_car(tmp_path):
     path = _changed_car(tmp_path)
     out = tmp_path / "out"
@@ -108,6 +109,7 @@ def test_an_old_fit_version_or_missing_inputs_are_refused(tmp_path):
         load_vehicle(DEFAULT_VEHICLE, envelope_path=bare)
 
 
+@pytest.mark.slow
 def test_from_config_refits_a_changed_car_into_its_cache(tmp_path):
     path = _changed_car(tmp_path, "mu", "0.35")
     cache = tmp_path / "cache"
@@ -188,6 +190,7 @@ def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default
         assert sched_words["inputs"] == sched_key and sched_key != inputs_key
 
 
+@pytest.mark.slow
 def test_a_changed_car_gets_another_build_identity(tmp_path, default_filter):
     path = _changed_car(tmp_path, "mu", "0.35")
     other = slipguard.SafetyFilter.from_config(path, cache=tmp_path / "cache")

@@ -43,6 +43,7 @@ def test_samples_cover_the_cases(comparison):
     assert near_limit.sum() >= 2000
 
 
+@pytest.mark.slow
 def test_closed_form_matches_clarabel(comparison):
     f, X, U, u_c, info, ref = comparison
     w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])

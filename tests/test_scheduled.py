@@ -57,6 +57,7 @@ def _lfh_numpy(g, model, x, mu):
     return float(grad @ model.f(x))
 
 
+@pytest.mark.slow
 def test_scheduled_lie_derivatives_with_V_varying(sched):
     rng = np.random.default_rng(21)
     checked = 0

@@ -64,6 +64,7 @@ def test_float_build_matches_double_within_stated_bound(bounded_filter):
     assert np.quantile(rel, 0.999) <= P999_BOUND
 
 
+@pytest.mark.slow
 def test_backup_float_build_against_double_within_stated_bound(default_filter):
     assert default_filter.variant == "backup"
     rel, info_d, info_f = _compare(default_filter, "slipguard_f32_", 40_000, 5)

@@ -69,6 +69,7 @@ def evaluate(fun, X, mus):
     return [np.array([np.array(o[i]).ravel() for o in out]) for i in range(6)]
 
 
+@pytest.mark.slow
 def test_the_rewrite_is_the_reference_wherever_the_slip_angle_is_within_pi(forms):
     vehicle, fun = forms
     X, mus = states(20000, 1)
