@@ -132,6 +132,7 @@ campaign: install
 .PHONY: fmu
 fmu: install
 	$(PY) -m slipguard.cli fmu --out $(OUT)/fmu
+	$(PY) -m slipguard.cli fmu --filter fixed --out $(OUT)/fmu
 	$(PY) -m slipguard.cli fmu --filter scheduled --out $(OUT)/fmu
 
 clean:

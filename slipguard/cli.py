@@ -21,6 +21,7 @@ from pathlib import Path
 
 from . import campaign, fmu, headline, plots, results
 from .bindings.filter import SafetyFilter
+from .bindings.friction_aware import FrictionAwareFilter
 from .codegen.status import ACTIVE_RECOVERY
 from .codegen.generate import generate_all
 from .envelope_plot import plot_phase_portraits
@@ -38,14 +39,22 @@ from .vehicles.config import (BOUNDED_VEHICLE, DEFAULT_VEHICLE, GENERATED_DIR, l
                               vehicle_files)
 
 
-def _filter(vehicle: Path | None):
+# --filter of simulate and experiment: the build of the vehicle file's method; the first is
+# the default, the one the campaigns say to use (README, "Which filter when")
+BUILDS = ("friction-aware", "fixed")
+
+
+def _filter(vehicle: Path | None, build: str = "fixed"):
+    """The ``build`` ('fixed' or 'friction-aware') of the vehicle file's filter: the committed
+    one for the default vehicle file, else built through ``from_config``."""
+    cls = FrictionAwareFilter if build == "friction-aware" else SafetyFilter
     if vehicle is None or vehicle.resolve() == DEFAULT_VEHICLE.resolve():
-        return SafetyFilter()
-    return SafetyFilter.from_config(vehicle)
+        return cls()
+    return cls.from_config(vehicle)
 
 
 def cmd_simulate(args) -> int:
-    f = _filter(args.vehicle)
+    f = _filter(args.vehicle, args.filter)
     log, summary = run_scenario(f, args.scenario, args.clockwise, not args.no_filter)
     results.print_table([summary])
     if args.out:
@@ -60,7 +69,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    experiment_report(_filter(args.vehicle), args.out, progress=True)
+    experiment_report(_filter(args.vehicle, args.filter), args.out, progress=True)
     return 0
 
 
@@ -190,9 +199,13 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--clockwise", action="store_true", help="the mirrored run")
     sim.add_argument("--no-filter", action="store_true", help="the driver alone")
     sim.add_argument("--out", type=Path, help="folder for figures and the table")
+    sim.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
+                     help="which build of the vehicle file's filter (default: %(default)s)")
     sim.set_defaults(run=cmd_simulate)
     exp = sub.add_parser("experiment", help="the figure-8 emulation and its post-hoc replay")
     exp.add_argument("--out", type=Path, default=Path("out/experiment"))
+    exp.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
+                     help="which build of the vehicle file's filter (default: %(default)s)")
     exp.set_defaults(run=cmd_experiment)
     rep = sub.add_parser("replay", help="filter a logged drive (columns: see slipguard.replay)")
     rep.add_argument("log", type=Path)
@@ -221,8 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     env.add_argument("--out", type=Path, default=Path("out/envelope"))
     env.set_defaults(run=cmd_envelope)
     fmu_ = sub.add_parser("fmu", help="the filter as an FMI 2.0 co-simulation FMU (make fmu)")
-    fmu_.add_argument("--filter", choices=list(fmu.KINDS), default="fixed",
+    fmu_.add_argument("--filter", choices=list(fmu.KINDS), default="friction-aware",
                       help="the vehicle file's fixed, scheduled or friction-aware build "
+                      "(default: %(default)s) "
                       "(--vehicle vehicles/marty-bounded.toml: the one-step ECBF filter's)")
     fmu_.add_argument("--out", type=Path, default=Path("out/fmu"))
     fmu_.set_defaults(run=cmd_fmu)

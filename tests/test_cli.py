@@ -17,10 +17,10 @@ ROADSTER = REPO_ROOT / "tests" / "data" / "roadster.toml"
 
 @pytest.mark.slow
 def test_simulate_writes_figures_and_table(tmp_path, capsys):
-    """The default filter (the look-ahead method) names the files and the table's filter column;
-    the run's figures: its own barrier h_b as min_filter_h, the ellipse's h as min_h."""
-    assert main(["simulate", "--scenario", "equilibrium", "--clockwise", "--out",
-                 str(tmp_path)]) == 0
+    """The fixed-friction build (the look-ahead method) names the files and the table's filter
+    column; the run's figures: its own barrier h_b as min_filter_h, the ellipse's h as min_h."""
+    assert main(["simulate", "--scenario", "equilibrium", "--clockwise", "--filter", "fixed",
+                 "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert re.search(r"^equilibrium-cw\s+look-ahead\s", out, re.M), out
     assert (tmp_path / "equilibrium-cw-look-ahead-phase.png").stat().st_size > 10_000
@@ -32,6 +32,16 @@ def test_simulate_writes_figures_and_table(tmp_path, capsys):
     # h_b <= min of h along the rollout, whose first point is the measured state: here the
     # true one (no sensor noise), and h there is the ellipse's h less d_margin
     assert row["min_filter_h"] <= row["min_h"] - slipguard.SafetyFilter().d_margin + 1e-9
+
+
+@pytest.mark.slow
+def test_simulate_runs_the_friction_aware_build_by_default(tmp_path, capsys):
+    """Without --filter, simulate runs the friction-aware build (README, "Which filter when"),
+    estimator reset for the run: the table's filter column and the files say so."""
+    assert main(["simulate", "--scenario", "initiation", "--out", str(tmp_path)]) == 0
+    assert re.search(r"^initiation-ccw\s+friction-aware\s", capsys.readouterr().out, re.M)
+    [row] = json.loads((tmp_path / "initiation-ccw-friction-aware.json").read_text())
+    assert not row["spun_out"] and row["min_h"] >= -0.02
 
 
 @pytest.mark.slow

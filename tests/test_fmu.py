@@ -392,9 +392,12 @@ def test_reproducible(built, tmp_path):
 
 
 def test_cli_writes_the_fmu(tmp_path, capsys):
+    """The command's default is the friction-aware FMU (the build the campaigns say to use);
+    --filter fixed the stateless one."""
     assert cli.main(["fmu", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "marty_fa.fmu").exists() and "marty_fa.fmu" in capsys.readouterr().out
+    assert cli.main(["fmu", "--filter", "fixed", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "marty.fmu").exists()
-    assert "marty.fmu" in capsys.readouterr().out
 
 
 STAND_IN_H = """#ifndef SLIPGUARD_FA_FILTER_H
