@@ -23,6 +23,8 @@ same car, driver, noise, bias and latency:
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
 - ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
+- ``stages:N`` (``stages:N:EPS``): the default vehicle file whose rollout takes N RK4 stages
+  (and ``[backup] eps_delta = EPS``), for weighing a cheaper rollout;
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
 - ``one-step``, ``one-step-sched-true``, ``one-step-sched-MU``, ``one-step-friction-aware``: the
@@ -72,7 +74,8 @@ from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
 from .sim.scaling import ask_scales
 from .sim.sensors import SensorPath
-from .sim.variants import blend_variant, margin_folder, margin_variant, switch_variant
+from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
+                           switch_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
@@ -182,6 +185,10 @@ def named_filter(name: str, vehicle_file: str | None = None):
         elif name.startswith("blend:"):
             start, end = (float(v) for v in name[6:].split(":"))
             _NAMED[name] = campaign_filter(blend_variant(start, end, margin_folder()))
+        elif name.startswith("stages:"):
+            n, *eps = name[7:].split(":")
+            _NAMED[name] = campaign_filter(rollout_variant(int(n), margin_folder(),
+                                                           float(eps[0]) if eps else None))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
@@ -190,7 +197,7 @@ def named_filter(name: str, vehicle_file: str | None = None):
             _NAMED[name] = (FrictionAwareFilter() if family == "default"
                             else FrictionAwareFilter.bounded())
         else:
-            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
+            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N, "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

@@ -40,3 +40,13 @@ def blend_variant(start: float, end: float, folder: Path) -> str:
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
                                  blend_start=start, blend_end=end)
     return str(path)
+
+
+def rollout_variant(stages: int, folder: Path, eps_delta: float | None = None) -> str:
+    """A copy of the default vehicle file whose 1.5 s rollout takes ``stages`` RK4 steps (and,
+    if given, another steering-loop smoothing ``eps_delta``), the double build only, for
+    weighing a cheaper rollout against the closed loop; returns its path."""
+    tag = f"n{stages:03d}" + ("" if eps_delta is None else f"e{int(round(eps_delta * 100)):03d}")
+    keys = {"stages": stages} | ({} if eps_delta is None else {"eps_delta": eps_delta})
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys)
+    return str(path)

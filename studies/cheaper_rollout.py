@@ -1,0 +1,133 @@
+"""``python -m studies.cheaper_rollout [stages:N[:EPS_DELTA] ...]``: what a cheaper rollout of the
+look-ahead barrier costs and gives back, on tuning data only.
+
+Each variant is the default vehicle file with ``[backup] stages = N`` (the 1.5 s horizon kept,
+so the RK4 step grows to 1.5/N s) and, if given, another steering-loop smoothing ``eps_delta``
+(``slipguard.sim.variants.rollout_variant``; the campaign's filter names are the same). For
+the committed default and each variant it prints:
+
+- instructions per step: callgrind's median and worst over ``make bench``'s first 200 states,
+  the variant's C generated into a temporary folder;
+- the rollout's error in (r, beta) against the same policy on the same model integrated by RK4
+  at 1 ms, the worst over 40 random states along the horizon (as tests/test_backup.py
+  measures the default's);
+- the barrier's conditioning on 600 gentle states (|r| <= 0.2 rad/s, |beta| <= 0.1 rad,
+  V 3-20 m/s, at the file's friction): how many keep L_f h_b within 1 % under a 1e-7
+  relative change of the state (the default's test asks >= 99 %), and how many pass the zero
+  request unchanged;
+- the paper's 18 runs (three scenarios, both directions, driver T 0.05/0.1/0.2 s) and the
+  figure-8 on its tuning noise seeds 1-4: failures, mean takeover and steering roughness.
+
+The campaign's spins come from ``slipguard campaign --seed 2 --filters driver,fixed,stages:...``
+(a tuning seed); docs/benchmark.md quotes both.
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from slipguard import costs
+from slipguard.bench import bench_states
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.campaign import named_filter
+from slipguard.codegen.generate import generate
+from slipguard.codegen.render import Build
+from slipguard.sim.compare import Family, figure8_rows, scenario_rows
+from slipguard.sim.variants import margin_folder, rollout_variant
+from slipguard.symbolic.backup import closed_loop, stage_map
+from slipguard.symbolic.model import state_symbol
+from slipguard.vehicles.config import GENERATED_DIR, envelope_path_for, load_vehicle
+
+COUNT_STATES = 200  # make bench's first states
+GENTLE_STATES = 600
+FIGURE8_TUNING_SEEDS = range(1, 5)
+
+
+def _variant_path(name: str) -> str:
+    n, *eps = name[len("stages:"):].split(":")
+    return rollout_variant(int(n), margin_folder(), float(eps[0]) if eps else None)
+
+
+def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """Callgrind counts per state of the committed default (None) or of a variant's C."""
+    if name is None:
+        return costs.step_counts("slipguard_", X, U)[0]
+    config = load_vehicle(_variant_path(name), envelope_path_for("marty"))
+    with tempfile.TemporaryDirectory() as tmp:
+        generate(config, Path(tmp), [Build(config.prefix)])
+        costs.GENERATED_DIR = Path(tmp)  # the counting harness reads the build from here
+        try:
+            return costs.step_counts(config.prefix, X, U)[0]
+        finally:
+            costs.GENERATED_DIR = GENERATED_DIR
+
+
+def rollout_error(config, n_states: int = 40, fine_step: float = 1e-3) -> float:
+    """Worst |(r, beta) of the rollout - of the 1 ms RK4 reference| at the rollout's points."""
+    s = config.backup
+    x = state_symbol()
+    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
+    F = ca.Function("F", [x], [closed_loop(x, config, s)])
+    h = fine_step
+    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
+    per = round(s.step / h)
+    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
+        s.stages * per)
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(-1.2, 1.2, n_states), rng.uniform(-0.9, 0.9, n_states),
+                         rng.uniform(3.0, 14.0, n_states), rng.uniform(-0.71, 0.71, n_states),
+                         rng.uniform(0.0, 850.0, n_states)])
+    return max(float(np.abs(np.array(coarse(x0))[:2] - np.array(fine(x0))[:2, per - 1::per])
+                     .max()) for x0 in X)
+
+
+def gentle(f) -> tuple[int, int]:
+    """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request)."""
+    rng = np.random.default_rng(31)
+    n = GENTLE_STATES
+    X = np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.1, 0.1, n),
+                         rng.uniform(3.0, 20.0, n), rng.uniform(-0.3, 0.3, n),
+                         rng.uniform(0.0, 500.0, n)])
+    smooth = passes = 0
+    for x in X:
+        _, lfh, _, _ = f.terms(x)
+        _, lfh2, _, _ = f.terms(x * (1 + 1e-7))
+        smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
+        u, info = f.step(x, np.zeros(2))
+        passes += (not info.active) and bool(np.all(u == 0.0))  # exact: pass-through
+    return smooth, passes
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m studies.cheaper_rollout",
+                                     description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("variants", nargs="*", default=["stages:20", "stages:15"])
+    args = parser.parse_args(argv)
+    X, U = bench_states(SafetyFilter(), COUNT_STATES)
+    fams = [Family("fixed", SafetyFilter())] + [Family(n, named_filter(n)[0])
+                                                for n in args.variants]
+    scenarios, figure8 = scenario_rows(fams), figure8_rows(fams, FIGURE8_TUNING_SEEDS)
+    for fam in fams:
+        counts = instructions(None if fam.name == "fixed" else fam.name, X, U)
+        config = load_vehicle(fam.fixed.vehicle_file if fam.name == "fixed"
+                              else _variant_path(fam.name), envelope_path_for("marty"))
+        smooth, passes = gentle(fam.fixed)
+        failed = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in scenarios
+                  if r["filter"] == fam.name and r["verdict"]]
+        f8 = [r for r in figure8 if r["filter"] == fam.name]
+        print(f"{fam.name}: {np.median(counts):.0f} instructions (worst {counts.max()}); rollout "
+              f"error (r, beta) {rollout_error(config):.3f}; gentle "
+              f"states: L_f h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
+              f"{passes}/{GENTLE_STATES}; paper runs failed {len(failed)} of 18 {failed}; "
+              f"figure-8 seeds 1-4 passed {sum(not r['verdict'] for r in f8)} of {len(f8)}, "
+              f"takeover {100 * np.mean([r['takeover'] for r in f8]):.1f} %, steering "
+              f"roughness {np.mean([r['steer_roughness'] for r in f8]):.1f}x", flush=True)
+
+
+if __name__ == "__main__":
+    main()
