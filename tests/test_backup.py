@@ -338,10 +338,11 @@ def _gentle_states(n, seed):
 @pytest.mark.parametrize("mu", [0.2, 0.3, 0.45, 1.0])
 def test_barrier_is_well_conditioned_and_passes_gentle_driving(backup_sched, mu):
     """Near r = 0 the smoothed policy's steering loop is stiff; with a fast steering servo in
-    the rollout ([backup] eps_delta 0.1) RK4 at 0.05 s went unstable there and L_f h_b jumped
-    by orders of magnitude between states 1e-7 apart (the filter then bent requests deep inside
-    the set: on a wider sample, V 1.5-20 m/s and tau to 600 N m, it answered the zero request
-    changed on 12 % of the states at mu 0.2 and 1.0). With eps_delta = 0.3 the barrier's terms are continuous on gentle states and a
+    the rollout ([backup] eps_delta 0.1) RK4 at 0.05 s is unstable there and L_f h_b jumps
+    by orders of magnitude between states 1e-7 apart (the filter then bends requests deep
+    inside the set: on a wider sample, V 1.5-20 m/s and tau to 600 N m, it answers the zero
+    request changed on 12 % of the states at mu 0.2 and 1.0; studies/cheaper_rollout.py shows
+    the same with fewer stages). With eps_delta = 0.3 the barrier's terms are continuous on gentle states and a
     gentle request passes: on 600 states per friction, L_f h_b moves by < 1 % (of 1 + |L_f h_b|)
     under a 1e-7 relative change of the state and the zero request is answered unchanged
     (measured: on all 600 at every mu here; asserted on >= 99 %)."""

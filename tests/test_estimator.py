@@ -337,10 +337,10 @@ def test_init_mu0(lib):
 
 # ---- behaviour -----------------------------------------------------------------------------
 
-# Both friction-aware filters pass this gentle drive through: only the estimator acts. (The
-# default one did not while its rollout's steering loop was too stiff for RK4 near r = 0,
-# [backup] eps_delta 0.1: at the 0.2 friction floor it answered steering-rate jolts of up to
-# 6 rad/s on 21 and 44 of the 800 ticks at mu 0.6 and 0.3, which excited the estimator.)
+# Both friction-aware filters pass this gentle drive through: only the estimator acts. (With a
+# rollout steering loop too stiff for RK4 near r = 0, [backup] eps_delta 0.1, the look-ahead
+# one answers steering-rate jolts of up to 6 rad/s at the 0.2 friction floor on 21 and 44 of
+# the 800 ticks at mu 0.6 and 0.3, which excite the estimator.)
 @pytest.mark.parametrize("mu", [0.6, 0.3])
 @pytest.mark.parametrize("build", ["bounded", "default"])
 def test_grip_driving_not_excited_and_conservative(build, mu, monkeypatch):

@@ -23,9 +23,9 @@ P999_BOUND = 1e-4
 # The backup float build (slipguard_f32_, a 30-stage rollout with its sensitivities) meets the
 # same bounds (measured on the 40 000 states below, seeds 5 and 17: every state decided alike
 # (pass / binding / recovery), worst relative |du| 0.43 %, 99.9 % below 1.7e-5, |h_f - h_d|
-# at most 3.0e-6 where h_d > -1). It did not while the rollout's steering loop was too stiff
-# for RK4 near r = 0 ([backup] eps_delta 0.1): 0.45 % of the states were decided differently,
-# with answers up to 1e3 times apart.
+# at most 3.0e-6 where h_d > -1). With a rollout steering loop too stiff for RK4 near r = 0
+# ([backup] eps_delta 0.1) 0.45 % of the states are decided differently, with answers up to
+# 1e3 times apart.
 BACKUP_H_ATOL = 1e-5  # |h_f - h_d| where h_d > -1
 
 

@@ -32,26 +32,8 @@ torque rate, 1e-4 per N m/s for L_gL_f h's torque entry, 10 m/s for V, 1e3 N m f
 elsewhere), so a value that happens to be near 0 compares on that unit's terms. rtol is 1e-12
 for the double builds and the car, 1e-5 for the float builds. NaN matches NaN, an infinity the
 same infinity. Integer outputs (active, clipped, status, schedule_status, ...) must be equal.
-On this machine, with the extension's flags (-O2 -ffp-contract=off), the C step reproduces the
-files bit for bit; so do gcc -O0 and clang -O2, and 32-bit ARM under qemu-arm (examples/ecu,
-make qemu: at 1e-8 for the double stateful files, whose EKF carries x86-64 glibc's last-bit
-libm differences on; seen <= 1e-10). The tolerance is for a later refactor that moves a last
-bit, and holds for that where the arithmetic is well conditioned: measured by building the same
-C with contraction on (``gcc -O3 -ffp-contract=fast -mfma -Igenerated tests/c/golden.c
-generated/*.c -lm``, every a*b+c fused: a last bit moved almost everywhere; also with clang),
-the fixed and scheduled one-step and paper double builds stay within 2.1e-13, the backup's
-fixed double build within 2.3e-13, the double estimators within 1.2e-12 (one row of 267 over)
-and the one-step float build within 1.6e-5 (one row of 333 over, clang). Not so where the
-answer amplifies a last bit: the backup builds on states far outside the set (h_b below -16,
-recovery rows: the 30-stage rollout diverges, L_f h_b 1e8 to 1e20, and those values move by up
-to 1e9 relative, the float build's QP slack there from 1e-6 to 24; 5 of 387 rows of the
-scheduled file, 2 of 333 of the float one; their commands and every integer unchanged), the
-friction-aware filters (up to 4e-12 and 2e-10: the estimator carries a moved bit on), the float
-estimators (up to 6e-3 after a few dozen steps), the car's V = 0.1 m/s row (1.4e-5). Such a
-refactor is judged by those builds' own tests and the files rewritten. The float backup build
-keeps the float rule, 1e-5: it reproduces its file bit for bit wherever the same C is built
-(x86-64 gcc and clang, ARM), holds 1e-5 on every row in or near the set under contraction, and
-no tolerance would absorb its rows far outside without also letting real changes through.
+How the files reproduce across compilers, flags and ARM, and where the tolerance does not
+hold: docs/verification.md, "Golden vectors", across compilers and flags.
 """
 from __future__ import annotations
 
