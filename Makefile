@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.slipguard-deps
 OUT    ?= out
 CC     ?= gcc
 
-.PHONY: all install codegen codegen-check envelope schedule test test-quick demo reproduce bench bench-peers campaign clean tools ctest fuzz
+.PHONY: all install codegen codegen-check envelope schedule test test-quick misra demo reproduce bench bench-peers campaign clean tools ctest fuzz
 
 all: install
 
@@ -88,10 +88,15 @@ cross: install
 	$(PY) -m pytest -q -m cross tests/test_cross.py
 
 # The full gate: the C harness with sanitizers, then every test but the ARM toolchain checks
-# (make cross), on both cores (tests/test_codegen.py checks that codegen writes exactly the
+# (make cross) and the MISRA run (make misra), on both cores (tests/test_codegen.py checks that codegen writes exactly the
 # committed generated/, so no separate codegen run).
 test: tools install ctest
-	$(PY) -m pytest -q -n 2 --dist loadfile -m "not cross" tests
+	$(PY) -m pytest -q -n 2 --dist loadfile -m "not cross and not misra" tests
+
+# MISRA C:2012 over every generated C file (cppcheck's addon, installed by make tools; about
+# 100 s on two cores): its own tier, which CI runs after make test.
+misra: tools install
+	$(PY) -m pytest -q -m misra tests/test_misra.py
 
 # The inner loop: the Python tests not marked slow (no codegen, no compiling), without the C
 # harness (33 s here).

@@ -3,7 +3,9 @@
 No finding of a mandatory or required rule is allowed; an advisory finding is allowed only for
 a rule listed, with its reason, in docs/misra.md. (A clean run of a checker is not a
 certification: docs/misra.md says what it does and does not show.) `make tools` installs
-cppcheck with apt-get where it is missing and we are root, as in CI.
+cppcheck with apt-get where it is missing and we are root, as in CI. The two checks over the
+generated files (about 100 s of cppcheck on two cores) are marked `misra`: `make misra` runs
+them, CI runs it after `make test`, and `make test` leaves them out.
 """
 from __future__ import annotations
 
@@ -96,6 +98,7 @@ def test_the_documented_cppcheck_is_the_one_run():
     assert f"Cppcheck {documented}" in version, (version, documented)
 
 
+@pytest.mark.misra
 @pytest.mark.slow
 def test_no_mandatory_or_required_rule_is_broken(findings):
     bad = [f"{where}: rule {rule} ({category(rule)})" for name, hits in findings.items()
@@ -103,6 +106,7 @@ def test_no_mandatory_or_required_rule_is_broken(findings):
     assert not bad, "MISRA C:2012 mandatory/required findings:\n" + "\n".join(bad)
 
 
+@pytest.mark.misra
 @pytest.mark.slow
 def test_every_advisory_finding_is_a_documented_deviation(findings):
     listed = deviations()
