@@ -15,20 +15,10 @@ lines interleaved in a shuffled order each round (``bench``'s machinery):
 
 Then the agreement of every answer with the shipped filter's (the C step's) per input.
 
-How CBFpy's problem is made the same (and how its natural form differs): CBFpy's relative-
-degree-2 constraint is d/dt(L_f h + alpha_2(h)) >= -alpha(L_f h + alpha_2(h)); with
-alpha_2(h) = alpha1 h and alpha(s) = alpha0 s it is L_f^2 h + L_gL_f h u + (alpha0 + alpha1)
-L_f h + alpha0 alpha1 h >= 0, the filter's ECBF. CBFpy's control limits are constants, while the
-filter's box depends on the state (delta + delta_dot dt within the stop, tau + tau_dot dt within
-[tau_lo, tau_hi]); written as four relative-degree-1 barriers on delta and tau with
-alpha = 1/dt they are exactly the box (f has no delta or tau component). CBFpy has no slack
-variable of its own with a quadratic weight: its relaxation (``relax_qp=True``, the default) is
-an elastic L1 penalty on every constraint (box rows included). The filter's slack eps (cost
-w_eps/2 eps^2, +1 in the ECBF row only) is therefore made a third input, entering the ECBF row
-through a dummy state zeta (always 0, g's third column, h_2 = h + zeta/alpha1), with the QP
-hard (``relax_qp=False``): then CBFpy solves exactly the filter's QP. ``CBFpy, L1-relaxed`` is
-the natural form (two inputs, the default elastic relaxation, penalty 1e3): it coincides with the
-filter's QP only where the barrier is inactive, and its agreement is reported there.
+How CBFpy's problem is made the same as the filter's (the state-dependent box as four
+relative-degree-1 barriers, the slack as a third input through a dummy state, the QP hard) and
+how its natural L1-relaxed form differs: docs/benchmark.md, "How CBFpy's problem is made the
+same".
 """
 from __future__ import annotations
 
