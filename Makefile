@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.slipguard-deps
+EXT    := $(VENV)/.slipguard-ext
 OUT    ?= out
 CC     ?= gcc
 
@@ -12,16 +13,22 @@ CC     ?= gcc
 all: install
 
 # The virtual environment with the project's pinned dependencies (once per pyproject change).
+# Installing it builds the extension too, so the extension's stamp is touched with it.
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q 'setuptools>=69' wheel 'cffi==2.0.0'  # for the no-isolation rebuilds
 	$(PY) -m pip install -q -e '.[test]'
-	touch $(STAMP)
+	touch $(STAMP) $(EXT)
 
-# (Re)build the cffi extension from the committed generated/ C (fast, no downloads).
-install: $(STAMP)
+# Rebuild the cffi extension from the committed generated/ C (about a minute of gcc, no
+# downloads) when that C or its build script changed since the last build.
+EXT_INPUTS := $(wildcard generated/*.c generated/*.h generated/*.cdef) bindings/build_ffi.py
+$(EXT): $(STAMP) $(EXT_INPUTS)
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+	touch $(EXT)
+
+install: $(EXT)
 
 # Regenerate the C filters of every vehicles/*.toml into generated/ (reads, never refits, the
 # committed generated/<name>.envelope.toml).
