@@ -25,8 +25,12 @@ $(STAMP): pyproject.toml setup.py
 # downloads) when that C or its build script changed since the last build.
 EXT_INPUTS := $(wildcard generated/*.c generated/*.h generated/*.cdef) bindings/build_ffi.py
 $(EXT): $(STAMP) $(EXT_INPUTS)
-	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
-	touch $(EXT)
+	@if [ -f $(EXT) ] && [ -z "$$(find $(STAMP) $(EXT_INPUTS) -newer $(EXT))" ]; then \
+	  : "the venv's set-up just built it"; \
+	else \
+	  echo "$(PY) -m pip install -q --no-build-isolation --no-deps -e ."; \
+	  $(PY) -m pip install -q --no-build-isolation --no-deps -e . && touch $(EXT); \
+	fi
 
 install: $(EXT)
 
@@ -106,7 +110,7 @@ misra: tools install
 	$(PY) -m pytest -q -m misra tests/test_misra.py
 
 # The inner loop: the Python tests not marked slow (no codegen, no compiling), without the C
-# harness (33 s here).
+# harness (25 s on a fresh clone here).
 test-quick: install
 	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow and not cross" tests
 
