@@ -26,6 +26,7 @@ from pathlib import Path
 
 import clarabel
 import numpy as np
+from tqdm import tqdm
 
 from . import costs
 from .bindings.build_ffi import COMPILE_ARGS
@@ -133,7 +134,7 @@ def _status_summary(status, codes=Status) -> str:
 
 
 def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0,
-             bounded: SafetyFilter | None = None) -> dict[str, list]:
+             bounded: SafetyFilter | None = None, progress: bool = False) -> dict[str, list]:
     """Every timed line, ``rounds`` rounds, interleaved in a shuffled order each round; with
     ``bounded`` (the one-step filter) also its three C steps and Clarabel on its QP."""
     problems_default = [clarabel_problem(f, x, u, settings=default_settings())[0]
@@ -165,7 +166,7 @@ def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0,
     samples = {name: [] for name in names}
     order_rng = np.random.default_rng(seed)
     try:
-        for _ in range(rounds):
+        for _ in tqdm(range(rounds), desc="bench rounds", disable=not progress, leave=False):
             for k in order_rng.permutation(len(names)):
                 samples[names[k]].append(lines[names[k]]())
     finally:
@@ -217,14 +218,15 @@ def agreement(f, X, U, u_c, slack_c, active) -> tuple[list[tuple], np.ndarray]:
 
 
 def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
-        seed: int = 7) -> dict[str, float]:
-    """Time everything once and print it; returns the medians in ns."""
+        seed: int = 7, progress: bool = False) -> dict[str, float]:
+    """Time everything once and print it (``progress``: a bar over the rounds and the builds'
+    counts); returns the medians in ns."""
     f, sched, bounded = SafetyFilter(), ScheduledFilter(), SafetyFilter.bounded()
     X, U = bench_states(f, n, seed)
     u_c, info = f.step_batch(X, U)
     _, info_s = sched.step_batch(X, U, SCHED_MU)
     t_start = time.perf_counter()
-    samples = time_all(f, X, U, rounds, c_passes, bounded=bounded)
+    samples = time_all(f, X, U, rounds, c_passes, bounded=bounded, progress=progress)
     t_timed = time.perf_counter() - t_start
     medians = {name: statistics.median(v) for name, v in samples.items()}
     ref_ns = medians[CLARABEL_DEFAULT]
@@ -276,12 +278,12 @@ def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         if note:
             print(f"  {name}: {note}")
 
-    print_costs(X, U, fuzz)
+    print_costs(X, U, fuzz, progress=progress)
     print(f"(bench: {time.perf_counter() - t_start:.0f} s after setup)")
     return medians
 
 
-def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
+def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> None:
     """Instructions per step (callgrind) over the states and over the fuzz corpus, and stack per
     call, of each generated build."""
     prefixes = sorted(p.name.removesuffix("filter.c") for p in GENERATED_DIR.glob("*filter.c"))
@@ -293,7 +295,9 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1) -> None:
         return valid, bad
 
     with ThreadPoolExecutor(max_workers=2) as pool:  # callgrind counts, whatever the load
-        counted = dict(zip(prefixes, pool.map(count, prefixes)))
+        counted = dict(zip(prefixes, tqdm(pool.map(count, prefixes), total=len(prefixes),
+                                          desc="callgrind counts", disable=not progress,
+                                          leave=False)))
     print()
     _say(f"deterministic cost per step, valgrind callgrind (instructions, libm included), on the "
          f"same {len(X)} states and on the first {fuzz} inputs of the C fuzz harness "
@@ -349,7 +353,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="fuzz-corpus inputs to count instructions over (0: none; make "
                              "ctest fuzzes 100000, about 1.5 min more here)")
     args = parser.parse_args(argv)
-    run(args.states, args.rounds, args.c_passes, args.fuzz)
+    run(args.states, args.rounds, args.c_passes, args.fuzz, progress=True)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ is neither the main job (``make demo``) nor the campaign (``make campaign``).
 3. every closed-loop run with every filter family side by side (paper, one-step, look-ahead;
    fixed, told the friction, friction-aware), the figure-8 on held-out seeds 10000-10009;
 4. the benchmark against Clarabel and the deterministic costs (shorter than ``make bench``).
-Everything goes under one output folder.
+Everything goes under one output folder; the long parts show progress bars.
 """
 from __future__ import annotations
 
@@ -52,12 +52,12 @@ def main(argv: list[str] | None = None) -> None:
     print("\n".join(requirement_lines(fa_rows, f.envelope["v_ref"])))
     results.write(fa_rows, args.out / "friction_aware", stem="friction_aware")
     print("\n== 3. every filter side by side (figure-8: held-out seeds 10000-10009)")
-    runs = compare()
+    runs = compare(progress=True)
     print("\n".join(summary_lines(runs)))
     for part, part_rows in runs.items():
         results.write(part_rows, args.out / "compare", stem=part)
     print("\n== 4. benchmark (a shorter run than make bench's: 21 rounds, 5000 fuzz inputs)")
-    bench.run(rounds=21, fuzz=5000)
+    bench.run(rounds=21, fuzz=5000, progress=True)
 
 
 if __name__ == "__main__":

@@ -20,9 +20,11 @@ The scheduled builds are told mu = 0.3 in the paper's scenarios and the accelera
 from __future__ import annotations
 
 import argparse
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from ..bindings.filter import SafetyFilter
 from ..bindings.friction_aware import FrictionAwareFilter
@@ -93,35 +95,34 @@ def scenario_verdict(row: dict, v_ref: float) -> str:
     return ""
 
 
-def scenario_rows(fams: list[Family]) -> list[dict]:
+def scenario_rows(fams: list[Family], progress: bool = False) -> list[dict]:
     """The paper's scenarios x directions x driver speeds, every filter (told mu 0.3)."""
     rows = []
-    for fam in fams:
-        for T in DRIVER_T:
-            driver = TrackingDriver(T_steer=T, T_torque=T)
-            for name in SCENARIO_NAMES:
-                for clockwise in (False, True):
-                    for label, filt in _variants(fam, 0.3):
-                        _, s = run_scenario(filt, name, clockwise, driver=driver)
-                        s.update(filter=label, driver_T=T,
-                                 verdict=scenario_verdict(s, fam.fixed.envelope["v_ref"]))
-                        rows.append(s)
+    cases = list(itertools.product(fams, DRIVER_T, SCENARIO_NAMES, (False, True)))
+    for fam, T, name, clockwise in tqdm(cases, desc="paper scenarios", disable=not progress,
+                                        leave=False):
+        driver = TrackingDriver(T_steer=T, T_torque=T)
+        for label, filt in _variants(fam, 0.3):
+            _, s = run_scenario(filt, name, clockwise, driver=driver)
+            s.update(filter=label, driver_T=T,
+                     verdict=scenario_verdict(s, fam.fixed.envelope["v_ref"]))
+            rows.append(s)
     return rows
 
 
-def figure8_rows(fams: list[Family], seeds) -> list[dict]:
+def figure8_rows(fams: list[Family], seeds, progress: bool = False) -> list[dict]:
     """The figure-8 emulation on each noise seed, every filter (told the car's 0.27)."""
     rows = []
-    for fam in fams:
-        for seed in seeds:
-            for label, filt in _variants(fam, MismatchedCar().mu):
-                log, _ = run_experiment(filt, seed=seed)
-                s = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
-                s.update(run=f"figure8-seed{seed}", filter=label, seed=seed,
-                         verdict="spun" if s["spun_out"] else (
-                             "" if s["transitions"] == FIGURE8_TRANSITIONS
-                             else f"{s['transitions']} of {FIGURE8_TRANSITIONS} transitions"))
-                rows.append(s)
+    for fam, seed in tqdm(list(itertools.product(fams, seeds)), desc="figure-8 seeds",
+                          disable=not progress, leave=False):
+        for label, filt in _variants(fam, MismatchedCar().mu):
+            log, _ = run_experiment(filt, seed=seed)
+            s = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
+            s.update(run=f"figure8-seed{seed}", filter=label, seed=seed,
+                     verdict="spun" if s["spun_out"] else (
+                         "" if s["transitions"] == FIGURE8_TRANSITIONS
+                         else f"{s['transitions']} of {FIGURE8_TRANSITIONS} transitions"))
+            rows.append(s)
     return rows
 
 
@@ -149,11 +150,13 @@ def drift_rows(fams: list[Family]) -> list[dict]:
     return rows
 
 
-def compare(seeds=range(10_000, 10_010), switch: bool = False) -> dict[str, list[dict]]:
-    """Every run of the module's doc: {"scenarios", "figure8", "drift"} -> rows."""
+def compare(seeds=range(10_000, 10_010), switch: bool = False,
+            progress: bool = False) -> dict[str, list[dict]]:
+    """Every run of the module's doc: {"scenarios", "figure8", "drift"} -> rows (``progress``:
+    a bar per part)."""
     fams = families(switch)
-    return {"scenarios": scenario_rows(fams), "figure8": figure8_rows(fams, seeds),
-            "drift": drift_rows(fams)}
+    return {"scenarios": scenario_rows(fams, progress),
+            "figure8": figure8_rows(fams, seeds, progress), "drift": drift_rows(fams)}
 
 
 def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
@@ -193,7 +196,7 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", default="10000-10009", help="figure-8 noise seeds, A-B")
     args = ap.parse_args(argv)
     lo, hi = (int(v) for v in args.seeds.split("-"))
-    print("\n".join(summary_lines(compare(range(lo, hi + 1), args.switch))))
+    print("\n".join(summary_lines(compare(range(lo, hi + 1), args.switch, progress=True))))
 
 
 if __name__ == "__main__":
