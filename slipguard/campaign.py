@@ -69,10 +69,9 @@ from .sim.driver import PAPER_DRIVER, phased_ask
 from .sim.loop import SPIN_BETA, SensorNoise, simulate
 from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
 from .sim.policy import RecoveryPolicy
-from .sim.runs import vehicle_of
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT, Plant
-from .sim.scaling import ask_scales
+from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath
 from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
                            switch_variant)
@@ -84,6 +83,7 @@ EPISODE_SECONDS = 8.0
 DRIVER = PAPER_DRIVER
 SETS = ("constant", "drop")
 REPORT_SEED = 10_000  # seeds below this are for tuning
+HELD_OUT_SEED = 20_000  # the seed make campaign reports (10 000-19 999 are spent)
 BIAS_MAX = (0.005, 0.02)  # |bias| on r [rad/s], beta [rad]
 LATENCY_TICKS = (1, 2)
 DROP_FRACTION = (0.10, 0.35)  # the road's friction falls by this fraction...

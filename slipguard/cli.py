@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -103,9 +102,8 @@ def cmd_campaign(args) -> int:
                              vehicle_file=vehicle)
     print(text)
     if vehicle is None and len(sets) == 2 and set(headline.FILTERS) <= set(filters):
-        tables = json.loads((args.out / "campaign-summary.json").read_text())["tables"]
         print("The headline table (README), instructions per step from callgrind on make "
-              "bench's states:\n" + headline.markdown(tables, headline.instruction_medians()))
+              "bench's states:\n" + headline.from_summary(args.out))
     return 0
 
 
@@ -214,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
     camp.add_argument("--episodes", type=int, default=1000)
     camp.add_argument("--seed", type=int, default=0, help="below 10000: tuning; make "
-                      "campaign reports seed 20000")
+                      f"campaign reports seed {campaign.HELD_OUT_SEED}")
     camp.add_argument("--workers", type=int, default=2, help="processes (1: serial)")
     camp.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     camp.add_argument("--set", choices=("constant", "drop", "both"), default="both",

@@ -31,27 +31,28 @@ COUNT_C = FUZZ_DIR / "count_step.c"
 SCHED_MU = 0.3  # the friction a scheduled build is counted at unless the rows carry their own
 
 
-def build_record(prefix: str) -> dict:
-    """The generated build's JSON record (``generated/<prefix>filter.json``)."""
-    return json.loads((GENERATED_DIR / f"{prefix}filter.json").read_text())
+def build_record(prefix: str, folder: Path = GENERATED_DIR) -> dict:
+    """The generated build's JSON record (``<folder>/<prefix>filter.json``, generated/ by
+    default)."""
+    return json.loads((folder / f"{prefix}filter.json").read_text())
 
 
-def step_name(prefix: str) -> str:
+def step_name(prefix: str, folder: Path = GENERATED_DIR) -> str:
     """The per-period function of a build: ``<prefix>step`` for the stateful builds."""
-    stateful = build_record(prefix).get("kind") in ("estimator", "friction_aware")
+    stateful = build_record(prefix, folder).get("kind") in ("estimator", "friction_aware")
     return prefix + ("step" if stateful else "filter_step")
 
 
-def harness_args(prefix: str) -> list[str]:
+def harness_args(prefix: str, folder: Path = GENERATED_DIR) -> list[str]:
     """The defines and C sources a harness (count_step.c, bench_step.c) needs for a build: its
     header and prefix, its kind's call (-DSG_SCHEDULED, -DSG_FA, -DSG_EST) and the build's
     file with those it links."""
-    record = build_record(prefix)
+    record = build_record(prefix, folder)
     kind = {"estimator": ["-DSG_EST"], "friction_aware": ["-DSG_FA"]}.get(
         record.get("kind"), ["-DSG_SCHEDULED"] if prefix.endswith("sched_") else [])
     sources = [prefix, *record.get("links", [])]
     return [f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}", *kind,
-            *(str(GENERATED_DIR / f"{p}filter.c") for p in sources)]
+            *(str(folder / f"{p}filter.c") for p in sources)]
 
 
 def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
@@ -80,20 +81,22 @@ def instructions_per_step(prefix: str, X: np.ndarray, U: np.ndarray,
 
 
 def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, mu: np.ndarray | float = SCHED_MU,
-                chunk: int = 20_000) -> tuple[np.ndarray, np.ndarray] | None:
+                chunk: int = 20_000, folder: Path = GENERATED_DIR
+                ) -> tuple[np.ndarray, np.ndarray] | None:
     """(instructions, status) of each ``<prefix>filter_step`` call on the rows of (X, U) (a
     scheduled build at friction mu: a scalar or one per row), the status as the C returned it
     (a ``slipguard.Status`` value; the estimator's, an ``EstStatus``); None without valgrind.
     Rows go through callgrind ``chunk`` at a time (each call leaves a dump file of a few kB; a
-    stateful build is initialised at the start of each chunk)."""
+    stateful build is initialised at the start of each chunk). ``folder``: where the build's
+    generated files are (generated/ by default; another for a build generated elsewhere)."""
     if shutil.which("valgrind") is None:
         return None
-    step = step_name(prefix)
+    step = step_name(prefix, folder)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         exe = tmp / "count_step"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(COUNT_C),
-                        *harness_args(prefix), "-lm", "-o", str(exe)], check=True)
+        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{folder}", str(COUNT_C),
+                        *harness_args(prefix, folder), "-lm", "-o", str(exe)], check=True)
         rows = np.column_stack([X, U, np.broadcast_to(mu, len(X))]).astype(np.float64)
         counts, status = [], []
         for start in range(0, len(rows), chunk):  # one callgrind run (and its dumps) at a time

@@ -17,7 +17,6 @@ rest behind docs/results.md and a short benchmark.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -30,7 +29,6 @@ from .intervention_figures import intervention_report
 from .sim.report import full_report
 from .vehicles.config import DEFAULT_VEHICLE
 
-HELD_OUT_SEED = 20_000  # the campaign's report seed (make campaign)
 SAMPLE_EPISODES = (60, 30)  # constant, drop: the demo's sample of the held-out campaign
 
 # (name, x = [r rad/s, beta rad, V m/s, delta rad, tau N m], request [delta_dot, tau_dot])
@@ -59,11 +57,10 @@ def show_named_states(f: SafetyFilter) -> None:
 
 def headline_sample(out: Path, episodes: tuple[int, int], workers: int = 2) -> str:
     """The headline table on the first ``episodes`` (constant, drop) of the held-out seed."""
-    campaign.run_sets(campaign.SETS, dict(zip(campaign.SETS, episodes)), HELD_OUT_SEED,
-                      headline.FILTERS, "process" if workers > 1 else "serial", workers, out,
-                      progress=True)
-    tables = json.loads((out / "campaign-summary.json").read_text())["tables"]
-    return headline.markdown(tables, headline.instruction_medians())
+    campaign.run_sets(campaign.SETS, dict(zip(campaign.SETS, episodes)),
+                      campaign.HELD_OUT_SEED, headline.FILTERS,
+                      "process" if workers > 1 else "serial", workers, out, progress=True)
+    return headline.from_summary(out)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -93,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"(what a driver feels, paper / one-step / look-ahead side by side: "
           f"{args.out}/intervention/intervention-figure8.png, intervention-episode.png)")
     print(f"\n== 4. the headline table on the first {args.episodes} + {args.drop_episodes} "
-          f"episodes of held-out seed {HELD_OUT_SEED} (make campaign: 1000 + 500)")
+          f"episodes of held-out seed {campaign.HELD_OUT_SEED} (make campaign: 1000 + 500)")
     print(headline_sample(args.out / "headline", (args.episodes, args.drop_episodes)))
 
 

@@ -6,6 +6,9 @@ steering roughness; constant set) and the callgrind median of instructions per s
 """
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
 from . import costs
@@ -38,6 +41,13 @@ def instruction_medians(n_states: int = COUNT_STATES) -> dict[str, int | None]:
 def _spins(table: dict, name: str) -> str:
     saved = table["filters"][name]["saved"]
     return f"{saved['spun']}/{saved['of']} ({100 * saved['rate']:.1f} %)"
+
+
+def from_summary(folder: Path) -> str:
+    """The headline table of the campaign whose report is in ``folder`` (its
+    campaign-summary.json, as ``campaign.run_sets`` writes it), instructions counted now."""
+    tables = json.loads((folder / "campaign-summary.json").read_text())["tables"]
+    return markdown(tables, instruction_medians())
 
 
 def markdown(tables: dict[str, dict], instructions: dict[str, int | None]) -> str:

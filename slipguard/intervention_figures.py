@@ -7,11 +7,11 @@ from pathlib import Path
 from . import plots
 from .bindings.filter import SafetyFilter
 from .bindings.library import committed
-from .campaign import PAPER_PREFIX, episode_log
+from .campaign import HELD_OUT_SEED, PAPER_PREFIX, episode_log
 from .sim.experiment import run_experiment
 
 
-def intervention_report(out: Path, figure8_seed: int = 10_000, episode=(20_000, 0)) -> None:
+def intervention_report(out: Path, figure8_seed: int = 10_000, episode=(HELD_OUT_SEED, 0)) -> None:
     """What a driver feels, side by side for the paper's, the one-step and the default
     filters: one figure-8 lap (the first 20 s of the emulation, noise seed ``figure8_seed``) and
     one campaign episode ((seed, index) of the constant set), request against command with the

@@ -27,20 +27,18 @@ import argparse
 import tempfile
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from slipguard import costs
-from slipguard.bench import bench_states
+from slipguard.bench import bench_states, gentle_states
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.campaign import named_filter
 from slipguard.codegen.generate import generate
 from slipguard.codegen.render import Build
 from slipguard.sim.compare import Family, figure8_rows, scenario_rows
 from slipguard.sim.variants import margin_folder, rollout_variant
-from slipguard.symbolic.backup import closed_loop, stage_map
-from slipguard.symbolic.model import state_symbol
-from slipguard.vehicles.config import GENERATED_DIR, envelope_path_for, load_vehicle
+from slipguard.symbolic.backup import rollout_error
+from slipguard.vehicles.config import envelope_path_for, load_vehicle
 
 COUNT_STATES = 200  # make bench's first states
 GENTLE_STATES = 600
@@ -59,47 +57,28 @@ def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:
     config = load_vehicle(_variant_path(name), envelope_path_for("marty"))
     with tempfile.TemporaryDirectory() as tmp:
         generate(config, Path(tmp), [Build(config.prefix)])
-        costs.GENERATED_DIR = Path(tmp)  # the counting harness reads the build from here
-        try:
-            return costs.step_counts(config.prefix, X, U)[0]
-        finally:
-            costs.GENERATED_DIR = GENERATED_DIR
-
-
-def rollout_error(config, n_states: int = 40, fine_step: float = 1e-3) -> float:
-    """Worst |(r, beta) of the rollout - of the 1 ms RK4 reference| at the rollout's points."""
-    s = config.backup
-    x = state_symbol()
-    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
-    F = ca.Function("F", [x], [closed_loop(x, config, s)])
-    h = fine_step
-    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
-    per = round(s.step / h)
-    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
-        s.stages * per)
-    rng = np.random.default_rng(3)
-    X = np.column_stack([rng.uniform(-1.2, 1.2, n_states), rng.uniform(-0.9, 0.9, n_states),
-                         rng.uniform(3.0, 14.0, n_states), rng.uniform(-0.71, 0.71, n_states),
-                         rng.uniform(0.0, 850.0, n_states)])
-    return max(float(np.abs(np.array(coarse(x0))[:2] - np.array(fine(x0))[:2, per - 1::per])
-                     .max()) for x0 in X)
+        return costs.step_counts(config.prefix, X, U, folder=Path(tmp))[0]
 
 
 def gentle(f) -> tuple[int, int]:
-    """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request)."""
-    rng = np.random.default_rng(31)
-    n = GENTLE_STATES
-    X = np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.1, 0.1, n),
-                         rng.uniform(3.0, 20.0, n), rng.uniform(-0.3, 0.3, n),
-                         rng.uniform(0.0, 500.0, n)])
+    """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request)
+    on ``bench.gentle_states``, as tests/test_backup.py checks the default."""
     smooth = passes = 0
-    for x in X:
+    for x in gentle_states(GENTLE_STATES, 31):
         _, lfh, _, _ = f.terms(x)
         _, lfh2, _, _ = f.terms(x * (1 + 1e-7))
         smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
         u, info = f.step(x, np.zeros(2))
         passes += (not info.active) and bool(np.all(u == 0.0))  # exact: pass-through
     return smooth, passes
+
+
+def error_states(n: int = 40, seed: int = 3) -> np.ndarray:
+    """The states the rollout error is measured from: across the drift region."""
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
+                            rng.uniform(3.0, 14.0, n), rng.uniform(-0.71, 0.71, n),
+                            rng.uniform(0.0, 850.0, n)])
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -121,7 +100,7 @@ def main(argv: list[str] | None = None) -> None:
                   if r["filter"] == fam.name and r["verdict"]]
         f8 = [r for r in figure8 if r["filter"] == fam.name]
         print(f"{fam.name}: {np.median(counts):.0f} instructions (worst {counts.max()}); rollout "
-              f"error (r, beta) {rollout_error(config):.3f}; gentle "
+              f"error (r, beta) {rollout_error(config, error_states()):.3f}; gentle "
               f"states: L_f h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
               f"{passes}/{GENTLE_STATES}; paper runs failed {len(failed)} of 18 {failed}; "
               f"figure-8 seeds 1-4 passed {sum(not r['verdict'] for r in f8)} of {len(f8)}, "

@@ -33,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ..vehicles.backup import BackupSettings, load_backup_settings
 from ..vehicles.config import VehicleConfig
@@ -69,6 +70,23 @@ def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
     k3 = closed_loop(x + h / 2 * k2, config, s, mu)
     k4 = closed_loop(x + h * k3, config, s, mu)
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def rollout_error(config: VehicleConfig, states, fine_step: float = 1e-3) -> float:
+    """The rollout's accuracy: the worst |(r, beta)| difference, at the rollout's points over
+    the horizon, between its RK4 stages and the same policy on the same model integrated by RK4
+    at ``fine_step`` [s], from each of ``states`` (rows of x) [rad/s, rad]."""
+    s = config.backup
+    x = state_symbol()
+    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
+    F = ca.Function("F", [x], [closed_loop(x, config, s)])
+    h = fine_step
+    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
+    per = round(s.step / h)
+    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
+        s.stages * per)
+    return max(float(np.abs(np.array(coarse(x0))[:2] - np.array(fine(x0))[:2, per - 1::per])
+                     .max()) for x0 in states)
 
 
 def _quad(x, config: VehicleConfig):

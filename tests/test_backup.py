@@ -13,7 +13,8 @@ from conftest import random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
 from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.sim.metrics import crossing_endpoints, path_jump
-from slipguard.symbolic.backup import closed_loop, policy_function, stage_map, unrolled_terms
+from slipguard.bench import gentle_states
+from slipguard.symbolic.backup import closed_loop, policy_function, rollout_error, unrolled_terms
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.backup import load_backup_settings
 from slipguard.vehicles.config import DEFAULT_VEHICLE, load_vehicle
@@ -78,20 +79,7 @@ def test_gradient_matches_finite_differences(backup_filter):
 def test_rollout_error_against_the_filters_model(config):
     """The 30-stage RK4 rollout (0.05 s steps) against the filter's model under the same policy
     integrated with RK4 at 1 ms: the stated error bound on (r, beta) along the horizon."""
-    s = load_backup_settings(config)
-    x = state_symbol()
-    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
-    h = 1e-3
-    F = ca.Function("F", [x], [closed_loop(x, config, s)])
-    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
-    per = round(s.step / h)
-    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
-        s.stages * per)
-    worst = 0.0
-    for x0 in _states(12, 3, None):
-        a = np.array(coarse(x0))
-        b = np.array(fine(x0))[:, per - 1::per]
-        worst = max(worst, float(np.abs(a[:2] - b[:2]).max()))
+    worst = rollout_error(config, _states(12, 3, None))
     print(f"rollout error (r, beta) vs 1 ms RK4: {worst:.3g}")
     assert worst < 0.05  # measured 0.016 rad (docs/filter.md)
 
@@ -326,15 +314,6 @@ def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(b
     assert len(used) > 5
 
 
-def _gentle_states(n, seed):
-    """Straight-ahead and gentle cornering: |r| <= 0.2 rad/s, |beta| <= 0.1 rad, V 3-20 m/s,
-    |delta| <= 0.3 rad, tau 0-500 N m (deep inside the set, inside the torque box at mu 0.2)."""
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.1, 0.1, n),
-                            rng.uniform(3.0, 20.0, n), rng.uniform(-0.3, 0.3, n),
-                            rng.uniform(0.0, 500.0, n)])
-
-
 @pytest.mark.parametrize("mu", [0.2, 0.3, 0.45, 1.0])
 def test_barrier_is_well_conditioned_and_passes_gentle_driving(backup_sched, mu):
     """Near r = 0 the smoothed policy's steering loop is stiff; with a fast steering servo in
@@ -346,7 +325,7 @@ def test_barrier_is_well_conditioned_and_passes_gentle_driving(backup_sched, mu)
     gentle request passes: on 600 states per friction, L_f h_b moves by < 1 % (of 1 + |L_f h_b|)
     under a 1e-7 relative change of the state and the zero request is answered unchanged
     (measured: on all 600 at every mu here; asserted on >= 99 %)."""
-    X = _gentle_states(600, 31)
+    X = gentle_states(600, 31)
     smooth = passes = 0
     for x in X:
         _, lfh, _, _ = backup_sched.terms(x, mu)

@@ -117,8 +117,8 @@ def test_a_car_campaign_runs_its_own_filters():
 def test_the_papers_scenarios_scale_with_the_car():
     """The scenarios' asks are MARTY's times the car's scales (exactly MARTY's on MARTY), and on
     another car the default filter keeps the initiation the driver alone spins."""
-    from slipguard.sim.runs import run_scenario, vehicle_of
-    from slipguard.sim.scaling import ask_scales
+    from slipguard.sim.runs import run_scenario
+    from slipguard.sim.scaling import ask_scales, vehicle_of
     from slipguard.sim.scenarios import scenario
 
     marty = campaign.campaign_filter(None)

@@ -19,7 +19,7 @@ from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
 from .driver import PAPER_DRIVER, Ask, TrackingDriver, phased_ask, replayed_ask
 from .loop import Log, SensorNoise, simulate
 from .plant import Plant
-from .runs import vehicle_of
+from .scaling import vehicle_of
 
 
 # (seconds, handwheel rad, torque N m). 2 s straight, then six 10 s phases alternating

@@ -8,24 +8,18 @@ from tqdm import tqdm
 from .. import plots
 from ..bindings.filter import method_of
 from ..symbolic.plant import PlantParams
-from ..vehicles.config import Ellipse, Vehicle
+from ..vehicles.config import Ellipse
 from .driver import PAPER_DRIVER, TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
 from .plant import Plant
-from .scaling import ask_scales
+from .scaling import ask_scales, vehicle_of
 from .scenarios import SCENARIO_NAMES, scenario
 
 # The scenarios' car is the filter's own model (the paper's simulations): same friction, static
 # loads, ideal actuators. Torque: a rear motor that drives up to 1000 N m and can cut to zero,
 # no braking (braking the rear axle eats its lateral grip like drive torque does).
 SCENARIO_DRIVER = PAPER_DRIVER
-
-
-def vehicle_of(f) -> Vehicle:
-    """The model parameters filter f was generated with (from its record, so a filter built
-    from any vehicle file works without reading the file or its envelope again)."""
-    return Vehicle(**dict(f.vehicle))
 
 
 def nominal_plant(f) -> Plant:

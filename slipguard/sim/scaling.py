@@ -27,7 +27,13 @@ def _marty() -> tuple[float, float, float]:
     return ask_measures(config.vehicle, {"v_ref": e.v_ref, "delta_max": e.delta_max})
 
 
+def vehicle_of(f) -> Vehicle:
+    """The model parameters filter f was generated with (from its record, so a filter built
+    from any vehicle file works without reading the file or its envelope again)."""
+    return Vehicle(**dict(f.vehicle))
+
+
 def ask_scales(f) -> tuple[float, float, float]:
     """(speed, steering, torque) scales of filter f's car against MARTY's (module doc)."""
-    mine = ask_measures(Vehicle(**dict(f.vehicle)), f.envelope)  # the numbers of f's C
+    mine = ask_measures(vehicle_of(f), f.envelope)  # the numbers of f's C
     return tuple(m / theirs for m, theirs in zip(mine, _marty()))
