@@ -15,7 +15,7 @@ from ..symbolic.spec import build_scheduled_spec, build_spec
 from ..vehicles.paths import repo_relative
 from ..vehicles.config import VehicleConfig, load_vehicle
 from .friction_aware import generate_friction_aware
-from .plant import generate_plant
+from .plant import generate_plant, generate_two_track
 from .render import Build, render_cdef, render_header, render_record, render_source
 from .text import banner
 
@@ -96,9 +96,10 @@ def generate_file(vehicle_path: Path, out_dir: Path) -> list[GeneratedFiles]:
 
 def generate_all(vehicle_paths: list[Path], out_dir: Path, plant: bool = True):
     """Everything ``make codegen`` writes: each vehicle file's builds, then (``plant``) the
-    simulated car. Yields (what, [written paths]) as each is written."""
+    simulated cars. Yields (what, [written paths]) as each is written."""
     for path in vehicle_paths:
         for files in generate_file(path, out_dir):
             yield path.name, [files.source, files.header]
     if plant:
         yield "simulated car", generate_plant(out_dir, banner("symbolic/plant.py"))
+        yield "two-track car", generate_two_track(out_dir, banner("symbolic/two_track.py"))

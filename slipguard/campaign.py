@@ -55,7 +55,7 @@ import csv
 import json
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -70,14 +70,16 @@ from .sim.loop import SPIN_BETA, SensorNoise, simulate
 from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
 from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
-from .sim.plant import PLANT_DT, Plant
+from .sim.plant import PLANT_DT
+from .sim.plants import check_kind, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath
 from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
                            switch_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
+from .vehicles.config import DEFAULT_VEHICLE, Ellipse, envelope_path_for, write_vehicle_variant
+from .vehicles.two_track import load_two_track
 
 EPISODE_SECONDS = 8.0
 DRIVER = PAPER_DRIVER
@@ -264,14 +266,27 @@ def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:
     return Episode(set, index, x0, phases, plant, noise, bias, latency, ratio, t_drop, mu_after)
 
 
-def episode_plant(vehicle, ep: Episode):
-    """The car of an episode: a Plant, or a function of time when the road's friction drops
-    (the car before the drop for t < t_drop, after it from t_drop on)."""
-    before = Plant(vehicle, ep.plant)
+def episode_plant(vehicle, ep: Episode, kind: str = "single-track", car=None):
+    """The car of an episode (``kind`` of ``sim.plants.PLANT_KINDS``; ``car`` the two-track
+    car's numbers): a plant, or a function of time when the road's friction drops (the car
+    before the drop for t < t_drop, the same car on the lower friction from t_drop on)."""
+    before = make_plant(kind, vehicle, ep.plant, car)
     if ep.t_drop is None:
         return before
-    after = Plant(vehicle, replace(ep.plant, mu=ep.mu_after))
+    after = before.with_friction(ep.mu_after)
     return lambda t: before if t < ep.t_drop else after
+
+
+_CARS: dict = {}  # per process: vehicle file -> its [two-track] numbers
+
+
+def _two_track_car(kind: str, vehicle_file: str | None):
+    """The two-track numbers of the campaign's car (None for the single-track plant)."""
+    if check_kind(kind) == "single-track":
+        return None
+    if vehicle_file not in _CARS:
+        _CARS[vehicle_file] = load_two_track(vehicle_file or DEFAULT_VEHICLE)
+    return _CARS[vehicle_file]
 
 
 def _run_figures(x: np.ndarray, stopped: bool, e: Ellipse) -> dict:
@@ -288,15 +303,18 @@ def _campaign_car(vehicle_file: str | None):
 
 
 def run_episode(seed: int, index: int, set: str = "constant",
-                filters: tuple[str, ...] = BASE_FILTERS, vehicle_file: str | None = None) -> dict:
+                filters: tuple[str, ...] = BASE_FILTERS, vehicle_file: str | None = None,
+                plant: str = "single-track") -> dict:
     """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results.
-    ``vehicle_file``: another car (its filters and scaled asks; module doc)."""
+    ``vehicle_file``: another car (its filters and scaled asks; module doc); ``plant``: the
+    simulated car's kind (the same draws on either)."""
     filters = tuple(canonical(name) for name in filters)
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
     vehicle = vehicle_of(f)  # the numbers its C was generated with
     e = Ellipse(*(f.ellipse[k] for k in "abcd"))
-    plant = episode_plant(vehicle, ep)
+    kind = plant
+    plant = episode_plant(vehicle, ep, kind, _two_track_car(kind, vehicle_file))
     out = {"set": set, "index": index, "mu": ep.plant.mu, "mu_ratio": ep.mu_ratio,
            "T_delta": ep.plant.T_delta, "bias_r": ep.bias[0], "bias_beta": ep.bias[1],
            "latency": ep.latency, "t_drop": ep.t_drop, "mu_after": ep.mu_after}
@@ -329,12 +347,12 @@ def run_episode(seed: int, index: int, set: str = "constant",
 
 
 def episode_log(name: str, seed: int, index: int, set: str = "constant",
-                vehicle_file: str | None = None):
+                vehicle_file: str | None = None, plant: str = "single-track"):
     """The closed-loop Log of filter ``name`` (``named_filter``'s) on episode (set, seed,
     index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    plant = episode_plant(vehicle_of(f), ep)
+    plant = episode_plant(vehicle_of(f), ep, plant, _two_track_car(plant, vehicle_file))
     filt, mode = named_filter(name, vehicle_file)
     if filt is not None and hasattr(filt, "reset"):
         filt.reset()
@@ -350,15 +368,17 @@ def episode_log(name: str, seed: int, index: int, set: str = "constant",
 def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  filters: tuple[str, ...] = BASE_FILTERS, executor: str = "serial",
                  workers: int = 2, progress: bool = False,
-                 vehicle_file: str | None = None) -> list[dict]:
-    """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address."""
+                 vehicle_file: str | None = None, plant: str = "single-track") -> list[dict]:
+    """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address;
+    ``plant`` the simulated car's kind."""
     filters = tuple(canonical(name) for name in filters)
+    _two_track_car(plant, vehicle_file)  # a bad kind or a missing section fails here
     _campaign_car(vehicle_file)
     for name in filters:
         # build (and cache, compile) in this process before workers start
         named_filter(name, vehicle_file)
     indices = list(range(n))
-    args = ([seed] * n, indices, [set] * n, [filters] * n, [vehicle_file] * n)
+    args = ([seed] * n, indices, [set] * n, [filters] * n, [vehicle_file] * n, [plant] * n)
     desc = f"campaign {set}"
     if executor == "serial":
         results = [run_episode(*a) for a in tqdm(list(zip(*args)), desc=desc,
@@ -549,9 +569,9 @@ def write_report(results: list[dict], out: Path, label: str) -> dict:
 
 def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str = "serial",
              workers: int = 2, out: Path | None = None, progress: bool = False,
-             vehicle_file: str | None = None) -> str:
+             vehicle_file: str | None = None, plant: str = "single-track") -> str:
     """Run each set (``episodes[set]`` episodes of ``seed``) by the oracle and the filters, on
-    the default car or ``vehicle_file``'s; write each set's episodes and the summary (JSON,
+    the default car or ``vehicle_file``'s, simulated by the ``plant`` kind of car; write each set's episodes and the summary (JSON,
     markdown) into ``out``; return the markdown: the table, the targets and the wall time."""
     import time  # the wall time of the whole run is part of the report
 
@@ -567,22 +587,22 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
         n = episodes[name]
         car = f" on {vehicle_file}" if vehicle_file else ""
         print(f"campaign {name}: {n} episodes, seed {seed}, filters {', '.join(filters)}{car}, "
-              f"on {executor}", flush=True)
+              f"{plant} plant, on {executor}", flush=True)
         results = run_campaign(n, seed, name, tuple(filters), executor, workers, progress,
-                               vehicle_file)
+                               vehicle_file, plant)
         tables[name] = (write_report(results, out, f"campaign-{name}") if out is not None
                         else summary_table(results))
     wall = time.perf_counter() - t0
     text = (markdown(tables) + "\n\n" + intervention_markdown(tables) + "\n\n"
             + targets_markdown(tables)
             + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}"
-              + (f", vehicle {vehicle_file}" if vehicle_file else "") + ", "
+              + (f", vehicle {vehicle_file}" if vehicle_file else "") + f", {plant} plant, "
               f"{executor} ({workers} workers): {wall:.0f} s wall time\n")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "campaign-summary.json").write_text(json.dumps(
             {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall,
-             "vehicle_file": vehicle_file},
+             "vehicle_file": vehicle_file, "plant": plant},
             indent=1) + "\n")
         (out / "campaign-summary.md").write_text(text)
     return text

@@ -1,12 +1,14 @@
 """``slipguard``: the command line, every command of the product.
 
     slipguard simulate --scenario NAME [--clockwise] [--no-filter] [--out DIR] [--vehicle FILE]
-    slipguard experiment [--out DIR] [--vehicle FILE]
+                       [--plant single-track|two-track]
+    slipguard experiment [--out DIR] [--vehicle FILE] [--plant single-track|two-track]
     slipguard replay LOG.csv [--out DIR] [--vehicle FILE]
     slipguard envelope --out DIR [--vehicle FILE]
     slipguard fmu [--filter fixed|scheduled|friction-aware] [--vehicle FILE] [--out DIR]
     slipguard campaign [--set constant|drop|both] [--filters F,...] [--episodes N]
                        [--drop-episodes N] [--seed S] [--workers W] [--dask ADDRESS] [--out DIR]
+                       [--vehicle FILE] [--plant single-track|two-track]
     slipguard codegen [VEHICLE ...] [--out DIR]                      (make codegen)
     slipguard fit-envelope [VEHICLE ...] [--out DIR] [--sweep-...]   (make envelope)
     slipguard fit-schedule [VEHICLE] [--out DIR] [--workers N]       (make schedule)
@@ -28,6 +30,7 @@ from .envelope_sweep import markdown_table, sweep_row
 from .replay import filter_log, read_log, write_commands
 from .sim.report import experiment_report
 from .sim.runs import run_scenario
+from .sim.plants import PLANT_KINDS
 from .sim.scenarios import SCENARIO_NAMES
 from .symbolic import envelope_file, schedule_file
 from .symbolic.envelope_fit import EnvelopeError, compute_envelope, load_config, with_mu
@@ -54,7 +57,8 @@ def _filter(vehicle: Path | None, build: str = "fixed"):
 
 def cmd_simulate(args) -> int:
     f = _filter(args.vehicle, args.filter)
-    log, summary = run_scenario(f, args.scenario, args.clockwise, not args.no_filter)
+    log, summary = run_scenario(f, args.scenario, args.clockwise, not args.no_filter,
+                                plant=args.plant)
     results.print_table([summary])
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -68,7 +72,8 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    experiment_report(_filter(args.vehicle, args.filter), args.out, progress=True)
+    experiment_report(_filter(args.vehicle, args.filter), args.out, progress=True,
+                      plant=args.plant)
     return 0
 
 
@@ -99,12 +104,20 @@ def cmd_campaign(args) -> int:
     sets = campaign.SETS if args.set == "both" else (args.set,)
     text = campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
                              args.seed, filters, executor, args.workers, args.out, progress=True,
-                             vehicle_file=vehicle)
+                             vehicle_file=vehicle, plant=args.plant)
     print(text)
-    if vehicle is None and len(sets) == 2 and set(headline.FILTERS) <= set(filters):
+    if (vehicle is None and args.plant == "single-track" and len(sets) == 2
+            and set(headline.FILTERS) <= set(filters)):
         print("The headline table (README), instructions per step from callgrind on make "
               "bench's states:\n" + headline.from_summary(args.out))
     return 0
+
+
+def _plant_option(parser) -> None:
+    parser.add_argument("--plant", choices=PLANT_KINDS, default="single-track",
+                        help="the simulated car: the filter's model perturbed (single-track) or "
+                        "a four-wheel car with magic-formula tires, wheel spin, load transfer "
+                        "and a rate-limited steering actuator (two-track; docs/plant.md)")
 
 
 def _floats(text: str) -> list[float]:
@@ -199,11 +212,13 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, help="folder for figures and the table")
     sim.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
                      help="which build of the vehicle file's filter (default: %(default)s)")
+    _plant_option(sim)
     sim.set_defaults(run=cmd_simulate)
     exp = sub.add_parser("experiment", help="the figure-8 emulation and its post-hoc replay")
     exp.add_argument("--out", type=Path, default=Path("out/experiment"))
     exp.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
                      help="which build of the vehicle file's filter (default: %(default)s)")
+    _plant_option(exp)
     exp.set_defaults(run=cmd_experiment)
     rep = sub.add_parser("replay", help="filter a logged drive (columns: see slipguard.replay)")
     rep.add_argument("log", type=Path)
@@ -228,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--vehicle", type=Path, help="another car's vehicle file (e.g. "
                       "vehicles/cars/bmw-320i.toml): its filters, the asks scaled to it; "
                       "filters: " + ", ".join(campaign.CAR_FILTERS) + " (the default list)")
+    _plant_option(camp)
     camp.set_defaults(run=cmd_campaign)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")
     env.add_argument("--out", type=Path, default=Path("out/envelope"))

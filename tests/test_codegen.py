@@ -88,7 +88,9 @@ GENERATED_SOURCES = sorted(GENERATED_DIR.glob("*.c"))
 def test_strict_c99_libm_only_prefixed(source, tmp_path):
     """No heap, stdio, exit or threads (libm only); no writable or thread-local static data,
     so calls from several tasks are safe; every external symbol carries the prefix."""
-    prefix = source.name.removesuffix("filter.c").removesuffix("plant.c")
+    # a filter's symbols carry its build's prefix; a simulated car's its file's name
+    car = not source.name.endswith("filter.c")
+    prefix = f"{source.stem}_" if car else source.name.removesuffix("filter.c")
     obj = compile_c([source], tmp_path / "filter.o", [GENERATED_DIR], link=False)
     undefined, external, everything = symbols(obj)
     # a build that links others (the friction-aware filter: its record's "links") may call

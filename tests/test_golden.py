@@ -50,8 +50,13 @@ def test_golden_files_cover_the_cases(golden):
     name, data, _, _ = golden
     inputs = np.array(data["inputs"])
     assert 200 <= len(inputs) <= 1000
-    assert np.isnan(inputs).any() and np.isinf(inputs).any() and (np.abs(inputs) >= 1e30).any()
     kind, variant = vectors.kind_of(name), vectors.variant(name)
+    assert np.isnan(inputs).any() and np.isinf(inputs).any()
+    if kind == "two_track":  # states past the model's range; nothing finite is huge there
+        assert np.isnan(data["real"]).any() and np.isfinite(data["real"]).mean() > 0.9
+        assert (np.abs(inputs[:, 1]) > 1.2).any()
+        return
+    assert (np.abs(inputs) >= 1e30).any()
     if kind == "plant":
         assert np.isnan(data["real"]).any() and np.isfinite(data["real"]).mean() > 0.9
         return

@@ -18,7 +18,7 @@ import numpy as np
 from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
 from .driver import PAPER_DRIVER, Ask, TrackingDriver, phased_ask, replayed_ask
 from .loop import Log, SensorNoise, simulate
-from .plant import Plant
+from .plants import check_kind, make_plant, two_track_car_of
 from .scaling import vehicle_of
 
 
@@ -56,12 +56,14 @@ class MismatchedCar:
     tau_range: tuple[float, float] = MOTOR_TAU_RANGE  # N m: drive and cut, no rear braking
     noise: SensorNoise = SensorNoise()
 
-    def plant(self, vehicle, delta_max: float) -> Plant:
-        """The plant with these differences."""
-        return Plant(vehicle, PlantParams(mu=self.mu, h_cg=self.h_cg, T_delta=self.T_delta,
-                                          T_tau=self.T_tau, delta_max=delta_max,
-                                          tau_min=self.tau_range[0],
-                                          tau_max=self.tau_range[1]))
+    def plant(self, vehicle, delta_max: float, kind: str = "single-track", car=None):
+        """The plant of kind ``kind`` (sim.plants; ``car`` the two-track car's numbers) with
+        these differences."""
+        return make_plant(kind, vehicle,
+                          PlantParams(mu=self.mu, h_cg=self.h_cg, T_delta=self.T_delta,
+                                      T_tau=self.T_tau, delta_max=delta_max,
+                                      tau_min=self.tau_range[0], tau_max=self.tau_range[1]),
+                          car)
 
 
 def figure8_ask(schedule=FIGURE8_SCHEDULE) -> tuple[Ask, float]:
@@ -71,10 +73,14 @@ def figure8_ask(schedule=FIGURE8_SCHEDULE) -> tuple[Ask, float]:
 
 def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
                    driver: TrackingDriver = PAPER_DRIVER,
-                   v0: float = 7.0, progress: bool = False) -> tuple[Log, Log]:
-    """(filtered run, post-hoc unfiltered replay of the same asks) on the mismatched car."""
+                   v0: float = 7.0, progress: bool = False,
+                   plant: str = "single-track") -> tuple[Log, Log]:
+    """(filtered run, post-hoc unfiltered replay of the same asks) on the mismatched car, of
+    kind ``plant`` (sim.plants: the two-track car has the same differences on top of its own
+    structure)."""
     vehicle = vehicle_of(f)
-    plant = car.plant(vehicle, f.envelope["delta_max"])
+    two_track = two_track_car_of(f) if check_kind(plant) == "two-track" else None
+    plant = car.plant(vehicle, f.envelope["delta_max"], plant, two_track)
     ask, duration = figure8_ask()
     x0 = np.array([0.0, 0.0, v0, 0.0, 0.0])
     filtered = simulate(x0, ask, driver, plant, f, duration, car.noise, seed,

@@ -1,6 +1,8 @@
 """The simulated car as a Python object over its generated C step (generated/slipguard_plant.c)."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..codegen.plant import PLANT_DT  # s: the period the C plant was generated for
@@ -29,6 +31,10 @@ class Plant:
         fb = self._ffi.from_buffer
         self._views = (fb("double[]", self._x), fb("double[]", self._cmd), fb("double[]", self._p),
                        fb("double[]", self._out))
+
+    def with_friction(self, mu: float) -> "Plant":
+        """The same car on a road of friction mu."""
+        return Plant(self.vehicle, replace(self.params, mu=mu))
 
     def step(self, x, cmd) -> np.ndarray:
         """The state one period later."""

@@ -11,10 +11,12 @@ from .metrics import summarize
 from .runs import reference_h, run_scenarios
 
 
-def experiment_report(f, out: Path, progress: bool = False) -> list[dict]:
-    """Run the figure-8 emulation and its replay; figures, logs and table into out."""
+def experiment_report(f, out: Path, progress: bool = False,
+                      plant: str = "single-track") -> list[dict]:
+    """Run the figure-8 emulation and its replay on the ``plant`` kind of car; figures, logs
+    and table into out."""
     out.mkdir(parents=True, exist_ok=True)
-    filtered, unfiltered = run_experiment(f, progress=progress)
+    filtered, unfiltered = run_experiment(f, progress=progress, plant=plant)
     ratio = f.vehicle["steering_ratio"]
     rows = []
     for log, name in ((filtered, method_of(f.variant)), (unfiltered, "none")):

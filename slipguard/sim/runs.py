@@ -13,19 +13,34 @@ from .driver import PAPER_DRIVER, TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
 from .plant import Plant
+from .plants import check_kind, make_plant, two_track_car_of
 from .scaling import ask_scales, vehicle_of
 from .scenarios import SCENARIO_NAMES, scenario
 
-# The scenarios' car is the filter's own model (the paper's simulations): same friction, static
-# loads, ideal actuators. Torque: a rear motor that drives up to 1000 N m and can cut to zero,
-# no braking (braking the rear axle eats its lateral grip like drive torque does).
+# The scenarios' single-track car is the filter's own model (the paper's simulations): same
+# friction, static loads, ideal actuators. The two-track car is the nominal one of the vehicle
+# file's [two-track] section: the same friction, its CG height and its steering lag. Torque: a
+# rear motor that drives up to 1000 N m and can cut to zero, no braking (braking the rear axle
+# eats its lateral grip like drive torque does).
 SCENARIO_DRIVER = PAPER_DRIVER
 
 
-def nominal_plant(f) -> Plant:
-    """The car of the paper's simulations for filter f."""
+def nominal_plant(f, kind: str = "single-track"):
+    """The car of the paper's simulations for filter f, of kind ``kind`` (sim.plants)."""
     vehicle = vehicle_of(f)
-    return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"]))
+    if check_kind(kind) == "single-track":
+        return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"]))
+    car = two_track_car_of(f)
+    return make_plant(kind, vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"],
+                                                 h_cg=car.h_cg, T_delta=car.steer_lag), car)
+
+
+def actuator_state_of(kind: str) -> str:
+    """What the driver and filter read as the actuators' state on a car of kind ``kind``: the
+    measured angle and torque on the ideal single-track car, the held commands on the lagging
+    two-track car (``loop.simulate``'s ``actuator_state``: integrating from a lagging measured
+    angle would leave them a fraction of their authority)."""
+    return "measured" if check_kind(kind) == "single-track" else "command"
 
 
 def reference_h(f):
@@ -37,26 +52,29 @@ def reference_h(f):
 
 
 def run_scenario(f, name: str, clockwise: bool = False, filtered: bool = True,
-                 driver: TrackingDriver = SCENARIO_DRIVER) -> tuple[Log, dict]:
-    """One scenario run (its asks scaled to f's car); returns its log and summary."""
+                 driver: TrackingDriver = SCENARIO_DRIVER,
+                 plant: str = "single-track") -> tuple[Log, dict]:
+    """One scenario run (its asks scaled to f's car) on the ``plant`` kind of car; returns its
+    log and summary."""
     vehicle = vehicle_of(f)
     s = scenario(name, vehicle, clockwise, scales=ask_scales(f))
-    log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f),
-                   f if filtered else None, s.duration)
+    log = simulate(s.x0, constant_ask(s.handwheel, s.torque), driver, nominal_plant(f, plant),
+                   f if filtered else None, s.duration, actuator_state=actuator_state_of(plant))
     summary = summarize(log, reference_h(f), vehicle.steering_ratio)
     summary.update(run=s.label, filter=method_of(f.variant) if filtered else "none")
     return log, summary
 
 
 def run_scenarios(f, out: Path | None = None, names=SCENARIO_NAMES,
-                  progress: bool = False) -> list[dict]:
-    """Every scenario, both directions, with and without f; figures into out if given."""
+                  progress: bool = False, plant: str = "single-track") -> list[dict]:
+    """Every scenario, both directions, with and without f, on the ``plant`` kind of car;
+    figures into out if given."""
 
     results = []
     runs = [(name, cw) for name in names for cw in (False, True)]
     for name, clockwise in tqdm(runs, desc="scenarios", disable=not progress, leave=False):
-        log_f, sum_f = run_scenario(f, name, clockwise, True)
-        log_u, sum_u = run_scenario(f, name, clockwise, False)
+        log_f, sum_f = run_scenario(f, name, clockwise, True, plant=plant)
+        log_u, sum_u = run_scenario(f, name, clockwise, False, plant=plant)
         results += [sum_f, sum_u]
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)

@@ -3,7 +3,7 @@
  * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW]] (the file's first line names the
  * build by its prefix: the default vehicle file's backup builds slipguard_, slipguard_f32_,
  * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
- * the same under slipguard_bounded_; slipguard_paper_; plant).
+ * the same under slipguard_bounded_; slipguard_paper_; plant, two_track: the simulated cars).
  *
  * Tolerance, the same as tests/test_golden.py (see tests/golden/vectors.py): a real output
  * matches when |got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit given
@@ -38,6 +38,7 @@
 #include "slipguard_bounded_fa_filter.h"
 #include "slipguard_paper_filter.h"
 #include "slipguard_plant.h"
+#include "slipguard_two_track.h"
 
 #define MAXCOL 64
 #define LINE 8192
@@ -162,6 +163,12 @@ static int run_plant(const double *in, double *r, long *k) {
   return 0;
 }
 
+static int run_two_track(const double *in, double *r, long *k) {
+  (void)k;
+  slipguard_two_track_step(in, in + SLIPGUARD_TWO_TRACK_NX, in + SLIPGUARD_TWO_TRACK_NX + 2, r);
+  return 0;
+}
+
 struct kind {
   const char *name;
   int n_in, n_real, n_int;
@@ -182,6 +189,8 @@ static const struct kind KINDS[] = {
     {"slipguard_bounded_fa_", 10, 13, 7, run_slipguard_bounded_fa_},
     {"slipguard_paper_", 7, 9, 3, run_slipguard_paper_},
     {"plant", 27, 5, 0, run_plant},
+    {"two_track", SLIPGUARD_TWO_TRACK_NX + 2 + SLIPGUARD_TWO_TRACK_NP, SLIPGUARD_TWO_TRACK_NX, 0,
+     run_two_track},
 };
 
 static int matches(double got, double want, double rtol, double scale) {

@@ -7,18 +7,18 @@ on a 30-stage rollout of a recovery policy, ~25 µs a step, so its files hold th
 rows) and the one-step ECBF filter's (vehicles/marty-bounded.toml, prefix slipguard_bounded_),
 each as the fixed double build (<prefix>filter), its float twin (f32_), the scheduled build
 (sched_, at the row's mu), the friction estimator (est_, f32_est_) and the friction-aware filter
-(fa_); the paper's filter and the simulated car (slipguard_plant). What a build is (estimator,
+(fa_); the paper's filter and the simulated cars (slipguard_plant, slipguard_two_track). What a build is (estimator,
 friction-aware, scheduled, float) is read from its record, generated/<name>.json. The outputs
 come from the Python API (``SafetyFilter(committed(prefix))``, ``ScheduledFilter(...)``,
-``Plant``) or, for the builds without a Python class (float, estimator, friction-aware), from
+``Plant``, ``TwoTrackPlant.step_full``) or, for the builds without a Python class (float, estimator, friction-aware), from
 their cffi functions. ``active`` is written as C's int: 0, 1, or 2 (ACTIVE_RECOVERY: the
 backup variant commands its recovery policy; StepInfo.recovery). Inputs come from fixed seeds
 (SEEDS) and a fixed list of special cases, so the same code gives the same files. They are the
 baseline later refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh)
 checks the C step against them and ``tests/test_golden.py`` the Python API.
 
-File format: line 1 ``# kind=<prefix or plant> rtol=<rtol> rows=<n> seed=<seed>``, line 2 a
-comment, line 3 the column names, then one row per case. A column named ``in:NAME`` is an input,
+File format: line 1 ``# kind=<prefix, plant or two_track> rtol=<rtol> rows=<n> seed=<seed>``,
+line 2 a comment, line 3 the column names, then one row per case. A column named ``in:NAME`` is an input,
 ``real:NAME@SCALE`` a floating-point output, ``int:NAME`` an integer output (flags, statuses).
 Floats are written with ``repr`` (shortest string that reads back as the same double: exact);
 ``nan``, ``inf``, ``-inf`` as such. The stateful builds (estimator, friction-aware: STATEFUL)
@@ -53,7 +53,7 @@ RTOL = {"double": 1e-12, "float": 1e-5}
 FAMILY = ("filter", "f32_filter", "sched_filter", "est_filter", "f32_est_filter", "fa_filter")
 NAMES = (tuple(f"slipguard_{b}" for b in FAMILY)
          + tuple(f"slipguard_bounded_{b}" for b in FAMILY)
-         + ("slipguard_paper_filter", "slipguard_plant"))
+         + ("slipguard_paper_filter", "slipguard_plant", "slipguard_two_track"))
 # Fixed per file (a new build gets a new one). The one-step builds keep the seeds their files had
 # when they were the default's (slipguard_filter.csv ... then), the default's fixed build the
 # one slipguard_backup_filter.csv had: the same inputs, so a file can be compared with its past.
@@ -63,19 +63,24 @@ SEEDS = {"slipguard_bounded_filter": 1000, "slipguard_bounded_f32_filter": 1001,
          "slipguard_bounded_fa_filter": 1006, "slipguard_filter": 1007,
          "slipguard_f32_filter": 1008, "slipguard_sched_filter": 1009,
          "slipguard_est_filter": 1010, "slipguard_fa_filter": 1011,
-         "slipguard_f32_est_filter": 1012, "slipguard_bounded_f32_est_filter": 1013}
+         "slipguard_f32_est_filter": 1012, "slipguard_bounded_f32_est_filter": 1013,
+         "slipguard_two_track": 1014}
+# the simulated cars have no record: their kind is their name's
+CARS = {"slipguard_plant": "plant", "slipguard_two_track": "two_track"}
 
 
 def record(name: str) -> dict:
-    """The build's record (generated/<name>.json); the car has none."""
-    path = GENERATED / f"{name}.json"
-    return json.loads(path.read_text()) if path.exists() else {"kind": "plant", "real": "double"}
+    """The build's record (generated/<name>.json); the cars have none (CARS)."""
+    if name in CARS:
+        return {"kind": CARS[name], "real": "double"}
+    return json.loads((GENERATED / f"{name}.json").read_text())
 
 
 def kind_of(name: str) -> str:
-    """'plant', 'estimator', 'friction_aware', 'scheduled' or 'fixed', from the record."""
+    """'plant', 'two_track', 'estimator', 'friction_aware', 'scheduled' or 'fixed', from the
+    record."""
     rec = record(name)
-    if rec.get("kind") in ("plant", "estimator", "friction_aware"):
+    if rec.get("kind") in ("plant", "two_track", "estimator", "friction_aware"):
         return rec["kind"]
     return "scheduled" if rec["scheduled"] else "fixed"
 
@@ -105,6 +110,11 @@ FA_REAL = FILTER_REAL + (("mu_hat", 1.0), ("mu_sigma", 1.0), ("mu_used", 1.0),
 FA_INT = ("active", "clipped", "status", "schedule_status", "excited", "jumped", "est_status")
 PLANT_REAL = (("r_next", 1.0), ("beta_next", 1.0), ("V_next", 10.0), ("delta_next", 1.0),
               ("tau_next", 1e3))
+# the two-track car's full state: the five above, the wheel speeds [rad/s], the lagged
+# accelerations [m/s^2]
+TWO_TRACK_REAL = PLANT_REAL + tuple((f"{n}_next", 10.0) for n in ("omega_fl", "omega_fr",
+                                                                   "omega_rl", "omega_rr")) + (
+    ("ax_f_next", 1.0), ("ay_f_next", 1.0))
 
 
 # ---- the cases ----------------------------------------------------------------------------
@@ -227,6 +237,67 @@ def _plant_cases(rng: np.random.Generator) -> list[list[float]]:
     for cmd in ([nan, 0.0], [0.0, inf], [1e300, -1e300], [-0.0, -0.0]):
         rows.append(good + cmd + ps[2])
     return [[float(v) for v in row] for row in rows]
+
+
+def _two_track_cars():
+    """(vehicle, [two-track] car, PlantParams) of the two-track rows: MARTY at the figure-8's
+    differences and at its own numbers, the BMW 320i on a dry and a wet road."""
+    from slipguard.symbolic.plant import PlantParams
+    from slipguard.vehicles.config import REPO_ROOT, load_vehicle
+    from slipguard.vehicles.two_track import load_two_track
+
+    marty = load_vehicle()
+    bmw_path = REPO_ROOT / "vehicles/cars/bmw-320i.toml"
+    bmw = load_vehicle(bmw_path, ellipse=marty.ellipse).vehicle  # the ellipse is not used
+    cars = [(marty.vehicle, load_two_track(marty.path),
+             PlantParams(mu=0.27, h_cg=0.45, T_delta=0.05, T_tau=0.03, delta_max=0.71)),
+            (marty.vehicle, load_two_track(marty.path), PlantParams(mu=0.3, delta_max=0.71)),
+            (bmw, load_two_track(bmw_path), PlantParams(mu=1.05, h_cg=0.57, delta_max=0.71)),
+            (bmw, load_two_track(bmw_path),
+             PlantParams(mu=0.5, mass_scale=1.1, Iz_scale=1.1, Cf_scale=0.8, Cr_scale=1.2,
+                         h_cg=0.57, T_delta=0.02, delta_max=0.71, tau_max=4000.0))]
+    return cars
+
+
+def _two_track_cases(rng: np.random.Generator) -> list[list[float]]:
+    """Rows of X[11], cmd[2], p[31]: the cars above from random full states (sideslip to
+    1.3 rad, wheels spinning to 3x or sliding at 0.2x their ground speed, accelerations that
+    lift an inner wheel), commands beyond the actuator ranges, non-finite inputs."""
+    rows = []
+    cars = [params.vector(vehicle) + car.vector() for vehicle, car, params in _two_track_cars()]
+    for i in range(200):
+        V = rng.uniform(2.0, 15.0)
+        X = [rng.uniform(-2.0, 2.0), rng.uniform(-1.3, 1.3), V, rng.uniform(-0.71, 0.71),
+             rng.uniform(0.0, 1000.0)]
+        X += list(V / 0.3 * rng.uniform(0.2, 3.0, 4)) + [rng.uniform(-6, 6), rng.uniform(-15, 15)]
+        cmd = [rng.uniform(-0.9, 0.9), rng.uniform(-200.0, 1200.0)]
+        rows.append(X + cmd + cars[i % len(cars)])
+    good = rows[0][:11]
+    for k in (0, 1, 2, 5, 9):
+        for v in (math.nan, math.inf):
+            X = list(good)
+            X[k] = v
+            rows.append(X + [0.0, 300.0] + cars[0])
+    for cmd in ([math.nan, 0.0], [0.0, math.inf]):
+        rows.append(good + cmd + cars[1])
+    return [[float(v) for v in row] for row in rows]
+
+
+def _two_track_runner():
+    from slipguard.sim.two_track import TwoTrackPlant
+    from slipguard.symbolic.two_track import NX_TWO_TRACK
+
+    plants = {}
+    for vehicle, car, params in _two_track_cars():
+        plant = TwoTrackPlant(vehicle, params, car)
+        plants[tuple(plant._p)] = plant
+
+    def run(row):
+        # the parameter vector handed to C is the row's, exactly (inputs, not results)
+        plant = plants[tuple(row[NX_TWO_TRACK + 2:])]
+        return [float(v) for v in plant.step_full(row[:NX_TWO_TRACK],
+                                                  row[NX_TWO_TRACK:NX_TWO_TRACK + 2])], []
+    return run
 
 
 def _est_cases(rng: np.random.Generator, with_request: bool) -> list[list[float]]:
@@ -413,6 +484,13 @@ def spec(name: str):
         ins = [f"x_{n}" for n in X_NAMES] + ["cmd_delta", "cmd_tau"] + [f"p_{n}"
                                                                        for n in PARAM_NAMES]
         return ("plant", "double", ins, PLANT_REAL, (), _plant_cases, _plant_runner)
+    if kind == "two_track":
+        from slipguard.symbolic.two_track import STATE_NAMES, TWO_TRACK_PARAMS
+
+        ins = ([f"x_{n}" for n in STATE_NAMES] + ["cmd_delta", "cmd_tau"]
+               + [f"p_{n}" for n in TWO_TRACK_PARAMS])
+        return ("two_track", "double", ins, TWO_TRACK_REAL, (), _two_track_cases,
+                _two_track_runner)
     prefix = record(name)["prefix"]
     est_ins = ["reinit", "mu0"] + [f"x_{n}" for n in X_NAMES]
     if kind == "estimator":

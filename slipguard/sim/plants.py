@@ -1,0 +1,56 @@
+"""Which simulated car a run uses: the single-track car (the filter's model, perturbed) or the
+two-track car (a structure the model is not), by name, for the campaign, the paper's scenarios
+and the figure-8.
+
+A two-track car needs its vehicle file's ``[two-track]`` section. A filter names its vehicle
+file in its record; a filter of the same car under another method (MARTY's one-step and paper
+files, whose ``[vehicle]`` numbers are the default file's) drives the default file's car.
+"""
+from __future__ import annotations
+
+from ..symbolic.plant import PlantParams
+from ..vehicles.config import DEFAULT_VEHICLE, Vehicle, load_vehicle
+from ..vehicles.errors import VehicleFileError
+from ..vehicles.fields import _read_toml
+from ..vehicles.two_track import TwoTrackCar, load_two_track
+from .plant import Plant
+from .two_track import TwoTrackPlant
+
+PLANT_KINDS = ("single-track", "two-track")
+
+
+def check_kind(kind: str) -> str:
+    if kind not in PLANT_KINDS:
+        raise ValueError(f"plant must be one of {', '.join(PLANT_KINDS)}, not {kind!r}")
+    return kind
+
+
+def make_plant(kind: str, vehicle: Vehicle, params: PlantParams,
+               car: TwoTrackCar | None = None) -> Plant | TwoTrackPlant:
+    """The car of kind ``kind`` built on ``vehicle`` with the run's ``params`` (and, for the
+    two-track car, its ``[two-track]`` numbers ``car``)."""
+    if check_kind(kind) == "single-track":
+        return Plant(vehicle, params)
+    if car is None:
+        raise ValueError("the two-track plant needs the car's [two-track] numbers")
+    return TwoTrackPlant(vehicle, params, car)
+
+
+def car_file_of(f) -> str:
+    """The vehicle file whose ``[two-track]`` section is filter f's car (module doc)."""
+    path = f.vehicle_file
+    if "two-track" in _read_toml(path):
+        return str(path)
+    default = load_vehicle(DEFAULT_VEHICLE).vehicle
+    mine = dict(f.vehicle)
+    same = all(mine.get(k) == getattr(default, k)  # exact: parsed
+               for k in ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu"))
+    if not same:
+        raise VehicleFileError(f"{path} has no [two-track] section and is not the default car: "
+                               "add one to drive its two-track car (docs/plant.md)")
+    return str(DEFAULT_VEHICLE)
+
+
+def two_track_car_of(f) -> TwoTrackCar:
+    """Filter f's car's ``[two-track]`` numbers."""
+    return load_two_track(car_file_of(f))
