@@ -89,12 +89,12 @@ def generate_two_track(out_dir: Path, banner: str) -> list[Path]:
               f"  double cur[{nx}], nxt[{nx}], clipped[2], rate[2];\n"
               f"  int i, k;\n"
               f"  {pre}commands(X, cmd, p, clipped, rate);\n"
-              f"  for (i = 0; i < {nx}; i++) cur[i] = X[i];\n"
+              f"  for (i = 0; i < {nx}; i++) {{\n    cur[i] = X[i];\n  }}\n"
               f"  for (k = 0; k < {TWO_TRACK_SUBSTEPS}; k++) {{\n"
               f"    {pre}substep(cur, clipped, rate, p, nxt);\n"
-              f"    for (i = 0; i < {nx}; i++) cur[i] = nxt[i];\n"
+              f"    for (i = 0; i < {nx}; i++) {{\n      cur[i] = nxt[i];\n    }}\n"
               f"  }}\n"
-              f"  for (i = 0; i < {nx}; i++) X_next[i] = cur[i];\n}}\n")
+              f"  for (i = 0; i < {nx}; i++) {{\n    X_next[i] = cur[i];\n  }}\n}}\n")
     paths = [out_dir / "slipguard_two_track.h", out_dir / "slipguard_two_track.c",
              out_dir / "slipguard_two_track.cdef"]
     for path, text in zip(paths, (header, source, "\n".join(_two_track_declarations()) + "\n")):

@@ -1509,10 +1509,16 @@ void slipguard_two_track_step(const double X[11], const double cmd[2], const dou
   double cur[11], nxt[11], clipped[2], rate[2];
   int i, k;
   slipguard_two_track_commands(X, cmd, p, clipped, rate);
-  for (i = 0; i < 11; i++) cur[i] = X[i];
+  for (i = 0; i < 11; i++) {
+    cur[i] = X[i];
+  }
   for (k = 0; k < 20; k++) {
     slipguard_two_track_substep(cur, clipped, rate, p, nxt);
-    for (i = 0; i < 11; i++) cur[i] = nxt[i];
+    for (i = 0; i < 11; i++) {
+      cur[i] = nxt[i];
+    }
   }
-  for (i = 0; i < 11; i++) X_next[i] = cur[i];
+  for (i = 0; i < 11; i++) {
+    X_next[i] = cur[i];
+  }
 }
