@@ -17,7 +17,6 @@ import casadi as ca
 from ..symbolic.interface import NU, NX, TERM_NAMES
 from ..symbolic.spec import FilterSpec
 from ..vehicles.paths import repo_relative
-from ..vehicles.config import TAU_BELOW_SLIP
 from ..vehicles.provenance import envelope_inputs, inputs_digest, schedule_inputs
 from . import backup
 from .emit import c_literal, emit_function
@@ -258,11 +257,11 @@ def _variant_defines(spec: FilterSpec, build: Build) -> str:
              f"#define {P}DELTA_MAX {lit(cfg.envelope.delta_max)}",
              f"#define {P}TAU_LO {lit(cfg.tau_lo)}",
              f"#define {P}TAU_HI {lit(cfg.tau_hi)}",
-             f"/* Scheduled filter: tau_hi = mu TAU_PER_MU, {TAU_BELOW_SLIP} of the friction "
+             f"/* Scheduled filter: tau_hi = mu TAU_PER_MU, {cfg.tau_share} of the friction "
              f"limit mu Fz,r r_w at the\n * estimate (at the limit the model's torque "
              f"derivative vanishes: the filter could not cut torque). */"
              if build.scheduled else "",
-             f"#define {P}TAU_PER_MU {lit(TAU_BELOW_SLIP * cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
+             f"#define {P}TAU_PER_MU {lit(cfg.tau_share * cfg.vehicle.Fz_r * cfg.vehicle.rw)}"
              if build.scheduled else "",
              ]
     return "\n".join(line for line in lines if line) + "\n"
@@ -348,7 +347,7 @@ def render_record(spec: FilterSpec, build: Build) -> str:
         "limits": asdict(cfg.limits),
         "input_bounds": ({"delta_max": cfg.envelope.delta_max, "tau_lo": cfg.tau_lo,
                           "tau_hi": cfg.tau_hi,
-                          "tau_per_mu": (TAU_BELOW_SLIP * cfg.vehicle.Fz_r * cfg.vehicle.rw
+                          "tau_per_mu": (cfg.tau_share * cfg.vehicle.Fz_r * cfg.vehicle.rw
                                          if build.scheduled else None)}
                          if cfg.variant != "paper" else None),
         "ellipse": {k: getattr(cfg.ellipse, k) for k in ("a", "b", "c", "d", "placeholder")},

@@ -23,6 +23,8 @@ same car, driver, noise, bias and latency:
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
 - ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
+- ``torque:S``, ``friction-aware-torque:S``: the default vehicle file whose torque box tops at
+  S of the rear friction limit (``[filter] tau_share``), fixed and friction-aware;
 - ``stages:N`` (``stages:N:EPS``): the default vehicle file whose rollout takes N RK4 stages
   (and ``[backup] eps_delta = EPS``), for weighing a cheaper rollout;
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
@@ -75,7 +77,7 @@ from .sim.plants import check_kind, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath
 from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
-                           switch_variant)
+                           switch_variant, torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import DEFAULT_VEHICLE, Ellipse, envelope_path_for, write_vehicle_variant
@@ -191,6 +193,11 @@ def named_filter(name: str, vehicle_file: str | None = None):
             n, *eps = name[7:].split(":")
             _NAMED[name] = campaign_filter(rollout_variant(int(n), margin_folder(),
                                                            float(eps[0]) if eps else None))
+        elif name.startswith(("torque:", "friction-aware-torque:")):
+            path = torque_share_variant(float(name.split(":")[1]), margin_folder())
+            _NAMED[name] = (FrictionAwareFilter.from_config(
+                path, envelope_path=envelope_path_for("marty"))
+                if name.startswith("friction-aware-") else campaign_filter(path))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):

@@ -33,6 +33,29 @@ def test_the_torque_box_top_is_derived_from_the_friction_limit(tmp_path):
     assert load_vehicle(lower, envelope_path=cfg.envelope_path).tau_hi == 700.0  # exact: parsed
 
 
+def test_a_torque_share_lowers_every_builds_box_top(tmp_path):
+    """[filter] tau_share: the fixed box tops at that share of the friction limit (floored to
+    0.1 N m), the scheduled build's TAU_PER_MU is the share times Fz,r r_w; out of (0, 0.999]
+    it is refused."""
+    from slipguard.codegen.generate import generate
+
+    cfg = load_vehicle()
+    path = _write(tmp_path, BASE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_share = 0.65", 1))
+    shared = load_vehicle(path, envelope_path=cfg.envelope_path)
+    assert shared.tau_share == 0.65  # exact: parsed
+    assert shared.tau_hi == pytest.approx(557.5, abs=1e-9)  # floor(0.65 * 857.66 * 10) / 10
+    out = tmp_path / "gen"
+    out.mkdir()
+    files = [f for f in generate(shared, out) if "sched" in f.header.name]
+    source = files[0].source.read_text()
+    per_mu = float(re.search(r"TAU_PER_MU ([0-9.e+-]+)", source).group(1))
+    assert per_mu == pytest.approx(0.65 * cfg.vehicle.Fz_r * cfg.vehicle.rw, rel=1e-12)
+    for bad in ("0.0", "1.0"):
+        text = BASE.replace("tau_lo = 0.0", f"tau_lo = 0.0\ntau_share = {bad}", 1)
+        with pytest.raises(VehicleFileError, match="tau_share"):
+            load_vehicle(_write(tmp_path, text), envelope_path=cfg.envelope_path)
+
+
 def test_default_vehicle_loads():
     cfg = load_vehicle()
     assert cfg.vehicle.lf == 1.608 and cfg.vehicle.lr == 0.792 and cfg.vehicle.mu == 0.3  # exact: parsed

@@ -216,3 +216,25 @@ def test_two_track_section_is_checked(tmp_path):
     (tmp_path / "twice.toml").write_text(bmw + "p_cy1 = 1.3\n")
     with pytest.raises(VehicleFileError, match="are \\[tire\\]'s"):
         load_two_track(tmp_path / "twice.toml")
+
+
+def test_campaign_runs_the_same_episode_on_either_plant():
+    """An episode's draws (start, driver, car, noise) are the plant's kind's to simulate: the
+    same on both (so the two campaigns pair), and the two-track run differs from the
+    single-track one; the friction drop carries the car's wheels on."""
+    from slipguard.campaign import (_two_track_car, campaign_filter, draw_episode, episode_plant,
+                                    run_episode)
+    from slipguard.sim.scaling import vehicle_of
+
+    single = run_episode(3, 4, "drop", ("driver", "fixed"))
+    double = run_episode(3, 4, "drop", ("driver", "fixed"), plant="two-track")
+    for key in ("mu", "mu_ratio", "T_delta", "bias_r", "latency", "t_drop", "mu_after"):
+        assert single[key] == double[key]  # exact: pass-through (the same draw)
+    assert single["fixed_max_abs_beta"] != double["fixed_max_abs_beta"]  # exact: same-machine
+    f = campaign_filter(None)
+    ep = draw_episode(f, 3, 4, "drop")
+    road = episode_plant(vehicle_of(f), ep, "two-track", _two_track_car("two-track", None))
+    before, after = road(0.0), road(ep.t_drop)
+    assert before._carried is after._carried and after.params.mu == ep.mu_after  # exact: parsed
+    with pytest.raises(ValueError, match="plant must be one of"):
+        run_episode(3, 4, "drop", ("driver",), plant="four-track")

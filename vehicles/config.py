@@ -131,12 +131,20 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     if dt <= 0:
         raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
     tau_lo = tau_hi = None
+    tau_share = TAU_BELOW_SLIP
     if variant in ("bounded", "backup"):  # both keep the actuator box inside the QP
         where = f"{path}: [filter]"
         tau_lo = _number(fsec, "tau_lo", where)
-        # derived from the friction-limit rule (Vehicle.tau_box_top) unless the file sets a
-        # lower top (a motor weaker than the rear friction limit)
-        tau_hi = _number(fsec, "tau_hi", where) if "tau_hi" in fsec else vehicle.tau_box_top
+        if "tau_share" in fsec:  # a torque margin below the friction limit (docs/filter.md)
+            tau_share = _number(fsec, "tau_share", where)
+            if not 0.0 < tau_share <= TAU_BELOW_SLIP:
+                raise VehicleFileError(f"{where} key 'tau_share' must be in (0, "
+                                       f"{TAU_BELOW_SLIP}] (got {tau_share!r})")
+        # derived from the friction-limit rule (Vehicle.tau_box_top, or tau_share of the limit
+        # floored to 0.1 N m) unless the file sets a lower top (a motor weaker than that)
+        share_top = (vehicle.tau_box_top if tau_share == TAU_BELOW_SLIP  # exact: parsed
+                     else math.floor(tau_share * vehicle.tau_friction_limit * 10.0) / 10.0)
+        tau_hi = _number(fsec, "tau_hi", where) if "tau_hi" in fsec else share_top
         if tau_hi <= tau_lo:
             raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
         if tau_hi > vehicle.tau_filter_max:
@@ -177,6 +185,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
                          envelope_path=env_path, tau_lo=tau_lo, tau_hi=tau_hi,
+                         tau_share=tau_share,
                          single_precision=flags["single_precision"],
                          scheduled=flags["scheduled"], d_margin=d_margin,
                          friction_aware=flags["friction_aware"], tire=vehicle_tire(data, path),

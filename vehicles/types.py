@@ -258,6 +258,10 @@ class VehicleConfig:
     envelope_path: Path
     tau_lo: float | None = None  # torque range kept inside the QP [N m] (variant "bounded")
     tau_hi: float | None = None
+    # the box top's share of the rear friction limit mu Fz,r r_w at the filter's friction (the
+    # file's for the fixed build, the host's or the estimate for the scheduled and
+    # friction-aware ones): [filter] tau_share, TAU_BELOW_SLIP unless set
+    tau_share: float = TAU_BELOW_SLIP
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
     d_margin: float = 0.0  # the filter's barrier uses d - d_margin (docs/filter.md)
     scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'

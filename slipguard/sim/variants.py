@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..vehicles.config import write_vehicle_variant
+from ..vehicles.config import DEFAULT_VEHICLE, write_vehicle_variant
 
 
 def margin_folder() -> Path:
@@ -39,6 +39,23 @@ def blend_variant(start: float, end: float, folder: Path) -> str:
     tag = tag.replace("-", "m")
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
                                  blend_start=start, blend_end=end)
+    return str(path)
+
+
+def torque_share_variant(share: float, folder: Path) -> str:
+    """A copy of the default vehicle file whose torque box tops at ``share`` of the rear
+    friction limit (``[filter] tau_share``), with its scheduled and friction-aware builds, for
+    weighing a torque margin; returns its path."""
+    tag = f"t{int(round(share * 1000)):04d}"
+    # the default file has no tau_share line to replace: a source with one, written once
+    source = folder / "marty-tau-share-source.toml"
+    text = DEFAULT_VEHICLE.read_text().replace("\ntau_lo = ", "\ntau_share = 0.999\ntau_lo = ", 1)
+    if not source.exists() or source.read_text() != text:
+        folder.mkdir(parents=True, exist_ok=True)
+        source.write_text(text)
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 source=source, tau_share=share, scheduled=True,
+                                 friction_aware=True)
     return str(path)
 
 
