@@ -24,7 +24,7 @@
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_F32_DELTA_MAX 0.7099999785423279f
 #define SLIPGUARD_F32_TAU_LO 0.0f
-#define SLIPGUARD_F32_TAU_HI 856.7999877929688f
+#define SLIPGUARD_F32_TAU_HI 471.70001220703125f
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 /* The model's and the barrier's numbers, named where the terms use them (vehicle

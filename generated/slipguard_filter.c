@@ -24,7 +24,7 @@
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_DELTA_MAX 0.71
 #define SLIPGUARD_TAU_LO 0.0
-#define SLIPGUARD_TAU_HI 856.8
+#define SLIPGUARD_TAU_HI 471.7
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 /* The model's and the barrier's numbers, named where the terms use them (vehicle

@@ -24,10 +24,10 @@
 /* Actuator ranges kept inside the QP (vehicle file, [envelope] and [filter]). */
 #define SLIPGUARD_SCHED_DELTA_MAX 0.71
 #define SLIPGUARD_SCHED_TAU_LO 0.0
-#define SLIPGUARD_SCHED_TAU_HI 856.8
-/* Scheduled filter: tau_hi = mu TAU_PER_MU, 0.999 of the friction limit mu Fz,r r_w at the
+#define SLIPGUARD_SCHED_TAU_HI 471.7
+/* Scheduled filter: tau_hi = mu TAU_PER_MU, 0.85 of the friction limit mu Fz,r r_w at the
  * estimate (at the limit the model's torque derivative vanishes: the filter could not cut torque). */
-#define SLIPGUARD_SCHED_TAU_PER_MU 2856.2653754999997
+#define SLIPGUARD_SCHED_TAU_PER_MU 2430.2558249999997
 
 /* ---- Terms: emitted from CasADi's instruction list (symbolic/, codegen/emit.py). ---- */
 /* The model's and the barrier's numbers, named where the terms use them (vehicle

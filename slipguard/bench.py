@@ -67,11 +67,12 @@ def bench_states(f: SafetyFilter, n: int, seed: int = 7) -> tuple[np.ndarray, np
 
 def gentle_states(n: int, seed: int) -> np.ndarray:
     """Straight-ahead and gentle cornering: |r| <= 0.2 rad/s, |beta| <= 0.1 rad, V 3-20 m/s,
-    |delta| <= 0.3 rad, tau 0-500 N m (deep inside the set, inside the torque box at mu 0.2)."""
+    |delta| <= 0.3 rad, tau 0-450 N m (deep inside the set, inside the fixed build's torque box
+    and the scheduled one's at mu 0.2: 471.7 and 486 N m)."""
     rng = np.random.default_rng(seed)
     return np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.1, 0.1, n),
                             rng.uniform(3.0, 20.0, n), rng.uniform(-0.3, 0.3, n),
-                            rng.uniform(0.0, 500.0, n)])
+                            rng.uniform(0.0, 450.0, n)])
 
 class CLoop:
     """``tests/c/bench_step.c`` built for ``prefix`` and kept running on the states: each

@@ -224,22 +224,27 @@ def backup_sched():
 
 
 def test_scheduled_build_at_the_files_mu_is_the_fixed_build(backup_filter, backup_sched):
-    """At the vehicle file's mu the scheduled build's terms and steps are the fixed build's."""
+    """At the vehicle file's mu the scheduled build's terms are the fixed build's, and so are
+    its steps wherever neither torque top binds: the tops differ by design (the fixed build's
+    tau_hi, 0.55 of the friction limit, also covers a road it does not know; the scheduled
+    build's mu TAU_PER_MU, 0.85 of it at the host's mu)."""
     mu = backup_filter.vehicle["mu"]
     rng = np.random.default_rng(21)
     X = np.vstack([NAMED, random_states(rng, 60, backup_filter)])
-    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
+    X[:, 4] = np.minimum(X[:, 4], 300.0)
+    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 1.5e4, len(X))])
+    fixed_top = backup_filter.input_bounds["tau_hi"]
+    assert fixed_top < mu * backup_sched.input_bounds["tau_per_mu"]
     u_f, info_f = backup_filter.step_batch(X, U)
     u_s, info_s = backup_sched.step_batch(X, U, mu)
-    # the box's torque top: mu TAU_PER_MU (scheduled) against the file's floored tau_hi
-    gap = abs(mu * backup_sched.input_bounds["tau_per_mu"] - backup_filter.input_bounds["tau_hi"])
-    assert 0 < gap < 0.1
-    np.testing.assert_allclose(u_s[:, 0], u_f[:, 0], rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(u_s[:, 1], u_f[:, 1], rtol=1e-12,
-                               atol=gap / backup_filter.dt * (1 + 1e-9))
     np.testing.assert_allclose(info_s["h"], info_f["h"], rtol=1e-12, atol=1e-12)
-    assert np.array_equal(info_s["active"], info_f["active"])  # exact: integer
     assert np.array_equal(info_s["status"], info_f["status"])  # exact: integer
+    dt = backup_filter.dt
+    free = (X[:, 4] + np.maximum(u_f[:, 1], u_s[:, 1]) * dt < fixed_top - 1.0) & (
+        X[:, 4] + U[:, 1] * dt < fixed_top - 1.0)
+    assert free.sum() >= len(X) // 2, free.sum()
+    np.testing.assert_allclose(u_s[free], u_f[free], rtol=1e-12, atol=1e-9)
+    assert np.array_equal(info_s["active"][free], info_f["active"][free])  # exact: integer
 
 
 @pytest.mark.parametrize("mu", [0.2, 0.24, 0.45, 0.8])

@@ -9,6 +9,8 @@ import pytest
 from slipguard.vehicles.config import DEFAULT_VEHICLE, VehicleFileError, load_ellipse, load_vehicle
 
 BASE = DEFAULT_VEHICLE.read_text()
+# the default file without its torque margin: the box top as the rule derives it
+RULE = re.sub(r"(?m)^tau_(share|hi) = .*\n(^ +#.*\n)*", "", BASE)
 
 
 def _write(tmp_path, text, name="v.toml"):
@@ -22,14 +24,15 @@ def _replace(key, value):
 
 
 def test_the_torque_box_top_is_derived_from_the_friction_limit(tmp_path):
-    """0.999 mu Fz,r r_w floored to 0.1 N m (856.8 for the default car); a lower tau_hi in the
-    file caps it; the scheduled box follows mu by the same rule."""
-    cfg = load_vehicle()
-    assert "tau_hi" not in tomllib.loads(BASE)["filter"]  # not typed: derived
+    """0.999 mu Fz,r r_w floored to 0.1 N m (856.8 for the default car) unless the file sets
+    a share or a lower tau_hi; the scheduled box follows mu by the same rule."""
+    cfg = load_vehicle(_write(tmp_path, RULE, "rule.toml"),
+                       envelope_path=load_vehicle().envelope_path)
+    assert "tau_hi" not in tomllib.loads(RULE)["filter"]  # not typed: derived
     assert cfg.tau_hi == pytest.approx(856.8, abs=1e-9)
     assert cfg.tau_hi == cfg.vehicle.tau_box_top  # exact: same-machine
     assert cfg.vehicle.tau_filter_max - 0.1 < cfg.tau_hi <= cfg.vehicle.tau_filter_max
-    lower = _write(tmp_path, BASE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_hi = 700.0", 1))
+    lower = _write(tmp_path, RULE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_hi = 700.0", 1))
     assert load_vehicle(lower, envelope_path=cfg.envelope_path).tau_hi == 700.0  # exact: parsed
 
 
@@ -40,7 +43,7 @@ def test_a_torque_share_lowers_every_builds_box_top(tmp_path):
     from slipguard.codegen.generate import generate
 
     cfg = load_vehicle()
-    path = _write(tmp_path, BASE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_share = 0.65", 1))
+    path = _write(tmp_path, RULE.replace("tau_lo = 0.0", "tau_lo = 0.0\ntau_share = 0.65", 1))
     shared = load_vehicle(path, envelope_path=cfg.envelope_path)
     assert shared.tau_share == 0.65  # exact: parsed
     assert shared.tau_hi == pytest.approx(557.5, abs=1e-9)  # floor(0.65 * 857.66 * 10) / 10
@@ -51,7 +54,7 @@ def test_a_torque_share_lowers_every_builds_box_top(tmp_path):
     per_mu = float(re.search(r"TAU_PER_MU ([0-9.e+-]+)", source).group(1))
     assert per_mu == pytest.approx(0.65 * cfg.vehicle.Fz_r * cfg.vehicle.rw, rel=1e-12)
     for bad in ("0.0", "1.0"):
-        text = BASE.replace("tau_lo = 0.0", f"tau_lo = 0.0\ntau_share = {bad}", 1)
+        text = RULE.replace("tau_lo = 0.0", f"tau_lo = 0.0\ntau_share = {bad}", 1)
         with pytest.raises(VehicleFileError, match="tau_share"):
             load_vehicle(_write(tmp_path, text), envelope_path=cfg.envelope_path)
 
@@ -83,8 +86,7 @@ def test_default_vehicle_loads():
     ("tau_hi", "858.0", "'tau_hi' must be <= 856.88"),
 ])
 def test_bad_field_names_key_and_file(tmp_path, key, value, message):
-    text = BASE if key != "tau_hi" else BASE.replace("[limits]", "[limits]", 1).replace(
-        "tau_lo = 0.0", "tau_lo = 0.0\ntau_hi = 856.8", 1)  # the derived top, set by hand
+    text = BASE  # its tau_hi line is the file's fixed-build top: replaced by value below
     path = _write(tmp_path, re.sub(rf"(?m)^{key} = .*$", f"{key} = {value}", text, count=1))
     with pytest.raises(VehicleFileError, match=re.escape(message)) as err:
         load_vehicle(path, envelope_path=DEFAULT_VEHICLE.parent.parent / "generated"

@@ -5,9 +5,10 @@ a folder of run outputs and returns the path; ``SafetyFilter.from_config`` build
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
-from ..vehicles.config import DEFAULT_VEHICLE, write_vehicle_variant
+from ..vehicles.config import load_vehicle, write_vehicle_variant
 
 
 def margin_folder() -> Path:
@@ -43,19 +44,15 @@ def blend_variant(start: float, end: float, folder: Path) -> str:
 
 
 def torque_share_variant(share: float, folder: Path) -> str:
-    """A copy of the default vehicle file whose torque box tops at ``share`` of the rear
-    friction limit (``[filter] tau_share``), with its scheduled and friction-aware builds, for
-    weighing a torque margin; returns its path."""
+    """A copy of the default vehicle file whose every build's torque box tops at ``share`` of
+    the rear friction limit (``[filter] tau_share``, and the fixed build's ``tau_hi`` that share
+    of the limit at the file's mu, floored to 0.1 N m), with its scheduled and friction-aware
+    builds, for weighing a torque margin; returns its path."""
     tag = f"t{int(round(share * 1000)):04d}"
-    # the default file has no tau_share line to replace: a source with one, written once
-    source = folder / "marty-tau-share-source.toml"
-    text = DEFAULT_VEHICLE.read_text().replace("\ntau_lo = ", "\ntau_share = 0.999\ntau_lo = ", 1)
-    if not source.exists() or source.read_text() != text:
-        folder.mkdir(parents=True, exist_ok=True)
-        source.write_text(text)
+    limit = load_vehicle().vehicle.tau_friction_limit
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 source=source, tau_share=share, scheduled=True,
-                                 friction_aware=True)
+                                 tau_share=share, tau_hi=math.floor(share * limit * 10.0) / 10.0,
+                                 scheduled=True, friction_aware=True)
     return str(path)
 
 
