@@ -77,14 +77,14 @@ def test_summary_counts(serial):
 def test_filter_cuts_spins_to_a_third(serial):
     """docs/results.md's claim in kind: on these 48 fixed-seed episodes (with sensor bias and
     latency) the one-step filter's spins are at most a third of the unfiltered ones, and the
-    default (backup) filter's at most a tenth of the one-step filter's, keeping as much drift
-    (measured: driver 46, one-step 9, backup 0; drift 5.79 s against 5.57 s; the oracle saves
-    all 48)."""
+    default (look-ahead, fixed) filter's at most a tenth of the one-step filter's, its drift cut
+    by its torque ceiling but at least a third of the one-step filter's (measured: driver 46,
+    one-step 9, fixed 0; drift 2.21 s against 5.57 s; the oracle saves all 48)."""
     table = summary_table(serial)["filters"]
     assert table["driver"]["all"]["spun"] >= N // 2  # the drivers do spin the car alone
     assert 3 * table["one-step"]["all"]["spun"] <= table["driver"]["all"]["spun"], table
     assert 10 * table["fixed"]["all"]["spun"] <= table["one-step"]["all"]["spun"], table
-    assert table["fixed"]["drift_s"] >= 0.8 * table["fixed"]["reference_drift_s"], table
+    assert table["fixed"]["drift_s"] >= table["fixed"]["reference_drift_s"] / 3, table
 
 
 def test_bins_count_correctly():

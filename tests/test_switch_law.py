@@ -48,7 +48,7 @@ def test_qp_matches_clarabel(backup_filter):
     """The closed form on one constraint + box + slack against Clarabel's solve of the same QP."""
     f = backup_filter
     rng = np.random.default_rng(11)
-    X = np.vstack([NAMED, random_states(rng, 2400, f)])
+    X = np.vstack([NAMED, random_states(rng, 3200, f)])
     U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])
     _, info = f.step_batch(X, U)
     # half the requests push against the barrier (each rate opposite its L_g h_b entry at
