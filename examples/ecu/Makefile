@@ -76,7 +76,7 @@ $(BUILD)/vectors: vectors.c $(FILTER_SRCS) $(wildcard $(GOLDEN_C))
 	mkdir -p $(BUILD)
 	$(CC) $(STRICT) -I$(GEN) vectors.c $(FILTER_SRCS) -lm -o $@
 	@if [ -f $(GOLDEN_C) ]; then $(CC) $(STRICT) -I$(GEN) $(GOLDEN_C) $(FILTER_SRCS) \
-	  $(GEN)/slipguard_plant.c -lm -o $(BUILD)/golden; fi
+	  $(GEN)/slipguard_plant.c $(GEN)/slipguard_two_track.c -lm -o $(BUILD)/golden; fi
 
 $(XBUILD)/linux/vectors: vectors.c $(FILTER_SRCS) $(wildcard $(GOLDEN_C))
 	@command -v $(LCC) >/dev/null || { echo "qemu: $(LCC) not found (Debian" \
@@ -84,7 +84,8 @@ $(XBUILD)/linux/vectors: vectors.c $(FILTER_SRCS) $(wildcard $(GOLDEN_C))
 	mkdir -p $(XBUILD)/linux
 	$(LCC) $(STRICT) $(LFLAGS) -I$(GEN) vectors.c $(FILTER_SRCS) -lm -o $@
 	@if [ -f $(GOLDEN_C) ]; then $(LCC) $(STRICT) $(LFLAGS) -I$(GEN) $(GOLDEN_C) \
-	  $(FILTER_SRCS) $(GEN)/slipguard_plant.c -lm -o $(XBUILD)/linux/golden; fi
+	  $(FILTER_SRCS) $(GEN)/slipguard_plant.c $(GEN)/slipguard_two_track.c -lm \
+	  -o $(XBUILD)/linux/golden; fi
 
 qemu-tool:
 	@command -v $(QEMU) >/dev/null || { echo "qemu: $(QEMU) not found (Debian qemu-user; the" \
