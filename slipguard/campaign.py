@@ -207,6 +207,7 @@ def named_filter(name: str, vehicle_file: str | None = None):
                             else FrictionAwareFilter.bounded())
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N, "
+                             "torque:S, friction-aware-torque:S, "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

@@ -236,7 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="episodes of the drop set (--episodes: of the constant set)")
     camp.add_argument("--filters", help="comma list of driver, paper, one-step, fixed, "
                       "fixed-switch, friction-aware, friction-aware-switch, fixed:D_MARGIN, "
-                      "blend:START:END, stages:N[:EPS_DELTA], sched-true, sched-MU, and "
+                      "blend:START:END, stages:N[:EPS_DELTA], torque:SHARE, friction-aware-torque:SHARE, "
+                      "sched-true, sched-MU, and "
                       "one-step- before sched-true, "
                       "sched-MU or friction-aware (default: campaign.available_filters())")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
