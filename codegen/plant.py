@@ -20,6 +20,14 @@ PLANT_SUBSTEPS = 5  # RK4 steps per period: 1 kHz
 PREFIX = "slipguard_plant_"
 
 
+def _write(out_dir: Path, stem: str, header: str, source: str, declarations: list[str]):
+    """Write <stem>.h, .c and .cdef (the declarations cffi reads) into out_dir."""
+    paths = [out_dir / f"{stem}{suffix}" for suffix in (".h", ".c", ".cdef")]
+    for path, text in zip(paths, (header, source, "\n".join(declarations) + "\n")):
+        path.write_text(text)
+    return paths
+
+
 def _declarations() -> list[str]:
     return [f"#define SLIPGUARD_PLANT_NP {len(PARAM_NAMES)}",
             f"void {PREFIX}step(const double x[5], const double cmd[2], "
@@ -40,11 +48,7 @@ def generate_plant(out_dir: Path, banner: str) -> list[Path]:
               f"void {PREFIX}step(const double x[5], const double cmd[2], "
               f"const double p[{len(PARAM_NAMES)}], double x_next[5]) {{\n"
               f"  {PREFIX}eval(x, cmd, p, x_next);\n}}\n")
-    paths = [out_dir / "slipguard_plant.h", out_dir / "slipguard_plant.c",
-             out_dir / "slipguard_plant.cdef"]
-    for path, text in zip(paths, (header, source, "\n".join(_declarations()) + "\n")):
-        path.write_text(text)
-    return paths
+    return _write(out_dir, "slipguard_plant", header, source, _declarations())
 
 
 TWO_TRACK_PREFIX = "slipguard_two_track_"
@@ -95,8 +99,4 @@ def generate_two_track(out_dir: Path, banner: str) -> list[Path]:
               f"    for (i = 0; i < {nx}; i++) {{\n      cur[i] = nxt[i];\n    }}\n"
               f"  }}\n"
               f"  for (i = 0; i < {nx}; i++) {{\n    X_next[i] = cur[i];\n  }}\n}}\n")
-    paths = [out_dir / "slipguard_two_track.h", out_dir / "slipguard_two_track.c",
-             out_dir / "slipguard_two_track.cdef"]
-    for path, text in zip(paths, (header, source, "\n".join(_two_track_declarations()) + "\n")):
-        path.write_text(text)
-    return paths
+    return _write(out_dir, "slipguard_two_track", header, source, _two_track_declarations())

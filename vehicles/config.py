@@ -140,11 +140,10 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
             if not 0.0 < tau_share <= TAU_BELOW_SLIP:
                 raise VehicleFileError(f"{where} key 'tau_share' must be in (0, "
                                        f"{TAU_BELOW_SLIP}] (got {tau_share!r})")
-        # derived from the friction-limit rule (Vehicle.tau_box_top, or tau_share of the limit
-        # floored to 0.1 N m) unless the file sets a lower top (a motor weaker than that)
-        share_top = (vehicle.tau_box_top if tau_share == TAU_BELOW_SLIP  # exact: parsed
-                     else math.floor(tau_share * vehicle.tau_friction_limit * 10.0) / 10.0)
-        tau_hi = _number(fsec, "tau_hi", where) if "tau_hi" in fsec else share_top
+        # derived from the friction-limit rule (tau_share of the limit floored to 0.1 N m,
+        # Vehicle.tau_top) unless the file sets a lower top (a motor weaker than that)
+        tau_hi = (_number(fsec, "tau_hi", where) if "tau_hi" in fsec
+                  else vehicle.tau_top(tau_share))
         if tau_hi <= tau_lo:
             raise VehicleFileError(f"{where} key 'tau_hi' must be > tau_lo")
         if tau_hi > vehicle.tau_filter_max:

@@ -76,7 +76,11 @@ class Vehicle:
     def tau_box_top(self) -> float:
         """The bounded filter's default torque box top [N m]: tau_filter_max floored to
         0.1 N m (856.8 N m for the default car), so the C carries a round number."""
-        return math.floor(self.tau_filter_max * 10.0) / 10.0
+        return self.tau_top(TAU_BELOW_SLIP)
+
+    def tau_top(self, share: float) -> float:
+        """A torque box top at ``share`` of the friction limit, floored to 0.1 N m [N m]."""
+        return math.floor(share * self.tau_friction_limit * 10.0) / 10.0
 
     @property
     def tau_friction_limit(self) -> float:

@@ -18,7 +18,7 @@ import numpy as np
 from ..symbolic.plant import MOTOR_TAU_RANGE, PlantParams
 from .driver import PAPER_DRIVER, Ask, TrackingDriver, phased_ask, replayed_ask
 from .loop import Log, SensorNoise, simulate
-from .plants import check_kind, make_plant, two_track_car_of
+from .plants import car_for, make_plant
 from .scaling import vehicle_of
 
 
@@ -79,8 +79,7 @@ def run_experiment(f, car: MismatchedCar = MismatchedCar(), seed: int = 1,
     kind ``plant`` (sim.plants: the two-track car has the same differences on top of its own
     structure)."""
     vehicle = vehicle_of(f)
-    two_track = two_track_car_of(f) if check_kind(plant) == "two-track" else None
-    plant = car.plant(vehicle, f.envelope["delta_max"], plant, two_track)
+    plant = car.plant(vehicle, f.envelope["delta_max"], plant, car_for(plant, f))
     ask, duration = figure8_ask()
     x0 = np.array([0.0, 0.0, v0, 0.0, 0.0])
     filtered = simulate(x0, ask, driver, plant, f, duration, car.noise, seed,

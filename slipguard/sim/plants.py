@@ -51,6 +51,7 @@ def car_file_of(f) -> str:
     return str(DEFAULT_VEHICLE)
 
 
-def two_track_car_of(f) -> TwoTrackCar:
-    """Filter f's car's ``[two-track]`` numbers."""
-    return load_two_track(car_file_of(f))
+def car_for(kind: str, f) -> TwoTrackCar | None:
+    """The ``[two-track]`` numbers of filter f's car when ``kind`` is the two-track plant, None
+    for the single-track one (which needs none)."""
+    return None if check_kind(kind) == "single-track" else load_two_track(car_file_of(f))

@@ -1,6 +1,7 @@
 """Run the paper's scenarios with and without a filter, and write their figures and table."""
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 from tqdm import tqdm
@@ -12,8 +13,7 @@ from ..vehicles.config import Ellipse
 from .driver import PAPER_DRIVER, TrackingDriver, constant_ask
 from .loop import Log, simulate
 from .metrics import summarize
-from .plant import Plant
-from .plants import check_kind, make_plant, two_track_car_of
+from .plants import car_for, check_kind, make_plant
 from .scaling import ask_scales, vehicle_of
 from .scenarios import SCENARIO_NAMES, scenario
 
@@ -27,12 +27,11 @@ SCENARIO_DRIVER = PAPER_DRIVER
 
 def nominal_plant(f, kind: str = "single-track"):
     """The car of the paper's simulations for filter f, of kind ``kind`` (sim.plants)."""
-    vehicle = vehicle_of(f)
-    if check_kind(kind) == "single-track":
-        return Plant(vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"]))
-    car = two_track_car_of(f)
-    return make_plant(kind, vehicle, PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"],
-                                                 h_cg=car.h_cg, T_delta=car.steer_lag), car)
+    vehicle, car = vehicle_of(f), car_for(kind, f)
+    params = PlantParams(mu=vehicle.mu, delta_max=f.envelope["delta_max"])
+    if car is not None:  # the two-track car's nominal CG height and steering lag
+        params = replace(params, h_cg=car.h_cg, T_delta=car.steer_lag)
+    return make_plant(kind, vehicle, params, car)
 
 
 def actuator_state_of(kind: str) -> str:

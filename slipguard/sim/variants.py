@@ -5,7 +5,6 @@ a folder of run outputs and returns the path; ``SafetyFilter.from_config`` build
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from ..vehicles.config import load_vehicle, write_vehicle_variant
@@ -49,9 +48,8 @@ def torque_share_variant(share: float, folder: Path) -> str:
     of the limit at the file's mu, floored to 0.1 N m), with its scheduled and friction-aware
     builds, for weighing a torque margin; returns its path."""
     tag = f"t{int(round(share * 1000)):04d}"
-    limit = load_vehicle().vehicle.tau_friction_limit
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 tau_share=share, tau_hi=math.floor(share * limit * 10.0) / 10.0,
+                                 tau_share=share, tau_hi=load_vehicle().vehicle.tau_top(share),
                                  scheduled=True, friction_aware=True)
     return str(path)
 
