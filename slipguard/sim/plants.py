@@ -8,6 +8,8 @@ files, whose ``[vehicle]`` numbers are the default file's) drives the default fi
 """
 from __future__ import annotations
 
+from dataclasses import asdict
+
 from ..symbolic.plant import PlantParams
 from ..vehicles.config import DEFAULT_VEHICLE, Vehicle, load_vehicle
 from ..vehicles.errors import VehicleFileError
@@ -41,11 +43,10 @@ def car_file_of(f) -> str:
     path = f.vehicle_file
     if "two-track" in _read_toml(path):
         return str(path)
-    default = load_vehicle(DEFAULT_VEHICLE).vehicle
-    mine = dict(f.vehicle)
-    same = all(mine.get(k) == getattr(default, k)  # exact: parsed
-               for k in ("m", "Iz", "lf", "lr", "Cf", "Cr", "rw", "mu"))
-    if not same:
+    def numbers(vehicle: dict) -> dict:  # every model number but the file's name
+        return {k: v for k, v in vehicle.items() if k != "name"}
+
+    if numbers(asdict(load_vehicle(DEFAULT_VEHICLE).vehicle)) != numbers(dict(f.vehicle)):
         raise VehicleFileError(f"{path} has no [two-track] section and is not the default car: "
                                "add one to drive its two-track car (docs/plant.md)")
     return str(DEFAULT_VEHICLE)
