@@ -73,15 +73,14 @@ from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, in
 from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT
-from .sim.plants import check_kind, make_plant
+from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath
 from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
                            switch_variant, torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
-from .vehicles.config import DEFAULT_VEHICLE, Ellipse, envelope_path_for, write_vehicle_variant
-from .vehicles.two_track import load_two_track
+from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
 
 EPISODE_SECONDS = 8.0
 DRIVER = PAPER_DRIVER
@@ -285,18 +284,6 @@ def episode_plant(vehicle, ep: Episode, kind: str = "single-track", car=None):
     return lambda t: before if t < ep.t_drop else after
 
 
-_CARS: dict = {}  # per process: vehicle file -> its [two-track] numbers
-
-
-def _two_track_car(kind: str, vehicle_file: str | None):
-    """The two-track numbers of the campaign's car (None for the single-track plant)."""
-    if check_kind(kind) == "single-track":
-        return None
-    if vehicle_file not in _CARS:
-        _CARS[vehicle_file] = load_two_track(vehicle_file or DEFAULT_VEHICLE)
-    return _CARS[vehicle_file]
-
-
 def _run_figures(x: np.ndarray, stopped: bool, e: Ellipse) -> dict:
     beta = x[:, 1]
     return {"spun": bool(stopped or np.max(np.abs(beta)) >= SPIN_BETA),
@@ -322,7 +309,7 @@ def run_episode(seed: int, index: int, set: str = "constant",
     vehicle = vehicle_of(f)  # the numbers its C was generated with
     e = Ellipse(*(f.ellipse[k] for k in "abcd"))
     kind = plant
-    plant = episode_plant(vehicle, ep, kind, _two_track_car(kind, vehicle_file))
+    plant = episode_plant(vehicle, ep, kind, car_for(kind, f))
     out = {"set": set, "index": index, "mu": ep.plant.mu, "mu_ratio": ep.mu_ratio,
            "T_delta": ep.plant.T_delta, "bias_r": ep.bias[0], "bias_beta": ep.bias[1],
            "latency": ep.latency, "t_drop": ep.t_drop, "mu_after": ep.mu_after}
@@ -360,7 +347,7 @@ def episode_log(name: str, seed: int, index: int, set: str = "constant",
     index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
     f = _campaign_car(vehicle_file)
     ep = draw_episode(f, seed, index, set)
-    plant = episode_plant(vehicle_of(f), ep, plant, _two_track_car(plant, vehicle_file))
+    plant = episode_plant(vehicle_of(f), ep, plant, car_for(plant, f))
     filt, mode = named_filter(name, vehicle_file)
     if filt is not None and hasattr(filt, "reset"):
         filt.reset()
@@ -380,7 +367,7 @@ def run_campaign(n: int, seed: int = 0, set: str = "constant",
     """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address;
     ``plant`` the simulated car's kind."""
     filters = tuple(canonical(name) for name in filters)
-    _two_track_car(plant, vehicle_file)  # a bad kind or a missing section fails here
+    car_for(plant, _campaign_car(vehicle_file))  # a bad kind or a missing section fails here
     _campaign_car(vehicle_file)
     for name in filters:
         # build (and cache, compile) in this process before workers start

@@ -222,8 +222,8 @@ def test_campaign_runs_the_same_episode_on_either_plant():
     """An episode's draws (start, driver, car, noise) are the plant's kind's to simulate: the
     same on both (so the two campaigns pair), and the two-track run differs from the
     single-track one; the friction drop carries the car's wheels on."""
-    from slipguard.campaign import (_two_track_car, campaign_filter, draw_episode, episode_plant,
-                                    run_episode)
+    from slipguard.campaign import campaign_filter, draw_episode, episode_plant, run_episode
+    from slipguard.sim.plants import car_for
     from slipguard.sim.scaling import vehicle_of
 
     single = run_episode(3, 4, "drop", ("driver", "fixed"))
@@ -233,7 +233,7 @@ def test_campaign_runs_the_same_episode_on_either_plant():
     assert single["fixed_max_abs_beta"] != double["fixed_max_abs_beta"]  # exact: same-machine
     f = campaign_filter(None)
     ep = draw_episode(f, 3, 4, "drop")
-    road = episode_plant(vehicle_of(f), ep, "two-track", _two_track_car("two-track", None))
+    road = episode_plant(vehicle_of(f), ep, "two-track", car_for("two-track", f))
     before, after = road(0.0), road(ep.t_drop)
     assert before._carried is after._carried and after.params.mu == ep.mu_after  # exact: parsed
     with pytest.raises(ValueError, match="plant must be one of"):
