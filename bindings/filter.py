@@ -37,7 +37,7 @@ class StepInfo:
 
     def __init__(self, h, lfh, lf2h, lglfh, slack, active, clipped, status, blend=0.0,
                  schedule_status=None):
-        """``active`` is C's int: 0, 1, or ACTIVE_RECOVERY (the backup variant's recovery)."""
+        """``active`` is C's int: 0, 1, or ACTIVE_RECOVERY (the look-ahead method's recovery)."""
         self.h, self.lfh, self.lf2h, self._lglfh = h, lfh, lf2h, lglfh
         self.slack, self.clipped, self.status, self.blend = slack, clipped, status, blend
         self.active, self.recovery = active != 0, active == ACTIVE_RECOVERY
@@ -129,7 +129,7 @@ def method_of(variant: str) -> str:
 class SafetyFilter:
     """The compiled safety filter of one vehicle file.
 
-    ``SafetyFilter()`` is the default vehicle's committed filter (the backup variant),
+    ``SafetyFilter()`` is the default vehicle's committed filter (the look-ahead method),
     ``SafetyFilter.bounded()`` the same car's one-step ECBF filter (vehicles/marty-bounded.toml);
     ``SafetyFilter.from_config`` builds (and caches) the filter of any vehicle file. State x = [r, beta, V, delta, tau]
     [rad/s, rad, m/s, rad, N m]; request u_des = [delta_dot, tau_dot] [rad/s, N m/s].
@@ -237,7 +237,7 @@ class SafetyFilter:
 
     @property
     def backup(self) -> MappingProxyType | None:
-        """The rollout's settings of a backup-variant filter (vehicle file, [backup]); None
+        """The rollout's settings of a look-ahead filter (vehicle file, [backup]); None
         for the other variants."""
         settings = self._c.record.get("backup")
         return None if settings is None else MappingProxyType(settings)

@@ -70,7 +70,7 @@ DEFAULT_PREFIX = "slipguard_fa_"
 
 class FrictionAwareFilter:
     """A compiled friction-aware filter: by default the default vehicle's (prefix
-    slipguard_fa_: the backup variant's rollout at mu_used); ``prefix`` names another committed
+    slipguard_fa_: the look-ahead method's rollout at mu_used); ``prefix`` names another committed
     one; ``FrictionAwareFilter.bounded()`` the one-step filter's (its scheduled ellipse at
     mu_used)."""
 

@@ -25,7 +25,7 @@ from .library import bounded_prefix, committed
 
 class ScheduledFilter(SafetyFilter):
     """The compiled scheduled filter of the default vehicle (prefix slipguard_sched_: the
-    backup variant's rollout at the host's mu); ``ScheduledFilter.bounded()`` the one-step
+    look-ahead method's rollout at the host's mu); ``ScheduledFilter.bounded()`` the one-step
     filter's, whose ellipse is scheduled on speed and friction."""
 
     _SCHEDULED_BUILD = True  # from_config makes the file's scheduled build
@@ -34,7 +34,7 @@ class ScheduledFilter(SafetyFilter):
         super().__init__(compiled if compiled is not None else committed("slipguard_sched_"))
         if not self._c.record.get("scheduled"):
             raise ValueError(f"{self.prefix}: not a scheduled build")
-        self._schedule = None  # the backup variant schedules no ellipse: its rollout takes mu
+        self._schedule = None  # the look-ahead method schedules no ellipse: its rollout takes mu
         if self.variant != "backup":
             path = schedule_path_for(self.name)
             self._schedule = load_schedule(path)
@@ -56,7 +56,7 @@ class ScheduledFilter(SafetyFilter):
 
     def ellipse_at(self, V: float, mu: float | None = None) -> dict:
         """(a, b, c, d) of the scheduled ellipse at speed V [m/s], friction mu (default: the
-        vehicle file's), as the C code evaluates it (before d_margin). The backup variant's:
+        vehicle file's), as the C code evaluates it (before d_margin). The look-ahead method's:
         the vehicle file's ellipse at every V and mu (only its rollout's model takes mu)."""
         if self._schedule is None:
             return {k: float(self._c.record["ellipse"][k]) for k in "abcd"}

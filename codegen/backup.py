@@ -1,4 +1,4 @@
-"""The C of the backup variant: the emitted stage and point functions, the rollout loop that
+"""The C of the look-ahead method: the emitted stage and point functions, the rollout loop that
 defines ``<prefix>eval_terms`` (templates/backup.c.in) and its QP (templates/qp_backup.c.in).
 
 Called by ``render.render_source`` for ``variant = "backup"``; everything else of the filter

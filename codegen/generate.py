@@ -62,7 +62,7 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
         raise RuntimeError(f"codegen needs CasADi {PINNED_CASADI} exactly (found {ca.__version__})")
     builds = builds_of(config) if builds is None else builds
     backup = config.variant == "backup"
-    # refuse stale data before writing anything (the backup variant schedules no ellipse: its
+    # refuse stale data before writing anything (the look-ahead method schedules no ellipse: its
     # scheduled build runs the rollout at the host's mu, with no schedule file)
     if any(build.scheduled for build in builds) and not backup:
         schedule = load_schedule(config.schedule_path, config)

@@ -48,7 +48,7 @@ INFO_FIELDS = (
     ("real", "lfh", "L_f h [1/s]"),
     ("real", "lf2h", "L_f^2 h [1/s^2]"),
     ("real", "lglfh[2]", "L_g L_f h: per rad/s of steer rate, per N m/s of torque rate"),
-    ("real", "slack", "QP slack eps [1/s^2; 1/s for the backup variant]"),
+    ("real", "slack", "QP slack eps [1/s^2; 1/s for the look-ahead method]"),
     ("int", "active", "1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the "
      "output is its recovery policy)"),
     ("int", "clipped", "1 if the barrier is inactive and the actuator box changed the request"),
@@ -145,12 +145,12 @@ GENERATOR_VERSION = 3
 def build_id(spec: FilterSpec, build: Build) -> str:
     """Which car, inputs, gains and variant a build was generated for: the vehicle name, a
     digest of every input of its safe set (the envelope's, and the schedule's for a scheduled
-    build: what the derived files record; the backup variant's [backup] settings), the gains
+    build: what the derived files record; the look-ahead method's [backup] settings), the gains
     and margin, the variant, the precision, the generator's and CasADi's versions. Plain
     ASCII, no quotes or backslashes."""
     cfg = spec.config
     inputs = {"envelope": envelope_inputs(cfg.vehicle, cfg.envelope)}
-    if build.scheduled and cfg.variant != "backup":  # the backup variant schedules no ellipse
+    if build.scheduled and cfg.variant != "backup":  # the look-ahead method schedules no ellipse
         inputs["schedule"] = schedule_inputs(cfg.vehicle, cfg.envelope)
     if cfg.variant == "backup":  # the rollout's settings are part of its barrier
         inputs["backup"] = spec.backup.as_dict()
@@ -163,17 +163,17 @@ def build_id(spec: FilterSpec, build: Build) -> str:
 
 
 def _recovery_define(spec: FilterSpec, build: Build) -> list[str]:
-    """The backup variant's value of info.active when it commands its recovery policy and, for
+    """The look-ahead method's value of info.active when it commands its recovery policy and, for
     the blend law, where the blend runs (the law's numbers, for the host and the C checks)."""
     if spec.config.variant != "backup":
         return []
     P, s = build.prefix.upper(), spec.backup
     if s.law == "switch":
-        return ["", "/* Backup variant, switch law: info.active is 0 (constraint inactive), 1 "
+        return ["", "/* Look-ahead method, switch law: info.active is 0 (constraint inactive), 1 "
                 "(active) or this: the", " * constraint could not be met in the actuator box, "
                 "or h_b < 0, and the output is the recovery policy. */",
                 f"#define {P}ACTIVE_RECOVERY {ACTIVE_RECOVERY}"]
-    return ["", "/* Backup variant, blend law: the output slides from the request to the "
+    return ["", "/* Look-ahead method, blend law: the output slides from the request to the "
             "recovery policy as h_b", " * falls from BLEND_START to BLEND_START - BLEND_WIDTH "
             "(= BLEND_END; vehicle file, [backup]):", " * info.blend = clip((BLEND_START - h_b) "
             "/ BLEND_WIDTH, 0, 1). info.active is 0 (blend 0), 1", " * (0 < blend < 1) or "

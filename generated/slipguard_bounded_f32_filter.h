@@ -42,7 +42,7 @@ typedef struct slipguard_bounded_f32_info {
   slipguard_bounded_f32_real lfh;  /* L_f h [1/s] */
   slipguard_bounded_f32_real lf2h;  /* L_f^2 h [1/s^2] */
   slipguard_bounded_f32_real lglfh[2];  /* L_g L_f h: per rad/s of steer rate, per N m/s of torque rate */
-  slipguard_bounded_f32_real slack;  /* QP slack eps [1/s^2; 1/s for the backup variant] */
+  slipguard_bounded_f32_real slack;  /* QP slack eps [1/s^2; 1/s for the look-ahead method] */
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */

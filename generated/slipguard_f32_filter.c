@@ -2265,7 +2265,7 @@ static void slipguard_f32_backup_policy(const slipguard_f32_real *in0, slipguard
   out0[1] = w0;
 }
 
-/* ---- The backup-set barrier: the rollout of the recovery policy as a C loop. ----
+/* ---- The look-ahead (backup-set) barrier: the rollout of the recovery policy as a C loop. ----
  * Rollout (symbolic/backup.py): x_0 = x, x_(k+1) = Phi(x_k), one RK4 step of 0.05 s of
  * the model under the smoothed recovery policy, SLIPGUARD_F32_BK_N stages (1.5 s), every point
  * kept.
@@ -2393,7 +2393,7 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
 #define SLIPGUARD_F32_BK_ALPHA 5.0f
 /*
  * The look-ahead filter's intervention law: a continuous blend of the request toward the
- * recovery policy, by how close the backup barrier h_b is to zero. No iteration:
+ * recovery policy, by how close the look-ahead barrier h_b is to zero. No iteration:
  *     lambda = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1)   (the header's numbers),
  *     z      = zd_c + lambda (u_b_c - zd_c),
  * zd_c the request and u_b_c the recovery policy u_b(x) (slipguard_f32_backup_policy, CasADi's), each

@@ -2304,7 +2304,7 @@ static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipg
   out0[1] = w0;
 }
 
-/* ---- The backup-set barrier: the rollout of the recovery policy as a C loop. ----
+/* ---- The look-ahead (backup-set) barrier: the rollout of the recovery policy as a C loop. ----
  * Rollout (symbolic/backup.py): x_0 = x, x_(k+1) = Phi(x_k), one RK4 step of 0.05 s of
  * the model under the smoothed recovery policy, SLIPGUARD_SCHED_BK_N stages (1.5 s), every point
  * kept.
@@ -2463,7 +2463,7 @@ static int slipguard_sched_check_mu(const slipguard_sched_real x[SLIPGUARD_SCHED
 #define SLIPGUARD_SCHED_BK_ALPHA 5.0
 /*
  * The look-ahead filter's intervention law: a continuous blend of the request toward the
- * recovery policy, by how close the backup barrier h_b is to zero. No iteration:
+ * recovery policy, by how close the look-ahead barrier h_b is to zero. No iteration:
  *     lambda = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1)   (the header's numbers),
  *     z      = zd_c + lambda (u_b_c - zd_c),
  * zd_c the request and u_b_c the recovery policy u_b(x) (slipguard_sched_backup_policy, CasADi's), each

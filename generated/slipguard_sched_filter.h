@@ -47,7 +47,7 @@ typedef struct slipguard_sched_info {
   slipguard_sched_real lfh;  /* L_f h [1/s] */
   slipguard_sched_real lf2h;  /* L_f^2 h [1/s^2] */
   slipguard_sched_real lglfh[2];  /* L_g L_f h: per rad/s of steer rate, per N m/s of torque rate */
-  slipguard_sched_real slack;  /* QP slack eps [1/s^2; 1/s for the backup variant] */
+  slipguard_sched_real slack;  /* QP slack eps [1/s^2; 1/s for the look-ahead method] */
   int active;  /* 1 if the barrier constraint is active (backup: ACTIVE_RECOVERY if the output is its recovery policy) */
   int clipped;  /* 1 if the barrier is inactive and the actuator box changed the request */
   int status;  /* the status code of the step (also returned) */
@@ -78,7 +78,7 @@ const char *slipguard_sched_build_id(void);
 #define SLIPGUARD_SCHED_SCHED_MU_LO 0.2  /* -, the schedule's fitted frictions */
 #define SLIPGUARD_SCHED_SCHED_MU_HI 1.0  /* - */
 
-/* Backup variant, blend law: the output slides from the request to the recovery policy as h_b
+/* Look-ahead method, blend law: the output slides from the request to the recovery policy as h_b
  * falls from BLEND_START to BLEND_START - BLEND_WIDTH (= BLEND_END; vehicle file, [backup]):
  * info.blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1). info.active is 0 (blend 0), 1
  * (0 < blend < 1) or ACTIVE_RECOVERY (blend 1: the output is the recovery policy). */

@@ -1,6 +1,6 @@
 """slipguard: a control-barrier-function safety filter for driving at the limit of grip.
 
-``SafetyFilter()`` is the compiled default filter (the backup-set barrier),
+``SafetyFilter()`` is the compiled default filter (the look-ahead (backup-set) barrier),
 ``ScheduledFilter()`` the same filter taking the host's friction estimate (its rollout runs at
 it), ``FrictionAwareFilter()`` the one that estimates the friction itself; each has
 ``.bounded()``, the one-step ECBF filter (its ellipse scheduled on speed and friction);

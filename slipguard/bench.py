@@ -194,7 +194,7 @@ def agreement(f, X, U, u_c, slack_c, active) -> tuple[list[tuple], np.ndarray]:
     w = np.array([f.gains["w_delta"], f.gains["w_tau"], f.gains["w_eps"]])
     scale = np.sqrt(w[0] / w)
     ref, default, status, iters, iters_tight = [], [], [], [], []
-    # a backup-variant step that recovers commands its policy, not the QP's answer (it still
+    # a look-ahead step that recovers commands its policy, not the QP's answer (it still
     # reports the QP's slack): the C step's agreement is over the other states
     qp_rows = np.asarray(active) != ACTIVE_RECOVERY
     for x, u in zip(X, U):

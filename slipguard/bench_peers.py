@@ -5,7 +5,7 @@ lines interleaved in a shuffled order each round (``bench``'s machinery):
 
 - slipguard's C step (C loop) and ``f.step`` (Python): terms and QP;
 - Clarabel (default settings), OSQP (default settings) and DAQP (default settings), each
-  solving the shipped bounded filter's QP (``codegen/templates/qp_bounded.c.in``) built from the
+  solving the shipped one-step filter's QP (``codegen/templates/qp_bounded.c.in``) built from the
   filter's own terms (``f.terms``: h, L_f h, L_f^2 h, L_gL_f h), the same box and weights, in the
   rescaled form of ``reference.clarabel_problem`` (the same matrices for all three): QP only,
   setup + solve per call, the matrices built beforehand;
@@ -93,7 +93,7 @@ def drift_dynamics(x, p):
 
 
 class MartyECBF(cbfpy.CBFConfig):
-    """The shipped bounded filter as a CBFpy config.
+    """The shipped one-step filter as a CBFpy config.
 
     exact=True: state [r, beta, V, delta, tau, zeta], input [delta_dot, tau_dot, eps]: the slack
     eps enters the ECBF row (only) through the dummy state zeta (always 0), cost

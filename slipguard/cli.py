@@ -87,7 +87,7 @@ def cmd_replay(args) -> int:
     write_commands(path, commands)
     plots.replay_figure(data, commands, f, out / f"{args.log.stem}-filtered.png")
     bad = int((commands[:, 5] != 0).sum())
-    active = commands[:, 7]  # C's info.active: 0, 1, or ACTIVE_RECOVERY (backup variant)
+    active = commands[:, 7]  # C's info.active: 0, 1, or ACTIVE_RECOVERY (look-ahead method)
     n_active = int((active != 0).sum())
     recovery = (f" (the recovery policy on {int((active == ACTIVE_RECOVERY).sum())})"
                 if f.variant == "backup" else "")
@@ -281,7 +281,7 @@ def _derived_data_commands(sub) -> None:
                      help="add the recoverability check (this grid spacing) to sweep rows")
     fit.set_defaults(run=cmd_fit_envelope)
     sched = sub.add_parser("fit-schedule", help="refit the scheduled safe set (make schedule)")
-    # the scheduled ellipse is the one-step filter's (the backup default schedules none)
+    # the scheduled ellipse is the one-step filter's (the look-ahead default schedules none)
     sched.add_argument("vehicle", nargs="?", type=Path, default=BOUNDED_VEHICLE)
     sched.add_argument("--out", type=Path, default=GENERATED_DIR, help="output folder")
     sched.add_argument("--workers", type=int, default=None, help="processes (default 2)")

@@ -14,11 +14,11 @@ fields, its initialisation and its advance (once per fmi2DoStep). Adding a filte
 ``Kind`` in ``KINDS``.
 
 The filter's variant shapes a few outputs (``variables``): C's ``info.active`` is 0, 1 or, for
-the backup variant, ``<PREFIX>ACTIVE_RECOVERY`` (2: the filter commanded the recovery policy).
+the look-ahead method, ``<PREFIX>ACTIVE_RECOVERY`` (2: the filter commanded the recovery policy).
 An FMI Boolean cannot hold 2, so ``active`` is C's ``active != 0`` (as ``StepInfo.active``)
 and ``recovery`` C's ``active == <PREFIX>ACTIVE_RECOVERY`` (``StepInfo.recovery``; always
 false for a variant without a recovery policy): C's value is 2 if ``recovery``, else
-``active``. The backup variant's ``h`` is h_b and its slack is in 1/s (a constraint of
+``active``. The look-ahead method's ``h`` is h_b and its slack is in 1/s (a constraint of
 relative degree one), the other variants' in 1/s2.
 
 The vehicle files of the repository use their committed builds in generated/ (the default,
@@ -120,7 +120,7 @@ OUTPUTS = (
     _output("status", "Integer", "info.status",
             "step status (0 OK; the codes of the C header, SLIPGUARD_*)"),
 )
-# The backup variant's h and slack (``variables``).
+# The look-ahead method's h and slack (``variables``).
 BACKUP_H = ("barrier value h_b, the soft-min of h along the rollout of the recovery policy "
             "(>= 0: the rollout stays inside the filter's set)")
 BACKUP_SLACK_UNIT = "1/s"  # L_f h_b + L_g h_b u + alpha h_b + eps >= 0: relative degree one
@@ -304,7 +304,7 @@ def identifier(kind: Kind, name: str) -> str:
 def recovery_macro(src: FilterSources) -> str | None:
     """The C macro of ``info.active``'s recovery value, ``<PREFIX>ACTIVE_RECOVERY`` of the
     filter that fills ``info`` (a friction-aware filter's: its scheduled filter's), for the
-    backup variant; None for a variant without a recovery policy. Refused when the header
+    look-ahead method; None for a variant without a recovery policy. Refused when the header
     (or a linked one) does not define it."""
     rec = src.record
     if rec.get("variant") != "backup":
@@ -320,7 +320,7 @@ def recovery_macro(src: FilterSources) -> str | None:
 def variables(kind: Kind, src: FilterSources) -> tuple[Variable, ...]:
     """``kind``'s variables (inputs, then outputs) for this filter's variant: ``recovery``
     reads C's ``info.active == <PREFIX>ACTIVE_RECOVERY`` (None, a constant false, without a
-    recovery policy); the backup variant's ``h`` is h_b and its slack in 1/s."""
+    recovery policy); the look-ahead method's ``h`` is h_b and its slack in 1/s."""
     macro = recovery_macro(src)
     outs = []
     for v in kind.outputs:

@@ -77,7 +77,7 @@ def phase_compare(filtered: Log, unfiltered: Log, ellipse, title: str, path: Pat
 
 
 H_LABEL = "filter's barrier h = (d - d_margin) - (a beta^2 + b beta r + c r^2) [-]"
-# the backup variant's info.h: the soft-min of that h along the rollout of its recovery policy
+# the look-ahead method's info.h: the soft-min of that h along the rollout of its recovery policy
 H_B_LABEL = ("filter's barrier h_b [-]: the soft-min along the recovery rollout of\n"
              "h = (d - d_margin) - (a beta^2 + b beta r + c r^2)")
 
@@ -130,7 +130,7 @@ def replay_plot(data: np.ndarray, commands: np.ndarray, f):
 
 
 def replay_figure(data: np.ndarray, commands: np.ndarray, f, path: Path):
-    """A replayed log: phase plane coloured by the filter's h (h_b for the backup variant;
+    """A replayed log: phase plane coloured by the filter's h (h_b for the look-ahead method;
     colour bar below it), and the
     logged vs filtered steering (left axis, handwheel rad) and torque (right axis, N m) over
     time."""

@@ -7,7 +7,7 @@ Output CSV columns (the same as examples/ecu's loop program writes):
     t, delta_dot, tau_dot, delta_cmd [rad], tau_cmd [N m], status, h, active
 delta_cmd = delta + delta_dot dt; on a status after which the filter had no basis to judge the
 command holds the logged angle and torque. active is C's info.active: 0, 1 (the barrier
-constraint bound the command) or 2 (ACTIVE_RECOVERY, the backup variant: the filter commanded
+constraint bound the command) or 2 (ACTIVE_RECOVERY, the look-ahead method: the filter commanded
 its recovery policy). The log is open loop: the states are what happened,
 the commands are what the filter would have sent.
 """

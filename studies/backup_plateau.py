@@ -2,7 +2,7 @@
 
 The friction-aware filter's target: "every +-1-step neighbour of the chosen point passes the
 nominal scenarios too, on a grid whose steps are >= 25 % of each value". The default vehicle
-file's backup filter has no ECBF poles (alpha0, alpha1 are unused); its numbers are the
+file's look-ahead filter has no ECBF poles (alpha0, alpha1 are unused); its numbers are the
 [backup] barrier's: the constraint gain alpha, the soft-min sharpness kappa, the rollout's
 horizon (30 stages kept, so the stage length moves with it), the terminal level, the policy's
 steering-rate smoothing eps_delta, and [filter] d_margin. Each of the six is moved by -25 %

@@ -5,7 +5,7 @@ saw, and ``python -m studies.gain_search --plateau``: is the chosen point on a p
 The filter searched is the one-step ECBF filter (variant "bounded", vehicles/marty-bounded.toml,
 ``SafetyFilter.bounded()``); "the default vehicle file" below is that file.
 
-Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped bounded filter with
+Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped one-step filter with
 those gains (a copy of the default vehicle file with the four keys set, generated and compiled
 by ``SafetyFilter.from_config``, cached) runs: the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time
 constants 0.05 and 0.2 s, and — if the nominal scenarios pass — the figure-8 emulation on
@@ -26,7 +26,7 @@ PLATEAU_STEP = 25 % of each of the four committed values (the vehicle file's, re
 compiled default filter), so the 8 one-parameter neighbours are each gain times 0.75 and 1.25
 (alpha0 0.375/0.625, alpha1 6/10, w_tau 3.75e-7/6.25e-7, d_margin 0.2625/0.4375). The centre
 and each neighbour run the nominal scenarios (the paper's three, CCW, driver T = 0.1 s; the
-search's ``scenario_failure``) with (a) the fixed bounded filter (``tuned_filter``) and (b) the
+search's ``scenario_failure``) with (a) the fixed one-step filter (``tuned_filter``) and (b) the
 friction-aware filter with those gains (``fa_filter``: a vehicle-file copy, name and so
 envelope and schedule the committed ones, through ``FrictionAwareFilter.from_config``; reset
 to mu0 = the vehicle file's 0.3 before each run). Prints a row per neighbour and filter and
@@ -66,7 +66,7 @@ PLATEAU_STEP = 0.25  # the plateau grid's step, a fraction of each value (the ta
 
 def tuned_filter(alpha0: float, alpha1: float, w_tau: float, d_margin: float,
                  cache: Path = CACHE):
-    """The shipped one-step (bounded) filter (vehicles/marty-bounded.toml) with these gains: a
+    """The shipped one-step filter (vehicles/marty-bounded.toml) with these gains: a
     copy of its
     vehicle file with the four keys set, generated and compiled by ``from_config`` (cached;
     the ellipse is the committed one, its fit inputs being unchanged)."""

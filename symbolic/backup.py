@@ -1,4 +1,4 @@
-"""The backup-set barrier: h along a rollout of the smoothed recovery policy, by CasADi.
+"""The look-ahead (backup-set) barrier: h along a rollout of the smoothed recovery policy, by CasADi.
 
 The recovery policy (the MPRE's, paper section III-B) steers toward -delta_max sgn(r) at the
 steering rate limit and takes the torque to zero at the torque rate limit. Smoothed so that the
@@ -17,7 +17,7 @@ degree one in u = (delta_dot, tau_dot): L_g h_b = dh_b/d(delta, tau).
 Recovery: h_b >= 0 certifies that the policy, applied from x, keeps the model inside the set.
 Where the filter cannot keep that (h_b < 0 already, or no input in the actuator box satisfies
 the constraint) it applies the policy itself, the command h_b was computed for: the
-backup-set filter's own fallback. So codegen also gets the policy as a Function.
+look-ahead (backup-set) filter's own fallback. So codegen also gets the policy as a Function.
 
 What crosses to codegen: a stage Function x -> Phi(x), its adjoint (x, lam) -> dPhi/dx(x)^T lam
 (CasADi's reverse mode of one stage), and a point Function x -> (h, grad h, h_T, grad h_T). The
@@ -179,7 +179,7 @@ def backup_range(config: VehicleConfig, s: BackupSettings) -> dict:
 
 
 def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupSpec:
-    """The spec of a backup-variant filter: the plain model's dynamics (and the ellipse terms,
+    """The spec of a look-ahead filter: the plain model's dynamics (and the ellipse terms,
     for the record) plus the rollout's stage, adjoint, point and policy Functions.
     ``scheduled``: the build whose rollout and f take the host's friction mu (dynamics (x, mu),
     stage (x, mu), adjoint (x, lam, mu));

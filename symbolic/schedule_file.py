@@ -53,7 +53,7 @@ def write_schedule(data: Schedule, out_dir: Path = GENERATED_DIR, name: str | No
 
 def load_schedule(path: str | Path | None = None, config: VehicleConfig | None = None) -> Schedule:
     """Read a schedule file (default: the committed one of the one-step filter's vehicle file,
-    vehicles/marty-bounded.toml: the backup default schedules no ellipse). With ``config``,
+    vehicles/marty-bounded.toml: the look-ahead default schedules no ellipse). With ``config``,
     refuse (StaleDerivedDataError) a file whose recorded inputs are not that vehicle file's."""
     path = Path(path) if path else schedule_path_for(BOUNDED_VEHICLE.stem)
     try:

@@ -17,7 +17,7 @@ PAPER_VEHICLE = VEHICLES_DIR / "marty-paper.toml"
 
 @pytest.fixture(scope="session")
 def default_filter():
-    """The default vehicle file's filter (vehicles/marty.toml: the backup variant)."""
+    """The default vehicle file's filter (vehicles/marty.toml: the look-ahead method)."""
     return slipguard.SafetyFilter()
 
 
@@ -46,7 +46,7 @@ def any_filter(request, default_filter, bounded_filter, paper_filter):
 @pytest.fixture(scope="session", params=["bounded", "paper"])
 def ecbf_filter(request, bounded_filter, paper_filter):
     """The one-step ECBF filters (h the ellipse's, L_f^2 h and L_gL_f h in its QP): for checks
-    of that math, which the default backup filter does not have (tests/test_backup.py has its
+    of that math, which the default look-ahead filter does not have (tests/test_backup.py has its
     own)."""
     return bounded_filter if request.param == "bounded" else paper_filter
 

@@ -1,4 +1,4 @@
-"""The backup variant (symbolic/backup.py, templates/backup.c.in): the C loop's barrier and
+"""The look-ahead method (symbolic/backup.py, templates/backup.c.in): the C loop's barrier and
 gradient against CasADi's AD of the unrolled rollout and against finite differences, the
 rollout's integration error against the filter's model, the blend law against the same law
 computed from CasADi's barrier and policy, its continuity, bad input. The switch law's QP
@@ -19,7 +19,7 @@ from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.backup import load_backup_settings
 from slipguard.vehicles.config import DEFAULT_VEHICLE, load_vehicle
 
-BACKUP_VEHICLE = DEFAULT_VEHICLE  # the default vehicle file selects the backup variant
+BACKUP_VEHICLE = DEFAULT_VEHICLE  # the default vehicle file selects the look-ahead method
 # drift equilibrium, drift initiation's settled state, the transition's start, random
 NAMED = np.array([[0.44, -0.44, 6.5, -0.30, 415.0], [0.96, -0.61, 7.0, -0.30, 700.0],
                   [0.15, -0.98, 7.0, -0.50, 700.0]])
@@ -295,7 +295,7 @@ def test_scheduled_mu_outside_the_range_is_held_and_reported(backup_sched):
 
 def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(backup_sched):
     """FrictionAwareFilter(), on the default (backup) vehicle: each step's output and barrier are
-    the scheduled backup build's at the mu_used the step reports (a drifting sequence, so the
+    the scheduled look-ahead build's at the mu_used the step reports (a drifting sequence, so the
     estimate moves off its start)."""
     fa = FrictionAwareFilter()
     assert fa.scheduled.prefix == "slipguard_sched_" and fa.scheduled.variant == "backup"

@@ -20,7 +20,7 @@ needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="no
 
 
 # The builds tests/c/fuzz.c fuzzes: the one-step filter's (its double, float and scheduled
-# builds; the default file's backup builds have a harness of their own, fuzz_backup.c)
+# builds; the default file's look-ahead builds have a harness of their own, fuzz_backup.c)
 FUZZ_PREFIX = bounded_prefix()
 
 
@@ -85,7 +85,7 @@ def test_default_settings_are_clarabels_and_the_reference_stays_tight(default_fi
 
 # |answer at Clarabel's defaults - the reference| / (|reference| + (1 rad/s, 1e3 N m/s)), per
 # state, on the 30 states below: the one-step filter's QP within 1e-2 at every state (measured
-# worst 3e-5; 4e-3 over 1000 states). The backup filter's QP (w_eps = 1e8) is solved less
+# worst 3e-5; 4e-3 over 1000 states). The look-ahead filter's QP (w_eps = 1e8) is solved less
 # closely at the defaults where its barrier row is far from binding: measured worst 4.9e-2 on
 # these 30 (and 0.29 over 1000 states, 1.6 % of them beyond 1e-2; there the C and the reference
 # agree, the defaults' answer is the one off); the median 5e-7 on both.

@@ -84,7 +84,7 @@ def test_from_config_fits_and_builds_a_new_vehicle(tmp_path):
 def test_replay_figure_says_what_it_shows(default_filter, which):
     """Each axis of the replay figure is labelled with what it plots (the time panel's left
     axis is the handwheel angle, not h; the colour bar is the filter's info.h and says which:
-    h_b along the rollout for the backup default, h for the one-step filter)."""
+    h_b along the rollout for the look-ahead default, h for the one-step filter)."""
     import matplotlib.pyplot as plt
 
     from slipguard import plots

@@ -119,7 +119,7 @@ def test_deep_inside_the_request_passes_exactly(ecbf_filter):
     constraint satisfied with room, A z_des + b >= 0.1 |b| (A = [L_gL_f h, 1], z_des = [u_des, 0],
     b = L_f^2 h + p0 h + p1 L_f h), and the request inside the actuator box (bounded variant),
     the filter passes the request through unchanged: bit for bit, without consulting its own
-    ``active`` flag. On the one-step ECBF filters (bounded, paper); the backup filter's
+    ``active`` flag. On the one-step ECBF filters (bounded, paper); the look-ahead filter's
     constraint (L_f h_b + L_g h_b u + alpha h_b) is tests/test_backup.py's."""
     f = ecbf_filter
     rng = np.random.default_rng(8)

@@ -25,7 +25,7 @@ def test_families_and_a_few_runs_in_the_table():
     assert [f.name for f in fams] == ["paper", "one-step", "look-ahead"]
     assert fams[2].fixed.variant == "backup" and fams[1].fixed.variant == "bounded"
     assert fams[2].friction_aware.scheduled.prefix == fams[2].scheduled.prefix
-    # the fast driver's transition: the one-step filter spins it, the backup filter keeps it
+    # the fast driver's transition: the one-step filter spins it, the look-ahead filter keeps it
     fast = TrackingDriver(T_steer=0.05, T_torque=0.05)
     _, one_step = run_scenario(fams[1].fixed, "transition", driver=fast)
     _, backup = run_scenario(fams[2].fixed, "transition", driver=fast)

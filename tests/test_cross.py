@@ -53,7 +53,7 @@ def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
     assert r.returncode == 0, r.stdout + r.stderr
     rows = [line.split() for line in r.stdout.splitlines() if line.startswith("cortex-")]
     targets = {(row[0], row[1]) for row in rows}
-    # every committed build: the default vehicle file's (the backup variant), the one-step
+    # every committed build: the default vehicle file's (the look-ahead method), the one-step
     # filter's (slipguard_bounded_*), the paper's
     doubles = [f"slipguard_{f}filter" for f in ("", "sched_", "est_", "fa_", "bounded_",
                                                  "bounded_sched_", "bounded_est_",
@@ -66,7 +66,7 @@ def test_cross_objects_have_no_data_bss_and_a_static_stack(build):
     for t in ("cortex-m7-fpv5-sp-d16", "cortex-r5-vfpv3-d16", "cortex-r52-fp-armv8"):
         for f in floats:
             assert (t, f) in targets
-    # stack bytes: the one-step filters within 2 KB; the estimators, the backup variant's
+    # stack bytes: the one-step filters within 2 KB; the estimators, the look-ahead method's
     # rollout (double, float, scheduled) and the friction-aware filters' step (which adds the
     # estimator's and the scheduled filter's steps it calls, hence above its own functions'
     # "any") within 16 KB

@@ -154,7 +154,7 @@ def test_contents_and_variables(built, kind, ident, filter_c):
             "tau": ("input", "Real", "N.m"), "delta_dot_des": ("input", "Real", "rad/s"),
             "tau_dot_des": ("input", "Real", "N.m/s"),
             "delta_dot": ("output", "Real", "rad/s"), "tau_dot": ("output", "Real", "N.m/s"),
-            # the backup variant's slack: L_f h_b + L_g h_b u + alpha h_b + eps >= 0, in 1/s
+            # the look-ahead method's slack: L_f h_b + L_g h_b u + alpha h_b + eps >= 0, in 1/s
             "h": ("output", "Real", None), "slack": ("output", "Real", "1/s"),
             "blend": ("output", "Real", None),
             "active": ("output", "Boolean", None), "clipped": ("output", "Boolean", None),
@@ -295,7 +295,7 @@ def test_cli_fmu_of_another_vehicle_file(tmp_path, capsys):
 
 
 def test_backup_headers_must_define_the_recovery_value(tmp_path):
-    """A backup-variant filter's recovery output reads <PREFIX>ACTIVE_RECOVERY: a header
+    """A look-ahead filter's recovery output reads <PREFIX>ACTIVE_RECOVERY: a header
     without it is refused, not wrapped with a recovery that is never true."""
     for ext in (".c", ".h"):
         text = (GENERATED_DIR / f"slipguard_filter{ext}").read_text()

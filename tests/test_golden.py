@@ -1,9 +1,8 @@
 """The golden vectors (tests/golden/*.csv) reproduced by the Python API.
 
-Tolerance (tests/golden/vectors.py, the same as tests/c/golden.c): a real output matches when
-|got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit (in its name), rtol
-1e-12 for the double builds and the car, 1e-5 for the float builds; NaN matches NaN, an infinity
-the same infinity; integer outputs (active, clipped, status, schedule_status, ...) exactly.
+Tolerance: tests/golden/golden_rule.py (the same rule as tests/c/golden.c and
+examples/ecu/armcheck.py); integer outputs (active, clipped, status, schedule_status, ...)
+exactly.
 """
 from __future__ import annotations
 
@@ -45,7 +44,7 @@ def test_python_api_reproduces_golden_vectors(golden):
 
 def test_golden_files_cover_the_cases(golden):
     """The files hold what they promise: a few hundred rows, every status class a filter
-    reports on its inputs, both flags both ways (and the backup variant's recovery), and
+    reports on its inputs, both flags both ways (and the look-ahead method's recovery), and
     NaN/Inf/huge inputs."""
     name, data, _, _ = golden
     inputs = np.array(data["inputs"])
@@ -61,7 +60,7 @@ def test_golden_files_cover_the_cases(golden):
         assert np.isnan(data["real"]).any() and np.isfinite(data["real"]).mean() > 0.9
         return
     ints = dict(zip(data["int_names"], data["int"].T))
-    # active: 0, 1, and the backup variant's ACTIVE_RECOVERY (2)
+    # active: 0, 1, and the look-ahead method's ACTIVE_RECOVERY (2)
     actives = {0, 1, 2} if variant == "backup" else {0, 1}
     if name in vectors.STATEFUL:  # one sequence: every estimator status but NULL and NUMERIC
         assert inputs[0, 0] == 1  # exact: parsed (it starts with an init)

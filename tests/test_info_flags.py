@@ -1,7 +1,7 @@
 """What the info says beyond the status: `clipped` (the actuator box changed the request while
 the barrier was inactive), `schedule_status` next to the request's status in the scheduled
 filter, and step_batch refusing a call it cannot make (C returns -1). On the default vehicle
-file's builds (the backup variant) and the one-step filter's (vehicles/marty-bounded.toml)."""
+file's builds (the look-ahead method) and the one-step filter's (vehicles/marty-bounded.toml)."""
 from __future__ import annotations
 
 import math
@@ -31,7 +31,7 @@ def _box(f, X):
 
 @pytest.fixture(scope="module", params=["default", "bounded"])
 def boxed_filter(request, default_filter, bounded_filter):
-    """The fixed filters with an actuator box: the default build (backup variant) and the
+    """The fixed filters with an actuator box: the default build (look-ahead method) and the
     one-step filter's (this module's tests hold for both)."""
     return default_filter if request.param == "default" else bounded_filter
 
@@ -53,7 +53,7 @@ def test_clipped_marks_every_inactive_change(boxed_filter, batch):
     inactive = info["active"] == 0
     clipped = info["clipped"] == 1
     # the cases this test is about occur often enough to mean something; the barrier binding
-    # (active: 1, or the backup variant's recovery, ACTIVE_RECOVERY) too
+    # (active: 1, or the look-ahead method's recovery, ACTIVE_RECOVERY) too
     assert (changed & inactive).sum() > 1000 and (~changed).sum() > 1000
     assert (~inactive).sum() > 1000
     # most (here: all) inactive outputs that differ from the request say clipped
@@ -142,7 +142,7 @@ def test_scheduled_step_batch_raises_when_c_refuses(sched):
 
 @pytest.fixture(scope="module", params=["default", "bounded"])
 def sched(request):
-    """The default scheduled build (the backup variant's rollout at the host's mu) and the
+    """The default scheduled build (the look-ahead method's rollout at the host's mu) and the
     one-step filter's (its ellipse scheduled on speed and friction)."""
     if request.param == "default":
         return slipguard.ScheduledFilter()

@@ -1,6 +1,6 @@
 """L_f h, L_f^2 h, L_gL_f h of the one-step ECBF filters (h the ellipse's) from the compiled C
 against an independent numpy model; f(x) of every fixed build against it. (The default vehicle
-file's backup filter has h_b, a rollout's barrier, instead: tests/test_backup.py.)"""
+file's look-ahead filter has h_b, a rollout's barrier, instead: tests/test_backup.py.)"""
 from __future__ import annotations
 
 import numpy as np

@@ -48,7 +48,7 @@ def expected_status(f, x, u):
 
 @pytest.fixture(scope="module", params=["default", "bounded"])
 def box_filter(request, default_filter):
-    """The filters with the actuator box in the QP: the default (backup variant) and the
+    """The filters with the actuator box in the QP: the default (look-ahead method) and the
     one-step ECBF filter (vehicles/marty-bounded.toml)."""
     return default_filter if request.param == "default" else slipguard.SafetyFilter.bounded()
 

@@ -23,7 +23,7 @@ from slipguard.vehicles.provenance import (ENVELOPE_FIT_VERSION, envelope_inputs
 
 BASE = DEFAULT_VEHICLE.read_text()
 ENVELOPE = GENERATED_DIR / "marty.envelope.toml"
-# the schedule is the one-step filter's (the default file's backup variant schedules no ellipse)
+# the schedule is the one-step filter's (the default file's look-ahead method schedules no ellipse)
 BOUNDED_BASE = BOUNDED_VEHICLE.read_text()
 SCHEDULE = GENERATED_DIR / "marty-bounded.schedule.toml"
 

@@ -1,6 +1,6 @@
 """The MPREl scheduled on speed and friction: the committed grid, its smooth fit, certificates.
 The schedule is the one-step filter's (vehicles/marty-bounded.toml, generated/marty-bounded.
-schedule.toml); the default vehicle file's backup variant schedules no ellipse."""
+schedule.toml); the default vehicle file's look-ahead method schedules no ellipse."""
 from __future__ import annotations
 
 import functools

@@ -2,7 +2,7 @@
 
 The filter whose ellipse is scheduled on speed and friction is the one-step filter's
 (ScheduledFilter.bounded(), vehicles/marty-bounded.toml); the default ScheduledFilter() is the
-backup variant's rollout at the host's mu, with no ellipse schedule (tests/test_backup.py checks
+look-ahead method's rollout at the host's mu, with no ellipse schedule (tests/test_backup.py checks
 its terms and QP), and shares only the friction input's status rules, checked here on both."""
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def sched():
 
 @pytest.fixture(scope="module", params=["default", "bounded"])
 def any_sched(request, sched):
-    """Both committed scheduled builds (the default one: the backup variant's)."""
+    """Both committed scheduled builds (the default one: the look-ahead method's)."""
     return slipguard.ScheduledFilter() if request.param == "default" else sched
 
 
@@ -124,7 +124,7 @@ def test_scheduled_mu_status(any_sched):
     if sched._schedule is not None:  # beyond the ellipse schedule's speed range (14 m/s)
         assert sched.schedule_range["v_hi"] < 20.0
         assert sched.step(fast, u, 0.3)[1].status == Status.ERR_SCHEDULE_RANGE
-    else:  # the backup variant's rollout takes mu only: its speed range is [limits]
+    else:  # the look-ahead method's rollout takes mu only: its speed range is [limits]
         assert sched.schedule_range["v_hi"] == sched.limits["v_max"]  # exact: codegen-text
         assert sched.step(fast, u, 0.3)[1].status == Status.OK
     assert sched.step([math.nan] * 5, u, 0.3)[1].status == Status.ERR_STATE_NONFINITE

@@ -2,7 +2,7 @@
 scheduled on speed and friction) through the Taylor model equal CasADi's direct
 differentiation of h(x, mu), and the generated C (slipguard_bounded_sched_) equals both: over
 random states, frictions, all four tire-branch combinations, the speed holds' edges and speeds
-outside the range. (The default file's scheduled build is the backup variant's rollout at mu,
+outside the range. (The default file's scheduled build is the look-ahead method's rollout at mu,
 with no ellipse schedule: tests/test_backup.py.)"""
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The float builds against their double builds over valid inputs: the one-step filter's
-(slipguard_bounded_f32_) within the stated bound everywhere, the default backup filter's
+(slipguard_bounded_f32_) within the stated bound everywhere, the default look-ahead filter's
 (slipguard_f32_, a 30-stage rollout with its sensitivities) within the same bound."""
 from __future__ import annotations
 

@@ -74,7 +74,7 @@ class Vehicle:
 
     @property
     def tau_box_top(self) -> float:
-        """The bounded filter's default torque box top [N m]: tau_filter_max floored to
+        """The one-step filter's default torque box top [N m]: tau_filter_max floored to
         0.1 N m (856.8 N m for the default car), so the C carries a round number."""
         return self.tau_top(TAU_BELOW_SLIP)
 

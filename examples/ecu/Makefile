@@ -30,7 +30,7 @@ clean:
 # (Python 3, standard library only).
 STRICT   := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion \
             -ffp-contract=off -O2
-# every committed build: the default vehicle file's (the backup variant), the one-step filter's
+# every committed build: the default vehicle file's (the look-ahead method), the one-step filter's
 # (slipguard_bounded_*), the paper's
 DOUBLES  := slipguard_filter slipguard_sched_filter slipguard_est_filter slipguard_fa_filter \
             slipguard_bounded_filter slipguard_bounded_sched_filter slipguard_bounded_est_filter \

@@ -8,10 +8,9 @@
 
 KIND is ``vectors`` (the lines vectors.c prints) or ``ecu_loop`` (its commands.csv, a header
 line first). ``same``: every integer output (active, clipped, status, schedule_status) must be
-equal, and every real one equal bit for bit or, with --rtol R, within
-``|arm - host| <= R |host| + R SCALE`` (SCALE the column's natural unit, as the golden vectors:
-1e4 N m/s for the torque rate, 1e3 N m for torque, 1e-4 per N m/s for L_gL_f h's torque entry,
-1 elsewhere); NaN matches NaN. ``float``: on the rows where both builds say OK, docs/verification.md's
+equal, and every real one equal bit for bit or, with --rtol R, within the golden vectors' rule
+(tests/golden/golden_rule.py, imported from this checkout: ``|arm - host| <= R |host| + R SCALE``,
+SCALE the column's natural unit); NaN matches NaN. ``float``: on the rows where both builds say OK, docs/verification.md's
 float-vs-double rule: |u_f32 - u_double| / max(|u_double|, (1e-3 rad/s, 1 N m/s)) at most 2 %
 worst case and 1e-4 at the 99.9th percentile, and both builds give the same status on every row.
 ``same`` and ``float`` print one line; every subcommand exits with 0 when its rules hold, 1 when
@@ -31,13 +30,20 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-# (name, scale) for a real column, (name, None) for an integer one
+# the golden vectors' rule and units, from this checkout's tests/golden (standard library only)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests" / "golden"))
+from golden_rule import (FILTER_REAL, RTOL, STEER_RATE, TORQUE, TORQUE_RATE,  # noqa: E402
+                         UNIT, within)
+
+# (name, scale) for a real column, (name, None) for an integer one; vectors.c prints a step's
+# reals but the blend factor
 COLUMNS = {
-    "vectors": [("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
-                ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0), ("active", None),
-                ("clipped", None), ("status", None), ("schedule_status", None)],
-    "ecu_loop": [("t", 1.0), ("delta_dot", 1.0), ("tau_dot", 1e4), ("delta_cmd", 1.0),
-                 ("tau_cmd", 1e3), ("status", None), ("h", 1.0), ("active", None)],
+    "vectors": [c for c in FILTER_REAL if c[0] != "blend"]
+               + [("active", None), ("clipped", None), ("status", None),
+                  ("schedule_status", None)],
+    "ecu_loop": [("t", UNIT), ("delta_dot", STEER_RATE), ("tau_dot", TORQUE_RATE),
+                 ("delta_cmd", UNIT), ("tau_cmd", TORQUE), ("status", None), ("h", UNIT),
+                 ("active", None)],
 }
 FLOAT_FLOOR = (1e-3, 1.0)  # rad/s, N m/s: tests/test_single_precision.py
 FLOAT_WORST, FLOAT_P999 = 0.02, 1e-4
@@ -59,7 +65,7 @@ def bits(v: float) -> bytes:
 def same(kind: str, host_path: str, arm_path: str, rtol: float,
          diverged_below: float | None = None) -> tuple[bool, str]:
     """The rule of ``armcheck.py same`` (module docstring). With ``diverged_below`` (vectors
-    only): on a row whose host h is below it (the backup variant far outside its set, where the
+    only): on a row whose host h is below it (the look-ahead method far outside its set, where the
     30-stage rollout diverges and its h_b and Lie derivatives, up to 1e20, move by orders of
     magnitude with a last-bit change) only the command (u_out) and the integers are held to
     the rule; such rows are counted in the text."""
@@ -87,10 +93,10 @@ def same(kind: str, host_path: str, arm_path: str, rtol: float,
             if math.isinf(h) or math.isinf(a) or math.isnan(h) or math.isnan(a):
                 off += 1
                 continue
-            err = abs(a - h) / (abs(h) + scale)
+            err = abs(a - h) / (abs(h) + scale)  # reported; the verdict is the rule's
             if err > worst:
                 worst, worst_col = err, name
-            off += err > rtol
+            off += not within(a, h, scale, rtol)
     ok = int_off == 0 and off == 0
     text = (f"{len(host)} rows, {identical} of {n_real} reals bit-identical"
             + (" (all)" if identical == n_real else
@@ -254,9 +260,9 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
 
 # ---- make qemu: host against ARM ------------------------------------------------------------
 
-RTOL_DOUBLE = 1e-12  # the golden vectors' double rule; seen: <= 4e-14 (x86-64 glibc's FMA paths)
-RTOL_FLOAT = 1e-5    # the golden vectors' float rule; seen: bit-identical
-# The backup variant's scheduled build (its 30-stage rollout at the row's mu, mu beyond the
+RTOL_DOUBLE = RTOL["double"]  # the golden vectors' double rule; seen: <= 4e-14 (x86-64 glibc's FMA paths)
+RTOL_FLOAT = RTOL["float"]    # the golden vectors' float rule; seen: bit-identical
+# The look-ahead method's scheduled build (its 30-stage rollout at the row's mu, mu beyond the
 # fitted range held at its edge) carries the host libm's last-bit differences further: seen on
 # -gen 20000, where h_b > -1 (in or near the set), 3.6e-12 (L_f h_b; relative, plus the
 # column's unit); further out the rollout diverges (h_b down to -1e3, its derivatives up to
@@ -271,7 +277,7 @@ H_DIVERGED = -1.0
 RTOL_STATEFUL = 1e-8
 STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
             "slipguard_bounded_fa_filter")
-# vectors.c's builds: the default vehicle file's (the backup variant, ~1.4 ms a step under
+# vectors.c's builds: the default vehicle file's (the look-ahead method, ~1.4 ms a step under
 # qemu-arm: fewer generated inputs), the one-step filter's, the paper's; (tolerance against
 # x86-64, the h below which only the command and the integers are compared, inputs generated)
 N_GEN, N_GEN_BACKUP, N_VALID, N_VALID_BACKUP = 20000, 4000, 100000, 5000
@@ -290,7 +296,7 @@ NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
 
 
 def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | None) -> int:
-    """Every run is started first (one per core: the backup builds cost ~1.4 ms a step under
+    """Every run is started first (one per core: the look-ahead builds cost ~1.4 ms a step under
     qemu-arm), then each comparison is made and printed in order."""
     tmp = Path(tempfile.mkdtemp(prefix="armcheck-"))
     results: list[bool] = []
@@ -352,7 +358,7 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
     golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else
                          [repr(v) for v in sched_rule] if vec.stem == GOLDEN["sched"] else [])
                    for vec in golden_files}
-    # start everything, the slowest (the backup builds on ARM) first
+    # start everything, the slowest (the look-ahead builds on ARM) first
     for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):
         for _, a32, adbl, _ in float_sets(f32, dbl, n_valid, n_gen):
             started("arm", "vectors", a32)

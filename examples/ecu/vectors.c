@@ -5,7 +5,7 @@
  *   vectors [-f32in] BUILD -gen N                    N inputs it makes itself (deterministic)
  *   vectors [-f32in] BUILD -gen-valid N              N valid states, as the float test's
  *
- * BUILD: filter (slipguard_, the default vehicle file's: the backup variant), f32
+ * BUILD: filter (slipguard_, the default vehicle file's: the look-ahead method), f32
  * (slipguard_f32_, its float twin), sched (slipguard_sched_, its rollout at the row's mu),
  * bounded, bounded_f32, bounded_sched (slipguard_bounded_*: the one-step ECBF filter's), paper
  * (slipguard_paper_). A row of FILE gives x[5], u_des[2] (and mu for the sched builds) in its first

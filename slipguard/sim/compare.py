@@ -1,7 +1,7 @@
 """Every closed-loop run with every filter family side by side (``make demo``, step 3d).
 
 Families: the paper's filter (``vehicles/marty-paper.toml``), the one-step ECBF filter
-(``bounded``: ``vehicles/marty-bounded.toml``) and the default backup-set filter
+(``bounded``: ``vehicles/marty-bounded.toml``) and the default look-ahead (backup-set) filter
 (``backup``: ``vehicles/marty.toml``); each of the last two fixed at its file's friction, its
 scheduled build told the true friction (``-told``), and friction-aware (``-fa``: the
 estimator in the loop, reset before each run). Runs:

@@ -45,7 +45,7 @@ class Log:
     cmd: np.ndarray  # (n, 2) the command sent
     h: np.ndarray  # filter's h (NaN without a filter)
     active: np.ndarray  # barrier constraint active
-    recovery: np.ndarray  # the output was the recovery policy (backup variant)
+    recovery: np.ndarray  # the output was the recovery policy (look-ahead method)
     clipped: np.ndarray  # the barrier was inactive and the actuator box changed the request
     blend: np.ndarray  # blend factor toward the recovery policy [0, 1] (0 without one)
     x_filter: np.ndarray  # (n, 5) the state the filter was handed (after a SensorPath's bias

@@ -1,6 +1,6 @@
 /* Fuzz the one-step ECBF filter's builds (vehicles/marty-bounded.toml: slipguard_bounded_,
  * its float twin slipguard_bounded_f32_ and the scheduled slipguard_bounded_sched_; the default
- * vehicle file's backup builds, ~100x costlier a step, are tests/c/fuzz_backup.c's) over every
+ * vehicle file's look-ahead builds, ~100x costlier a step, are tests/c/fuzz_backup.c's) over every
  * input class: states over and beyond the physical range, NaN, +-Inf, signed zeros,
  * subnormals, huge magnitudes, V at and below the minimum speed, |beta| at pi/2; for the
  * scheduled filter also the friction estimate mu: inside, at and beyond the fitted range, NaN,

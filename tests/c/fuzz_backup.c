@@ -1,4 +1,4 @@
-/* The fuzz harness of the default vehicle file's builds, the backup variant (slipguard_: a
+/* The fuzz harness of the default vehicle file's builds, the look-ahead method (slipguard_: a
  * barrier on a 30-stage rollout of a recovery policy, ~0.25 M instructions a step, ~100x the
  * one-step filter's; make ctest runs it with FUZZ_N / 10 inputs): the double build, its float
  * twin slipguard_f32_ and the scheduled slipguard_sched_ (its rollout at a random mu: inside,

@@ -1,6 +1,6 @@
 /* One filter's fuzz check, included once per build by fuzz.c and fuzz_backup.c with SG(name)
  * pasting the prefix and SG_REAL its real type; SG_SCHED defined for a scheduled build (extra mu
- * argument, checked against SG(SCHED_*_V)); SG_BACKUP for a backup-variant build (active may
+ * argument, checked against SG(SCHED_*_V)); SG_BACKUP for a look-ahead build (active may
  * also be SG(ACTIVE_RECOVERY_V): the output is the recovery policy); SG_NUMERIC_OK for a build
  * allowed ERR_NUMERIC (terms non-finite: the request passed through, as documented) where the
  * rules expect a filtered status, each such answer counted in slot 12 and its pass-through
@@ -124,7 +124,7 @@ static long SG(fuzz_one)(const double xd[5], const double ud[2] SG_MU_PARAM, lon
 #endif
       ;
 #ifdef SG_BACKUP
-  /* the backup variant's blend law: blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1) (the
+  /* the look-ahead method's blend law: blend = clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1) (the
    * same expression, so the same bits), recovery exactly at blend 1 and wherever h_b is below
    * BLEND_END, active 1 strictly inside, 0 at blend 0; never clipped with blend > 0. Counted in
    * slot 13 (recovery). */

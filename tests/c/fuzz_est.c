@@ -1,6 +1,6 @@
 /* Fuzz the friction estimator (double and float builds) and the friction-aware filter of one
  * family over random sequences: the default vehicle file's (slipguard_est_, slipguard_f32_est_,
- * slipguard_fa_ on the backup variant's scheduled build slipguard_sched_), or, built with
+ * slipguard_fa_ on the look-ahead method's scheduled build slipguard_sched_), or, built with
  * -DFUZZ_BOUNDED, the one-step filter's (slipguard_bounded_est_, ..._f32_est_, ..._fa_ on
  * slipguard_bounded_sched_). A car wandering through its range (drifts, grip, the torque
  * limit), jumps beyond it, NaN, +-Inf, huge and subnormal entries, and random ticks (the next
@@ -11,7 +11,7 @@
  * friction-aware step equals the scheduled filter called at its mu_used, mu_used in [MU_FLOOR,
  * SCHED_MU_HI], its info finite (active 0, 1, or the backup's ACTIVE_RECOVERY).
  * Usage: fuzz_est N SEED [N_FA]: N steps of the estimators; the friction-aware filter on the
- * first N_FA of them (default N; the backup family's step costs ~100x the one-step filter's:
+ * first N_FA of them (default N; the look-ahead family's step costs ~100x the one-step filter's:
  * make ctest gives it N / 10).
  * Run under ASan+UBSan by the tests. */
 #include <float.h>

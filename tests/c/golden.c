@@ -1,7 +1,7 @@
 /* Golden vectors (tests/golden/<name>.csv, written by tests/golden/vectors.py from the Python
  * API): run the C step of each committed build and of the simulated car on the file's inputs
  * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW]] (the file's first line names the
- * build by its prefix: the default vehicle file's backup builds slipguard_, slipguard_f32_,
+ * build by its prefix: the default vehicle file's look-ahead builds slipguard_, slipguard_f32_,
  * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
  * the same under slipguard_bounded_; slipguard_paper_; plant, two_track: the simulated cars).
  *
@@ -14,7 +14,7 @@
  * return value must equal info.status. The summary line also gives the worst
  * |got - want| / (|want| + SCALE) over the finite values (0 when bit for bit): how much of the
  * tolerance a build used. With H_BELOW, rows whose h (column real:h) is below it are compared on
- * the commands (real:u_out*) and the integers only: for a backup build run against another
+ * the commands (real:u_out*) and the integers only: for a look-ahead build run against another
  * platform's libm, whose rollout diverges far outside the set and carries a last bit there to
  * large differences in h_b and its derivatives (examples/ecu/armcheck.py, the same rule).
  * Built with the strict flags and -O2 -ffp-contract=off (as the extension): on this machine
@@ -67,7 +67,7 @@
     k[2] = info.status;                                                                  \
     return ret != info.status;                                                           \
   }
-/* the backup builds: h is h_b, lf2h 0, active 0, 1 or ACTIVE_RECOVERY */
+/* the look-ahead builds: h is h_b, lf2h 0, active 0, 1 or ACTIVE_RECOVERY */
 FIXED_RUNNER(slipguard_, slipguard_real)
 FIXED_RUNNER(slipguard_f32_, slipguard_f32_real)
 FIXED_RUNNER(slipguard_bounded_, slipguard_bounded_real)

@@ -11,7 +11,7 @@
 #     (one program linking every generated/*.c),
 #   - under AddressSanitizer + UndefinedBehaviorSanitizer: tests/c/fuzz.c (FUZZ_N inputs, each
 #     through the one-step filter's double, float and scheduled builds, slipguard_bounded_*),
-#     tests/c/fuzz_backup.c (FUZZ_N / 10 inputs through the default vehicle file's backup builds,
+#     tests/c/fuzz_backup.c (FUZZ_N / 10 inputs through the default vehicle file's look-ahead builds,
 #     double, float and scheduled at a random mu: ~100x costlier a step), and tests/c/fuzz_est.c
 #     for each family (FUZZ_N steps of the friction estimator's double and float builds; the
 #     friction-aware filter on all of them for the one-step family, on FUZZ_N / 10 for the
@@ -81,7 +81,7 @@ for cc in "${compilers[@]}"; do
   link fuzz "$san/fuzz.o" "$san/slipguard_bounded_filter.o" "$san/slipguard_bounded_f32_filter.o" \
     "$san/slipguard_bounded_sched_filter.o"
   run_san "$san/fuzz" "$FUZZ_N" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
-  # the default's backup builds (a 30-stage rollout per step): a tenth of the inputs
+  # the default's look-ahead builds (a 30-stage rollout per step): a tenth of the inputs
   link fuzz_backup "$san/fuzz_backup.o" "$san/slipguard_filter.o" "$san/slipguard_f32_filter.o" \
     "$san/slipguard_sched_filter.o"
   run_san "$san/fuzz_backup" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"

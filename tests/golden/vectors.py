@@ -2,7 +2,7 @@
 
 ``.venv/bin/python tests/golden/vectors.py [NAME...]`` (re)writes ``tests/golden/<name>.csv``
 for every build in NAMES (each ``generated/<name>.c``; tests/test_golden.py checks that the list
-is the folder's): the default vehicle file's (vehicles/marty.toml, the backup variant: a barrier
+is the folder's): the default vehicle file's (vehicles/marty.toml, the look-ahead method: a barrier
 on a 30-stage rollout of a recovery policy, ~25 µs a step, so its files hold the same few hundred
 rows) and the one-step ECBF filter's (vehicles/marty-bounded.toml, prefix slipguard_bounded_),
 each as the fixed double build (<prefix>filter), its float twin (f32_), the scheduled build
@@ -12,7 +12,7 @@ friction-aware, scheduled, float) is read from its record, generated/<name>.json
 come from the Python API (``SafetyFilter(committed(prefix))``, ``ScheduledFilter(...)``,
 ``Plant``, ``TwoTrackPlant.step_full``) or, for the builds without a Python class (float, estimator, friction-aware), from
 their cffi functions. ``active`` is written as C's int: 0, 1, or 2 (ACTIVE_RECOVERY: the
-backup variant commands its recovery policy; StepInfo.recovery). Inputs come from fixed seeds
+look-ahead method commands its recovery policy; StepInfo.recovery). Inputs come from fixed seeds
 (SEEDS) and a fixed list of special cases, so the same code gives the same files. They are the
 baseline later refactors must reproduce: ``tests/c/golden.c`` (run by tests/c/run_ctest.sh)
 checks the C step against them and ``tests/test_golden.py`` the Python API.
@@ -25,13 +25,10 @@ Floats are written with ``repr`` (shortest string that reads back as the same do
 are one sequence of steps each, read top to bottom; a row with in:reinit = 1 calls init(mu0)
 first (the first row does). The float builds' inputs are float values (each rounded once here).
 
-Tolerance (the same in C and Python, never ``==`` on a recomputed float): a real output matches
-when ``|got - want| <= rtol * |want| + rtol * SCALE``: relative ``rtol`` plus an absolute floor of
-``rtol`` times the column's natural unit SCALE (1 rad/s for the steering rate, 1e4 N m/s for the
-torque rate, 1e-4 per N m/s for L_gL_f h's torque entry, 10 m/s for V, 1e3 N m for torque, 1
-elsewhere), so a value that happens to be near 0 compares on that unit's terms. rtol is 1e-12
-for the double builds and the car, 1e-5 for the float builds. NaN matches NaN, an infinity the
-same infinity. Integer outputs (active, clipped, status, schedule_status, ...) must be equal.
+Tolerance (the same in C and Python, never ``==`` on a recomputed float): golden_rule.py, the
+rule's one home (relative rtol plus rtol times the column's natural unit; 1e-12 for the double
+builds and the cars, 1e-5 for the float builds). Integer outputs (active, clipped, status,
+schedule_status, ...) must be equal.
 How the files reproduce across compilers, flags and ARM, and where the tolerance does not
 hold: docs/verification.md, "Golden vectors", across compilers and flags.
 """
@@ -45,10 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
+from golden_rule import FILTER_REAL, RTOL, SPEED, TORQUE, UNIT, within
+
 HERE = Path(__file__).resolve().parent
 GENERATED = HERE.parent.parent / "generated"
-RTOL = {"double": 1e-12, "float": 1e-5}
-# the default vehicle file's builds (the backup variant), the one-step filter's, the paper's,
+# the default vehicle file's builds (the look-ahead method), the one-step filter's, the paper's,
 # the car
 FAMILY = ("filter", "f32_filter", "sched_filter", "est_filter", "f32_est_filter", "fa_filter")
 NAMES = (tuple(f"slipguard_{b}" for b in FAMILY)
@@ -99,22 +97,20 @@ def variant(name: str) -> str | None:
 STATEFUL = tuple(n for n in NAMES if kind_of(n) in ("estimator", "friction_aware"))
 
 X_NAMES = ("r", "beta", "V", "delta", "tau")
-FILTER_REAL = (("u_out0", 1.0), ("u_out1", 1e4), ("h", 1.0), ("lfh", 1.0), ("lf2h", 1.0),
-               ("lglfh0", 1.0), ("lglfh1", 1e-4), ("slack", 1.0), ("blend", 1.0))
 FILTER_INT = ("active", "clipped", "status")
-EST_REAL = (("mu_hat", 1.0), ("mu_sigma", 1.0), ("sensitivity", 1.0), ("z_r", 1.0),
-            ("z_beta", 1.0), ("z_V", 10.0))
+EST_REAL = (("mu_hat", UNIT), ("mu_sigma", UNIT), ("sensitivity", UNIT), ("z_r", UNIT),
+            ("z_beta", UNIT), ("z_V", SPEED))
 EST_INT = ("excited", "jumped", "status")
-FA_REAL = FILTER_REAL + (("mu_hat", 1.0), ("mu_sigma", 1.0), ("mu_used", 1.0),
-                         ("sensitivity", 1.0))
+FA_REAL = FILTER_REAL + (("mu_hat", UNIT), ("mu_sigma", UNIT), ("mu_used", UNIT),
+                         ("sensitivity", UNIT))
 FA_INT = ("active", "clipped", "status", "schedule_status", "excited", "jumped", "est_status")
-PLANT_REAL = (("r_next", 1.0), ("beta_next", 1.0), ("V_next", 10.0), ("delta_next", 1.0),
-              ("tau_next", 1e3))
+PLANT_REAL = (("r_next", UNIT), ("beta_next", UNIT), ("V_next", SPEED), ("delta_next", UNIT),
+              ("tau_next", TORQUE))
 # the two-track car's full state: the five above, the wheel speeds [rad/s], the lagged
 # accelerations [m/s^2]
-TWO_TRACK_REAL = PLANT_REAL + tuple((f"{n}_next", 10.0) for n in ("omega_fl", "omega_fr",
-                                                                   "omega_rl", "omega_rr")) + (
-    ("ax_f_next", 1.0), ("ay_f_next", 1.0))
+TWO_TRACK_REAL = PLANT_REAL + tuple((f"{n}_next", SPEED) for n in ("omega_fl", "omega_fr",
+                                                                     "omega_rl", "omega_rr")) + (
+    ("ax_f_next", UNIT), ("ay_f_next", UNIT))
 
 
 # ---- the cases ----------------------------------------------------------------------------
@@ -178,7 +174,7 @@ def _filter_cases(rng: np.random.Generator, limits: dict, scheduled: bool,
              rng.choice([nan, inf, -inf, 1e9, -1e9, rng.uniform(-4e4, 4e4)])]
         rows.append(x + [float(v) for v in u])
     # straight ahead: r, beta, delta exactly 0 (either sign), subnormal or tiny (where the
-    # backup variant's L_g h_b was singular with [backup] eps_delta 0.1: 1e14 in double, NaN
+    # look-ahead method's L_g h_b was singular with [backup] eps_delta 0.1: 1e14 in double, NaN
     # in float)
     for x in ([0.0, 0.0, 10.0, 0.0, 200.0], [-0.0, -0.0, 22.5, -0.0, 1350.0],
               [0.0, -1.5e-39, 9.11, 1.5e-39, 253.0], [1e-20, 1e-20, 10.0, 1e-20, 200.0],
@@ -567,12 +563,11 @@ def read(name: str) -> dict:
 
 
 def mismatches(got: np.ndarray, want: np.ndarray, scale: np.ndarray, rtol: float) -> np.ndarray:
-    """Boolean mask of real outputs outside the stated tolerance (see the module docstring)."""
-    both_nan = np.isnan(got) & np.isnan(want)
-    same_inf = np.isinf(want) & (got == want)
-    with np.errstate(invalid="ignore"):
-        close = np.isfinite(want) & (np.abs(got - want) <= rtol * np.abs(want) + rtol * scale)
-    return ~(both_nan | same_inf | close)
+    """Boolean mask of real outputs outside golden_rule's tolerance (``scale`` per column)."""
+    got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    scale = np.broadcast_to(scale, want.shape)
+    ok = [within(g, w, s, rtol) for g, w, s in zip(got.ravel(), want.ravel(), scale.ravel())]
+    return ~np.array(ok, dtype=bool).reshape(want.shape)
 
 
 def main(argv: list[str]) -> None:
