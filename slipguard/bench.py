@@ -29,7 +29,6 @@ import numpy as np
 from tqdm import tqdm
 
 from . import costs
-from .bindings.build_ffi import COMPILE_ARGS
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
 from .codegen.status import ACTIVE_RECOVERY
@@ -82,8 +81,7 @@ class CLoop:
     def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_"):
         self._tmp = tempfile.TemporaryDirectory()
         exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{GENERATED_DIR}", str(BENCH_C),
-                        *costs.harness_args(prefix), "-lm", "-o", str(exe)], check=True)
+        costs.harness(BENCH_C, prefix, exe)
         np.column_stack([X, U]).astype(np.float64).tofile(data)
         self._proc = subprocess.Popen([str(exe), str(data)], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, text=True, bufsize=1)

@@ -5,7 +5,9 @@ so they repeat exactly for the same binary and inputs whatever else the machine 
 call of ``<prefix>filter_step`` is dumped on its own (``--dump-after``), libm included, with
 symbols bound at load (``LD_BIND_NOW``) so that the first call does not pay for lazy binding.
 ``fuzz_corpus`` gives the inputs of the C fuzz harness (bad ones included) to count them over.
-Stack use comes from gcc's ``-fstack-usage`` for every function of the generated file.
+Stack use comes from gcc's ``-fstack-usage`` for every function of the generated file. Each
+generated file is compiled once per process (``compiled``: the object serves the counts, the
+stack and the timing harness alike).
 The stateful builds (the estimator, ``kind`` "estimator", and the friction-aware filter,
 "friction_aware", which links the builds its record's "links" names) are initialised once
 (``<prefix>init`` at the first row's mu) and then stepped once per row with the tick increasing
@@ -13,12 +15,15 @@ by one; their step is ``<prefix>step``.
 """
 from __future__ import annotations
 
+import atexit
+import hashlib
 import json
 import os
 import re
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -43,16 +48,58 @@ def step_name(prefix: str, folder: Path = GENERATED_DIR) -> str:
     return prefix + ("step" if stateful else "filter_step")
 
 
-def harness_args(prefix: str, folder: Path = GENERATED_DIR) -> list[str]:
-    """The defines and C sources a harness (count_step.c, bench_step.c) needs for a build: its
-    header and prefix, its kind's call (-DSG_SCHEDULED, -DSG_FA, -DSG_EST) and the build's
-    file with those it links."""
+def harness_defines(prefix: str, folder: Path = GENERATED_DIR) -> list[str]:
+    """The defines a harness (count_step.c, bench_step.c) needs for a build: its header and
+    prefix, and its kind's call (-DSG_SCHEDULED, -DSG_FA, -DSG_EST)."""
     record = build_record(prefix, folder)
     kind = {"estimator": ["-DSG_EST"], "friction_aware": ["-DSG_FA"]}.get(
         record.get("kind"), ["-DSG_SCHEDULED"] if prefix.endswith("sched_") else [])
-    sources = [prefix, *record.get("links", [])]
-    return [f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}", *kind,
-            *(str(folder / f"{p}filter.c") for p in sources)]
+    return [f'-DSG_HEADER="{prefix}filter.h"', f"-DSG_PREFIX={prefix}", *kind]
+
+
+def build_sources(prefix: str, folder: Path = GENERATED_DIR) -> list[Path]:
+    """The build's C file and those of the builds it links (its record's "links")."""
+    links = build_record(prefix, folder).get("links", [])
+    return [folder / f"{p}filter.c" for p in (prefix, *links)]
+
+
+def harness_args(prefix: str, folder: Path = GENERATED_DIR) -> list[str]:
+    """The defines and C sources a harness needs for a build, for one gcc command."""
+    return [*harness_defines(prefix, folder), *(str(s) for s in build_sources(prefix, folder))]
+
+
+_OBJECTS: dict[tuple[str, str], Path] = {}
+_OBJECT_LOCKS: dict[tuple[str, str], threading.Lock] = {}
+_GUARD = threading.Lock()
+_OBJECT_DIR: list[Path] = []  # this process's folder of objects, made at the first compile
+
+
+def compiled(source: Path) -> Path:
+    """``source`` compiled (-c) at the build flags with gcc's -fstack-usage, once per process:
+    the object, its ``.su`` beside it. Keyed by the file's path and bytes, so a regenerated file
+    is compiled again; safe from several threads (the bench counts on two)."""
+    key = (str(source.resolve()), hashlib.sha256(source.read_bytes()).hexdigest())
+    with _GUARD:
+        lock = _OBJECT_LOCKS.setdefault(key, threading.Lock())
+        if not _OBJECT_DIR:
+            _OBJECT_DIR.append(Path(tempfile.mkdtemp(prefix="slipguard-objects-")))
+            atexit.register(shutil.rmtree, _OBJECT_DIR[0], True)
+    with lock:
+        if key not in _OBJECTS:
+            obj = _OBJECT_DIR[0] / f"{key[1][:16]}-{source.stem}.o"
+            subprocess.run(["gcc", *COMPILE_ARGS, "-fstack-usage", f"-I{source.parent}", "-c",
+                            str(source), "-o", str(obj)], check=True)
+            _OBJECTS[key] = obj
+        return _OBJECTS[key]
+
+
+def harness(harness_c: Path, prefix: str, exe: Path, folder: Path = GENERATED_DIR) -> Path:
+    """The harness ``harness_c`` (count_step.c, bench_step.c) built for ``prefix`` as ``exe``,
+    linked with the build's objects (``compiled``)."""
+    objects = [str(compiled(s)) for s in build_sources(prefix, folder)]
+    subprocess.run(["gcc", *COMPILE_ARGS, f"-I{folder}", *harness_defines(prefix, folder),
+                    str(harness_c), *objects, "-lm", "-o", str(exe)], check=True)
+    return exe
 
 
 def fuzz_corpus(n: int, seed: int = 1) -> np.ndarray:
@@ -94,9 +141,7 @@ def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, mu: np.ndarray | floa
     step = step_name(prefix, folder)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        exe = tmp / "count_step"
-        subprocess.run(["gcc", *COMPILE_ARGS, f"-I{folder}", str(COUNT_C),
-                        *harness_args(prefix, folder), "-lm", "-o", str(exe)], check=True)
+        exe = harness(COUNT_C, prefix, tmp / "count_step", folder)
         rows = np.column_stack([X, U, np.broadcast_to(mu, len(X))]).astype(np.float64)
         counts, status = [], []
         for start in range(0, len(rows), chunk):  # one callgrind run (and its dumps) at a time
@@ -122,12 +167,8 @@ def step_counts(prefix: str, X: np.ndarray, U: np.ndarray, mu: np.ndarray | floa
 
 def stack_usage(prefix: str) -> dict[str, int]:
     """Bytes of stack per function of ``<prefix>filter.c`` at the build flags (gcc)."""
-    source = GENERATED_DIR / f"{prefix}filter.c"
-    with tempfile.TemporaryDirectory() as tmp:
-        obj = Path(tmp) / "filter.o"
-        subprocess.run(["gcc", *COMPILE_ARGS, "-fstack-usage", f"-I{GENERATED_DIR}", "-c",
-                        str(source), "-o", str(obj)], check=True)
-        lines = obj.with_suffix(".su").read_text().splitlines()
+    su = compiled(GENERATED_DIR / f"{prefix}filter.c").with_suffix(".su")
+    lines = su.read_text().splitlines()
     usage = {}
     for line in lines:
         where, size, _kind = line.split("\t")

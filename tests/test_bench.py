@@ -45,7 +45,7 @@ def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
     """Each build's statuses over the corpus are the ones fuzz.c counts over its own inputs
     (statuses of the double and float builds differ, so the inputs are in the same order),
     and the corpus holds the bad-input classes."""
-    n, seed = 3000, 1
+    n, seed = 1000, 1  # every bad-input class is among the first 1000 (asserted below)
     corpus = costs.fuzz_corpus(n, seed)
     assert corpus.shape == (n, 7)
     assert np.isnan(corpus).any() and np.isinf(corpus).any() and (np.abs(corpus) > 1e300).any()
@@ -56,6 +56,7 @@ def test_fuzz_corpus_is_the_fuzz_harness_inputs(tmp_path):
         got = {s.name: int((status == s.value).sum()) for s in Status}
         assert {k: got[k] for k in counts} == counts, prefix
         assert len(counts) and sum(counts.values()) == n  # exact: integer
+        assert sum(v > 0 for k, v in counts.items() if k != "OK") >= 4, counts
 
 
 @needs_valgrind
