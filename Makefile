@@ -17,11 +17,11 @@ all: install
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q 'setuptools>=69' wheel 'cffi==2.0.0'  # for the no-isolation rebuilds
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q 'setuptools>=69' wheel 'cffi==2.0.0'  # the build's own requirements
+	$(PY) -m pip install -q --no-build-isolation -e '.[test]'
 	touch $(STAMP) $(EXT)
 
-# Rebuild the cffi extension from the committed generated/ C (about a minute of gcc, no
+# Rebuild the cffi extension from the committed generated/ C (about 20 s of gcc, no
 # downloads) when that C or its build script changed since the last build.
 EXT_INPUTS := $(wildcard generated/*.c generated/*.h generated/*.cdef) bindings/build_ffi.py
 $(EXT): $(STAMP) $(EXT_INPUTS)

@@ -1,39 +1,11 @@
-"""``python -m studies.gain_search``: the documented search that chose the one-step filter's
-gains, and ``python -m studies.gain_search --held-out``: today's gains on data the search never
-saw, and ``python -m studies.gain_search --plateau``: is the chosen point on a plateau?
-
-The filter searched is the one-step ECBF filter (variant "bounded", vehicles/marty-bounded.toml,
-``SafetyFilter.bounded()``); "the default vehicle file" below is that file.
-
-Search. For each (alpha0, alpha1, w_tau, d_margin) of a grid, the shipped one-step filter with
-those gains (a copy of the default vehicle file with the four keys set, generated and compiled
-by ``SafetyFilter.from_config``, cached) runs: the paper's three scenarios with the stated driver (T = 0.1 s), then at driver time
-constants 0.05 and 0.2 s, and — if the nominal scenarios pass — the figure-8 emulation on
-noise seeds 1-4 (SEARCH_SEEDS; the tests and ``make demo`` use seed 1). A scenario passes when
-it does not spin and, for those starting inside the MPREl, keeps min h >= -0.02, holds the
-drift >= 2 s and stays below 1.5 v_ref. A figure-8 run passes when it does not spin, keeps
-min h >= -0.02 on the MPREl (d = 1) and makes all five drift transitions
-(``metrics.transitions``). Prints one line per point, with why each failing run failed.
-
-Held out. The compiled default filter (the vehicle file's gains, no retuning) on figure-8
-noise seeds from HELD_OUT_SEED = 10 000 on (disjoint from 1-4) and on campaign episodes of
-campaign seed 10 000 (``make campaign`` reports seed 20 000, the tests use seed 5); prints a row per
-figure-8 seed and the campaign's spins with 95 % Wilson intervals.
-
-Plateau (the friction-aware filter's target: "every +-1-step neighbour of the chosen point passes the nominal scenarios
-too, on a grid whose steps are >= 25 % of each value"). The grid of ``plateau_grid``: steps of
-PLATEAU_STEP = 25 % of each of the four committed values (the vehicle file's, read from the
-compiled default filter), so the 8 one-parameter neighbours are each gain times 0.75 and 1.25
-(alpha0 0.375/0.625, alpha1 6/10, w_tau 3.75e-7/6.25e-7, d_margin 0.2625/0.4375). The centre
-and each neighbour run the nominal scenarios (the paper's three, CCW, driver T = 0.1 s; the
-search's ``scenario_failure``) with (a) the fixed one-step filter (``tuned_filter``) and (b) the
-friction-aware filter with those gains (``fa_filter``: a vehicle-file copy, name and so
-envelope and schedule the committed ones, through ``FrictionAwareFilter.from_config``; reset
-to mu0 = the vehicle file's 0.3 before each run). Prints a row per neighbour and filter and
-whether the target holds. The search's own GRID is not this grid: its steps around the
-default are -30/+40 % (alpha0), -25/+50 % (alpha1), -60/+100 % (w_tau) and -14 % (d_margin,
-whose 0.35 is the grid's top), so the default has 7 one-parameter neighbours there, which is
-what the issue's "5 of the 7 neighbours" counts (docs/gain-search.txt).
+"""The one-step ECBF filter's gains (vehicles/marty-bounded.toml, ``SafetyFilter.bounded()``):
+``python -m studies.gain_search`` searches a grid of (alpha0, alpha1, w_tau, d_margin),
+``--held-out`` runs the committed gains on figure-8 noise seeds from HELD_OUT_SEED and on
+campaign episodes the search never saw, ``--plateau`` runs the committed point's one-parameter
+neighbours at PLATEAU_STEP of each value. Each candidate is the shipped C filter built from a copy
+of the vehicle file (``SafetyFilter.from_config``, cached). The runs, the pass criteria
+(``scenario_failure``, ``figure8_failure``) and the figures: docs/results.md, "What works",
+"Held out" and "Plateau"; every point's line: docs/gain-search.txt.
 """
 from __future__ import annotations
 
@@ -57,7 +29,7 @@ from slipguard.vehicles.config import BOUNDED_VEHICLE, write_vehicle_variant
 
 GRID = {"alpha0": (0.35, 0.5, 0.7), "alpha1": (6.0, 8.0, 12.0), "w_tau": (2e-7, 5e-7, 1e-6),
         "d_margin": (0.25, 0.3, 0.35)}
-SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests use 1)
+SEARCH_SEEDS = (1, 2, 3, 4)  # figure-8 noise seeds the search scores (the tests use 1-3)
 HELD_OUT_SEED = 10_000  # held-out figure-8 seeds and the held-out campaign seed start here
 CACHE = Path(tempfile.gettempdir()) / "slipguard-gain-search"  # the candidates' builds
 GAIN_KEYS = ("alpha0", "alpha1", "w_tau", "d_margin")

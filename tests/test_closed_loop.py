@@ -201,44 +201,59 @@ def test_measured_steer_beyond_the_stop_is_answered(default_filter):
     assert info.status.name == "ERR_STATE_RANGE"  # beyond [limits] delta_abs_max: not judged
 
 
+# The figure-8's sensor noise makes each run one draw of a chaotic closed loop, so its outcomes
+# are asserted as rates over noise seeds, not one seed's result. These are the tuning seeds
+# (docs/results.md reports the held-out 10000-10009: no spin, all five transitions on 9 of 10).
+FIGURE8_SEEDS = (1, 2, 3)
+FIGURE8_PASSES = 2  # at least 2 of the 3 make all five transitions (all 3 do today)
+
+
 @pytest.fixture(scope="module")
 def figure8(default_filter):
-    filtered, unfiltered = run_experiment(default_filter)
+    """Per seed: (filtered run, unfiltered replay, their summaries)."""
     h_of = reference_h(default_filter)
-    return filtered, unfiltered, summarize(filtered, h_of), summarize(unfiltered, h_of)
+    out = {}
+    for seed in FIGURE8_SEEDS:
+        filtered, unfiltered = run_experiment(default_filter, seed=seed)
+        out[seed] = filtered, unfiltered, summarize(filtered, h_of), summarize(unfiltered, h_of)
+    return out
 
 
 @pytest.mark.slow
 def test_figure8_filtered_never_spins(figure8):
-    filtered, _, s, _ = figure8
-    assert len(filtered.t) >= 60 / 0.005 and not filtered.stopped
-    assert not s["spun_out"], s
+    """0 spins over the seeds (a spin on any seed fails)."""
+    for seed, (filtered, _, s, _) in figure8.items():
+        assert len(filtered.t) >= 60 / 0.005 and not filtered.stopped, seed
+        assert not s["spun_out"], (seed, s)
 
 
 @pytest.mark.slow
 def test_figure8_makes_all_five_transitions(figure8):
     """docs/results.md's "five transitions", counted by the metric on the filtered run's true
-    beta; the replayed driver alone spins before the first."""
-    _, _, s, s_unfiltered = figure8
+    beta, on at least FIGURE8_PASSES of the seeds; the replayed driver alone spins before the
+    first on every seed."""
     assert FIGURE8_TRANSITIONS == 5
-    assert s["transitions"] == 5, s["transitions"]
-    assert s_unfiltered["transitions"] == 0
+    made = {seed: s["transitions"] for seed, (_, _, s, _) in figure8.items()}
+    assert sum(n == 5 for n in made.values()) >= FIGURE8_PASSES, made
+    assert all(s_unfiltered["transitions"] == 0 for *_, s_unfiltered in figure8.values())
 
 
 @pytest.mark.slow
 def test_figure8_stays_in_the_fitted_ellipse(default_filter, figure8):
-    """On the mismatched car the d = 1 ellipse (the MPREl itself) holds to the tolerance; the
-    filter's own barrier (d - d_margin) is reported, not asserted: the car is not its model."""
-    filtered, _, s, _ = figure8
+    """On the mismatched car the d = 1 ellipse (the MPREl itself) holds to the tolerance on
+    every seed; the filter's own barrier (d - d_margin) is reported, not asserted: the car is
+    not its model."""
     assert default_filter.ellipse["d"] == 1.0  # exact: codegen-text
-    assert s["min_h"] >= -H_TOLERANCE, s["min_h"]
-    own_true = s["min_h"] - default_filter.d_margin
-    print(f"\nfigure-8 seed 1: min h (d = 1) {s['min_h']:.3f}; own barrier (d - "
-          f"{default_filter.d_margin}) on the true state {own_true:.3f}, as the filter saw it "
-          f"(info.h, measured state) {s['min_filter_h']:.3f}")
+    for seed, (_, _, s, _) in figure8.items():
+        assert s["min_h"] >= -H_TOLERANCE, (seed, s["min_h"])
+        own_true = s["min_h"] - default_filter.d_margin
+        print(f"\nfigure-8 seed {seed}: min h (d = 1) {s['min_h']:.3f}; own barrier (d - "
+              f"{default_filter.d_margin}) on the true state {own_true:.3f}, as the filter saw "
+              f"it (info.h, measured state) {s['min_filter_h']:.3f}")
 
 
 @pytest.mark.slow
 def test_figure8_replayed_inputs_spin(figure8):
-    _, unfiltered, _, s = figure8
-    assert s["spun_out"], s
+    """The driver's asks alone spin the car on every seed."""
+    for seed, (_, _, _, s) in figure8.items():
+        assert s["spun_out"], (seed, s)

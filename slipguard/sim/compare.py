@@ -31,10 +31,10 @@ from ..bindings.friction_aware import FrictionAwareFilter
 from ..bindings.library import committed
 from ..bindings.scheduled import ScheduledFilter
 from .driver import TrackingDriver
-from .experiment import FIGURE8_TRANSITIONS, MismatchedCar, run_experiment
-from .friction_aware import Recorder, run_mu_drop_estimated, run_mu_drop_told
-from .metrics import intervention_figures, summarize
-from .runs import reference_h, run_scenario
+from .experiment import FIGURE8_TRANSITIONS, MismatchedCar
+from .friction_aware import Recorder, figure8_run, run_mu_drop_estimated, run_mu_drop_told
+from .metrics import intervention_figures
+from .runs import run_scenario
 from .variants import margin_folder, switch_variant
 from .scenarios import SCENARIO_NAMES
 from ..vehicles.config import envelope_path_for
@@ -116,8 +116,7 @@ def figure8_rows(fams: list[Family], seeds, progress: bool = False) -> list[dict
     for fam, seed in tqdm(list(itertools.product(fams, seeds)), desc="figure-8 seeds",
                           disable=not progress, leave=False):
         for label, filt in _variants(fam, MismatchedCar().mu):
-            log, _ = run_experiment(filt, seed=seed)
-            s = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
+            _, s = figure8_run(filt, seed)
             s.update(run=f"figure8-seed{seed}", filter=label, seed=seed,
                      verdict="spun" if s["spun_out"] else (
                          "" if s["transitions"] == FIGURE8_TRANSITIONS

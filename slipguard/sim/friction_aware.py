@@ -136,8 +136,9 @@ def _scenario_rows(f, g, fa, name: str, clockwise: bool) -> list[dict]:
     return rows
 
 
-def _figure8(filt, seed: int) -> tuple[Log, dict]:
-    """The figure-8 emulation (its filtered run) with filt; reference as the scheduled runs'."""
+def figure8_run(filt, seed: int) -> tuple[Log, dict]:
+    """The figure-8 emulation's filtered run with filt on noise seed ``seed``, and its summary
+    row (h against ``reference_h``; the handwheel by the filter's steering ratio)."""
     log, _ = run_experiment(filt, seed=seed)
     row = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
     row.update(run="figure8" if seed == 1 else f"figure8-seed{seed}", filter=method_of(filt.variant))
@@ -148,10 +149,10 @@ def figure8_rows(f, g, fa, seed: int = 1) -> tuple[list[dict], Log, np.ndarray]:
     """The figure-8 emulation (sensor noise seed ``seed``; make demo's is 1) with the fixed,
     the scheduled (told mu = 0.3; the car has 0.27) and the friction-aware filter (reset to its
     default mu0): rows, and the friction-aware run's log and estimator trace."""
-    rows = [_figure8(f, seed)[1], _figure8(WithFixedEstimate(g, 0.3), seed)[1]]
+    rows = [figure8_run(f, seed)[1], figure8_run(WithFixedEstimate(g, 0.3), seed)[1]]
     fa.reset()
     rec = Recorder(fa)
-    log, row = _figure8(rec, seed)
+    log, row = figure8_run(rec, seed)
     return rows + [row], log, np.array(rec.rows)
 
 
