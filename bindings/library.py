@@ -206,7 +206,9 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
         envelope_path = _envelope_for(vehicle_path, folder_root)
     config = load_vehicle(vehicle_path, envelope_path)
     key = build_key(vehicle_path, config.envelope_path)
-    folder = folder_root / f"{config.name}-{key}"
+    # one folder per build (publish makes a folder once, whole): the fixed and the scheduled
+    # builds of one file are two folders, as the friction-aware one is a third
+    folder = folder_root / f"{config.name}-{'sched-' if scheduled else ''}{key}"
     # a float build is for C hosts; the fixed and the scheduled builds have their own classes
     chosen = [b for b in builds_of(config) if b.scheduled == scheduled and not b.single]
     if not chosen:

@@ -15,10 +15,14 @@ RTOL = 1e-12
 
 @pytest.mark.slow
 def test_scheduled_from_config_is_the_scheduled_build(tmp_path):
+    """Also after the same file's fixed build went into the same cache (each build its own
+    folder: the scheduled one once looked for its files in the fixed build's)."""
     path = write_vehicle_variant(tmp_path / "copied.toml", "copied_", scheduled=True)
+    f = SafetyFilter.from_config(path, envelope_path=envelope_path_for("marty"),
+                                 cache=tmp_path / "cache")
     g = ScheduledFilter.from_config(path, envelope_path=envelope_path_for("marty"),
                                     cache=tmp_path / "cache")
-    assert g.prefix == "copied_sched_" and g.variant == "backup"
+    assert f.prefix == "copied_" and g.prefix == "copied_sched_" and g.variant == "backup"
     ref = ScheduledFilter()
     rng = np.random.default_rng(7)
     for _ in range(200):
