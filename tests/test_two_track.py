@@ -135,16 +135,23 @@ def test_linear_yaw_gain_matches_the_single_track_model(path, speed):
     assert abs(gain["tt"] / gain["st"] - 1.0) < 0.05, gain
 
 
-def test_drift_driver_reaches_a_drift_equilibrium(path=DEFAULT_VEHICLE):
+# (car, the drift driver's sideslip target [rad], speed [m/s]): MARTY at 8 m/s; the BMW, a
+# dry-road car that understeers, at 12 m/s (at 6-10 m/s this driver does not settle it: its
+# drift there wanders or flips; the Escort settles at 12 m/s and beta -0.3 too)
+DRIFTS = [(DEFAULT_VEHICLE, -0.44, 8.0), (CARS[1], -0.35, 12.0)]
+
+
+@pytest.mark.parametrize("path, beta, speed", DRIFTS, ids=["marty", "bmw"])
+def test_drift_driver_reaches_a_drift_equilibrium(path, beta, speed):
     """The drift driver (LQR on the filter's model) holds a steady drift on the two-track car:
-    from the model's steady drift at 8 m/s, over the last 2 s of 10, sideslip past the drift
+    from the model's steady drift at ``speed``, over the last 2 s of 10, sideslip past the drift
     threshold and still (std < 0.005 rad), the yaw rate still (std < 0.005 rad/s); the speed,
     which this driver does not hold, changes by less than 3 %."""
     vehicle, car, delta_max = _car(path)
-    driver = DriftDriver(vehicle, vehicle.mu, -0.44, 0.0, 8.0)
+    driver = DriftDriver(vehicle, vehicle.mu, beta, 0.0, speed)
     plant = TwoTrackPlant(vehicle, PlantParams(mu=vehicle.mu, delta_max=delta_max,
                                                h_cg=car.h_cg, T_delta=car.steer_lag), car)
-    log = simulate(driver.steady(8.0), driver.ask, PAPER_DRIVER, plant, None, 10.0,
+    log = simulate(driver.steady(speed), driver.ask, PAPER_DRIVER, plant, None, 10.0,
                    actuator_state="command")
     assert not log.stopped
     last = log.x[-400:]
