@@ -159,8 +159,9 @@ def compare(seeds=range(10_000, 10_010), switch: bool = False,
 
 
 def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
-    """A markdown table: per filter, the paper's 18 runs (failed), the figure-8 seeds
-    (passed), and the drift runs (spun or not)."""
+    """A markdown table: per filter, the paper's 18 runs (failed, each named), the figure-8 seeds
+    (passed; the failed ones named with their verdict when at most 10), and the drift runs
+    (spun or not)."""
     names = list(dict.fromkeys(r["filter"] for r in runs["scenarios"]))
     drift_runs = list(dict.fromkeys(r["run"] for r in runs["drift"]))
     head = ("| filter | paper scenarios × CCW/CW × T 0.05/0.1/0.2: failed | figure-8 seeds "
@@ -172,6 +173,7 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
         bad = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in sc if r["verdict"]]
         f8 = [r for r in runs["figure8"] if r["filter"] == name]
         passed = sum(not r["verdict"] for r in f8)
+        failed = [f"seed {r['seed']} ({r['verdict']})" for r in f8 if r["verdict"]]
         cells = []
         for run in drift_runs:
             hit = [r for r in runs["drift"] if r["filter"] == name and r["run"] == run]
@@ -183,7 +185,9 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
                 + (f"{rough:.1f}×" if np.isfinite(rough) else "– (every run spun)"))
         lines.append(f"| {name} | {len(bad)} of {len(sc)}"
                      + (f": {', '.join(bad)}" if bad else "")
-                     + f" | {passed} of {len(f8)} | {felt} | " + " | ".join(cells) + " |")
+                     + f" | {passed} of {len(f8)}"
+                     + (f": {', '.join(failed)}" if 0 < len(failed) <= 10 else "")
+                     + f" | {felt} | " + " | ".join(cells) + " |")
     return lines
 
 
