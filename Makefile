@@ -110,7 +110,7 @@ misra: tools install
 	$(PY) -m pytest -q -m misra tests/test_misra.py
 
 # The inner loop: the Python tests not marked slow (no codegen, no compiling), without the C
-# harness (25 s on a fresh clone here).
+# harness (32 s on a fresh clone here).
 test-quick: install
 	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow and not cross" tests
 
