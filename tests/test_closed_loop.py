@@ -202,8 +202,10 @@ def test_measured_steer_beyond_the_stop_is_answered(default_filter):
 
 
 # The figure-8's sensor noise makes each run one draw of a chaotic closed loop, so its outcomes
-# are asserted as rates over noise seeds, not one seed's result. These are the tuning seeds
-# (docs/results.md reports the held-out 10000-10009: no spin, all five transitions on 9 of 10).
+# are asserted as rates over noise seeds, not one seed's result. These are the tuning seeds, a
+# small sample: 0 spins of 3 bounds the spin rate by 56 % (95 % Wilson), a regression check;
+# the evidence is docs/results.md's held-out 10000-10019 (python -m slipguard.sim.compare
+# --switch --seeds 10000-10019): 0 of 20 spun (0-16 %), all five transitions on 19 of 20.
 FIGURE8_SEEDS = (1, 2, 3)
 FIGURE8_PASSES = 2  # at least 2 of the 3 make all five transitions (all 3 do today)
 
