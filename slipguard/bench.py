@@ -345,6 +345,10 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> 
               f"{np.median(sched[0][0]) / np.median(fixed[0][0]):.2f} (target <= 1.5); "
               f"friction-aware / scheduled {np.median(fa[0][0]) / np.median(sched[0][0]):.2f} "
               f"(target <= 2)")
+        extra = costs.friction_aware_overhead(family, X[:200], U[:200])
+        print(f"{family}: friction-aware step beyond its estimator's and its scheduled "
+              f"filter's at the friction it used, per state (first {len(extra)}): median "
+              f"{np.median(extra):.0f}, max {extra.max()} instructions (target <= 0)")
     print("(goals: the one-step filters <= 3000 instructions per step, the look-ahead "
           "<= 250 000; worst within 1.5x of the median over valid states; the friction-aware "
           "step <= 2x the scheduled one)")

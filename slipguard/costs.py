@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .bindings.build_ffi import COMPILE_ARGS
+from .bindings.friction_aware import FrictionAwareFilter
 from .vehicles.config import GENERATED_DIR, REPO_ROOT
 
 FUZZ_DIR = REPO_ROOT / "tests" / "c"  # fuzz.c, whose generator fuzz_corpus draws with
@@ -193,3 +194,19 @@ def step_stack_bound(prefix: str) -> tuple[int, dict[str, int]]:
     callees = sum(size for name, size in usage.items()
                   if any(name.split(".")[0] == prefix + c for c in _STEP_CALLEES))
     return usage[f"{prefix}filter_step"] + callees, usage
+
+
+def friction_aware_overhead(family: str, X: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+    """Per row of (X, U), the instructions of the friction-aware step of ``family``'s build
+    (``<family>fa_``) beyond the two steps it runs: its estimator's and its scheduled filter's
+    at the friction it chose on that row (from the Python twin of the same sequence: init at
+    SCHED_MU, one tick a row, as count_step.c steps it). None without valgrind."""
+    fa = step_counts(family + "fa_", X, U)
+    if fa is None:
+        return None
+    twin = FrictionAwareFilter(prefix=family + "fa_")
+    twin.reset(mu0=SCHED_MU)
+    mu_used = np.array([twin.step(x, u)[1].mu_used for x, u in zip(X, U)])
+    sched = step_counts(family + "sched_", X, U, mu=mu_used)[0]
+    est = step_counts(family + "est_", X, U)[0]
+    return fa[0] - sched - est

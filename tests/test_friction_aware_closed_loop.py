@@ -45,8 +45,12 @@ def test_friction_aware_step_counted_stateful():
     assert np.all(fa_status == 0)  # exact: integer
     # the first estimator step starts it (EST_STARTED), the next ones update it: state kept
     assert est_status[0] == 2 and np.all(est_status[1:] == 0)  # exact: integer
-    # the friction-aware step runs the estimator and the scheduled filter: more than either
+    # the friction-aware step runs the estimator and the scheduled filter: more than either,
+    # and beyond the two only its friction rule and the copy of the info (measured: 66-68)
     assert np.all(fa > sched) and np.all(fa > est)
+    extra = costs.friction_aware_overhead("slipguard_", X, U)
+    np.testing.assert_array_equal(extra, fa - sched - est)  # exact: integer
+    assert np.all((0 < extra) & (extra < 200)), extra
     bound, _ = costs.step_stack_bound("slipguard_fa_")
     assert bound > costs.step_stack_bound("slipguard_sched_")[0]
 
