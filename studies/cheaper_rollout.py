@@ -1,5 +1,6 @@
 """``python -m studies.cheaper_rollout [stages:N[:EPS_DELTA] ...]``: what a cheaper rollout of the
-look-ahead barrier costs and gives back, on tuning data only.
+look-ahead barrier costs and gives back, on tuning data only. ``--modes``: why the RK4 step
+cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on them).
 
 Each variant is the default vehicle file with ``[backup] stages = N`` (the 1.5 s horizon kept,
 so the RK4 step grows to 1.5/N s) and, if given, another steering-loop smoothing ``eps_delta``
@@ -25,6 +26,8 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+
+import casadi as ca
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +40,8 @@ from slipguard.codegen.generate import generate
 from slipguard.codegen.render import Build
 from slipguard.sim.compare import Family, figure8_rows, scenario_rows
 from slipguard.sim.variants import margin_folder, rollout_variant
-from slipguard.symbolic.backup import rollout_error
+from slipguard.symbolic.backup import closed_loop, rollout_error
+from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.config import envelope_path_for, load_vehicle
 
 COUNT_STATES = 200  # make bench's first states
@@ -81,12 +85,43 @@ def error_states(n: int = 40, seed: int = 3) -> np.ndarray:
                             rng.uniform(0.0, 850.0, n)])
 
 
+def rk4_gain(z: complex) -> float:
+    """|R(z)|, RK4's amplification of the mode e^(lambda t) over one step, z = lambda h: above
+    1 the step makes the mode grow (its real-axis limit is z = -2.785)."""
+    return abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24)
+
+
+def stiff_modes(speeds=(3.0, 7.0, 20.0), steps=(0.05, 0.075, 0.1)) -> list[str]:
+    """The rollout's closed loop (the model under the smoothed recovery policy, the default
+    file) linearised at straight running (r = beta = delta = 0, no torque) at each speed: its
+    steering-loop pair (the largest imaginary part) and its fastest real mode (the torque
+    servo, tau_rate / eps_tau), and RK4's gain on each at each step [s]. One line per speed."""
+    config = load_vehicle(SafetyFilter().vehicle_file)
+    x = state_symbol()
+    jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, config.backup), x)])
+    lines = []
+    for v in speeds:
+        lam = np.linalg.eigvals(np.array(jac([0.0, 0.0, v, 0.0, 0.0])))
+        pair = lam[np.argmax(np.abs(lam.imag))]
+        real = min(lam[np.abs(lam.imag) < 1e-9].real)
+        gains = "; ".join(f"h {h:g} s: {rk4_gain(h * pair):.2f}, {rk4_gain(h * real):.2f}"
+                          for h in steps)
+        lines.append(f"V {v:g} m/s: steering pair {pair.real:.1f} {pair.imag:+.1f}i 1/s, fastest "
+                     f"real mode {real:.1f} 1/s; RK4 gain (pair, real) at {gains}")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m studies.cheaper_rollout",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("variants", nargs="*", default=["stages:20", "stages:15"])
+    parser.add_argument("--modes", action="store_true",
+                        help="print the rollout's fast modes and RK4's gain on them, and stop")
     args = parser.parse_args(argv)
+    if args.modes:
+        print("\n".join(stiff_modes()))
+        return
     X, U = bench_states(SafetyFilter(), COUNT_STATES)
     fams = [Family("fixed", SafetyFilter())] + [Family(n, named_filter(n)[0])
                                                 for n in args.variants]
