@@ -1,6 +1,7 @@
 """``python -m studies.cheaper_rollout [stages:N[:EPS_DELTA] ...]``: what a cheaper rollout of the
 look-ahead barrier costs and gives back, on tuning data only. ``--modes``: why the RK4 step
-cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on them).
+cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on them), and the
+committed barrier's smoothness on gentle states by speed.
 
 Each variant is the default vehicle file with ``[backup] stages = N`` (the 1.5 s horizon kept,
 so the RK4 step grows to 1.5/N s) and, if given, another steering-loop smoothing ``eps_delta``
@@ -111,6 +112,25 @@ def stiff_modes(speeds=(3.0, 7.0, 20.0), steps=(0.05, 0.075, 0.1)) -> list[str]:
     return lines
 
 
+def speed_bands(bands=((1.0, 2.0), (2.0, 3.0), (3.0, 4.5), (4.5, 7.0)), n: int = 300,
+                seed: int = 5) -> list[str]:
+    """The committed default's barrier on gentle states (|r| <= 0.2 rad/s, |beta| <= 0.1 rad,
+    |delta| <= 0.1 rad, 0-300 N m) in each speed band [m/s]: how many keep L_f h_b within 1 %
+    under a 1e-7 relative change, and how many pass the zero request. One line per band."""
+    f, rng, lines = SafetyFilter(), np.random.default_rng(seed), []
+    for lo, hi in bands:
+        smooth = passes = 0
+        for _ in range(n):
+            x = np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(lo, hi),
+                          rng.uniform(-0.1, 0.1), rng.uniform(0.0, 300.0)])
+            lfh, lfh2 = f.terms(x)[1], f.terms(x * (1 + 1e-7))[1]
+            smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
+            passes += not f.step(x, np.zeros(2))[1].active
+        lines.append(f"V {lo:g}-{hi:g} m/s: L_f h_b smooth on {smooth}/{n}, the zero request "
+                     f"passes on {passes}/{n}")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m studies.cheaper_rollout",
                                      description=__doc__,
@@ -120,7 +140,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="print the rollout's fast modes and RK4's gain on them, and stop")
     args = parser.parse_args(argv)
     if args.modes:
-        print("\n".join(stiff_modes()))
+        print("\n".join(stiff_modes() + speed_bands()))
         return
     X, U = bench_states(SafetyFilter(), COUNT_STATES)
     fams = [Family("fixed", SafetyFilter())] + [Family(n, named_filter(n)[0])
