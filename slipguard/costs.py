@@ -77,9 +77,13 @@ _OBJECT_DIR: list[Path] = []  # this process's folder of objects, made at the fi
 
 def compiled(source: Path) -> Path:
     """``source`` compiled (-c) at the build flags with gcc's -fstack-usage, once per process:
-    the object, its ``.su`` beside it. Keyed by the file's path and bytes, so a regenerated file
-    is compiled again; safe from several threads (the bench counts on two)."""
-    key = (str(source.resolve()), hashlib.sha256(source.read_bytes()).hexdigest())
+    the object, its ``.su`` beside it. Keyed by the file's path and the bytes of it and of every
+    header beside it (those it may include), so a regenerated file is compiled again; safe from
+    several threads (the bench counts on two)."""
+    digest = hashlib.sha256(source.read_bytes())
+    for header in sorted(source.parent.glob("*.h")):
+        digest.update(header.name.encode() + header.read_bytes())
+    key = (str(source.resolve()), digest.hexdigest())
     with _GUARD:
         lock = _OBJECT_LOCKS.setdefault(key, threading.Lock())
         if not _OBJECT_DIR:
