@@ -20,6 +20,7 @@ STEER_RATE = 1.0   # rad/s
 TORQUE_RATE = 1e4  # N m/s
 TORQUE = 1e3       # N m
 SPEED = 10.0       # m/s
+WHEEL_SPEED = 10.0  # rad/s
 LGLFH_TORQUE = 1e-4  # L_g L_f h's torque entry, per N m/s
 UNIT = 1.0         # everything else (angles, rates, barrier values, friction)
 

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from golden_rule import FILTER_REAL, RTOL, SPEED, TORQUE, UNIT, within
+from golden_rule import FILTER_REAL, RTOL, SPEED, TORQUE, UNIT, WHEEL_SPEED, within
 
 HERE = Path(__file__).resolve().parent
 GENERATED = HERE.parent.parent / "generated"
@@ -108,8 +108,8 @@ PLANT_REAL = (("r_next", UNIT), ("beta_next", UNIT), ("V_next", SPEED), ("delta_
               ("tau_next", TORQUE))
 # the two-track car's full state: the five above, the wheel speeds [rad/s], the lagged
 # accelerations [m/s^2]
-TWO_TRACK_REAL = PLANT_REAL + tuple((f"{n}_next", SPEED) for n in ("omega_fl", "omega_fr",
-                                                                     "omega_rl", "omega_rr")) + (
+TWO_TRACK_REAL = PLANT_REAL + tuple((f"{n}_next", WHEEL_SPEED)
+                                    for n in ("omega_fl", "omega_fr", "omega_rl", "omega_rr")) + (
     ("ax_f_next", UNIT), ("ay_f_next", UNIT))
 
 
