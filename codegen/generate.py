@@ -67,9 +67,13 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
     if any(build.scheduled for build in builds) and not backup:
         schedule = load_schedule(config.schedule_path, config)
     out_dir.mkdir(parents=True, exist_ok=True)
-    spec = build_backup_spec(config) if backup else build_spec(config)
+    # the fixed builds (double and float) from the fixed-build configuration (its own d_margin
+    # if the file sets one), the scheduled one from the file's
+    fixed = config.fixed_build()
+    fixed_spec = build_backup_spec(fixed) if backup else build_spec(fixed)
     written = []
     for build in builds:
+        spec = fixed_spec
         if build.scheduled:
             spec = (build_backup_spec(config, scheduled=True) if backup
                     else build_scheduled_spec(config, schedule, speed_channel))

@@ -33,8 +33,15 @@ def backup_filter():
 
 
 @pytest.fixture(scope="module")
-def config():
+def file_config():
+    """The vehicle file's configuration: what the scheduled build is generated from."""
     return load_vehicle(BACKUP_VEHICLE)
+
+
+@pytest.fixture(scope="module")
+def config(file_config):
+    """What the fixed build is generated from (its own d_margin_fixed)."""
+    return file_config.fixed_build()
 
 
 def _states(n, seed, f):
@@ -248,9 +255,9 @@ def test_scheduled_build_at_the_files_mu_is_the_fixed_build(backup_filter, backu
 
 
 @pytest.mark.parametrize("mu", [0.2, 0.24, 0.45, 0.8])
-def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, config, mu):
+def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, file_config, mu):
     """The C loop at mu against CasADi's AD of the rollout unrolled at mu."""
-    terms = unrolled_terms(config, scheduled=True)
+    terms = unrolled_terms(file_config, scheduled=True)
     for x in _states(15, 4, None):
         h, lfh, _, lg = backup_sched.terms(x, mu)
         ref = np.array(terms(x, mu)).ravel()[[0, 1, 3, 4]]
@@ -258,12 +265,13 @@ def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, confi
                                    atol=1e-12 * (1 + np.abs(ref).max()))
 
 
-def test_scheduled_blend_law_at_other_frictions(backup_sched, config):
+def test_scheduled_blend_law_at_other_frictions(backup_sched, file_config):
     """Random (state, request, mu): the scheduled build's command and blend against the law
     computed from CasADi's h_b unrolled at mu and CasADi's policy (which does not depend on mu),
     in the box at mu."""
-    s = load_backup_settings(config)
-    terms, policy = unrolled_terms(config, scheduled=True), policy_function(config, s)
+    s = load_backup_settings(file_config)
+    terms, policy = (unrolled_terms(file_config, scheduled=True),
+                     policy_function(file_config, s))
     rng = np.random.default_rng(22)
     X = np.vstack([NAMED, random_states(rng, 400, backup_sched)])
     U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 4.0e4, len(X))])

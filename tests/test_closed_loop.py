@@ -169,7 +169,9 @@ def test_deep_inside_the_backup_request_passes_exactly(default_filter):
                          rng.uniform(4.0, 12.0, n), rng.uniform(-0.6, 0.6, n),
                          rng.uniform(0.0, 470.0, n)])  # inside the fixed build's 471.7 N m
     U = np.column_stack([rng.uniform(-3.0, 3.0, n), rng.uniform(-2e4, 2e4, n)])
-    h = np.asarray(unrolled_terms(load_vehicle(f.vehicle_file)).map(n)(X.T)).T[:, 0]
+    # the fixed build's barrier: from its own configuration (d_margin_fixed)
+    fixed = load_vehicle(f.vehicle_file).fixed_build()
+    h = np.asarray(unrolled_terms(fixed).map(n)(X.T)).T[:, 0]
     above = h > f.backup["blend_start"] + 1e-6
     bd, dt = f.input_bounds, f.dt
     box_ok = ((-bd["delta_max"] - X[:, 3]) / dt <= U[:, 0]) & (

@@ -179,7 +179,7 @@ def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default
     assert words["real"] == "double"
     assert float(words["alpha1"]) == config.gains.alpha1  # exact: codegen-text
     assert float(words["w_eps"]) == config.gains.w_eps  # exact: codegen-text
-    assert float(words["d_margin"]) == config.d_margin  # exact: codegen-text
+    assert float(words["d_margin"]) == config.fixed_build().d_margin  # exact: codegen-text
     sched_words = dict(w.split("=", 1) for w in sched.build_id.split()[1:])
     assert sched_words["variant"] == config.variant + "+scheduled"
     if config.variant == "backup":  # no ellipse schedule: the same inputs (the rollout takes mu)

@@ -25,8 +25,9 @@ NAMED = np.array([[0.44, -0.44, 6.5, -0.30, 415.0], [0.96, -0.61, 7.0, -0.30, 70
 
 @pytest.fixture(scope="module")
 def config(tmp_path_factory):
+    """What the switch law's fixed build is generated from (its d_margin_fixed)."""
     return load_vehicle(switch_variant(tmp_path_factory.mktemp("switch")),
-                        envelope_path_for("marty"))
+                        envelope_path_for("marty")).fixed_build()
 
 
 @pytest.fixture(scope="module")

@@ -128,6 +128,8 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
             f"{path}: [filter] key 'variant' must be one of {FILTER_VARIANTS} (got {variant!r})")
     dt = _number(fsec, "dt", f"{path}: [filter]")
     d_margin = _number(fsec, "d_margin", f"{path}: [filter]") if "d_margin" in fsec else 0.0
+    d_margin_fixed = (_number(fsec, "d_margin_fixed", f"{path}: [filter]")
+                      if "d_margin_fixed" in fsec else None)
     if dt <= 0:
         raise VehicleFileError(f"{path}: [filter] key 'dt' must be > 0 (got {dt!r})")
     tau_lo = tau_hi = None
@@ -179,7 +181,12 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
     if not 0.0 <= d_margin < ellipse.d:
         raise VehicleFileError(f"{path}: [filter] key 'd_margin' must be in [0, d) (got "
                                f"{d_margin!r}, d = {ellipse.d!r})")
-    backup = (parse_backup(data, path, flags["scheduled"], ellipse.d - d_margin)
+    if d_margin_fixed is not None and not d_margin <= d_margin_fixed < ellipse.d:
+        raise VehicleFileError(f"{path}: [filter] key 'd_margin_fixed' must be in [d_margin, d) "
+                               f"(got {d_margin_fixed!r}, d_margin = {d_margin!r}, "
+                               f"d = {ellipse.d!r})")
+    widest = d_margin if d_margin_fixed is None else d_margin_fixed
+    backup = (parse_backup(data, path, flags["scheduled"], ellipse.d - widest)
               if variant == "backup" else None)
     return VehicleConfig(path=path, vehicle=vehicle, envelope=envelope, variant=variant,
                          gains=gains, dt=dt, limits=limits, prefix=prefix, ellipse=ellipse,
@@ -187,5 +194,6 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE, envelope_path: str | Path |
                          tau_share=tau_share,
                          single_precision=flags["single_precision"],
                          scheduled=flags["scheduled"], d_margin=d_margin,
+                         d_margin_fixed=d_margin_fixed,
                          friction_aware=flags["friction_aware"], tire=vehicle_tire(data, path),
                          backup=backup)

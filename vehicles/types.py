@@ -5,7 +5,7 @@ pass on load (``config.load_vehicle`` applies them) and its unit.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -268,10 +268,21 @@ class VehicleConfig:
     tau_share: float = TAU_BELOW_SLIP
     single_precision: bool = False  # also generate a float build under '<prefix>f32_'
     d_margin: float = 0.0  # the filter's barrier uses d - d_margin (docs/filter.md)
+    # the fixed-friction builds' own margin ([filter] d_margin_fixed; d_margin unless set): they
+    # do not know the road's friction, so they may keep further inside (docs/filter.md)
+    d_margin_fixed: float | None = None
     scheduled: bool = False  # also generate the speed/friction-scheduled filter '<prefix>sched_'
     friction_aware: bool = False  # also the friction estimator and '<prefix>fa_' (needs scheduled)
     tire: MagicFormula | None = None  # the file's [tire], when it gives Cf, Cr, mu (tire.py)
     backup: BackupSettings | None = None  # the [backup] section (variant "backup" only)
+
+    def fixed_build(self) -> "VehicleConfig":
+        """The configuration a fixed-friction build is generated from: d_margin is
+        d_margin_fixed when the file sets one (the scheduled and friction-aware builds keep
+        d_margin)."""
+        if self.d_margin_fixed is None:
+            return self
+        return replace(self, d_margin=self.d_margin_fixed, d_margin_fixed=None)
 
     @property
     def schedule_path(self) -> Path:
