@@ -80,7 +80,7 @@ def test_a_fixed_build_margin_applies_to_the_fixed_builds_only(tmp_path):
                and "fa_" not in f.record.name}
     margins = {name: rec["d_margin"] for name, rec in records.items()}
     assert margins == {"slipguard_filter.json": 0.42, "slipguard_f32_filter.json": 0.42,
-                       "slipguard_sched_filter.json": 0.35}, margins
+                       "slipguard_sched_filter.json": 0.35}, margins  # exact: parsed
     for bad in ("0.3", "1.0"):  # below d_margin; not inside the ellipse (d = 1)
         text = BASE.replace("d_margin = 0.35", f"d_margin = 0.35\nd_margin_fixed = {bad}", 1)
         with pytest.raises(VehicleFileError, match="d_margin_fixed"):
