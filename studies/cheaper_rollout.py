@@ -65,11 +65,12 @@ def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         return costs.step_counts(config.prefix, X, U, folder=Path(tmp))[0]
 
 
-def gentle(f) -> tuple[int, int]:
+def gentle(f, states=None) -> tuple[int, int]:
     """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request)
-    on ``bench.gentle_states``, as tests/test_backup.py checks the default."""
+    on ``states`` (default: ``bench.gentle_states``), as tests/test_backup.py checks the
+    default."""
     smooth = passes = 0
-    for x in gentle_states(GENTLE_STATES, 31):
+    for x in gentle_states(GENTLE_STATES, 31) if states is None else states:
         _, lfh, _, _ = f.terms(x)
         _, lfh2, _, _ = f.terms(x * (1 + 1e-7))
         smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
@@ -119,13 +120,9 @@ def speed_bands(bands=((1.0, 2.0), (2.0, 3.0), (3.0, 4.5), (4.5, 7.0)), n: int =
     under a 1e-7 relative change, and how many pass the zero request. One line per band."""
     f, rng, lines = SafetyFilter(), np.random.default_rng(seed), []
     for lo, hi in bands:
-        smooth = passes = 0
-        for _ in range(n):
-            x = np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(lo, hi),
-                          rng.uniform(-0.1, 0.1), rng.uniform(0.0, 300.0)])
-            lfh, lfh2 = f.terms(x)[1], f.terms(x * (1 + 1e-7))[1]
-            smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
-            passes += not f.step(x, np.zeros(2))[1].active
+        states = [np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(lo, hi),
+                            rng.uniform(-0.1, 0.1), rng.uniform(0.0, 300.0)]) for _ in range(n)]
+        smooth, passes = gentle(f, states)
         lines.append(f"V {lo:g}-{hi:g} m/s: L_f h_b smooth on {smooth}/{n}, the zero request "
                      f"passes on {passes}/{n}")
     return lines

@@ -1,52 +1,33 @@
 """``python -m studies.two_track_runs [VEHICLE ...]``: the paper's 18 runs (its three scenarios,
-both directions, driver time constants 0.05, 0.1 and 0.2 s) on the two-track car, with the
-fixed and the friction-aware look-ahead builds of each vehicle file (default: MARTY's and the
-two other cars'). Prints per car and build the runs that spun and those that fail the scenario
-verdict (``sim.compare.scenario_verdict``: the drift held >= 2 s below 1.5 v_ref), each named.
+both directions, driver time constants 0.05, 0.1 and 0.2 s: ``sim.compare.scenario_rows``) on
+the two-track car, with the fixed and the friction-aware look-ahead builds of each vehicle file
+(default: MARTY's and the two other cars'). Prints per car and build the runs that spun and
+those that fail the scenario verdict (``sim.compare.scenario_verdict``: the drift held >= 2 s
+below 1.5 v_ref), each named, and the runs' pooled takeover, switches per second and steering
+roughness (``metrics.intervention_figures``, as ``sim.compare``'s table).
 """
 from __future__ import annotations
 
 import argparse
-import itertools
 import time
 
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.bindings.friction_aware import FrictionAwareFilter
-from slipguard.sim.compare import scenario_verdict
-from slipguard.sim.driver import TrackingDriver
-from slipguard.sim.runs import run_scenario
-from slipguard.sim.scenarios import SCENARIO_NAMES
+from slipguard.sim.compare import Family, scenario_rows
+from slipguard.sim.metrics import intervention_figures
 from slipguard.vehicles.config import DEFAULT_VEHICLE, REPO_ROOT
 
-DRIVER_T = (0.05, 0.1, 0.2)  # the paper's driver and a faster and a slower one [s]
 CARS = (DEFAULT_VEHICLE, REPO_ROOT / "vehicles/cars/bmw-320i.toml",
         REPO_ROOT / "vehicles/cars/ford-escort.toml")
 
 
-def builds(path) -> dict:
+def family(path) -> Family:
     """The fixed and friction-aware look-ahead builds of a vehicle file (the committed ones for
-    the default file)."""
+    the default file), as a ``sim.compare`` family without a told-mu build."""
     if str(path) == str(DEFAULT_VEHICLE):
-        return {"fixed": SafetyFilter(), "friction-aware": FrictionAwareFilter()}
-    return {"fixed": SafetyFilter.from_config(path),
-            "friction-aware": FrictionAwareFilter.from_config(path)}
-
-
-def runs(f) -> tuple[list[str], list[str]]:
-    """(runs that spun, runs that fail the verdict) of the 18 on the two-track car."""
-    spun, failed = [], []
-    for T, name, clockwise in itertools.product(DRIVER_T, SCENARIO_NAMES, (False, True)):
-        if isinstance(f, FrictionAwareFilter):
-            f.reset()  # each run starts from the vehicle file's friction, as the scenarios do
-        _, s = run_scenario(f, name, clockwise, driver=TrackingDriver(T_steer=T, T_torque=T),
-                            plant="two-track")
-        label = f"{s['run']} T={T:g}"
-        if s["spun_out"]:
-            spun.append(label)
-        verdict = scenario_verdict(s, f.envelope["v_ref"])
-        if verdict:
-            failed.append(f"{label} ({verdict})")
-    return spun, failed
+        return Family("fixed", SafetyFilter(), friction_aware=FrictionAwareFilter())
+    return Family("fixed", SafetyFilter.from_config(path),
+                  friction_aware=FrictionAwareFilter.from_config(path))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -57,10 +38,17 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     for path in args.vehicles:
-        for label, f in builds(path).items():
-            spun, failed = runs(f)
-            print(f"{path} {label}: spun {len(spun)} of 18 {spun}; failed the verdict "
-                  f"{len(failed)} of 18 {failed}", flush=True)
+        rows = scenario_rows([family(path)], plant="two-track")
+        for label, name in (("fixed", "fixed"), ("fixed-fa", "friction-aware")):
+            mine = [r for r in rows if r["filter"] == label]
+            spun = [f"{r['run']} T={r['driver_T']:g}" for r in mine if r["spun_out"]]
+            failed = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in mine
+                      if r["verdict"]]
+            iv = intervention_figures([r["iv_sums"] for r in mine], [r["spun_out"] for r in mine])
+            print(f"{path} {name}: spun {len(spun)} of {len(mine)} {spun}; failed the verdict "
+                  f"{len(failed)} of {len(mine)} {failed}; takeover {100 * iv['takeover']:.1f} %, "
+                  f"{iv['switches_per_s']:.2f} switches/s, steering roughness "
+                  f"{iv['steer_roughness']:.2f}x", flush=True)
     print(f"({time.perf_counter() - t0:.0f} s)")
 
 

@@ -95,15 +95,17 @@ def scenario_verdict(row: dict, v_ref: float) -> str:
     return ""
 
 
-def scenario_rows(fams: list[Family], progress: bool = False) -> list[dict]:
-    """The paper's scenarios x directions x driver speeds, every filter (told mu 0.3)."""
+def scenario_rows(fams: list[Family], progress: bool = False,
+                  plant: str = "single-track") -> list[dict]:
+    """The paper's scenarios x directions x driver speeds, every filter (told mu 0.3), on the
+    ``plant`` kind of car."""
     rows = []
     cases = list(itertools.product(fams, DRIVER_T, SCENARIO_NAMES, (False, True)))
     for fam, T, name, clockwise in tqdm(cases, desc="paper scenarios", disable=not progress,
                                         leave=False):
         driver = TrackingDriver(T_steer=T, T_torque=T)
         for label, filt in _variants(fam, 0.3):
-            _, s = run_scenario(filt, name, clockwise, driver=driver)
+            _, s = run_scenario(filt, name, clockwise, driver=driver, plant=plant)
             s.update(filter=label, driver_T=T,
                      verdict=scenario_verdict(s, fam.fixed.envelope["v_ref"]))
             rows.append(s)
