@@ -16,7 +16,9 @@ def margin_folder() -> Path:
 
 def margin_variant(d_margin: float, folder: Path) -> str:
     """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
-    margins; returns its path. Build it once (``campaign_filter``) before starting workers."""
+    margins; returns its path. Build it once (``campaign_filter``) before starting workers.
+    Only d_margin is set: were the default file to set [filter] d_margin_fixed, the copy's
+    fixed build would keep that one, and this variant would have to set it instead."""
     tag = f"m{int(round(d_margin * 100)):03d}"
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
                                  d_margin=d_margin)
