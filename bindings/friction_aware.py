@@ -16,7 +16,7 @@ import numpy as np
 from ..codegen.status import ACTIVE_RECOVERY, EstStatus, Status
 from ..vehicles.config import GENERATED_DIR, load_vehicle
 from .filter import _STATUS, NU, NX, _matrix, _vector, info_dtype
-from .library import (CompiledFilter, _envelope_for, _record, bounded_prefix, build_key,
+from .library import (CompiledFilter, envelope_for, _record, bounded_prefix, build_key,
                       cache_dir, committed, compile_extension, load_extension, publish)
 from .scheduled import ScheduledFilter
 
@@ -115,7 +115,7 @@ class FrictionAwareFilter:
         from ..codegen.generate import generate
         from ..codegen.render import Build
         path, root = Path(path), Path(cache) if cache else cache_dir()
-        envelope = Path(envelope_path) if envelope_path else _envelope_for(path, root)
+        envelope = Path(envelope_path) if envelope_path else envelope_for(path, root)
         config = load_vehicle(path, envelope)
         if not (config.scheduled and config.friction_aware):
             raise ValueError(f"{path}: a friction-aware filter needs [codegen] scheduled = true "

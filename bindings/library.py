@@ -155,7 +155,7 @@ def publish(folder: Path, make: Callable[[Path], object]) -> Path:
     return folder
 
 
-def _envelope_for(vehicle_path: Path, cache: Path) -> Path:
+def envelope_for(vehicle_path: Path, cache: Path) -> Path:
     """The envelope file whose recorded inputs are this vehicle file's: the committed one of
     its name if it matches, else one fitted earlier into the cache (keyed by those inputs,
     not by the file's bytes or name), else a new fit into the cache."""
@@ -203,7 +203,7 @@ def build(vehicle_path: Path, envelope_path: Path | None = None,
     from ..codegen.generate import builds_of, generate
     folder_root = cache or cache_dir()
     if envelope_path is None:
-        envelope_path = _envelope_for(vehicle_path, folder_root)
+        envelope_path = envelope_for(vehicle_path, folder_root)
     config = load_vehicle(vehicle_path, envelope_path)
     key = build_key(vehicle_path, config.envelope_path)
     # one folder per build (publish makes a folder once, whole): the fixed and the scheduled

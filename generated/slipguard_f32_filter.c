@@ -37,7 +37,7 @@
 #define SLIPGUARD_F32_ELLIPSE_A 2.007418155670166f  /* 1/rad^2 */
 #define SLIPGUARD_F32_ELLIPSE_B 0.6529995203018188f  /* s/rad^2 */
 #define SLIPGUARD_F32_ELLIPSE_C 0.824787437915802f  /* s^2/rad^2 */
-#define SLIPGUARD_F32_ELLIPSE_D_FILTER 0.6499999761581421f  /* -, d - d_margin */
+#define SLIPGUARD_F32_ELLIPSE_D_FILTER 0.5600000023841858f  /* -, d - d_margin */
 
 static void slipguard_f32_eval_dynamics(const slipguard_f32_real *in0, slipguard_f32_real *out0) {
   slipguard_f32_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;

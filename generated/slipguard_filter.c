@@ -37,7 +37,7 @@
 #define SLIPGUARD_ELLIPSE_A 2.0074180963872994  /* 1/rad^2 */
 #define SLIPGUARD_ELLIPSE_B 0.6529995347785826  /* s/rad^2 */
 #define SLIPGUARD_ELLIPSE_C 0.8247874515144192  /* s^2/rad^2 */
-#define SLIPGUARD_ELLIPSE_D_FILTER 0.65  /* -, d - d_margin */
+#define SLIPGUARD_ELLIPSE_D_FILTER 0.56  /* -, d - d_margin */
 
 static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *out0) {
   slipguard_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;

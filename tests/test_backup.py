@@ -17,7 +17,8 @@ from slipguard.bench import gentle_states
 from slipguard.symbolic.backup import closed_loop, policy_function, rollout_error, unrolled_terms
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.backup import load_backup_settings
-from slipguard.vehicles.config import DEFAULT_VEHICLE, load_vehicle
+from slipguard.bindings.library import cache_dir, envelope_for
+from slipguard.vehicles.config import DEFAULT_VEHICLE, VEHICLES_DIR, load_vehicle
 
 BACKUP_VEHICLE = DEFAULT_VEHICLE  # the default vehicle file selects the look-ahead method
 # drift equilibrium, drift initiation's settled state, the transition's start, random
@@ -196,10 +197,16 @@ def test_bad_input_rules(backup_filter):
         assert np.all(np.isfinite(out))
 
 
+VEHICLE_FILES = (DEFAULT_VEHICLE, *sorted((VEHICLES_DIR / "cars").glob("*.toml")))
+
+
 @pytest.mark.slow
-def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(config):
+@pytest.mark.parametrize("path", VEHICLE_FILES, ids=lambda p: p.stem)
+def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(path):
     """The terminal condition: from {q <= terminal_level} (delta at the policy's target, tau =
-    0, V 3..12 m/s) the policy keeps q below d - d_margin for 5 s (or until V < v_min)."""
+    0, V 3..12 m/s) the policy keeps q below d - d_margin for 5 s (or until V < v_min), d_margin
+    the fixed build's (the widest), for MARTY and each car (each its own fitted ellipse)."""
+    config = load_vehicle(path, envelope_for(path, cache_dir())).fixed_build()
     s = load_backup_settings(config)
     e = config.ellipse
     x = state_symbol()
@@ -217,7 +224,8 @@ def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(config):
             moving = tr[2] > config.limits.v_min
             q = e.a * tr[1] ** 2 + e.b * tr[1] * tr[0] + e.c * tr[0] ** 2
             worst = max(worst, float(q[moving].max()))
-    print(f"terminal set {s.terminal_level}: largest q reached {worst:.4f}")
+    print(f"{path.stem}: terminal set {s.terminal_level}: largest q reached {worst:.4f}, "
+          f"d - d_margin = {e.d - config.d_margin:.4f}")
     assert worst < e.d - config.d_margin
 
 
@@ -230,31 +238,30 @@ def backup_sched():
     return g
 
 
-def test_scheduled_build_at_the_files_mu_is_the_fixed_build(backup_filter, backup_sched):
-    """At the vehicle file's mu the scheduled build's terms are the fixed build's, and so are
-    its steps wherever neither torque top binds: the tops differ by design (the fixed build's
-    tau_hi, 0.55 of the friction limit, also covers a road it does not know; the scheduled
-    build's mu TAU_PER_MU, 0.85 of it at the host's mu)."""
+def test_scheduled_build_at_the_files_mu_beside_the_fixed_build(backup_filter, backup_sched,
+                                                              file_config, config):
+    """At the vehicle file's mu the scheduled build rolls out the fixed build's model; only the
+    margins differ ([filter] d_margin against the fixed build's d_margin_fixed). Every rollout
+    point's h is lower by their difference c in the fixed build, the terminal term is the same,
+    and the soft-min is monotone and shift-equivariant, so 0 <= h_b(sched) - h_b(fixed) <= c,
+    both ends reached: c where the rollout points decide, 0 where the terminal term does."""
+    c = config.d_margin - file_config.d_margin
+    assert c > 0.0  # the file sets a wider margin for the fixed build
     mu = backup_filter.vehicle["mu"]
     rng = np.random.default_rng(21)
-    X = np.vstack([NAMED, random_states(rng, 60, backup_filter)])
+    X = np.vstack([NAMED, random_states(rng, 200, backup_filter)])
     X[:, 4] = np.minimum(X[:, 4], 300.0)
-    U = np.column_stack([rng.uniform(-8.0, 8.0, len(X)), rng.uniform(-4.0e4, 1.5e4, len(X))])
-    fixed_top = backup_filter.input_bounds["tau_hi"]
-    assert fixed_top < mu * backup_sched.input_bounds["tau_per_mu"]
-    u_f, info_f = backup_filter.step_batch(X, U)
-    u_s, info_s = backup_sched.step_batch(X, U, mu)
-    np.testing.assert_allclose(info_s["h"], info_f["h"], rtol=1e-12, atol=1e-12)
+    U = np.zeros((len(X), 2))
+    _, info_f = backup_filter.step_batch(X, U)
+    _, info_s = backup_sched.step_batch(X, U, mu)
     assert np.array_equal(info_s["status"], info_f["status"])  # exact: integer
-    dt = backup_filter.dt
-    free = (X[:, 4] + np.maximum(u_f[:, 1], u_s[:, 1]) * dt < fixed_top - 1.0) & (
-        X[:, 4] + U[:, 1] * dt < fixed_top - 1.0)
-    assert free.sum() >= len(X) // 2, free.sum()
-    np.testing.assert_allclose(u_s[free], u_f[free], rtol=1e-12, atol=1e-9)
-    assert np.array_equal(info_s["active"][free], info_f["active"][free])  # exact: integer
+    ok = info_f["status"] == Status.OK  # exact: integer
+    gap = info_s["h"][ok] - info_f["h"][ok]
+    assert gap.min() >= -1e-12 and gap.max() <= c + 1e-12, (gap.min(), gap.max())
+    assert gap.max() > 0.9 * c and gap.min() < 0.1 * c, (gap.min(), gap.max())
 
 
-@pytest.mark.parametrize("mu", [0.2, 0.24, 0.45, 0.8])
+@pytest.mark.parametrize("mu", [0.2, 0.24, 0.3, 0.45, 0.8])
 def test_scheduled_loop_matches_casadi_ad_at_other_frictions(backup_sched, file_config, mu):
     """The C loop at mu against CasADi's AD of the rollout unrolled at mu."""
     terms = unrolled_terms(file_config, scheduled=True)

@@ -164,7 +164,7 @@ def test_deep_inside_the_backup_request_passes_exactly(default_filter):
     f = default_filter
     assert f.variant == "backup" and f.backup["law"] == "blend"
     rng = np.random.default_rng(8)
-    n = 4000
+    n = 6000  # about a fifth lands above blend_start inside the fixed build's 0.44 margin
     X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.8, 0.8, n),
                          rng.uniform(4.0, 12.0, n), rng.uniform(-0.6, 0.6, n),
                          rng.uniform(0.0, 470.0, n)])  # inside the fixed build's 471.7 N m

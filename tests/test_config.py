@@ -62,15 +62,21 @@ def test_a_torque_share_lowers_every_builds_box_top(tmp_path):
 @pytest.mark.slow
 def test_a_fixed_build_margin_applies_to_the_fixed_builds_only(tmp_path):
     """[filter] d_margin_fixed: the fixed builds (double and float) are generated with it as
-    their d_margin, the scheduled one keeps d_margin; unset, every build has d_margin. It must
+    their d_margin, the scheduled one keeps d_margin (the default file sets 0.44 and 0.35); unset,
+    every build has d_margin. It must
     lie in [d_margin, d), and the terminal set must lie inside the widest margin's ellipse."""
     import json
 
     from slipguard.codegen.generate import generate
 
     cfg = load_vehicle()
-    assert cfg.d_margin_fixed is None and cfg.fixed_build() is cfg  # the default file: unset
-    text = BASE.replace("d_margin = 0.35", "d_margin = 0.35\nd_margin_fixed = 0.42", 1)
+    assert cfg.d_margin == 0.35 and cfg.d_margin_fixed == 0.44  # exact: parsed
+    assert cfg.fixed_build().d_margin == 0.44 and cfg.fixed_build().d_margin_fixed is None  # exact: parsed
+    unset_text = re.sub(r"(?m)^d_margin_fixed = .*\n", "", BASE, count=1)
+    assert "d_margin_fixed =" not in unset_text
+    unset = load_vehicle(_write(tmp_path, unset_text), envelope_path=cfg.envelope_path)
+    assert unset.d_margin_fixed is None and unset.fixed_build() is unset
+    text = unset_text.replace("d_margin = 0.35", "d_margin = 0.35\nd_margin_fixed = 0.42", 1)
     wide = load_vehicle(_write(tmp_path, text), envelope_path=cfg.envelope_path)
     assert wide.d_margin == 0.35 and wide.d_margin_fixed == 0.42  # exact: parsed
     assert wide.fixed_build().d_margin == 0.42  # exact: parsed
@@ -82,11 +88,11 @@ def test_a_fixed_build_margin_applies_to_the_fixed_builds_only(tmp_path):
     assert margins == {"slipguard_filter.json": 0.42, "slipguard_f32_filter.json": 0.42,
                        "slipguard_sched_filter.json": 0.35}, margins  # exact: parsed
     for bad in ("0.3", "1.0"):  # below d_margin; not inside the ellipse (d = 1)
-        text = BASE.replace("d_margin = 0.35", f"d_margin = 0.35\nd_margin_fixed = {bad}", 1)
+        text = unset_text.replace("d_margin = 0.35", f"d_margin = 0.35\nd_margin_fixed = {bad}", 1)
         with pytest.raises(VehicleFileError, match="d_margin_fixed"):
             load_vehicle(_write(tmp_path, text), envelope_path=cfg.envelope_path)
     # [backup] terminal_level 0.5 must be < d - d_margin_fixed
-    text = BASE.replace("d_margin = 0.35", "d_margin = 0.35\nd_margin_fixed = 0.55", 1)
+    text = unset_text.replace("d_margin = 0.35", "d_margin = 0.35\nd_margin_fixed = 0.55", 1)
     with pytest.raises(VehicleFileError, match="terminal_level"):
         load_vehicle(_write(tmp_path, text), envelope_path=cfg.envelope_path)
 

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 import slipguard
-from slipguard.bindings.library import _envelope_for, build_key
+from slipguard.bindings.library import envelope_for, build_key
 from slipguard.codegen.generate import generate
 from slipguard.symbolic.envelope_fit import load_config
 from slipguard.symbolic.schedule_file import load_schedule
@@ -113,7 +113,7 @@ def test_an_old_fit_version_or_missing_inputs_are_refused(tmp_path):
 def test_from_config_refits_a_changed_car_into_its_cache(tmp_path):
     path = _changed_car(tmp_path, "mu", "0.35")
     cache = tmp_path / "cache"
-    refit = _envelope_for(path, cache)
+    refit = envelope_for(path, cache)
     assert refit.is_relative_to(cache)  # not the committed file of the same name
     f = slipguard.SafetyFilter.from_config(path, cache=cache)
     default = load_vehicle(DEFAULT_VEHICLE).ellipse
@@ -124,7 +124,7 @@ def test_from_config_refits_a_changed_car_into_its_cache(tmp_path):
     copy = tmp_path / "copy" / "marty.toml"
     copy.parent.mkdir()
     copy.write_text(BASE)
-    assert _envelope_for(copy, cache) == ENVELOPE
+    assert envelope_for(copy, cache) == ENVELOPE
 
 
 def test_comments_and_key_order_change_nothing(tmp_path):
@@ -144,7 +144,7 @@ def test_comments_and_key_order_change_nothing(tmp_path):
                               for head, keys in reversed(sections)))
     assert path.read_text() != BASE
     assert build_key(path, ENVELOPE) == key
-    assert _envelope_for(path, tmp_path / "cache") == ENVELOPE
+    assert envelope_for(path, tmp_path / "cache") == ENVELOPE
     path.write_text(_with(BASE, "alpha1", "9.0"))  # a real change does change the key
     assert build_key(path, ENVELOPE) != key
 

@@ -15,13 +15,14 @@ def margin_folder() -> Path:
 
 
 def margin_variant(d_margin: float, folder: Path) -> str:
-    """A copy of the default vehicle file with another d_margin (same ellipse), for comparing
-    margins; returns its path. Build it once (``campaign_filter``) before starting workers.
-    Only d_margin is set: were the default file to set [filter] d_margin_fixed, the copy's
-    fixed build would keep that one, and this variant would have to set it instead."""
+    """A copy of the default vehicle file whose fixed build has the barrier margin ``d_margin``
+    ([filter] d_margin_fixed; d_margin too where the new margin is below it, since d_margin <=
+    d_margin_fixed), same ellipse, for comparing margins; returns its path. Build it once
+    (``campaign_filter``) before starting workers."""
     tag = f"m{int(round(d_margin * 100)):03d}"
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 d_margin=d_margin)
+                                 d_margin_fixed=d_margin,
+                                 d_margin=min(d_margin, load_vehicle().d_margin))
     return str(path)
 
 
