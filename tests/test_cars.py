@@ -132,3 +132,28 @@ def test_the_papers_scenarios_scale_with_the_car():
     _, alone = run_scenario(car, "initiation", filtered=False)
     _, kept = run_scenario(car, "initiation")
     assert alone["spun_out"] and not kept["spun_out"] and kept["min_h"] >= -0.02
+
+
+@pytest.mark.slow
+def test_a_cars_run_time_build_is_its_committed_build():
+    """``from_config`` on a car's file builds the C that generated/ holds for it (the build the
+    golden vectors, the fuzzers, MISRA and the ARM checks cover): the same answers bit for bit
+    on random states and requests, and the same build identity."""
+    from slipguard import SafetyFilter
+    from slipguard.bindings.library import committed
+
+    path = CARS[0]
+    prefix = load_vehicle(path, ellipse=PLACEHOLDER).prefix
+    run_time, stored = SafetyFilter.from_config(path), SafetyFilter(committed(prefix))
+    assert run_time.build_id == stored.build_id  # exact: codegen-text
+    rng = np.random.default_rng(31)
+    n = 500
+    X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
+                         rng.uniform(2.0, 25.0, n), rng.uniform(-0.7, 0.7, n),
+                         rng.uniform(0.0, 1500.0, n)])
+    U = np.column_stack([rng.uniform(-8.0, 8.0, n), rng.uniform(-4e4, 4e4, n)])
+    u_a, info_a = run_time.step_batch(X, U)
+    u_b, info_b = stored.step_batch(X, U)
+    np.testing.assert_array_equal(u_a, u_b)  # exact: same-machine
+    np.testing.assert_array_equal(info_a, info_b)  # exact: same-machine (every info field)
+    assert (info_a["status"] == 0).sum() > n // 2  # exact: integer

@@ -66,8 +66,8 @@ def representatives() -> dict[str, str]:
 def test_sources_share_code_only_when_identical_under_the_prefix():
     """A file is represented by another only when their code, comments aside, differs by
     nothing but the prefix: the estimators of the two families, float and double; every other
-    build (fixed, float, scheduled, friction-aware of each family, the paper's, the car) has
-    code of its own."""
+    build (fixed, float, scheduled, friction-aware of each family, the paper's, the simulated
+    cars, the published cars' builds, whose numbers differ) has code of its own."""
     rep = representatives()
     shared = {name: r for name, r in rep.items() if name != r}
     assert shared == {"slipguard_est_filter.c": "slipguard_bounded_est_filter.c",  # exact: codegen-text

@@ -151,7 +151,8 @@ def test_comments_and_key_order_change_nothing(tmp_path):
 
 def test_vehicle_names_are_unique(tmp_path):
     names = [load_config(p).name for p in vehicle_files(VEHICLES_DIR)]
-    assert len(names) == len(set(names)) == len(list(VEHICLES_DIR.glob("*.toml")))
+    assert len(names) == len(set(names)) == len(list(VEHICLES_DIR.glob("*.toml"))) + len(
+        list((VEHICLES_DIR / "cars").glob("*.toml")))
     (tmp_path / "a.toml").write_text(BASE)
     (tmp_path / "b.toml").write_text(BASE)
     with pytest.raises(VehicleFileError, match="names must be unique"):

@@ -70,9 +70,10 @@ def vehicle_tire(data: dict[str, Any], path: Path) -> MagicFormula | None:
 
 
 def vehicle_files(folder: Path = VEHICLES_DIR) -> list[Path]:
-    """The vehicle files of ``folder`` (sorted), refused (VehicleFileError) if two share a
-    ``[vehicle] name``: the name picks the derived data files in generated/."""
-    paths = sorted(Path(folder).glob("*.toml"))
+    """The vehicle files of ``folder`` and of its ``cars/`` (the published cars other than the
+    default; each sorted), refused (VehicleFileError) if two share a ``[vehicle] name``: the
+    name picks the derived data files in generated/."""
+    paths = sorted(Path(folder).glob("*.toml")) + sorted((Path(folder) / "cars").glob("*.toml"))
     seen: dict[str, Path] = {}
     for path in paths:
         name = _read_toml(path).get("vehicle", {}).get("name")

@@ -31,10 +31,12 @@ clean:
 STRICT   := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion \
             -ffp-contract=off -O2
 # every committed build: the default vehicle file's (the look-ahead method), the one-step filter's
-# (slipguard_bounded_*), the paper's
+# (slipguard_bounded_*), the paper's, the published cars' (vehicles/cars/: bmw320i_*, escort_*)
 DOUBLES  := slipguard_filter slipguard_sched_filter slipguard_est_filter slipguard_fa_filter \
             slipguard_bounded_filter slipguard_bounded_sched_filter slipguard_bounded_est_filter \
-            slipguard_bounded_fa_filter slipguard_paper_filter
+            slipguard_bounded_fa_filter slipguard_paper_filter \
+            bmw320i_filter bmw320i_sched_filter bmw320i_est_filter bmw320i_fa_filter \
+            escort_filter escort_sched_filter escort_est_filter escort_fa_filter
 FLOATS   := slipguard_f32_filter slipguard_f32_est_filter slipguard_bounded_f32_filter \
             slipguard_bounded_f32_est_filter
 XCC      ?= arm-none-eabi-gcc

@@ -276,7 +276,8 @@ H_DIVERGED = -1.0
 # statuses equal; the float ones keep their files' 1e-5, seen: bit-identical)
 RTOL_STATEFUL = 1e-8
 STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
-            "slipguard_bounded_fa_filter")
+            "slipguard_bounded_fa_filter", "bmw320i_est_filter", "bmw320i_fa_filter",
+            "escort_est_filter", "escort_fa_filter")
 # vectors.c's builds: the default vehicle file's (the look-ahead method, ~1.4 ms a step under
 # qemu-arm: fewer generated inputs), the one-step filter's, the paper's; (tolerance against
 # x86-64, the h below which only the command and the integers are compared, inputs generated)
@@ -352,11 +353,13 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
 
     golden_files = (sorted(golden.glob("*.csv")) if golden is not None
                     and (arm / "golden").exists() else [])
-    # the stateful files at RTOL_STATEFUL; the backup's scheduled build by its -gen rule
-    # (RTOL_BACKUP, and only the commands and integers where its h is below H_DIVERGED)
+    # the stateful files at RTOL_STATEFUL; the look-ahead scheduled builds (the default's and
+    # the published cars') by the default's -gen rule (RTOL_BACKUP, and only the commands and
+    # integers where its h is below H_DIVERGED)
     sched_rule = BUILDS["sched"][:2]
+    sched_lookahead = (GOLDEN["sched"], "bmw320i_sched_filter", "escort_sched_filter")
     golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else
-                         [repr(v) for v in sched_rule] if vec.stem == GOLDEN["sched"] else [])
+                         [repr(v) for v in sched_rule] if vec.stem in sched_lookahead else [])
                    for vec in golden_files}
     # start everything, the slowest (the look-ahead builds on ARM) first
     for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):

@@ -2,10 +2,11 @@
  * family over random sequences: the default vehicle file's (slipguard_est_, slipguard_f32_est_,
  * slipguard_fa_ on the look-ahead method's scheduled build slipguard_sched_), or, built with
  * -DFUZZ_BOUNDED, the one-step filter's (slipguard_bounded_est_, ..._f32_est_, ..._fa_ on
- * slipguard_bounded_sched_). A car wandering through its range (drifts, grip, the torque
- * limit), jumps beyond it, NaN, +-Inf, huge and subnormal entries, and random ticks (the next
- * one, short and long gaps, repeats, going back, the extremes of long), with re-inits at random
- * mu0. After every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped
+ * slipguard_bounded_sched_), or, with -DFUZZ_CAR_BMW / -DFUZZ_CAR_ESCORT, a published car's
+ * (vehicles/cars/: bmw320i_ or escort_ est_, fa_ on sched_; no float build). A car wandering
+ * through its range (drifts, grip, the torque limit), jumps beyond it, NaN, +-Inf, huge and
+ * subnormal entries, and random ticks (the next one, short and long gaps, repeats, going back,
+ * the extremes of long), with re-inits at random mu0. After every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped
  * call left the state untouched, the state is finite, mu_hat in [MU_MIN, MU_MAX], P symmetric to
  * rounding and positive definite (a Cholesky factorisation succeeds), every output finite; the
  * friction-aware step equals the scheduled filter called at its mu_used, mu_used in [MU_FLOOR,
@@ -21,7 +22,33 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifdef FUZZ_BOUNDED
+#if defined(FUZZ_CAR_BMW)
+#include "bmw320i_est_filter.h"
+#include "bmw320i_fa_filter.h"
+#include "bmw320i_sched_filter.h"
+#define FAMILY "bmw320i_"
+#define ED(name) bmw320i_est_##name
+#define ED_M(name) BMW320I_EST_##name
+#define FA(name) bmw320i_fa_##name
+#define FA_M(name) BMW320I_FA_##name
+#define SC(name) bmw320i_sched_##name
+#define SC_M(name) BMW320I_SCHED_##name
+#define ACTIVE_MAX BMW320I_SCHED_ACTIVE_RECOVERY
+#define FUZZ_NO_F32 /* the cars have no float build */
+#elif defined(FUZZ_CAR_ESCORT)
+#include "escort_est_filter.h"
+#include "escort_fa_filter.h"
+#include "escort_sched_filter.h"
+#define FAMILY "escort_"
+#define ED(name) escort_est_##name
+#define ED_M(name) ESCORT_EST_##name
+#define FA(name) escort_fa_##name
+#define FA_M(name) ESCORT_FA_##name
+#define SC(name) escort_sched_##name
+#define SC_M(name) ESCORT_SCHED_##name
+#define ACTIVE_MAX ESCORT_SCHED_ACTIVE_RECOVERY
+#define FUZZ_NO_F32 /* the cars have no float build */
+#elif defined(FUZZ_BOUNDED)
 #include "slipguard_bounded_est_filter.h"
 #include "slipguard_bounded_f32_est_filter.h"
 #include "slipguard_bounded_fa_filter.h"
@@ -68,11 +95,13 @@ static int failed_shown = 0;
 #undef ES_M
 #undef ES_REAL
 #undef ES_NAME
+#ifndef FUZZ_NO_F32
 #define ES(name) EF(name)
 #define ES_M(name) EF_M(name)
 #define ES_REAL float
 #define ES_NAME "est (float)"
 #include "fuzz_est_body.h"
+#endif
 
 /* the car: a random walk over (and sometimes past) the range, with a drift's large r, beta */
 static const double lo[5] = {-3.0, -1.3, 1.0, -0.75, -2000.0};
@@ -150,10 +179,15 @@ static long fa_check(FA(state) *s, const double x[5], const double u_des[2], lon
 
 int main(int argc, char **argv) {
   long n, n_fa, i, failed = 0, cd[16] = {0}, cf[16] = {0}, cfa[16] = {0}, inits = 0;
-  long tick_d = 0, tick_f = 0, tick_a = 0;
+  long tick_d = 0, tick_a = 0;
+#ifndef FUZZ_NO_F32
+  long tick_f = 0;
+#endif
   double car[5] = {0.5, -0.4, 8.0, 0.1, 300.0};
   ED(state) sd;
+#ifndef FUZZ_NO_F32
   EF(state) sf;
+#endif
   FA(state) sa;
   int k, s;
   if (argc != 3 && argc != 4) {
@@ -164,7 +198,9 @@ int main(int argc, char **argv) {
   n_fa = argc == 4 ? atol(argv[3]) : n;
   rng_state ^= (unsigned long long)atol(argv[2]) * 0xD1B54A32D192ED03ULL;
   ED(init)(&sd, 0.6);
+#ifndef FUZZ_NO_F32
   EF(init)(&sf, 0.6f);
+#endif
   FA(init)(&sa, 0.6);
   for (i = 0; i < n; ++i) {
     double x[5], u_des[2];
@@ -172,7 +208,9 @@ int main(int argc, char **argv) {
     if (pick < 2) { /* re-init, sometimes with a mu0 out of range */
       const double mu0 = draw_mu0();
       ED(init)(&sd, mu0);
+#ifndef FUZZ_NO_F32
       EF(init)(&sf, (float)mu0);
+#endif
       FA(init)(&sa, mu0);
       ++inits;
     }
@@ -188,10 +226,14 @@ int main(int argc, char **argv) {
     u_des[0] = uniform(-10.0, 10.0);
     u_des[1] = next_u64() % 50 ? uniform(-6e4, 6e4) : (double)NAN;
     tick_d = next_tick(sd.started ? sd.last_tick : tick_d);
+#ifndef FUZZ_NO_F32
     tick_f = next_tick(sf.started ? sf.last_tick : tick_f);
+#endif
     tick_a = next_tick(sa.est.started ? sa.est.last_tick : tick_a);
     failed += ED(fuzz_step)(&sd, x, tick_d, cd);
+#ifndef FUZZ_NO_F32
     failed += EF(fuzz_step)(&sf, x, tick_f, cf);
+#endif
     if (i < n_fa) failed += fa_check(&sa, x, u_des, tick_a, cfa);
     if (next_u64() % 1000 == 0) { /* NULL pointers */
       ED(out) out;
@@ -204,14 +246,21 @@ int main(int argc, char **argv) {
   }
   printf("statuses (estimator, double):");
   for (s = 0; s < 8; ++s) printf(" %s=%ld", ED(status_name)(s), cd[s]);
+#ifndef FUZZ_NO_F32
   printf("\nstatuses (estimator, float): ");
   for (s = 0; s < 8; ++s) printf(" %s=%ld", EF(status_name)(s), cf[s]);
+#endif
   printf("\nexcited / jumped: double %ld / %ld, float %ld / %ld; re-inits %ld\n", cd[8], cd[9],
          cf[8], cf[9], inits);
   printf("statuses (friction-aware):   ");
   for (s = 0; s < 10; ++s) printf(" %s=%ld", SC(status_name)(s), cfa[s]);
   printf("\nfriction-aware active / recovery: %ld / %ld", cfa[14], cfa[15]);
-  printf("\nfuzz_est (" FAMILY "): %ld steps x 2 estimators + %ld of the friction-aware filter, "
-         "%ld failed\n", n, n_fa < n ? n_fa : n, failed);
+#ifdef FUZZ_NO_F32
+#define ESTIMATORS "1 estimator"
+#else
+#define ESTIMATORS "2 estimators"
+#endif
+  printf("\nfuzz_est (" FAMILY "): %ld steps x " ESTIMATORS " + %ld of the friction-aware "
+         "filter, %ld failed\n", n, n_fa < n ? n_fa : n, failed);
   return failed != 0;
 }

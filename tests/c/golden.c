@@ -3,7 +3,8 @@
  * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW]] (the file's first line names the
  * build by its prefix: the default vehicle file's look-ahead builds slipguard_, slipguard_f32_,
  * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
- * the same under slipguard_bounded_; slipguard_paper_; plant, two_track: the simulated cars).
+ * the same under slipguard_bounded_; slipguard_paper_; plant, two_track: the simulated cars;
+ * the published cars' bmw320i_ and escort_ builds: fixed, sched_, est_, fa_).
  *
  * Tolerance, the same as tests/test_golden.py (see tests/golden/vectors.py): a real output
  * matches when |got - want| <= rtol |want| + rtol SCALE, SCALE the column's natural unit given
@@ -39,6 +40,14 @@
 #include "slipguard_paper_filter.h"
 #include "slipguard_plant.h"
 #include "slipguard_two_track.h"
+#include "bmw320i_filter.h"
+#include "bmw320i_sched_filter.h"
+#include "bmw320i_est_filter.h"
+#include "bmw320i_fa_filter.h"
+#include "escort_filter.h"
+#include "escort_sched_filter.h"
+#include "escort_est_filter.h"
+#include "escort_fa_filter.h"
 
 #define MAXCOL 64
 #define LINE 8192
@@ -73,6 +82,8 @@ FIXED_RUNNER(slipguard_f32_, slipguard_f32_real)
 FIXED_RUNNER(slipguard_bounded_, slipguard_bounded_real)
 FIXED_RUNNER(slipguard_bounded_f32_, slipguard_bounded_f32_real)
 FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
+FIXED_RUNNER(bmw320i_, bmw320i_real)
+FIXED_RUNNER(escort_, escort_real)
 
 #define SCHED_RUNNER(P)                                                                  \
   static int run_##P(const double *in, double *r, long *k) {                            \
@@ -96,6 +107,8 @@ FIXED_RUNNER(slipguard_paper_, slipguard_paper_real)
   }
 SCHED_RUNNER(slipguard_sched_)
 SCHED_RUNNER(slipguard_bounded_sched_)
+SCHED_RUNNER(bmw320i_sched_)
+SCHED_RUNNER(escort_sched_)
 
 /* The stateful builds: the file is one sequence, read in order; in[0] != 0: init(in[1]) first.
  * The float estimator's inputs are float values in the file (converted exactly). */
@@ -123,6 +136,8 @@ EST_RUNNER(slipguard_est_, double)
 EST_RUNNER(slipguard_f32_est_, float)
 EST_RUNNER(slipguard_bounded_est_, double)
 EST_RUNNER(slipguard_bounded_f32_est_, float)
+EST_RUNNER(bmw320i_est_, double)
+EST_RUNNER(escort_est_, double)
 
 #define FA_RUNNER(P)                                                                     \
   static int run_##P(const double *in, double *r, long *k) {                            \
@@ -156,6 +171,8 @@ EST_RUNNER(slipguard_bounded_f32_est_, float)
   }
 FA_RUNNER(slipguard_fa_)
 FA_RUNNER(slipguard_bounded_fa_)
+FA_RUNNER(bmw320i_fa_)
+FA_RUNNER(escort_fa_)
 
 static int run_plant(const double *in, double *r, long *k) {
   (void)k;
@@ -188,6 +205,15 @@ static const struct kind KINDS[] = {
     {"slipguard_bounded_f32_est_", 8, 6, 3, run_slipguard_bounded_f32_est_},
     {"slipguard_bounded_fa_", 10, 13, 7, run_slipguard_bounded_fa_},
     {"slipguard_paper_", 7, 9, 3, run_slipguard_paper_},
+    /* the published cars (vehicles/cars/) */
+    {"bmw320i_", 7, 9, 3, run_bmw320i_},
+    {"bmw320i_sched_", 8, 9, 4, run_bmw320i_sched_},
+    {"bmw320i_est_", 8, 6, 3, run_bmw320i_est_},
+    {"bmw320i_fa_", 10, 13, 7, run_bmw320i_fa_},
+    {"escort_", 7, 9, 3, run_escort_},
+    {"escort_sched_", 8, 9, 4, run_escort_sched_},
+    {"escort_est_", 8, 6, 3, run_escort_est_},
+    {"escort_fa_", 10, 13, 7, run_escort_fa_},
     {"plant", 27, 5, 0, run_plant},
     {"two_track", SLIPGUARD_TWO_TRACK_NX + 2 + SLIPGUARD_TWO_TRACK_NP, SLIPGUARD_TWO_TRACK_NX, 0,
      run_two_track},

@@ -15,7 +15,8 @@
 #     double, float and scheduled at a random mu: ~100x costlier a step), and tests/c/fuzz_est.c
 #     for each family (FUZZ_N steps of the friction estimator's double and float builds; the
 #     friction-aware filter on all of them for the one-step family, on FUZZ_N / 10 for the
-#     backup's).
+#     backup's); tests/c/fuzz_cars.c and fuzz_est.c likewise for each published car's builds
+#     (vehicles/cars/).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 FUZZ_N=${FUZZ_N:-100000}
@@ -75,6 +76,13 @@ for cc in "${compilers[@]}"; do
     echo "tests/c/fuzz.c"; echo "tests/c/fuzz_backup.c"
     echo "tests/c/fuzz_est.c fuzz_est_slipguard_"
     echo "tests/c/fuzz_est.c fuzz_est_slipguard_bounded_ -DFUZZ_BOUNDED"
+    for car in bmw320i escort; do
+      for b in _ sched_ est_ fa_; do echo "$GEN/${car}_${b#_}filter.c"; done
+    done
+    echo "tests/c/fuzz_cars.c fuzz_cars_bmw320i_"
+    echo "tests/c/fuzz_cars.c fuzz_cars_escort_ -DFUZZ_CAR_ESCORT"
+    echo "tests/c/fuzz_est.c fuzz_est_bmw320i_ -DFUZZ_CAR_BMW"
+    echo "tests/c/fuzz_est.c fuzz_est_escort_ -DFUZZ_CAR_ESCORT"
   } | objects "$san" $cc $STRICT -O1 -g $SAN -I"$GEN"
   link() { local exe=$1; shift; $cc $SAN "$@" -lm -o "$san/$exe"; }
   # the one-step filter's builds: FUZZ_N inputs
@@ -93,6 +101,15 @@ for cc in "${compilers[@]}"; do
     link "fuzz_est_$family" "$san/fuzz_est_$family.o" "$san/${family}est_filter.o" \
       "$san/${family}f32_est_filter.o" "$san/${family}fa_filter.o" "$san/${family}sched_filter.o"
     run_san "$san/fuzz_est_$family" "$FUZZ_N" 1 "$n_fa" | sed "s/^/ctest [$cc] asan+ubsan /"
+  done
+  # the published cars' builds (vehicles/cars/): fixed and scheduled on FUZZ_N / 10 inputs, the
+  # estimator on FUZZ_N steps and the friction-aware filter on the first tenth of them
+  for car in bmw320i_ escort_; do
+    link "fuzz_cars_$car" "$san/fuzz_cars_$car.o" "$san/${car}filter.o" "$san/${car}sched_filter.o"
+    run_san "$san/fuzz_cars_$car" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+    link "fuzz_est_$car" "$san/fuzz_est_$car.o" "$san/${car}est_filter.o" "$san/${car}fa_filter.o" \
+      "$san/${car}sched_filter.o"
+    run_san "$san/fuzz_est_$car" "$FUZZ_N" 1 "$((FUZZ_N / 10))" | sed "s/^/ctest [$cc] asan+ubsan /"
   done
 done
 echo "ctest: ${#compilers[@]} compiler(s) (${compilers[*]}): all passed"

@@ -47,11 +47,14 @@ from golden_rule import FILTER_REAL, RTOL, SPEED, TORQUE, UNIT, WHEEL_SPEED, wit
 HERE = Path(__file__).resolve().parent
 GENERATED = HERE.parent.parent / "generated"
 # the default vehicle file's builds (the look-ahead method), the one-step filter's, the paper's,
-# the car
+# the simulated cars
 FAMILY = ("filter", "f32_filter", "sched_filter", "est_filter", "f32_est_filter", "fa_filter")
+# the published cars' builds (vehicles/cars/: fixed, scheduled, estimator, friction-aware)
+CAR_FAMILY = ("filter", "sched_filter", "est_filter", "fa_filter")
 NAMES = (tuple(f"slipguard_{b}" for b in FAMILY)
          + tuple(f"slipguard_bounded_{b}" for b in FAMILY)
-         + ("slipguard_paper_filter", "slipguard_plant", "slipguard_two_track"))
+         + ("slipguard_paper_filter", "slipguard_plant", "slipguard_two_track")
+         + tuple(f"{car}_{b}" for car in ("bmw320i", "escort") for b in CAR_FAMILY))
 # Fixed per file (a new build gets a new one). The one-step builds keep the seeds their files had
 # when they were the default's (slipguard_filter.csv ... then), the default's fixed build the
 # one slipguard_backup_filter.csv had: the same inputs, so a file can be compared with its past.
@@ -62,7 +65,10 @@ SEEDS = {"slipguard_bounded_filter": 1000, "slipguard_bounded_f32_filter": 1001,
          "slipguard_f32_filter": 1008, "slipguard_sched_filter": 1009,
          "slipguard_est_filter": 1010, "slipguard_fa_filter": 1011,
          "slipguard_f32_est_filter": 1012, "slipguard_bounded_f32_est_filter": 1013,
-         "slipguard_two_track": 1014}
+         "slipguard_two_track": 1014,
+         "bmw320i_filter": 1015, "bmw320i_sched_filter": 1016, "bmw320i_est_filter": 1017,
+         "bmw320i_fa_filter": 1018, "escort_filter": 1019, "escort_sched_filter": 1020,
+         "escort_est_filter": 1021, "escort_fa_filter": 1022}
 # the simulated cars have no record: their kind is their name's
 CARS = {"slipguard_plant": "plant", "slipguard_two_track": "two_track"}
 
