@@ -275,6 +275,13 @@ H_DIVERGED = -1.0
 # across platforms the double ones are compared at this tolerance (seen: <= ~1e-10 relative,
 # statuses equal; the float ones keep their files' 1e-5, seen: bit-identical)
 RTOL_STATEFUL = 1e-8
+# The published cars' fixed look-ahead builds: their golden rows from below V_SLOW (a rollout
+# that slow is outside RK4's stability for its steering modes, docs/limitations.md, and its
+# derivatives are ill-conditioned: seen, 2 of the Escort's 333 rows, at 2.2 and 2.4 m/s, with
+# L_f h_b near -6e5, moved by up to 2e-6 relative, commands and integers equal) and those where
+# the rollout diverged (h < H_DIVERGED) are compared on the commands and the integers only
+V_SLOW = 4.3
+CAR_FIXED = ("bmw320i_filter", "escort_filter")
 STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
             "slipguard_bounded_fa_filter", "bmw320i_est_filter", "bmw320i_fa_filter",
             "escort_est_filter", "escort_fa_filter")
@@ -282,6 +289,7 @@ STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_es
 # qemu-arm: fewer generated inputs), the one-step filter's, the paper's; (tolerance against
 # x86-64, the h below which only the command and the integers are compared, inputs generated)
 N_GEN, N_GEN_BACKUP, N_VALID, N_VALID_BACKUP = 20000, 4000, 100000, 5000
+CAR_FIXED_RULE = (RTOL_DOUBLE, H_DIVERGED, V_SLOW)
 BUILDS = {"filter": (RTOL_DOUBLE, None, N_GEN_BACKUP),
           "f32": (RTOL_FLOAT, None, N_GEN_BACKUP),
           "sched": (RTOL_BACKUP, H_DIVERGED, N_GEN_BACKUP),
@@ -359,7 +367,8 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
     sched_rule = BUILDS["sched"][:2]
     sched_lookahead = (GOLDEN["sched"], "bmw320i_sched_filter", "escort_sched_filter")
     golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else
-                         [repr(v) for v in sched_rule] if vec.stem in sched_lookahead else [])
+                         [repr(v) for v in sched_rule] if vec.stem in sched_lookahead else
+                         [repr(v) for v in CAR_FIXED_RULE] if vec.stem in CAR_FIXED else [])
                    for vec in golden_files}
     # start everything, the slowest (the look-ahead builds on ARM) first
     for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):

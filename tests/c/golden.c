@@ -1,7 +1,7 @@
 /* Golden vectors (tests/golden/<name>.csv, written by tests/golden/vectors.py from the Python
  * API): run the C step of each committed build and of the simulated car on the file's inputs
- * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW]] (the file's first line names the
- * build by its prefix: the default vehicle file's look-ahead builds slipguard_, slipguard_f32_,
+ * and compare with its outputs. Usage: golden FILE [RTOL [H_BELOW [V_BELOW]]] (the file's first
+ * line names the build by its prefix: the default vehicle file's look-ahead builds slipguard_, slipguard_f32_,
  * slipguard_sched_, slipguard_est_, slipguard_f32_est_, slipguard_fa_; the one-step filter's
  * the same under slipguard_bounded_; slipguard_paper_; plant, two_track: the simulated cars;
  * the published cars' bmw320i_ and escort_ builds: fixed, sched_, est_, fa_).
@@ -17,7 +17,10 @@
  * tolerance a build used. With H_BELOW, rows whose h (column real:h) is below it are compared on
  * the commands (real:u_out*) and the integers only: for a look-ahead build run against another
  * platform's libm, whose rollout diverges far outside the set and carries a last bit there to
- * large differences in h_b and its derivatives (examples/ecu/armcheck.py, the same rule).
+ * large differences in h_b and its derivatives (examples/ecu/armcheck.py, the same rule). With
+ * V_BELOW too, rows whose input x_V is below it likewise: a rollout from a speed that slow is
+ * outside RK4's stability for the rollout's steering modes, and its derivatives are
+ * ill-conditioned (docs/limitations.md).
  * Built with the strict flags and -O2 -ffp-contract=off (as the extension): on this machine
  * the answers are the files' bit for bit; the tolerance is for a refactor that moves a bit. */
 #include <math.h>
@@ -253,15 +256,23 @@ int main(int argc, char **argv) {
   FILE *fh;
   long rows = 0, expected_rows = 0, bad_rows = 0, bad_values = 0, lineno = 3, identical = 0,
        n_values = 0, commands_only = 0;
-  int n, i, h_col = -1, floor_given = 0;
-  double h_below = 0.0;
-  /* golden FILE [RTOL [H_BELOW]]: RTOL replaces the file's tolerance, for a run against another
-   * platform's libm (a stateful sequence carries last-bit differences forward); H_BELOW above */
-  if (argc < 2 || argc > 4 || (fh = fopen(argv[1], "r")) == NULL) {
-    printf("usage: golden FILE [RTOL [H_BELOW]]\n");
+  int n, i, h_col = -1, v_col = -1, floor_given = 0, slow_given = 0;
+  double h_below = 0.0, v_below = 0.0;
+  /* golden FILE [RTOL [H_BELOW [V_BELOW]]]: RTOL replaces the file's tolerance, for a run
+   * against another platform's libm (a stateful sequence carries last-bit differences
+   * forward); H_BELOW and V_BELOW above */
+  if (argc < 2 || argc > 5 || (fh = fopen(argv[1], "r")) == NULL) {
+    printf("usage: golden FILE [RTOL [H_BELOW [V_BELOW]]]\n");
     return 2;
   }
-  if (argc == 4) {
+  if (argc == 5) {
+    if (sscanf(argv[4], "%lf", &v_below) != 1 || !isfinite(v_below)) {
+      printf("golden: V_BELOW must be a finite number\n");
+      return 2;
+    }
+    slow_given = 1;
+  }
+  if (argc >= 4) {
     if (sscanf(argv[3], "%lf", &h_below) != 1 || !isfinite(h_below)) {
       printf("golden: H_BELOW must be a finite number\n");
       return 2;
@@ -298,6 +309,12 @@ int main(int argc, char **argv) {
     }
     if (strncmp(col, "real:h@", 7) == 0) h_col = i;
   }
+  for (i = 0; i < kind->n_in; ++i)
+    if (strcmp(names[i], "in:x_V") == 0) v_col = i;
+  if (slow_given && v_col < 0) {
+    printf("golden: %s: V_BELOW given but the file has no in:x_V column\n", argv[1]);
+    return 2;
+  }
   if (floor_given && h_col < 0) {
     printf("golden: %s: H_BELOW given but the file has no real:h column\n", argv[1]);
     return 2;
@@ -325,7 +342,7 @@ int main(int argc, char **argv) {
       printf("golden: %s:%ld: return value differs from info.status\n", argv[1], lineno);
       row_bad = 1;
     }
-    diverged = floor_given && want[h_col] < h_below;
+    diverged = (floor_given && want[h_col] < h_below) || (slow_given && in[v_col] < v_below);
     commands_only += diverged;
     for (i = 0; i < kind->n_real; ++i) {
       if (diverged && strncmp(names[kind->n_in + i], "real:u_out", 10) != 0) continue;
@@ -366,7 +383,10 @@ int main(int argc, char **argv) {
   printf("golden %s: %ld rows, %ld outside rtol %g (+ rtol x column scale), %ld values off; "
          "%ld of %ld reals bit for bit, worst |got - want| / (|want| + scale) %.3g", kind_name,
          rows, bad_rows, rtol, bad_values, identical, n_values, worst);
-  if (floor_given)
+  if (slow_given)
+    printf("; %ld rows with h < %g or V < %g compared on u_out and the integers only",
+           commands_only, h_below, v_below);
+  else if (floor_given)
     printf("; %ld rows with h < %g compared on u_out and the integers only", commands_only,
            h_below);
   printf("\n");
