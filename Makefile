@@ -71,10 +71,12 @@ tools:
 # one program, fuzzing under ASan+UBSan. FUZZ_N inputs (make fuzz: the full 10^6).
 FUZZ_N ?= 100000
 ctest: tools
-	FUZZ_N=$(FUZZ_N) bash tests/c/run_ctest.sh
+	FUZZ_N=$(FUZZ_N) FUZZ_CARS="$(FUZZ_CARS)" bash tests/c/run_ctest.sh
 
+# make fuzz: every harness with 10^6 inputs, every published car's builds fuzzed (make ctest
+# fuzzes one car's, the BMW's, standing for both: their C differs only in its numbers)
 fuzz:
-	$(MAKE) ctest FUZZ_N=1000000
+	$(MAKE) ctest FUZZ_N=1000000 FUZZ_CARS="bmw320i_ escort_"
 
 # The generated C on 32-bit ARM (examples/ecu, make cross and make qemu there): bare-metal
 # objects for Cortex-M7 and Cortex-R5 (sizes, .data/.bss 0, stack) and the ARM Linux build run

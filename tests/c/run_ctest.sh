@@ -15,11 +15,13 @@
 #     double, float and scheduled at a random mu: ~100x costlier a step), and tests/c/fuzz_est.c
 #     for each family (FUZZ_N steps of the friction estimator's double and float builds; the
 #     friction-aware filter on all of them for the one-step family, on FUZZ_N / 10 for the
-#     backup's); tests/c/fuzz_cars.c and fuzz_est.c likewise for each published car's builds
-#     (vehicles/cars/).
+#     backup's); tests/c/fuzz_cars.c and fuzz_est.c likewise for the published cars' builds
+#     (vehicles/cars/: FUZZ_CARS, the BMW's by default, both under make fuzz).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 FUZZ_N=${FUZZ_N:-100000}
+# the published cars whose builds are fuzzed (make fuzz: both; their golden vectors run for all)
+FUZZ_CARS=${FUZZ_CARS:-bmw320i_}
 OUT=${CTEST_OUT:-build/ctest}
 STRICT="-std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion -ffp-contract=off"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
@@ -76,13 +78,16 @@ for cc in "${compilers[@]}"; do
     echo "tests/c/fuzz.c"; echo "tests/c/fuzz_backup.c"
     echo "tests/c/fuzz_est.c fuzz_est_slipguard_"
     echo "tests/c/fuzz_est.c fuzz_est_slipguard_bounded_ -DFUZZ_BOUNDED"
-    for car in bmw320i escort; do
-      for b in _ sched_ est_ fa_; do echo "$GEN/${car}_${b#_}filter.c"; done
+    for car in $FUZZ_CARS; do
+      for b in _ sched_ est_ fa_; do echo "$GEN/${car}${b#_}filter.c"; done
+      case $car in  # (no trailing blank on a line: xargs -L1 would join it to the next)
+        bmw320i_) echo "tests/c/fuzz_cars.c fuzz_cars_$car"
+                  echo "tests/c/fuzz_est.c fuzz_est_$car -DFUZZ_CAR_BMW" ;;
+        escort_) echo "tests/c/fuzz_cars.c fuzz_cars_$car -DFUZZ_CAR_ESCORT"
+                 echo "tests/c/fuzz_est.c fuzz_est_$car -DFUZZ_CAR_ESCORT" ;;
+        *) echo "ctest: no fuzz harness for the car $car" >&2; exit 1 ;;
+      esac
     done
-    echo "tests/c/fuzz_cars.c fuzz_cars_bmw320i_"
-    echo "tests/c/fuzz_cars.c fuzz_cars_escort_ -DFUZZ_CAR_ESCORT"
-    echo "tests/c/fuzz_est.c fuzz_est_bmw320i_ -DFUZZ_CAR_BMW"
-    echo "tests/c/fuzz_est.c fuzz_est_escort_ -DFUZZ_CAR_ESCORT"
   } | objects "$san" $cc $STRICT -O1 -g $SAN -I"$GEN"
   link() { local exe=$1; shift; $cc $SAN "$@" -lm -o "$san/$exe"; }
   # the one-step filter's builds: FUZZ_N inputs
@@ -102,9 +107,10 @@ for cc in "${compilers[@]}"; do
       "$san/${family}f32_est_filter.o" "$san/${family}fa_filter.o" "$san/${family}sched_filter.o"
     run_san "$san/fuzz_est_$family" "$FUZZ_N" 1 "$n_fa" | sed "s/^/ctest [$cc] asan+ubsan /"
   done
-  # the published cars' builds (vehicles/cars/): fixed and scheduled on FUZZ_N / 10 inputs, the
-  # estimator on FUZZ_N steps and the friction-aware filter on the first tenth of them
-  for car in bmw320i_ escort_; do
+  # the published cars' builds (vehicles/cars/; FUZZ_CARS of them): fixed and scheduled on
+  # FUZZ_N / 10 inputs, the estimator on FUZZ_N steps and the friction-aware filter on the first
+  # tenth of them
+  for car in $FUZZ_CARS; do
     link "fuzz_cars_$car" "$san/fuzz_cars_$car.o" "$san/${car}filter.o" "$san/${car}sched_filter.o"
     run_san "$san/fuzz_cars_$car" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
     link "fuzz_est_$car" "$san/fuzz_est_$car.o" "$san/${car}est_filter.o" "$san/${car}fa_filter.o" \
