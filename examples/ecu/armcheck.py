@@ -19,6 +19,7 @@ not, 2 on unusable input.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import re
@@ -31,7 +32,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 # the golden vectors' rule and units, from this checkout's tests/golden (standard library only)
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests" / "golden"))
+CHECKOUT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(CHECKOUT / "tests" / "golden"))
 from golden_rule import (FILTER_REAL, RTOL, STEER_RATE, TORQUE, TORQUE_RATE,  # noqa: E402
                          UNIT, within)
 
@@ -281,10 +283,6 @@ RTOL_STATEFUL = 1e-8
 # L_f h_b near -6e5, moved by up to 2e-6 relative, commands and integers equal) and those where
 # the rollout diverged (h < H_DIVERGED) are compared on the commands and the integers only
 V_SLOW = 4.3
-CAR_FIXED = ("bmw320i_filter", "escort_filter")
-STATEFUL = ("slipguard_est_filter", "slipguard_fa_filter", "slipguard_bounded_est_filter",
-            "slipguard_bounded_fa_filter", "bmw320i_est_filter", "bmw320i_fa_filter",
-            "escort_est_filter", "escort_fa_filter")
 # vectors.c's builds: the default vehicle file's (the look-ahead method, ~1.4 ms a step under
 # qemu-arm: fewer generated inputs), the one-step filter's, the paper's; (tolerance against
 # x86-64, the h below which only the command and the integers are compared, inputs generated)
@@ -302,6 +300,26 @@ FLOAT_PAIRS = (("bounded_f32", "bounded", N_VALID, N_GEN), ("f32", "filter", N_V
 # x86-64 glibc picks FMA/AVX2 builds of sin, cos, tan, atan2, exp... at run time; off, the host
 # runs the same generic libm code as ARM glibc
 NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
+
+
+def golden_rule_args(name: str) -> tuple:
+    """The golden program's RTOL [H_BELOW [V_BELOW]] for build ``name`` on ARM against the
+    files written on x86-64, from its record (generated/NAME.json; the simulated cars have
+    none: the files' own rule): the double stateful builds (estimators, friction-aware filters)
+    at RTOL_STATEFUL; the look-ahead scheduled builds by the default's -gen rule (RTOL_BACKUP,
+    commands and integers only where h < H_DIVERGED); the published cars' fixed look-ahead
+    builds (vehicles/cars/) by CAR_FIXED_RULE; every other build by its file's rule."""
+    path = CHECKOUT / "generated" / f"{name}.json"
+    if not path.exists():
+        return ()
+    rec = json.loads(path.read_text())
+    if rec.get("kind") in ("estimator", "friction_aware"):
+        return (RTOL_STATEFUL,) if rec["real"] == "double" else ()
+    if rec.get("variant") != "backup" or rec["real"] != "double":
+        return ()
+    if rec["scheduled"]:
+        return BUILDS["sched"][:2]
+    return CAR_FIXED_RULE if rec["vehicle_file"].startswith("vehicles/cars/") else ()
 
 
 def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | None) -> int:
@@ -361,15 +379,7 @@ def qemu_checks(qemu: str, host: Path, arm: Path, drive: Path, golden: Path | No
 
     golden_files = (sorted(golden.glob("*.csv")) if golden is not None
                     and (arm / "golden").exists() else [])
-    # the stateful files at RTOL_STATEFUL; the look-ahead scheduled builds (the default's and
-    # the published cars') by the default's -gen rule (RTOL_BACKUP, and only the commands and
-    # integers where its h is below H_DIVERGED)
-    sched_rule = BUILDS["sched"][:2]
-    sched_lookahead = (GOLDEN["sched"], "bmw320i_sched_filter", "escort_sched_filter")
-    golden_rtol = {vec: ([repr(RTOL_STATEFUL)] if vec.stem in STATEFUL else
-                         [repr(v) for v in sched_rule] if vec.stem in sched_lookahead else
-                         [repr(v) for v in CAR_FIXED_RULE] if vec.stem in CAR_FIXED else [])
-                   for vec in golden_files}
+    golden_rtol = {vec: [repr(v) for v in golden_rule_args(vec.stem)] for vec in golden_files}
     # start everything, the slowest (the look-ahead builds on ARM) first
     for f32, dbl, n_valid, n_gen in reversed(FLOAT_PAIRS):
         for _, a32, adbl, _ in float_sets(f32, dbl, n_valid, n_gen):
