@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import random_states
 from slipguard import campaign
 from slipguard.vehicles.config import VEHICLES_DIR, Ellipse, load_vehicle
 from slipguard.vehicles.errors import VehicleFileError
@@ -148,9 +149,7 @@ def test_a_cars_run_time_build_is_its_committed_build():
     assert run_time.build_id == stored.build_id  # exact: codegen-text
     rng = np.random.default_rng(31)
     n = 500
-    X = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
-                         rng.uniform(2.0, 25.0, n), rng.uniform(-0.7, 0.7, n),
-                         rng.uniform(0.0, 1500.0, n)])
+    X = random_states(rng, n, stored)  # the car's own ranges (its stop, its friction limit)
     U = np.column_stack([rng.uniform(-8.0, 8.0, n), rng.uniform(-4e4, 4e4, n)])
     u_a, info_a = run_time.step_batch(X, U)
     u_b, info_b = stored.step_batch(X, U)

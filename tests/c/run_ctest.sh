@@ -15,7 +15,7 @@
 #     double, float and scheduled at a random mu: ~100x costlier a step), and tests/c/fuzz_est.c
 #     for each family (FUZZ_N steps of the friction estimator's double and float builds; the
 #     friction-aware filter on all of them for the one-step family, on FUZZ_N / 10 for the
-#     backup's); tests/c/fuzz_cars.c and fuzz_est.c likewise for the published cars' builds
+#     backup's); fuzz_backup.c and fuzz_est.c likewise for the published cars' builds
 #     (vehicles/cars/: FUZZ_CARS, the BMW's by default, both under make fuzz).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -81,9 +81,9 @@ for cc in "${compilers[@]}"; do
     for car in $FUZZ_CARS; do
       for b in _ sched_ est_ fa_; do echo "$GEN/${car}${b#_}filter.c"; done
       case $car in  # (no trailing blank on a line: xargs -L1 would join it to the next)
-        bmw320i_) echo "tests/c/fuzz_cars.c fuzz_cars_$car"
+        bmw320i_) echo "tests/c/fuzz_backup.c fuzz_backup_$car -DFUZZ_CAR_BMW"
                   echo "tests/c/fuzz_est.c fuzz_est_$car -DFUZZ_CAR_BMW" ;;
-        escort_) echo "tests/c/fuzz_cars.c fuzz_cars_$car -DFUZZ_CAR_ESCORT"
+        escort_) echo "tests/c/fuzz_backup.c fuzz_backup_$car -DFUZZ_CAR_ESCORT"
                  echo "tests/c/fuzz_est.c fuzz_est_$car -DFUZZ_CAR_ESCORT" ;;
         *) echo "ctest: no fuzz harness for the car $car" >&2; exit 1 ;;
       esac
@@ -111,8 +111,9 @@ for cc in "${compilers[@]}"; do
   # FUZZ_N / 10 inputs, the estimator on FUZZ_N steps and the friction-aware filter on the first
   # tenth of them
   for car in $FUZZ_CARS; do
-    link "fuzz_cars_$car" "$san/fuzz_cars_$car.o" "$san/${car}filter.o" "$san/${car}sched_filter.o"
-    run_san "$san/fuzz_cars_$car" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
+    link "fuzz_backup_$car" "$san/fuzz_backup_$car.o" "$san/${car}filter.o" \
+      "$san/${car}sched_filter.o"
+    run_san "$san/fuzz_backup_$car" "$((FUZZ_N / 10))" 1 | sed "s/^/ctest [$cc] asan+ubsan /"
     link "fuzz_est_$car" "$san/fuzz_est_$car.o" "$san/${car}est_filter.o" "$san/${car}fa_filter.o" \
       "$san/${car}sched_filter.o"
     run_san "$san/fuzz_est_$car" "$FUZZ_N" 1 "$((FUZZ_N / 10))" | sed "s/^/ctest [$cc] asan+ubsan /"
