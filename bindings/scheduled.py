@@ -80,6 +80,25 @@ class ScheduledFilter(SafetyFilter):
                                               clipped == 1, _STATUS[status], blend,
                                               _STATUS[sched])
 
+    def step_floor(self, x, u_des, mu: float, blend_floor: float) -> tuple[np.ndarray, StepInfo]:
+        """``step`` with a lower bound on the blend factor (C ``filter_step_floor``): the
+        blend law at lambda = max(its own, blend_floor), for a caller that holds the blend
+        between periods as ``FrictionAwareFilter`` does. A blend_floor outside [0, 1] (or NaN)
+        is taken as 0 with ERR_REQUEST_RANGE. Look-ahead builds with the blend law only
+        (ValueError for the others)."""
+        if not hasattr(self._c.lib, self._c.prefix + "filter_step_floor"):
+            raise ValueError(f"{self._c.prefix}: step_floor needs the look-ahead method's "
+                             "blend law")
+        xa, ua = _vector(x, NX, "x"), _vector(u_des, NU, "u_des")
+        fb = self._ffi.from_buffer
+        self._c.function("filter_step_floor")(fb("double[]", xa), fb("double[]", ua), float(mu),
+                                              float(blend_floor), self._out_c, self._info_c)
+        h, lfh, lf2h, lglfh, slack, active, clipped, status, blend, sched = (
+            self._info_buf.item())
+        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
+                                              clipped == 1, _STATUS[status], blend,
+                                              _STATUS[sched])
+
     def step_batch(self, X, U, mu) -> tuple[np.ndarray, np.ndarray]:
         """N requests in one C loop; mu a scalar or (N,) estimates. ``info`` has the fields of
         SafetyFilter.step_batch plus schedule_status."""

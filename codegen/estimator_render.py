@@ -15,6 +15,7 @@ from string import Template
 import casadi as ca
 
 from ..symbolic.estimator import EstimatorSpec
+from ..vehicles.backup import blend_hold
 from .emit import c_literal, emit_function
 from .status import EST_STATUS_CODES, STATUS_CODES
 from .text import TEMPLATES
@@ -143,9 +144,16 @@ FA_DOC = """/* Friction-aware filter: the estimator (%(e)sstep) + the scheduled 
  * schedule's own check; est_status the estimator's (EST_* codes): nothing is hidden. */"""
 
 
-def _fa_declarations(p: str, est: str, sched: str) -> list[str]:
+def _fa_declarations(p: str, est: str, sched: str, held: bool) -> list[str]:
+    hold_fields = ([f"  {p}real hold_blend;  /* the blend factor of the last filtered call */",
+                    "  long hold_tick;  /* its tick */",
+                    "  long hold_active_tick;  /* the last tick with the barrier active "
+                    "(h_b < BLEND_START) */",
+                    "  int hold_started;  /* 0 after init or an unfiltered call: no hold */"]
+                   if held else [])
     out = [f"typedef double {p}real;  /* = {sched}real */", "",
-           f"typedef struct {p}state {{", f"  {est}state est;", f"}} {p}state;", "",
+           f"typedef struct {p}state {{", f"  {est}state est;", *hold_fields,
+           f"}} {p}state;", "",
            f"typedef struct {p}info {{"]
     out += [f"  {p + 'real' if k == 'real' else 'int'} {n};" for k, n in FA_INFO_FIELDS]
     out += [f"}} {p}info;", "",
@@ -160,28 +168,58 @@ def render_fa_header(spec: EstimatorSpec, p: str, est: str, sched: str, banner: 
                      build_id: str) -> str:
     P = p.upper()
     t = spec.tuning
+    hold = blend_hold(spec.config)
     defs = [f"#define {P}K_SIGMA {_lit(t.k_sigma, False)}",
             f"#define {P}SIGMA_OK {_lit(t.sigma_ok, False)}",
             f"#define {P}MU_FLOOR {_lit(t.mu_floor, False)}",
             f"#define {P}DT {_lit(spec.config.dt, False)}",
+            f"#define {P}MU0 {_lit(spec.config.vehicle.mu, False)}  /* the vehicle file's mu: "
+            "a new car's start (init's mu0) */",
             f"#define {P}BUILD_ID \"{build_id}\""]
+    if hold is not None:
+        defs[-1:-1] = [
+            "/* The hold on the blend factor (vehicle file, [backup] hold_release): while the "
+            "barrier is", " * active the blend falls at most HOLD_STEP per period (1: no hold), "
+            "once it is inactive at", " * most HOLD_QUIET_STEP; after HOLD_QUIET inactive "
+            "periods the request passes. */",
+            f"#define {P}HOLD_RELEASE {_lit(hold.release, False)}  /* 1/s */",
+            f"#define {P}HOLD_QUIET {hold.quiet}  /* periods */",
+            f"#define {P}HOLD_STEP {_lit(hold.step, False)}",
+            f"#define {P}HOLD_QUIET_STEP {_lit(hold.quiet_step, False)}"]
     inc = f'\n#include "{est}filter.h"\n#include "{sched}filter.h"\n'
     return _guarded(p, banner, FA_DOC % {"e": est, "s": sched},
-                    _fa_declarations(p, est, sched) + [""] + defs, inc)
+                    _fa_declarations(p, est, sched, hold is not None) + [""] + defs, inc)
 
 
-def render_fa_cdef(p: str, est: str, sched: str) -> str:
-    return "\n".join(_fa_declarations(p, est, sched)) + "\n"
+def render_fa_cdef(p: str, est: str, sched: str, held: bool) -> str:
+    return "\n".join(_fa_declarations(p, est, sched, held)) + "\n"
 
 
-def render_fa_source(p: str, est: str, sched: str, banner: str, header: str) -> str:
+def render_fa_source(p: str, est: str, sched: str, banner: str, header: str,
+                     held: bool) -> str:
+    """``held``: the scheduled filter has the blend law, whose blend this build holds
+    (templates/fa_hold.c.in); else each step is the scheduled filter's alone."""
+    keys = dict(p=p, P=p.upper(), e=est, E=est.upper(), s=sched, S=sched.upper())
+    if held:
+        pieces = dict(
+            hold_fns=Template((TEMPLATES / "fa_hold.c.in").read_text()).substitute(**keys),
+            hold_init=("  s->hold_blend = 0.0;\n  s->hold_tick = 0;\n"
+                       "  s->hold_active_tick = 0;\n  s->hold_started = 0;\n"),
+            step_call=(f"    status = {sched}filter_step_floor(x, u_des, mu_used, "
+                       f"{p}hold_floor(s, tick), u_out, &f);\n"
+                       f"    {p}hold_update(s, tick, status, &f);\n"))
+    else:
+        pieces = dict(hold_fns="", hold_init="",
+                      step_call=f"    status = {sched}filter_step(x, u_des, mu_used, u_out, &f);\n")
     return Template((TEMPLATES / "friction_aware.c.in").read_text()).substitute(
-        banner=banner, p=p, P=p.upper(), e=est, E=est.upper(), s=sched, S=sched.upper(),
-        header=header)
+        banner=banner, header=header, **keys, **pieces)
 
 
 def fa_build_id(spec: EstimatorSpec, p: str, sched_build_id: str) -> str:
-    return (f"{est_build_id(spec, p, False)} filter=[{sched_build_id}]").replace('"', "'")
+    hold = blend_hold(spec.config)
+    held = "" if hold is None else f" hold_release={hold.release!r}"
+    return (f"{est_build_id(spec, p, False)}{held} "
+            f"filter=[{sched_build_id}]").replace('"', "'")
 
 
 def render_fa_record(spec: EstimatorSpec, p: str, est: str, sched: str, vehicle_file: str,

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from ..symbolic.estimator import build_estimator_spec
+from ..vehicles.backup import blend_hold
 from ..vehicles.config import VehicleConfig
 from . import estimator_render as er
 from .text import banner
@@ -41,8 +42,9 @@ def generate_friction_aware(config: VehicleConfig, out_dir: Path,
     b = banner(display_path, "friction-aware filter, double")
     bid = er.fa_build_id(spec, p, sched_record["build_id"])
     h.write_text(er.render_fa_header(spec, p, est, sched, b, bid))
-    c.write_text(er.render_fa_source(p, est, sched, b, h.name))
-    cdef.write_text(er.render_fa_cdef(p, est, sched))
+    held = blend_hold(config) is not None
+    c.write_text(er.render_fa_source(p, est, sched, b, h.name, held))
+    cdef.write_text(er.render_fa_cdef(p, est, sched, held))
     rec.write_text(er.render_fa_record(spec, p, est, sched, sched_record["vehicle_file"], bid,
                                        sched_record))
     written.append((h, c, cdef, rec))

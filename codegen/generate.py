@@ -16,7 +16,7 @@ from ..vehicles.paths import repo_relative
 from ..vehicles.config import VehicleConfig, load_vehicle
 from .friction_aware import generate_friction_aware
 from .plant import generate_plant, generate_two_track
-from .render import Build, render_cdef, render_header, render_record, render_source
+from .render import Build, blend_law, render_cdef, render_header, render_record, render_source
 from .text import banner
 
 # Generated code depends on CasADi's differentiation and simplification: pin it exactly.
@@ -83,7 +83,7 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
                                out_dir / f"{base}.cdef", out_dir / f"{base}.json")
         files.header.write_text(render_header(spec, build, top))
         files.source.write_text(render_source(spec, build, top, files.header.name))
-        files.cdef.write_text(render_cdef(build))
+        files.cdef.write_text(render_cdef(build, blend=blend_law(spec)))
         files.record.write_text(render_record(spec, build))
         written.append(files)
     # the friction estimator and the friction-aware filter (reads the scheduled record above)

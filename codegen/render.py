@@ -82,13 +82,22 @@ _SCHED_DOC = """
  *   own code in status and the schedule's problem is in schedule_status."""
 
 
-def _prototypes(p: str, scheduled: bool) -> list[str]:
+_FLOOR_DOC = """/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */"""
+
+
+def _prototypes(p: str, scheduled: bool, blend: bool = False) -> list[str]:
     r = f"{p}real"
     mu = f", {r} mu" if scheduled else ""
     mus = f", const {r} *mu" if scheduled else ""
+    floor = ([f"int {p}filter_step_floor(const {r} x[{NX}], const {r} u_des[{NU}]{mu}, "
+              f"{r} blend_floor, {r} u_out[{NU}], {p}info *info);"] if blend else [])
     return [
         f"int {p}filter_step(const {r} x[{NX}], const {r} u_des[{NU}]{mu}, {r} u_out[{NU}], "
-        f"{p}info *info);",
+        f"{p}info *info);", *floor,
         f"long {p}filter_step_batch(long n, const {r} *x, const {r} *u_des{mus}, {r} *u_out, "
         f"{p}info *info);",
         f"int {p}terms(const {r} x[{NX}]{mu}, {r} terms[{len(TERM_NAMES)}]);",
@@ -98,7 +107,8 @@ def _prototypes(p: str, scheduled: bool) -> list[str]:
     ]
 
 
-def _declarations(p: str, ctype: str, with_comments: bool, scheduled: bool = False) -> list[str]:
+def _declarations(p: str, ctype: str, with_comments: bool, scheduled: bool = False,
+                  blend: bool = False) -> list[str]:
     P = p.upper()
     out = [f"typedef {ctype} {p}real;", ""]
     out += [f"#define {P}NX {NX}", f"#define {P}NU {NU}", f"#define {P}NTERMS {len(TERM_NAMES)}"]
@@ -112,7 +122,9 @@ def _declarations(p: str, ctype: str, with_comments: bool, scheduled: bool = Fal
         ctype_field = f"{p}real" if kind == "real" else "int"
         out.append(f"  {ctype_field} {name};" + (f"  /* {meaning} */" if with_comments else ""))
     out += [f"}} {p}info;", ""]
-    return out + _prototypes(p, scheduled)
+    if with_comments and blend:
+        out += _FLOOR_DOC.splitlines()
+    return out + _prototypes(p, scheduled, blend)
 
 
 def _limit_defines(spec: FilterSpec, build: Build) -> list[str]:
@@ -153,7 +165,7 @@ def build_id(spec: FilterSpec, build: Build) -> str:
     if build.scheduled and cfg.variant != "backup":  # the look-ahead method schedules no ellipse
         inputs["schedule"] = schedule_inputs(cfg.vehicle, cfg.envelope)
     if cfg.variant == "backup":  # the rollout's settings are part of its barrier
-        inputs["backup"] = spec.backup.as_dict()
+        inputs["backup"] = spec.backup.barrier_dict()
     g = cfg.gains
     return (f"{cfg.name} inputs={inputs_digest(inputs)} variant={cfg.variant}"
             f"{'+scheduled' if build.scheduled else ''} real={build.ctype} "
@@ -192,7 +204,7 @@ def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
              " * which car, safe-set inputs, gains and variant this filter was generated for. */",
              f"#define {p.upper()}BUILD_ID \"{build_id(spec, build)}\"", ""]
     body = "\n".join(ident + _declarations(p, build.ctype, with_comments=True,
-                                           scheduled=build.scheduled)
+                                           scheduled=build.scheduled, blend=blend_law(spec))
                      + [""] + _limit_defines(spec, build) + _recovery_define(spec, build))
     doc = (f"/* Inputs: x = [r rad/s, beta rad, V m/s, delta rad, tau N m],\n"
            f" * u = [delta_dot rad/s, tau_dot N m/s]. terms = [{', '.join(TERM_NAMES)}]. */")
@@ -201,10 +213,40 @@ def render_header(spec: FilterSpec, build: Build, banner: str) -> str:
             f"#endif /* {guard} */\n")
 
 
-def render_cdef(build: Build) -> str:
-    """The cffi cdef text: the header's declarations without guards or comments."""
+def render_cdef(build: Build, blend: bool = False) -> str:
+    """The cffi cdef text: the header's declarations without guards or comments (``blend``: the
+    build has the blend law's filter_step_floor)."""
     return "\n".join(_declarations(build.prefix, build.ctype, with_comments=False,
-                                   scheduled=build.scheduled)) + "\n"
+                                   scheduled=build.scheduled, blend=blend)) + "\n"
+
+
+def blend_law(spec: FilterSpec) -> bool:
+    """Whether the spec's filter is the look-ahead method with the blend law."""
+    return spec.config.variant == "backup" and spec.backup.law == "blend"
+
+
+def _floor_fields(spec: FilterSpec, build: Build) -> dict[str, str]:
+    """Template pieces for the blend law's floor on the blend factor (empty for other laws):
+    the step's extra argument, its check, the argument to solve_qp, filter_step's 0 and the
+    public filter_step_floor."""
+    p, P = build.prefix, build.prefix.upper()
+    mu_param = f", {p}real mu" if build.scheduled else ""
+    mu_call = ", mu" if build.scheduled else ""
+    if not blend_law(spec):
+        return dict(floor_param="", floor_check="", floor_arg="", floor_zero="", floor_fn="",
+                    mu_call=mu_call)
+    fn = (f"\nint {p}filter_step_floor(const {p}real x[{P}NX], const {p}real u_des[{P}NU]"
+          f"{mu_param},\n                          {p}real blend_floor, {p}real u_out[{P}NU], "
+          f"{p}info *info) {{\n  return {p}step_impl(x, u_des{mu_call}, blend_floor, u_out, "
+          f"info);\n}}\n")
+    check = (f"\n  floor_used = blend_floor;\n"
+             f"  if (!(floor_used >= {P}ZERO && floor_used <= {P}ONE)) {{ /* also a NaN */\n"
+             f"    floor_used = {P}ZERO;\n"
+             f"    if (request_status == {P}OK) {{\n"
+             f"      request_status = {P}ERR_REQUEST_RANGE;\n    }}\n  }}")
+    return dict(floor_param=f", {p}real blend_floor", floor_check=check,
+                floor_arg=", floor_used", floor_zero=f", {P}ZERO", floor_fn=fn,
+                mu_call=mu_call)
 
 
 
@@ -333,8 +375,9 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, build),
         term_functions=_constant_defines(constants, build) + terms + "\n" + dynamics,
-        qp_solver=qp, status_cases=cases,
-        **_mu_fields(build, cfg.variant != "paper"))
+        qp_solver=qp, status_cases=cases, floor_decl=(f"\n  {real} floor_used;"
+                                                      if blend_law(spec) else ""),
+        **_mu_fields(build, cfg.variant != "paper"), **_floor_fields(spec, build))
 
 
 def render_record(spec: FilterSpec, build: Build) -> str:

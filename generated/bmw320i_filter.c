@@ -2408,6 +2408,9 @@ static void bmw320i_clear_info(bmw320i_info *info, int status) {
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), BMW320I_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2428,7 +2431,8 @@ static void bmw320i_qp_box(const bmw320i_real x[BMW320I_NX], bmw320i_real tau_hi
 }
 
 static void bmw320i_solve_qp(const bmw320i_real t[BMW320I_NTERMS], const bmw320i_real x[BMW320I_NX],
-                         const bmw320i_real zd[BMW320I_NU], bmw320i_real tau_hi, bmw320i_real z[BMW320I_NU],
+                         const bmw320i_real zd[BMW320I_NU], bmw320i_real tau_hi, bmw320i_real blend_floor,
+                         bmw320i_real z[BMW320I_NU],
                          bmw320i_real *slack, int *active, int *clipped, bmw320i_real *blend) {
   bmw320i_real lo[BMW320I_NU], hi[BMW320I_NU], ub[BMW320I_NU], lam, rate;
   int i;
@@ -2436,6 +2440,9 @@ static void bmw320i_solve_qp(const bmw320i_real t[BMW320I_NTERMS], const bmw320i
   bmw320i_backup_policy(x, ub);
   lam = (BMW320I_BLEND_START - t[0]) / BMW320I_BLEND_WIDTH;
   lam = bmw320i_clip(lam, BMW320I_ZERO, BMW320I_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + BMW320I_BK_ALPHA * t[0];
   for (i = 0; i < BMW320I_NU; ++i) {
     const bmw320i_real req = bmw320i_clip(zd[i], lo[i], hi[i]);
@@ -2493,12 +2500,13 @@ int bmw320i_dynamics(const bmw320i_real x[BMW320I_NX], bmw320i_real f[BMW320I_NX
   return BMW320I_OK;
 }
 
-int bmw320i_filter_step(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_des[BMW320I_NU],
-                    bmw320i_real u_out[BMW320I_NU], bmw320i_info *info) {
+static int bmw320i_step_impl(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_des[BMW320I_NU], bmw320i_real blend_floor,
+                        bmw320i_real u_out[BMW320I_NU], bmw320i_info *info) {
   bmw320i_info scratch;
   bmw320i_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   bmw320i_real u_req[BMW320I_NU], t[BMW320I_NTERMS], slack = BMW320I_ZERO, blend = BMW320I_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
+  bmw320i_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2511,6 +2519,13 @@ int bmw320i_filter_step(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_d
     return BMW320I_ERR_NULL;
   }
   request_status = bmw320i_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= BMW320I_ZERO && floor_used <= BMW320I_ONE)) { /* also a NaN */
+    floor_used = BMW320I_ZERO;
+    if (request_status == BMW320I_OK) {
+      request_status = BMW320I_ERR_REQUEST_RANGE;
+    }
+  }
   status = bmw320i_check_state(x);
   if (status == BMW320I_OK) {
     bmw320i_eval_terms(x, t);
@@ -2521,7 +2536,7 @@ int bmw320i_filter_step(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_d
     }
   }
   if (status == BMW320I_OK) {
-    bmw320i_solve_qp(t, x, u_req, BMW320I_TAU_HI, u_out, &slack, &active, &clipped,
+    bmw320i_solve_qp(t, x, u_req, BMW320I_TAU_HI, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2547,6 +2562,16 @@ int bmw320i_filter_step(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_d
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int bmw320i_filter_step(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_des[BMW320I_NU],
+                    bmw320i_real u_out[BMW320I_NU], bmw320i_info *info) {
+  return bmw320i_step_impl(x, u_des, BMW320I_ZERO, u_out, info);
+}
+
+int bmw320i_filter_step_floor(const bmw320i_real x[BMW320I_NX], const bmw320i_real u_des[BMW320I_NU],
+                          bmw320i_real blend_floor, bmw320i_real u_out[BMW320I_NU], bmw320i_info *info) {
+  return bmw320i_step_impl(x, u_des, blend_floor, u_out, info);
 }
 
 long bmw320i_filter_step_batch(long n, const bmw320i_real *x, const bmw320i_real *u_des,

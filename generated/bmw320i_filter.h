@@ -49,7 +49,13 @@ typedef struct bmw320i_info {
   bmw320i_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } bmw320i_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int bmw320i_filter_step(const bmw320i_real x[5], const bmw320i_real u_des[2], bmw320i_real u_out[2], bmw320i_info *info);
+int bmw320i_filter_step_floor(const bmw320i_real x[5], const bmw320i_real u_des[2], bmw320i_real blend_floor, bmw320i_real u_out[2], bmw320i_info *info);
 long bmw320i_filter_step_batch(long n, const bmw320i_real *x, const bmw320i_real *u_des, bmw320i_real *u_out, bmw320i_info *info);
 int bmw320i_terms(const bmw320i_real x[5], bmw320i_real terms[5]);
 int bmw320i_dynamics(const bmw320i_real x[5], bmw320i_real f[5]);

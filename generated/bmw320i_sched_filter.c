@@ -2478,6 +2478,9 @@ static int bmw320i_sched_check_mu(const bmw320i_sched_real x[BMW320I_SCHED_NX], 
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), BMW320I_SCHED_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2498,7 +2501,8 @@ static void bmw320i_sched_qp_box(const bmw320i_sched_real x[BMW320I_SCHED_NX], b
 }
 
 static void bmw320i_sched_solve_qp(const bmw320i_sched_real t[BMW320I_SCHED_NTERMS], const bmw320i_sched_real x[BMW320I_SCHED_NX],
-                         const bmw320i_sched_real zd[BMW320I_SCHED_NU], bmw320i_sched_real tau_hi, bmw320i_sched_real z[BMW320I_SCHED_NU],
+                         const bmw320i_sched_real zd[BMW320I_SCHED_NU], bmw320i_sched_real tau_hi, bmw320i_sched_real blend_floor,
+                         bmw320i_sched_real z[BMW320I_SCHED_NU],
                          bmw320i_sched_real *slack, int *active, int *clipped, bmw320i_sched_real *blend) {
   bmw320i_sched_real lo[BMW320I_SCHED_NU], hi[BMW320I_SCHED_NU], ub[BMW320I_SCHED_NU], lam, rate;
   int i;
@@ -2506,6 +2510,9 @@ static void bmw320i_sched_solve_qp(const bmw320i_sched_real t[BMW320I_SCHED_NTER
   bmw320i_sched_backup_policy(x, ub);
   lam = (BMW320I_SCHED_BLEND_START - t[0]) / BMW320I_SCHED_BLEND_WIDTH;
   lam = bmw320i_sched_clip(lam, BMW320I_SCHED_ZERO, BMW320I_SCHED_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + BMW320I_SCHED_BK_ALPHA * t[0];
   for (i = 0; i < BMW320I_SCHED_NU; ++i) {
     const bmw320i_sched_real req = bmw320i_sched_clip(zd[i], lo[i], hi[i]);
@@ -2569,14 +2576,15 @@ int bmw320i_sched_dynamics(const bmw320i_sched_real x[BMW320I_SCHED_NX], bmw320i
   return mu_status;
 }
 
-int bmw320i_sched_filter_step(const bmw320i_sched_real x[BMW320I_SCHED_NX], const bmw320i_sched_real u_des[BMW320I_SCHED_NU], bmw320i_sched_real mu,
-                    bmw320i_sched_real u_out[BMW320I_SCHED_NU], bmw320i_sched_info *info) {
+static int bmw320i_sched_step_impl(const bmw320i_sched_real x[BMW320I_SCHED_NX], const bmw320i_sched_real u_des[BMW320I_SCHED_NU], bmw320i_sched_real mu, bmw320i_sched_real blend_floor,
+                        bmw320i_sched_real u_out[BMW320I_SCHED_NU], bmw320i_sched_info *info) {
   bmw320i_sched_info scratch;
   bmw320i_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   bmw320i_sched_real u_req[BMW320I_SCHED_NU], t[BMW320I_SCHED_NTERMS], slack = BMW320I_SCHED_ZERO, blend = BMW320I_SCHED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   bmw320i_sched_real mu_used[1];
   int mu_status;
+  bmw320i_sched_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2590,6 +2598,13 @@ int bmw320i_sched_filter_step(const bmw320i_sched_real x[BMW320I_SCHED_NX], cons
     return BMW320I_SCHED_ERR_NULL;
   }
   request_status = bmw320i_sched_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= BMW320I_SCHED_ZERO && floor_used <= BMW320I_SCHED_ONE)) { /* also a NaN */
+    floor_used = BMW320I_SCHED_ZERO;
+    if (request_status == BMW320I_SCHED_OK) {
+      request_status = BMW320I_SCHED_ERR_REQUEST_RANGE;
+    }
+  }
   mu_status = bmw320i_sched_check_mu(x, mu, mu_used);
   status = bmw320i_sched_check_state(x);
   if (status == BMW320I_SCHED_OK) {
@@ -2601,7 +2616,7 @@ int bmw320i_sched_filter_step(const bmw320i_sched_real x[BMW320I_SCHED_NX], cons
     }
   }
   if (status == BMW320I_SCHED_OK) {
-    bmw320i_sched_solve_qp(t, x, u_req, mu_used[0] * BMW320I_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped,
+    bmw320i_sched_solve_qp(t, x, u_req, mu_used[0] * BMW320I_SCHED_TAU_PER_MU, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2632,6 +2647,16 @@ int bmw320i_sched_filter_step(const bmw320i_sched_real x[BMW320I_SCHED_NX], cons
   out->blend = blend;
   out->schedule_status = mu_status;
   return status;
+}
+
+int bmw320i_sched_filter_step(const bmw320i_sched_real x[BMW320I_SCHED_NX], const bmw320i_sched_real u_des[BMW320I_SCHED_NU], bmw320i_sched_real mu,
+                    bmw320i_sched_real u_out[BMW320I_SCHED_NU], bmw320i_sched_info *info) {
+  return bmw320i_sched_step_impl(x, u_des, mu, BMW320I_SCHED_ZERO, u_out, info);
+}
+
+int bmw320i_sched_filter_step_floor(const bmw320i_sched_real x[BMW320I_SCHED_NX], const bmw320i_sched_real u_des[BMW320I_SCHED_NU], bmw320i_sched_real mu,
+                          bmw320i_sched_real blend_floor, bmw320i_sched_real u_out[BMW320I_SCHED_NU], bmw320i_sched_info *info) {
+  return bmw320i_sched_step_impl(x, u_des, mu, blend_floor, u_out, info);
 }
 
 long bmw320i_sched_filter_step_batch(long n, const bmw320i_sched_real *x, const bmw320i_sched_real *u_des, const bmw320i_sched_real *mu,

@@ -55,7 +55,13 @@ typedef struct bmw320i_sched_info {
   int schedule_status;  /* the schedule check alone: OK or ERR_SCHEDULE_RANGE */
 } bmw320i_sched_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int bmw320i_sched_filter_step(const bmw320i_sched_real x[5], const bmw320i_sched_real u_des[2], bmw320i_sched_real mu, bmw320i_sched_real u_out[2], bmw320i_sched_info *info);
+int bmw320i_sched_filter_step_floor(const bmw320i_sched_real x[5], const bmw320i_sched_real u_des[2], bmw320i_sched_real mu, bmw320i_sched_real blend_floor, bmw320i_sched_real u_out[2], bmw320i_sched_info *info);
 long bmw320i_sched_filter_step_batch(long n, const bmw320i_sched_real *x, const bmw320i_sched_real *u_des, const bmw320i_sched_real *mu, bmw320i_sched_real *u_out, bmw320i_sched_info *info);
 int bmw320i_sched_terms(const bmw320i_sched_real x[5], bmw320i_sched_real mu, bmw320i_sched_real terms[5]);
 int bmw320i_sched_dynamics(const bmw320i_sched_real x[5], bmw320i_sched_real mu, bmw320i_sched_real f[5]);

@@ -2408,6 +2408,9 @@ static void escort_clear_info(escort_info *info, int status) {
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), ESCORT_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2428,7 +2431,8 @@ static void escort_qp_box(const escort_real x[ESCORT_NX], escort_real tau_hi, es
 }
 
 static void escort_solve_qp(const escort_real t[ESCORT_NTERMS], const escort_real x[ESCORT_NX],
-                         const escort_real zd[ESCORT_NU], escort_real tau_hi, escort_real z[ESCORT_NU],
+                         const escort_real zd[ESCORT_NU], escort_real tau_hi, escort_real blend_floor,
+                         escort_real z[ESCORT_NU],
                          escort_real *slack, int *active, int *clipped, escort_real *blend) {
   escort_real lo[ESCORT_NU], hi[ESCORT_NU], ub[ESCORT_NU], lam, rate;
   int i;
@@ -2436,6 +2440,9 @@ static void escort_solve_qp(const escort_real t[ESCORT_NTERMS], const escort_rea
   escort_backup_policy(x, ub);
   lam = (ESCORT_BLEND_START - t[0]) / ESCORT_BLEND_WIDTH;
   lam = escort_clip(lam, ESCORT_ZERO, ESCORT_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + ESCORT_BK_ALPHA * t[0];
   for (i = 0; i < ESCORT_NU; ++i) {
     const escort_real req = escort_clip(zd[i], lo[i], hi[i]);
@@ -2493,12 +2500,13 @@ int escort_dynamics(const escort_real x[ESCORT_NX], escort_real f[ESCORT_NX]) {
   return ESCORT_OK;
 }
 
-int escort_filter_step(const escort_real x[ESCORT_NX], const escort_real u_des[ESCORT_NU],
-                    escort_real u_out[ESCORT_NU], escort_info *info) {
+static int escort_step_impl(const escort_real x[ESCORT_NX], const escort_real u_des[ESCORT_NU], escort_real blend_floor,
+                        escort_real u_out[ESCORT_NU], escort_info *info) {
   escort_info scratch;
   escort_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   escort_real u_req[ESCORT_NU], t[ESCORT_NTERMS], slack = ESCORT_ZERO, blend = ESCORT_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
+  escort_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2511,6 +2519,13 @@ int escort_filter_step(const escort_real x[ESCORT_NX], const escort_real u_des[E
     return ESCORT_ERR_NULL;
   }
   request_status = escort_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= ESCORT_ZERO && floor_used <= ESCORT_ONE)) { /* also a NaN */
+    floor_used = ESCORT_ZERO;
+    if (request_status == ESCORT_OK) {
+      request_status = ESCORT_ERR_REQUEST_RANGE;
+    }
+  }
   status = escort_check_state(x);
   if (status == ESCORT_OK) {
     escort_eval_terms(x, t);
@@ -2521,7 +2536,7 @@ int escort_filter_step(const escort_real x[ESCORT_NX], const escort_real u_des[E
     }
   }
   if (status == ESCORT_OK) {
-    escort_solve_qp(t, x, u_req, ESCORT_TAU_HI, u_out, &slack, &active, &clipped,
+    escort_solve_qp(t, x, u_req, ESCORT_TAU_HI, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2547,6 +2562,16 @@ int escort_filter_step(const escort_real x[ESCORT_NX], const escort_real u_des[E
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int escort_filter_step(const escort_real x[ESCORT_NX], const escort_real u_des[ESCORT_NU],
+                    escort_real u_out[ESCORT_NU], escort_info *info) {
+  return escort_step_impl(x, u_des, ESCORT_ZERO, u_out, info);
+}
+
+int escort_filter_step_floor(const escort_real x[ESCORT_NX], const escort_real u_des[ESCORT_NU],
+                          escort_real blend_floor, escort_real u_out[ESCORT_NU], escort_info *info) {
+  return escort_step_impl(x, u_des, blend_floor, u_out, info);
 }
 
 long escort_filter_step_batch(long n, const escort_real *x, const escort_real *u_des,

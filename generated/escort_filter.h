@@ -49,7 +49,13 @@ typedef struct escort_info {
   escort_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } escort_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int escort_filter_step(const escort_real x[5], const escort_real u_des[2], escort_real u_out[2], escort_info *info);
+int escort_filter_step_floor(const escort_real x[5], const escort_real u_des[2], escort_real blend_floor, escort_real u_out[2], escort_info *info);
 long escort_filter_step_batch(long n, const escort_real *x, const escort_real *u_des, escort_real *u_out, escort_info *info);
 int escort_terms(const escort_real x[5], escort_real terms[5]);
 int escort_dynamics(const escort_real x[5], escort_real f[5]);

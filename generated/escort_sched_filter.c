@@ -2478,6 +2478,9 @@ static int escort_sched_check_mu(const escort_sched_real x[ESCORT_SCHED_NX], esc
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), ESCORT_SCHED_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2498,7 +2501,8 @@ static void escort_sched_qp_box(const escort_sched_real x[ESCORT_SCHED_NX], esco
 }
 
 static void escort_sched_solve_qp(const escort_sched_real t[ESCORT_SCHED_NTERMS], const escort_sched_real x[ESCORT_SCHED_NX],
-                         const escort_sched_real zd[ESCORT_SCHED_NU], escort_sched_real tau_hi, escort_sched_real z[ESCORT_SCHED_NU],
+                         const escort_sched_real zd[ESCORT_SCHED_NU], escort_sched_real tau_hi, escort_sched_real blend_floor,
+                         escort_sched_real z[ESCORT_SCHED_NU],
                          escort_sched_real *slack, int *active, int *clipped, escort_sched_real *blend) {
   escort_sched_real lo[ESCORT_SCHED_NU], hi[ESCORT_SCHED_NU], ub[ESCORT_SCHED_NU], lam, rate;
   int i;
@@ -2506,6 +2510,9 @@ static void escort_sched_solve_qp(const escort_sched_real t[ESCORT_SCHED_NTERMS]
   escort_sched_backup_policy(x, ub);
   lam = (ESCORT_SCHED_BLEND_START - t[0]) / ESCORT_SCHED_BLEND_WIDTH;
   lam = escort_sched_clip(lam, ESCORT_SCHED_ZERO, ESCORT_SCHED_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + ESCORT_SCHED_BK_ALPHA * t[0];
   for (i = 0; i < ESCORT_SCHED_NU; ++i) {
     const escort_sched_real req = escort_sched_clip(zd[i], lo[i], hi[i]);
@@ -2569,14 +2576,15 @@ int escort_sched_dynamics(const escort_sched_real x[ESCORT_SCHED_NX], escort_sch
   return mu_status;
 }
 
-int escort_sched_filter_step(const escort_sched_real x[ESCORT_SCHED_NX], const escort_sched_real u_des[ESCORT_SCHED_NU], escort_sched_real mu,
-                    escort_sched_real u_out[ESCORT_SCHED_NU], escort_sched_info *info) {
+static int escort_sched_step_impl(const escort_sched_real x[ESCORT_SCHED_NX], const escort_sched_real u_des[ESCORT_SCHED_NU], escort_sched_real mu, escort_sched_real blend_floor,
+                        escort_sched_real u_out[ESCORT_SCHED_NU], escort_sched_info *info) {
   escort_sched_info scratch;
   escort_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   escort_sched_real u_req[ESCORT_SCHED_NU], t[ESCORT_SCHED_NTERMS], slack = ESCORT_SCHED_ZERO, blend = ESCORT_SCHED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   escort_sched_real mu_used[1];
   int mu_status;
+  escort_sched_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2590,6 +2598,13 @@ int escort_sched_filter_step(const escort_sched_real x[ESCORT_SCHED_NX], const e
     return ESCORT_SCHED_ERR_NULL;
   }
   request_status = escort_sched_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= ESCORT_SCHED_ZERO && floor_used <= ESCORT_SCHED_ONE)) { /* also a NaN */
+    floor_used = ESCORT_SCHED_ZERO;
+    if (request_status == ESCORT_SCHED_OK) {
+      request_status = ESCORT_SCHED_ERR_REQUEST_RANGE;
+    }
+  }
   mu_status = escort_sched_check_mu(x, mu, mu_used);
   status = escort_sched_check_state(x);
   if (status == ESCORT_SCHED_OK) {
@@ -2601,7 +2616,7 @@ int escort_sched_filter_step(const escort_sched_real x[ESCORT_SCHED_NX], const e
     }
   }
   if (status == ESCORT_SCHED_OK) {
-    escort_sched_solve_qp(t, x, u_req, mu_used[0] * ESCORT_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped,
+    escort_sched_solve_qp(t, x, u_req, mu_used[0] * ESCORT_SCHED_TAU_PER_MU, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2632,6 +2647,16 @@ int escort_sched_filter_step(const escort_sched_real x[ESCORT_SCHED_NX], const e
   out->blend = blend;
   out->schedule_status = mu_status;
   return status;
+}
+
+int escort_sched_filter_step(const escort_sched_real x[ESCORT_SCHED_NX], const escort_sched_real u_des[ESCORT_SCHED_NU], escort_sched_real mu,
+                    escort_sched_real u_out[ESCORT_SCHED_NU], escort_sched_info *info) {
+  return escort_sched_step_impl(x, u_des, mu, ESCORT_SCHED_ZERO, u_out, info);
+}
+
+int escort_sched_filter_step_floor(const escort_sched_real x[ESCORT_SCHED_NX], const escort_sched_real u_des[ESCORT_SCHED_NU], escort_sched_real mu,
+                          escort_sched_real blend_floor, escort_sched_real u_out[ESCORT_SCHED_NU], escort_sched_info *info) {
+  return escort_sched_step_impl(x, u_des, mu, blend_floor, u_out, info);
 }
 
 long escort_sched_filter_step_batch(long n, const escort_sched_real *x, const escort_sched_real *u_des, const escort_sched_real *mu,

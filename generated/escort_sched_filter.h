@@ -55,7 +55,13 @@ typedef struct escort_sched_info {
   int schedule_status;  /* the schedule check alone: OK or ERR_SCHEDULE_RANGE */
 } escort_sched_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int escort_sched_filter_step(const escort_sched_real x[5], const escort_sched_real u_des[2], escort_sched_real mu, escort_sched_real u_out[2], escort_sched_info *info);
+int escort_sched_filter_step_floor(const escort_sched_real x[5], const escort_sched_real u_des[2], escort_sched_real mu, escort_sched_real blend_floor, escort_sched_real u_out[2], escort_sched_info *info);
 long escort_sched_filter_step_batch(long n, const escort_sched_real *x, const escort_sched_real *u_des, const escort_sched_real *mu, escort_sched_real *u_out, escort_sched_info *info);
 int escort_sched_terms(const escort_sched_real x[5], escort_sched_real mu, escort_sched_real terms[5]);
 int escort_sched_dynamics(const escort_sched_real x[5], escort_sched_real mu, escort_sched_real f[5]);

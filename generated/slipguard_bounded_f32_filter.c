@@ -736,8 +736,8 @@ int slipguard_bounded_f32_dynamics(const slipguard_bounded_f32_real x[SLIPGUARD_
   return SLIPGUARD_BOUNDED_F32_OK;
 }
 
-int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUARD_BOUNDED_F32_NX], const slipguard_bounded_f32_real u_des[SLIPGUARD_BOUNDED_F32_NU],
-                    slipguard_bounded_f32_real u_out[SLIPGUARD_BOUNDED_F32_NU], slipguard_bounded_f32_info *info) {
+static int slipguard_bounded_f32_step_impl(const slipguard_bounded_f32_real x[SLIPGUARD_BOUNDED_F32_NX], const slipguard_bounded_f32_real u_des[SLIPGUARD_BOUNDED_F32_NU],
+                        slipguard_bounded_f32_real u_out[SLIPGUARD_BOUNDED_F32_NU], slipguard_bounded_f32_info *info) {
   slipguard_bounded_f32_info scratch;
   slipguard_bounded_f32_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_bounded_f32_real u_req[SLIPGUARD_BOUNDED_F32_NU], t[SLIPGUARD_BOUNDED_F32_NTERMS], slack = SLIPGUARD_BOUNDED_F32_ZERO, blend = SLIPGUARD_BOUNDED_F32_ZERO;
@@ -790,6 +790,11 @@ int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUA
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int slipguard_bounded_f32_filter_step(const slipguard_bounded_f32_real x[SLIPGUARD_BOUNDED_F32_NX], const slipguard_bounded_f32_real u_des[SLIPGUARD_BOUNDED_F32_NU],
+                    slipguard_bounded_f32_real u_out[SLIPGUARD_BOUNDED_F32_NU], slipguard_bounded_f32_info *info) {
+  return slipguard_bounded_f32_step_impl(x, u_des, u_out, info);
 }
 
 long slipguard_bounded_f32_filter_step_batch(long n, const slipguard_bounded_f32_real *x, const slipguard_bounded_f32_real *u_des,

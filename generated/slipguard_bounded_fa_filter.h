@@ -51,6 +51,7 @@ const char *slipguard_bounded_fa_build_id(void);
 #define SLIPGUARD_BOUNDED_FA_SIGMA_OK 0.05
 #define SLIPGUARD_BOUNDED_FA_MU_FLOOR 0.2
 #define SLIPGUARD_BOUNDED_FA_DT 0.005
+#define SLIPGUARD_BOUNDED_FA_MU0 0.3  /* the vehicle file's mu: a new car's start (init's mu0) */
 #define SLIPGUARD_BOUNDED_FA_BUILD_ID "marty-bounded estimator prefix=slipguard_bounded_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 filter=[marty-bounded inputs=c28387cc097ec33b variant=bounded+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=10000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
 
 #ifdef __cplusplus

@@ -736,8 +736,8 @@ int slipguard_bounded_dynamics(const slipguard_bounded_real x[SLIPGUARD_BOUNDED_
   return SLIPGUARD_BOUNDED_OK;
 }
 
-int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUNDED_NX], const slipguard_bounded_real u_des[SLIPGUARD_BOUNDED_NU],
-                    slipguard_bounded_real u_out[SLIPGUARD_BOUNDED_NU], slipguard_bounded_info *info) {
+static int slipguard_bounded_step_impl(const slipguard_bounded_real x[SLIPGUARD_BOUNDED_NX], const slipguard_bounded_real u_des[SLIPGUARD_BOUNDED_NU],
+                        slipguard_bounded_real u_out[SLIPGUARD_BOUNDED_NU], slipguard_bounded_info *info) {
   slipguard_bounded_info scratch;
   slipguard_bounded_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_bounded_real u_req[SLIPGUARD_BOUNDED_NU], t[SLIPGUARD_BOUNDED_NTERMS], slack = SLIPGUARD_BOUNDED_ZERO, blend = SLIPGUARD_BOUNDED_ZERO;
@@ -790,6 +790,11 @@ int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUND
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int slipguard_bounded_filter_step(const slipguard_bounded_real x[SLIPGUARD_BOUNDED_NX], const slipguard_bounded_real u_des[SLIPGUARD_BOUNDED_NU],
+                    slipguard_bounded_real u_out[SLIPGUARD_BOUNDED_NU], slipguard_bounded_info *info) {
+  return slipguard_bounded_step_impl(x, u_des, u_out, info);
 }
 
 long slipguard_bounded_filter_step_batch(long n, const slipguard_bounded_real *x, const slipguard_bounded_real *u_des,

@@ -1135,8 +1135,8 @@ int slipguard_bounded_sched_dynamics(const slipguard_bounded_sched_real x[SLIPGU
   return mu_status;
 }
 
-int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLIPGUARD_BOUNDED_SCHED_NX], const slipguard_bounded_sched_real u_des[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_real mu,
-                    slipguard_bounded_sched_real u_out[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_info *info) {
+static int slipguard_bounded_sched_step_impl(const slipguard_bounded_sched_real x[SLIPGUARD_BOUNDED_SCHED_NX], const slipguard_bounded_sched_real u_des[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_real mu,
+                        slipguard_bounded_sched_real u_out[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_info *info) {
   slipguard_bounded_sched_info scratch;
   slipguard_bounded_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_bounded_sched_real u_req[SLIPGUARD_BOUNDED_SCHED_NU], t[SLIPGUARD_BOUNDED_SCHED_NTERMS], slack = SLIPGUARD_BOUNDED_SCHED_ZERO, blend = SLIPGUARD_BOUNDED_SCHED_ZERO;
@@ -1198,6 +1198,11 @@ int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLI
   out->blend = blend;
   out->schedule_status = mu_status;
   return status;
+}
+
+int slipguard_bounded_sched_filter_step(const slipguard_bounded_sched_real x[SLIPGUARD_BOUNDED_SCHED_NX], const slipguard_bounded_sched_real u_des[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_real mu,
+                    slipguard_bounded_sched_real u_out[SLIPGUARD_BOUNDED_SCHED_NU], slipguard_bounded_sched_info *info) {
+  return slipguard_bounded_sched_step_impl(x, u_des, mu, u_out, info);
 }
 
 long slipguard_bounded_sched_filter_step_batch(long n, const slipguard_bounded_sched_real *x, const slipguard_bounded_sched_real *u_des, const slipguard_bounded_sched_real *mu,

@@ -2405,6 +2405,9 @@ static void slipguard_f32_clear_info(slipguard_f32_info *info, int status) {
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), SLIPGUARD_F32_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2425,7 +2428,8 @@ static void slipguard_f32_qp_box(const slipguard_f32_real x[SLIPGUARD_F32_NX], s
 }
 
 static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTERMS], const slipguard_f32_real x[SLIPGUARD_F32_NX],
-                         const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real z[SLIPGUARD_F32_NU],
+                         const slipguard_f32_real zd[SLIPGUARD_F32_NU], slipguard_f32_real tau_hi, slipguard_f32_real blend_floor,
+                         slipguard_f32_real z[SLIPGUARD_F32_NU],
                          slipguard_f32_real *slack, int *active, int *clipped, slipguard_f32_real *blend) {
   slipguard_f32_real lo[SLIPGUARD_F32_NU], hi[SLIPGUARD_F32_NU], ub[SLIPGUARD_F32_NU], lam, rate;
   int i;
@@ -2433,6 +2437,9 @@ static void slipguard_f32_solve_qp(const slipguard_f32_real t[SLIPGUARD_F32_NTER
   slipguard_f32_backup_policy(x, ub);
   lam = (SLIPGUARD_F32_BLEND_START - t[0]) / SLIPGUARD_F32_BLEND_WIDTH;
   lam = slipguard_f32_clip(lam, SLIPGUARD_F32_ZERO, SLIPGUARD_F32_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + SLIPGUARD_F32_BK_ALPHA * t[0];
   for (i = 0; i < SLIPGUARD_F32_NU; ++i) {
     const slipguard_f32_real req = slipguard_f32_clip(zd[i], lo[i], hi[i]);
@@ -2490,12 +2497,13 @@ int slipguard_f32_dynamics(const slipguard_f32_real x[SLIPGUARD_F32_NX], slipgua
   return SLIPGUARD_F32_OK;
 }
 
-int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], const slipguard_f32_real u_des[SLIPGUARD_F32_NU],
-                    slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
+static int slipguard_f32_step_impl(const slipguard_f32_real x[SLIPGUARD_F32_NX], const slipguard_f32_real u_des[SLIPGUARD_F32_NU], slipguard_f32_real blend_floor,
+                        slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
   slipguard_f32_info scratch;
   slipguard_f32_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_f32_real u_req[SLIPGUARD_F32_NU], t[SLIPGUARD_F32_NTERMS], slack = SLIPGUARD_F32_ZERO, blend = SLIPGUARD_F32_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
+  slipguard_f32_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2508,6 +2516,13 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
     return SLIPGUARD_F32_ERR_NULL;
   }
   request_status = slipguard_f32_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= SLIPGUARD_F32_ZERO && floor_used <= SLIPGUARD_F32_ONE)) { /* also a NaN */
+    floor_used = SLIPGUARD_F32_ZERO;
+    if (request_status == SLIPGUARD_F32_OK) {
+      request_status = SLIPGUARD_F32_ERR_REQUEST_RANGE;
+    }
+  }
   status = slipguard_f32_check_state(x);
   if (status == SLIPGUARD_F32_OK) {
     slipguard_f32_eval_terms(x, t);
@@ -2518,7 +2533,7 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
     }
   }
   if (status == SLIPGUARD_F32_OK) {
-    slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, u_out, &slack, &active, &clipped,
+    slipguard_f32_solve_qp(t, x, u_req, SLIPGUARD_F32_TAU_HI, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2544,6 +2559,16 @@ int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], cons
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int slipguard_f32_filter_step(const slipguard_f32_real x[SLIPGUARD_F32_NX], const slipguard_f32_real u_des[SLIPGUARD_F32_NU],
+                    slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
+  return slipguard_f32_step_impl(x, u_des, SLIPGUARD_F32_ZERO, u_out, info);
+}
+
+int slipguard_f32_filter_step_floor(const slipguard_f32_real x[SLIPGUARD_F32_NX], const slipguard_f32_real u_des[SLIPGUARD_F32_NU],
+                          slipguard_f32_real blend_floor, slipguard_f32_real u_out[SLIPGUARD_F32_NU], slipguard_f32_info *info) {
+  return slipguard_f32_step_impl(x, u_des, blend_floor, u_out, info);
 }
 
 long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const slipguard_f32_real *u_des,

@@ -49,7 +49,13 @@ typedef struct slipguard_f32_info {
   slipguard_f32_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } slipguard_f32_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int slipguard_f32_filter_step(const slipguard_f32_real x[5], const slipguard_f32_real u_des[2], slipguard_f32_real u_out[2], slipguard_f32_info *info);
+int slipguard_f32_filter_step_floor(const slipguard_f32_real x[5], const slipguard_f32_real u_des[2], slipguard_f32_real blend_floor, slipguard_f32_real u_out[2], slipguard_f32_info *info);
 long slipguard_f32_filter_step_batch(long n, const slipguard_f32_real *x, const slipguard_f32_real *u_des, slipguard_f32_real *u_out, slipguard_f32_info *info);
 int slipguard_f32_terms(const slipguard_f32_real x[5], slipguard_f32_real terms[5]);
 int slipguard_f32_dynamics(const slipguard_f32_real x[5], slipguard_f32_real f[5]);

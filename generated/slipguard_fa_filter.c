@@ -23,10 +23,53 @@ static slipguard_fa_real slipguard_fa_mu_rule(const slipguard_est_out *e) {
   return mu;
 }
 
+/* The hold on the blend factor (docs/design.md, "Intervention law"): the lower bound this
+ * call's blend may not fall below. 0 on the first call after init, after a call whose request
+ * was not filtered, on a tick that does not advance, and once the barrier has been inactive
+ * (h_b >= BLEND_START) for HOLD_QUIET periods: then the request passes bit for bit. Else the
+ * last blend less HOLD_STEP per period since the last call (HOLD_QUIET_STEP if the barrier was
+ * inactive at it, which lets any blend reach 0 within HOLD_QUIET periods). */
+static slipguard_fa_real slipguard_fa_hold_floor(const slipguard_fa_state *s, long tick) {
+  unsigned long gap, quiet;
+  slipguard_fa_real lower;
+  if (s == NULL || s->hold_started == 0 || tick <= s->hold_tick) {
+    return 0.0;
+  }
+  /* (differences in unsigned arithmetic: tick - hold_tick may overflow a long) */
+  quiet = (unsigned long)tick - (unsigned long)s->hold_active_tick;
+  if (quiet >= (unsigned long)SLIPGUARD_FA_HOLD_QUIET) {
+    return 0.0;
+  }
+  gap = (unsigned long)tick - (unsigned long)s->hold_tick; /* 1..HOLD_QUIET - 1 */
+  lower = s->hold_blend - (s->hold_tick == s->hold_active_tick ? SLIPGUARD_FA_HOLD_STEP
+                                                                : SLIPGUARD_FA_HOLD_QUIET_STEP)
+                              * (slipguard_fa_real)gap;
+  return lower > 0.0 ? lower : 0.0;
+}
+
+/* After the step: keep the blend the filter applied, and when the barrier was active. */
+static void slipguard_fa_hold_update(slipguard_fa_state *s, long tick, int status, const slipguard_sched_info *f) {
+  if (status != SLIPGUARD_SCHED_OK && status != SLIPGUARD_SCHED_ERR_REQUEST_NONFINITE &&
+      status != SLIPGUARD_SCHED_ERR_REQUEST_RANGE && status != SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE) {
+    s->hold_started = 0; /* not filtered: the next call starts from the stateless law */
+    return;
+  }
+  if (s->hold_started == 0 || f->h < SLIPGUARD_SCHED_BLEND_START) {
+    s->hold_active_tick = tick; /* (at the start: releases after HOLD_QUIET periods at most) */
+  }
+  s->hold_blend = f->blend;
+  s->hold_tick = tick;
+  s->hold_started = 1;
+}
+
 int slipguard_fa_init(slipguard_fa_state *s, slipguard_fa_real mu0) {
   if (s == NULL) {
     return SLIPGUARD_SCHED_ERR_NULL;
   }
+  s->hold_blend = 0.0;
+  s->hold_tick = 0;
+  s->hold_active_tick = 0;
+  s->hold_started = 0;
   return slipguard_est_init(&s->est, mu0) == SLIPGUARD_EST_EST_OK ? SLIPGUARD_SCHED_OK : SLIPGUARD_SCHED_ERR_NULL;
 }
 
@@ -46,7 +89,8 @@ int slipguard_fa_step(slipguard_fa_state *s, const slipguard_fa_real x[5], const
   if (s == NULL) {
     status = slipguard_sched_filter_step(NULL, u_des, mu_used, u_out, &f);
   } else {
-    status = slipguard_sched_filter_step(x, u_des, mu_used, u_out, &f);
+    status = slipguard_sched_filter_step_floor(x, u_des, mu_used, slipguard_fa_hold_floor(s, tick), u_out, &f);
+    slipguard_fa_hold_update(s, tick, status, &f);
   }
   out->h = f.h;
   out->lfh = f.lfh;

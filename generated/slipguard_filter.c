@@ -2405,6 +2405,9 @@ static void slipguard_clear_info(slipguard_info *info, int status) {
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), SLIPGUARD_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2425,7 +2428,8 @@ static void slipguard_qp_box(const slipguard_real x[SLIPGUARD_NX], slipguard_rea
 }
 
 static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const slipguard_real x[SLIPGUARD_NX],
-                         const slipguard_real zd[SLIPGUARD_NU], slipguard_real tau_hi, slipguard_real z[SLIPGUARD_NU],
+                         const slipguard_real zd[SLIPGUARD_NU], slipguard_real tau_hi, slipguard_real blend_floor,
+                         slipguard_real z[SLIPGUARD_NU],
                          slipguard_real *slack, int *active, int *clipped, slipguard_real *blend) {
   slipguard_real lo[SLIPGUARD_NU], hi[SLIPGUARD_NU], ub[SLIPGUARD_NU], lam, rate;
   int i;
@@ -2433,6 +2437,9 @@ static void slipguard_solve_qp(const slipguard_real t[SLIPGUARD_NTERMS], const s
   slipguard_backup_policy(x, ub);
   lam = (SLIPGUARD_BLEND_START - t[0]) / SLIPGUARD_BLEND_WIDTH;
   lam = slipguard_clip(lam, SLIPGUARD_ZERO, SLIPGUARD_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + SLIPGUARD_BK_ALPHA * t[0];
   for (i = 0; i < SLIPGUARD_NU; ++i) {
     const slipguard_real req = slipguard_clip(zd[i], lo[i], hi[i]);
@@ -2490,12 +2497,13 @@ int slipguard_dynamics(const slipguard_real x[SLIPGUARD_NX], slipguard_real f[SL
   return SLIPGUARD_OK;
 }
 
-int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU],
-                    slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
+static int slipguard_step_impl(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU], slipguard_real blend_floor,
+                        slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
   slipguard_info scratch;
   slipguard_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_real u_req[SLIPGUARD_NU], t[SLIPGUARD_NTERMS], slack = SLIPGUARD_ZERO, blend = SLIPGUARD_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
+  slipguard_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2508,6 +2516,13 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
     return SLIPGUARD_ERR_NULL;
   }
   request_status = slipguard_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= SLIPGUARD_ZERO && floor_used <= SLIPGUARD_ONE)) { /* also a NaN */
+    floor_used = SLIPGUARD_ZERO;
+    if (request_status == SLIPGUARD_OK) {
+      request_status = SLIPGUARD_ERR_REQUEST_RANGE;
+    }
+  }
   status = slipguard_check_state(x);
   if (status == SLIPGUARD_OK) {
     slipguard_eval_terms(x, t);
@@ -2518,7 +2533,7 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
     }
   }
   if (status == SLIPGUARD_OK) {
-    slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, u_out, &slack, &active, &clipped,
+    slipguard_solve_qp(t, x, u_req, SLIPGUARD_TAU_HI, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2544,6 +2559,16 @@ int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int slipguard_filter_step(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU],
+                    slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
+  return slipguard_step_impl(x, u_des, SLIPGUARD_ZERO, u_out, info);
+}
+
+int slipguard_filter_step_floor(const slipguard_real x[SLIPGUARD_NX], const slipguard_real u_des[SLIPGUARD_NU],
+                          slipguard_real blend_floor, slipguard_real u_out[SLIPGUARD_NU], slipguard_info *info) {
+  return slipguard_step_impl(x, u_des, blend_floor, u_out, info);
 }
 
 long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguard_real *u_des,

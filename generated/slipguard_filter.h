@@ -49,7 +49,13 @@ typedef struct slipguard_info {
   slipguard_real blend;  /* blend factor toward the recovery policy in [0, 1] (look-ahead filter; 0 where the request or the QP answers, and for the other variants) */
 } slipguard_info;
 
+/* Blend law: filter_step_floor is filter_step with a lower bound on the blend factor,
+ *   lambda = max(clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), blend_floor): for a caller that
+ *   holds the blend between periods (the friction-aware build does, docs/design.md). A
+ *   blend_floor outside [0, 1] (NaN included) is taken as 0 with ERR_REQUEST_RANGE (when no
+ *   worse status). filter_step(x, u_des, ...) is filter_step_floor(x, u_des, ..., 0, ...). */
 int slipguard_filter_step(const slipguard_real x[5], const slipguard_real u_des[2], slipguard_real u_out[2], slipguard_info *info);
+int slipguard_filter_step_floor(const slipguard_real x[5], const slipguard_real u_des[2], slipguard_real blend_floor, slipguard_real u_out[2], slipguard_info *info);
 long slipguard_filter_step_batch(long n, const slipguard_real *x, const slipguard_real *u_des, slipguard_real *u_out, slipguard_info *info);
 int slipguard_terms(const slipguard_real x[5], slipguard_real terms[5]);
 int slipguard_dynamics(const slipguard_real x[5], slipguard_real f[5]);

@@ -658,8 +658,8 @@ int slipguard_paper_dynamics(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], s
   return SLIPGUARD_PAPER_OK;
 }
 
-int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], const slipguard_paper_real u_des[SLIPGUARD_PAPER_NU],
-                    slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
+static int slipguard_paper_step_impl(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], const slipguard_paper_real u_des[SLIPGUARD_PAPER_NU],
+                        slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
   slipguard_paper_info scratch;
   slipguard_paper_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_paper_real u_req[SLIPGUARD_PAPER_NU], t[SLIPGUARD_PAPER_NTERMS], slack = SLIPGUARD_PAPER_ZERO, blend = SLIPGUARD_PAPER_ZERO;
@@ -712,6 +712,11 @@ int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX]
   out->status = status;
   out->blend = blend;
   return status;
+}
+
+int slipguard_paper_filter_step(const slipguard_paper_real x[SLIPGUARD_PAPER_NX], const slipguard_paper_real u_des[SLIPGUARD_PAPER_NU],
+                    slipguard_paper_real u_out[SLIPGUARD_PAPER_NU], slipguard_paper_info *info) {
+  return slipguard_paper_step_impl(x, u_des, u_out, info);
 }
 
 long slipguard_paper_filter_step_batch(long n, const slipguard_paper_real *x, const slipguard_paper_real *u_des,

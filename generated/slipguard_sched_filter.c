@@ -2475,6 +2475,9 @@ static int slipguard_sched_check_mu(const slipguard_sched_real x[SLIPGUARD_SCHED
  * (noise / BLEND_WIDTH) |u_b - zd|, not by noise / |L_g h_b|^2 as a projection onto the rate
  * condition would (L_g h_b is small: the policy soon overrides the rollout's first angle and
  * torque).
+ * blend_floor (0 from filter_step; a caller's hold from filter_step_floor, in [0, 1]) is a
+ * lower bound on lambda: lambda = max(lambda, blend_floor), so a stateful caller can let the
+ * blend fall more slowly than h_b rises without ever blending less than the state asks.
  * Outputs: active = 0 (lambda = 0), 1 (0 < lambda < 1), SLIPGUARD_SCHED_ACTIVE_RECOVERY (lambda = 1:
  * z is u_b_c exactly); blend = lambda; slack = while blending, how far z falls short of the
  * rate condition L_f h_b + L_g h_b z + alpha h_b >= 0 (0 when it holds, and at lambda = 0; a
@@ -2495,7 +2498,8 @@ static void slipguard_sched_qp_box(const slipguard_sched_real x[SLIPGUARD_SCHED_
 }
 
 static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS], const slipguard_sched_real x[SLIPGUARD_SCHED_NX],
-                         const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real tau_hi, slipguard_sched_real z[SLIPGUARD_SCHED_NU],
+                         const slipguard_sched_real zd[SLIPGUARD_SCHED_NU], slipguard_sched_real tau_hi, slipguard_sched_real blend_floor,
+                         slipguard_sched_real z[SLIPGUARD_SCHED_NU],
                          slipguard_sched_real *slack, int *active, int *clipped, slipguard_sched_real *blend) {
   slipguard_sched_real lo[SLIPGUARD_SCHED_NU], hi[SLIPGUARD_SCHED_NU], ub[SLIPGUARD_SCHED_NU], lam, rate;
   int i;
@@ -2503,6 +2507,9 @@ static void slipguard_sched_solve_qp(const slipguard_sched_real t[SLIPGUARD_SCHE
   slipguard_sched_backup_policy(x, ub);
   lam = (SLIPGUARD_SCHED_BLEND_START - t[0]) / SLIPGUARD_SCHED_BLEND_WIDTH;
   lam = slipguard_sched_clip(lam, SLIPGUARD_SCHED_ZERO, SLIPGUARD_SCHED_ONE);
+  if (blend_floor > lam) { /* a caller's hold (filter_step_floor), checked to lie in [0, 1] */
+    lam = blend_floor;
+  }
   rate = t[1] + SLIPGUARD_SCHED_BK_ALPHA * t[0];
   for (i = 0; i < SLIPGUARD_SCHED_NU; ++i) {
     const slipguard_sched_real req = slipguard_sched_clip(zd[i], lo[i], hi[i]);
@@ -2566,14 +2573,15 @@ int slipguard_sched_dynamics(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], s
   return mu_status;
 }
 
-int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu,
-                    slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
+static int slipguard_sched_step_impl(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu, slipguard_sched_real blend_floor,
+                        slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
   slipguard_sched_info scratch;
   slipguard_sched_info *out = &scratch; /* where the info goes: the caller's, or scratch for NULL */
   slipguard_sched_real u_req[SLIPGUARD_SCHED_NU], t[SLIPGUARD_SCHED_NTERMS], slack = SLIPGUARD_SCHED_ZERO, blend = SLIPGUARD_SCHED_ZERO;
   int status, request_status, active = 0, clipped = 0, i;
   slipguard_sched_real mu_used[1];
   int mu_status;
+  slipguard_sched_real floor_used;
   if (info != NULL) {
     out = info;
   }
@@ -2587,6 +2595,13 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
     return SLIPGUARD_SCHED_ERR_NULL;
   }
   request_status = slipguard_sched_sanitize_request(u_des, u_req);
+  floor_used = blend_floor;
+  if (!(floor_used >= SLIPGUARD_SCHED_ZERO && floor_used <= SLIPGUARD_SCHED_ONE)) { /* also a NaN */
+    floor_used = SLIPGUARD_SCHED_ZERO;
+    if (request_status == SLIPGUARD_SCHED_OK) {
+      request_status = SLIPGUARD_SCHED_ERR_REQUEST_RANGE;
+    }
+  }
   mu_status = slipguard_sched_check_mu(x, mu, mu_used);
   status = slipguard_sched_check_state(x);
   if (status == SLIPGUARD_SCHED_OK) {
@@ -2598,7 +2613,7 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
     }
   }
   if (status == SLIPGUARD_SCHED_OK) {
-    slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, u_out, &slack, &active, &clipped,
+    slipguard_sched_solve_qp(t, x, u_req, mu_used[0] * SLIPGUARD_SCHED_TAU_PER_MU, floor_used, u_out, &slack, &active, &clipped,
                    &blend);
     /* defence in depth: never hand a non-finite command on */
     if (!isfinite(u_out[0]) || !isfinite(u_out[1]) || !isfinite(slack)) {
@@ -2629,6 +2644,16 @@ int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX]
   out->blend = blend;
   out->schedule_status = mu_status;
   return status;
+}
+
+int slipguard_sched_filter_step(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu,
+                    slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
+  return slipguard_sched_step_impl(x, u_des, mu, SLIPGUARD_SCHED_ZERO, u_out, info);
+}
+
+int slipguard_sched_filter_step_floor(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real u_des[SLIPGUARD_SCHED_NU], slipguard_sched_real mu,
+                          slipguard_sched_real blend_floor, slipguard_sched_real u_out[SLIPGUARD_SCHED_NU], slipguard_sched_info *info) {
+  return slipguard_sched_step_impl(x, u_des, mu, blend_floor, u_out, info);
 }
 
 long slipguard_sched_filter_step_batch(long n, const slipguard_sched_real *x, const slipguard_sched_real *u_des, const slipguard_sched_real *mu,

@@ -22,6 +22,8 @@ same car, driver, noise, bias and latency:
 - ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
 - ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
+  ``friction-aware-hold:R``: the same with ``[backup] hold_release = R`` (200 = 1/dt: no hold,
+  the stateless blend law);
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
 - ``torque:S``, ``friction-aware-torque:S``: the default vehicle file whose torque box tops at
   S of the rear friction limit (``[filter] tau_share``), fixed and friction-aware;
@@ -76,8 +78,8 @@ from .sim.plant import PLANT_DT
 from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath
-from .sim.variants import (blend_variant, margin_folder, margin_variant, rollout_variant,
-                           switch_variant, torque_share_variant)
+from .sim.variants import (blend_variant, hold_variant, margin_folder, margin_variant,
+                           rollout_variant, switch_variant, torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
@@ -117,22 +119,32 @@ CAR_FILTERS = ("driver", "fixed", "sched-true", "friction-aware", "fixed-switch"
 def car_filter(name: str, vehicle_file: str):
     """Filter ``name`` (one of CAR_FILTERS but driver) of another vehicle file, built from that
     file (``from_config``: its envelope fitted into the cache when not committed) once per
-    process: the look-ahead default's fixed, scheduled and friction-aware builds, and the switch
-    law's beside them (a copy of the file with ``[backup] law = "switch"``)."""
+    process: the look-ahead default's fixed, scheduled and friction-aware builds, the switch
+    law's beside them (a copy of the file with ``[backup] law = "switch"``), and the
+    friction-aware build with another blend hold (``friction-aware-hold:R``: ``[backup]
+    hold_release = R``; 200 = 1/dt is no hold)."""
     key = (vehicle_file, name)
     if key not in _NAMED:
         path = Path(vehicle_file)
+        kind = name.removesuffix("-switch")
         if name.endswith("-switch"):
             prefix = load_vehicle_prefix(path) + "switch_"
             path = write_vehicle_variant(margin_folder() / f"{path.stem}-switch.toml", prefix,
                                          source=path, law="switch", scheduled=True,
                                          friction_aware=True)
-        kind = name.removesuffix("-switch")
+        elif name.startswith("friction-aware-hold:"):  # the file with another blend hold
+            release = float(name.split(":")[1])
+            tag = f"h{int(round(release * 100)):06d}"
+            path = write_vehicle_variant(margin_folder() / f"{path.stem}-{tag}.toml",
+                                         load_vehicle_prefix(path) + tag + "_", source=path,
+                                         hold_release=release, scheduled=True,
+                                         friction_aware=True)
+            kind = "friction-aware"
         classes = {"fixed": SafetyFilter, "sched-true": ScheduledFilter,
                    "friction-aware": FrictionAwareFilter}
         if kind not in classes:
             raise ValueError(f"unknown filter {name!r} for {vehicle_file}: one of "
-                             f"{', '.join(CAR_FILTERS)}")
+                             f"{', '.join(CAR_FILTERS)}, friction-aware-hold:R")
         _NAMED[key] = classes[kind].from_config(path)
     return _NAMED[key]
 
@@ -197,6 +209,10 @@ def named_filter(name: str, vehicle_file: str | None = None):
             _NAMED[name] = (FrictionAwareFilter.from_config(
                 path, envelope_path=envelope_path_for("marty"))
                 if name.startswith("friction-aware-") else campaign_filter(path))
+        elif name.startswith("friction-aware-hold:"):
+            _NAMED[name] = FrictionAwareFilter.from_config(
+                hold_variant(float(name.split(":")[1]), margin_folder()),
+                envelope_path=envelope_path_for("marty"))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
@@ -206,7 +222,7 @@ def named_filter(name: str, vehicle_file: str | None = None):
                             else FrictionAwareFilter.bounded())
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N, "
-                             "torque:S, friction-aware-torque:S, "
+                             "torque:S, friction-aware-torque:S, friction-aware-hold:R, "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

@@ -3,7 +3,7 @@
     slipguard simulate --scenario NAME [--clockwise] [--no-filter] [--out DIR] [--vehicle FILE]
                        [--plant single-track|two-track]
     slipguard experiment [--out DIR] [--vehicle FILE] [--plant single-track|two-track]
-    slipguard replay LOG.csv [--out DIR] [--vehicle FILE]
+    slipguard replay LOG.csv [--out DIR] [--vehicle FILE] [--filter fixed|friction-aware]
     slipguard envelope --out DIR [--vehicle FILE]
     slipguard fmu [--filter fixed|scheduled|friction-aware] [--vehicle FILE] [--out DIR]
     slipguard campaign [--set constant|drop|both] [--filters F,...] [--episodes N]
@@ -78,7 +78,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_replay(args) -> int:
-    f = _filter(args.vehicle)
+    f = _filter(args.vehicle, args.filter)
     data = read_log(args.log)
     commands = filter_log(f, data)
     out = args.out or args.log.parent
@@ -223,6 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("replay", help="filter a logged drive (columns: see slipguard.replay)")
     rep.add_argument("log", type=Path)
     rep.add_argument("--out", type=Path)
+    rep.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
+                     help="which build of the vehicle file's filter (default: %(default)s; "
+                     "friction-aware: stepped row by row from a reset, one tick per row)")
     rep.set_defaults(run=cmd_replay)
     camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
     camp.add_argument("--episodes", type=int, default=1000)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codegen.status import FILTERED
+from .codegen.status import ACTIVE_RECOVERY, FILTERED
 
 INPUT_COLUMNS = ("t", "r", "beta", "V", "delta", "tau", "delta_dot_des", "tau_dot_des")
 OUTPUT_COLUMNS = ("t", "delta_dot", "tau_dot", "delta_cmd", "tau_cmd", "status", "h", "active")
@@ -43,15 +43,34 @@ def read_log(path: Path) -> np.ndarray:
 
 
 def filter_log(f, data: np.ndarray) -> np.ndarray:
-    """(n, 8) commands in OUTPUT_COLUMNS order for a log in INPUT_COLUMNS order."""
+    """(n, 8) commands in OUTPUT_COLUMNS order for a log in INPUT_COLUMNS order. A stateless
+    filter (``SafetyFilter``) answers every row in one C loop; a stateful one
+    (``FrictionAwareFilter``: the estimate and the blend's hold) is reset and stepped once per
+    row, tick 1, 2, ... (as examples/ecu's ecu_loop_fa does)."""
     X, U = data[:, 1:6], data[:, 6:8]
-    u, info = f.step_batch(X, U)
+    if hasattr(f, "reset"):
+        u, info = _stepped(f, X, U)
+    else:
+        u, info = f.step_batch(X, U)
     judged = np.isin(info["status"], [int(s) for s in FILTERED])
     dt = f.dt
     delta_cmd = np.where(judged, X[:, 3] + u[:, 0] * dt, X[:, 3])
     tau_cmd = np.where(judged, X[:, 4] + u[:, 1] * dt, X[:, 4])
     return np.column_stack([data[:, 0], u, delta_cmd, tau_cmd, info["status"], info["h"],
                             info["active"]])
+
+
+def _stepped(f, X: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, dict]:
+    """A stateful filter's answers row by row from a reset: (u, {status, h, active}) with
+    active as C's info.active (0, 1, ACTIVE_RECOVERY)."""
+    f.reset()
+    n = len(X)
+    u, status, h, active = np.zeros((n, 2)), np.zeros(n, int), np.zeros(n), np.zeros(n, int)
+    for k in range(n):
+        u[k], info = f.step(X[k], U[k])
+        status[k], h[k] = int(info.status), info.h
+        active[k] = ACTIVE_RECOVERY if info.recovery else int(info.active)
+    return u, {"status": status, "h": h, "active": active}
 
 
 def write_commands(path: Path, commands: np.ndarray) -> None:

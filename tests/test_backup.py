@@ -310,8 +310,8 @@ def test_scheduled_mu_outside_the_range_is_held_and_reported(backup_sched):
 
 def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(backup_sched):
     """FrictionAwareFilter(), on the default (backup) vehicle: each step's output and barrier are
-    the scheduled look-ahead build's at the mu_used the step reports (a drifting sequence, so the
-    estimate moves off its start)."""
+    the scheduled look-ahead build's at the mu_used and the blend the step reports (a drifting
+    sequence, so the estimate moves off its start)."""
     fa = FrictionAwareFilter()
     assert fa.scheduled.prefix == "slipguard_sched_" and fa.scheduled.variant == "backup"
     fa.reset()
@@ -321,7 +321,11 @@ def test_friction_aware_filter_on_the_backup_build_runs_the_rollout_at_mu_used(b
     for k in range(300):
         u_des = np.array([rng.uniform(-2.0, 2.0), rng.uniform(-5e3, 5e3)])
         u, info = fa.step(x, u_des)
-        want, ref = backup_sched.step(x, u_des, info.mu_used)
+        # its blend is held (tests/test_blend_hold.py): never below the stateless law's, and
+        # the output is the scheduled build's at that blend
+        _, raw = backup_sched.step(x, u_des, info.mu_used)
+        want, ref = backup_sched.step_floor(x, u_des, info.mu_used, info.blend)
+        assert info.blend >= raw.blend
         np.testing.assert_allclose(u, want, rtol=1e-15, atol=0)
         assert info.h == pytest.approx(ref.h, rel=1e-15, abs=1e-15)
         assert info.recovery == ref.recovery and info.status == ref.status  # exact: integer

@@ -8,7 +8,9 @@ import subprocess
 import numpy as np
 import pytest
 
+import slipguard
 from slipguard import Status
+from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.replay import filter_log, read_log
 from slipguard.vehicles.config import REPO_ROOT
 
@@ -41,6 +43,20 @@ def test_ecu_loop_matches_python_bit_for_bit(default_filter, ecu_loop, tmp_path)
     # -ffp-contract=off), and %.17g / repr both round-trip doubles exactly
     np.testing.assert_array_equal(c_rows, py_rows)  # exact: ecu-replay
     assert py_rows[:, 7].sum() > 0  # the barrier acts somewhere in the shipped drive
+
+
+def test_ecu_loop_fa_matches_replay_bit_for_bit(ecu_loop, tmp_path):
+    """The friction-aware filter in the same loop (ecu_loop_fa: one caller-owned state, one
+    tick per row) against `slipguard replay --filter friction-aware`'s row-by-row steps: the
+    estimate and the blend's hold carried along the drive alike."""
+    out = tmp_path / "commands-fa.csv"
+    result = subprocess.run([str(ecu_loop.parent / "ecu_loop_fa"), str(ECU / "drive.csv"),
+                             str(out)], capture_output=True, text=True, check=True)
+    assert "4000 ticks" in result.stdout and result.stderr == ""
+    c_rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    py_rows = filter_log(slipguard.FrictionAwareFilter(), read_log(ECU / "drive.csv"))
+    np.testing.assert_array_equal(c_rows, py_rows)  # exact: ecu-replay
+    assert (py_rows[:, 7] == ACTIVE_RECOVERY).sum() > 0 and (py_rows[:, 7] == 1).sum() > 0
 
 
 GOOD_ROW = "0.1,-0.05,7.0,0.02,200.0,0.5,1000.0"

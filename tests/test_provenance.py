@@ -170,7 +170,7 @@ def test_build_identity_names_the_car_its_inputs_gains_and_variant(name, default
     assert f'#define {macro} "{f.build_id}"' in header  # the C returns the macro
     inputs = {"envelope": envelope_inputs(config.vehicle, config.envelope)}
     if config.variant == "backup":  # the rollout's settings are inputs of its barrier
-        inputs["backup"] = load_backup_settings(config).as_dict()
+        inputs["backup"] = load_backup_settings(config).barrier_dict()
     inputs_key = inputs_digest(inputs)  # a hex digest: text
     words = dict(w.split("=", 1) for w in f.build_id.split()[1:])
     assert f.build_id.split()[0] == config.name == {"default": "marty",

@@ -7,13 +7,14 @@ on load; a bad one raises :class:`VehicleFileError` naming the file and the key.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 from .errors import VehicleFileError
 from .fields import _checked, _section
 from .types import BackupSettings, VehicleConfig
 
-__all__ = ["BackupSettings", "LAWS", "MAX_STAGES", "load_backup_settings", "parse_backup"]
+__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "blend_hold", "MAX_STAGES", "load_backup_settings", "parse_backup"]
 
 
 _POS = (lambda v: v > 0.0, "must be > 0")
@@ -21,6 +22,7 @@ _CHECKS = {k: _POS for k in ("horizon", "stages", "delta_rate", "tau_rate", "eps
                               "eps_delta", "eps_tau", "kappa", "terminal_level", "alpha")}
 MAX_STAGES = 200  # the C keeps per-stage values on the stack
 LAWS = ("blend", "switch")
+_POS_FINITE = (lambda v: v > 0.0 and math.isfinite(v), "must be a finite number > 0")
 
 
 def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -> BackupSettings:
@@ -47,6 +49,10 @@ def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -
         if not values["blend_end"] < values["blend_start"]:
             raise VehicleFileError(f"{path}: [backup] needs blend_end < blend_start (got "
                                    f"{values['blend_end']!r}, {values['blend_start']!r})")
+    if "hold_release" in section:
+        if law != "blend":
+            raise VehicleFileError(f"{path}: [backup] key 'hold_release' needs law = \"blend\"")
+        values.update(_checked(data, "backup", {"hold_release": _POS_FINITE}, path))
     if scheduled or "mu_lo" in section or "mu_hi" in section:
         values.update(_checked(data, "backup", {"mu_lo": _POS, "mu_hi": _POS}, path))
         if not values["mu_lo"] < values["mu_hi"]:
@@ -65,3 +71,38 @@ def load_backup_settings(config: VehicleConfig) -> BackupSettings:
         raise VehicleFileError(f"{config.path}: variant {config.variant!r} has no [backup] "
                                "settings (only variant 'backup' has)")
     return config.backup
+
+
+# The blend hold's release: once the barrier has been inactive this long, the request passes
+# bit for bit (the friction-aware build's promise, docs/design.md, "Intervention law") [s].
+HOLD_QUIET_SECONDS = 0.1
+
+
+@dataclass(frozen=True)
+class BlendHold:
+    """The friction-aware build's hold on the blend factor, per control period: while the
+    barrier is active the blend falls at most ``step``, once it is inactive at most
+    ``quiet_step`` (so that any blend reaches 0 within ``quiet`` periods), and after ``quiet``
+    inactive periods the hold is released (the request passes bit for bit). No hold (``[backup] hold_release`` absent):
+    release = 1/dt, both steps 1."""
+
+    release: float  # 1/s
+    quiet: int  # periods
+    step: float  # [-] per period
+    quiet_step: float  # [-] per period
+
+
+def blend_hold(config: VehicleConfig) -> BlendHold | None:
+    """The hold of a vehicle file's friction-aware build, from ``[backup] hold_release`` and
+    the control period; None where the filter has no blend (not the look-ahead method with the
+    blend law)."""
+    if config.backup is None or config.backup.law != "blend":
+        return None
+    settings = config.backup
+    dt = config.dt
+    quiet = max(1, math.floor(HOLD_QUIET_SECONDS / dt + 1e-9))
+    release = settings.hold_release if settings.hold_release is not None else 1.0 / dt
+    # after the last active call one step of ``step``, then quiet - 1 of ``quiet_step``: any
+    # blend <= 1 is at 0 by the time the hold is released, so the release is no jump
+    return BlendHold(release=release, quiet=quiet, step=min(1.0, release * dt),
+                     quiet_step=min(1.0, max(release * dt, 1.0 / max(1, quiet - 1))))

@@ -230,6 +230,9 @@ class BackupSettings:
     law: str = "blend"
     blend_start: float | None = None  # h_b below which the output leaves the request [-]
     blend_end: float | None = None  # h_b at and below which the output is the policy [-]
+    # the friction-aware build's hold on the blend (it owns a state): while the barrier is
+    # active the blend factor falls at most this fast [1/s]; None: no hold (the stateless law)
+    hold_release: float | None = None
     # the friction range of the scheduled build ([codegen] scheduled = true), whose rollout
     # runs at the host's mu: outside it mu is held at the edge and the status says so [-]
     mu_lo: float | None = None
@@ -243,6 +246,11 @@ class BackupSettings:
     def as_dict(self) -> dict:
         """The settings as plain numbers (the generated record stores them)."""
         return asdict(self)
+
+    def barrier_dict(self) -> dict:
+        """The settings the barrier and its law depend on: all but the friction-aware build's
+        hold on the blend, which its own build id names (the filters' build ids digest these)."""
+        return {k: v for k, v in asdict(self).items() if k != "hold_release"}
 
 
 

@@ -8,7 +8,7 @@ PREFIX   ?= slipguard_
 CFLAGS   ?= -std=c99 -O2 -ffp-contract=off -Wall -Wextra -Werror -pedantic
 BUILD    ?= build
 
-all: $(BUILD)/lib$(PREFIX)filter.a $(BUILD)/ecu_loop
+all: $(BUILD)/lib$(PREFIX)filter.a $(BUILD)/ecu_loop $(BUILD)/ecu_loop_fa
 
 $(BUILD)/lib$(PREFIX)filter.a: $(GEN)/$(PREFIX)filter.c $(GEN)/$(PREFIX)filter.h
 	mkdir -p $(BUILD)
@@ -20,6 +20,15 @@ $(BUILD)/ecu_loop: ecu_loop.c $(BUILD)/lib$(PREFIX)filter.a
 
 run: all
 	$(BUILD)/ecu_loop drive.csv $(BUILD)/commands.csv
+
+# the friction-aware filter (its estimator and the scheduled filter it calls) in the same loop
+FA_SRCS  := $(GEN)/$(PREFIX)fa_filter.c $(GEN)/$(PREFIX)est_filter.c $(GEN)/$(PREFIX)sched_filter.c
+$(BUILD)/ecu_loop_fa: ecu_loop.c $(FA_SRCS)
+	mkdir -p $(BUILD)
+	$(CC) $(CFLAGS) -DECU_FRICTION_AWARE -I$(GEN) ecu_loop.c $(FA_SRCS) -lm -o $@
+
+run-fa: $(BUILD)/ecu_loop_fa
+	$(BUILD)/ecu_loop_fa drive.csv $(BUILD)/commands-fa.csv
 
 clean:
 	rm -rf $(BUILD)
@@ -99,4 +108,4 @@ $(XBUILD)/linux/ecu_loop: ecu_loop.c $(GEN)/$(PREFIX)filter.c $(GEN)/$(PREFIX)fi
 	mkdir -p $(XBUILD)/linux
 	$(LCC) $(CFLAGS) $(LFLAGS) -I$(GEN) ecu_loop.c $(GEN)/$(PREFIX)filter.c -lm -o $@
 
-.PHONY: all run clean cross qemu qemu-tool
+.PHONY: all run run-fa clean cross qemu qemu-tool

@@ -12,12 +12,31 @@
  * A row that is not eight numbers separated by commas (a field missing, extra or empty, text
  * where a number belongs, a line too long) is not a tick: it is reported on stderr with its
  * line number and skipped, and the program ends with exit status 1 and the count of such rows.
- * The first line may be a header (it is recognised by not starting with a number). */
+ * The first line may be a header (it is recognised by not starting with a number).
+ *
+ * Built with -DECU_FRICTION_AWARE (ecu_loop_fa, make run-fa) it runs the friction-aware
+ * filter instead: one caller-owned state (the friction estimate and the blend's hold), set up
+ * once with slipguard_fa_init and stepped once per tick, the tick counting the filtered rows
+ * from 1 (as `slipguard replay --filter friction-aware` does). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef ECU_FRICTION_AWARE
+#include "slipguard_fa_filter.h"
+/* the friction-aware step's API under the names of the fixed build's below */
+#define SLIPGUARD_NX SLIPGUARD_SCHED_NX
+#define SLIPGUARD_NU SLIPGUARD_SCHED_NU
+#define SLIPGUARD_OK SLIPGUARD_SCHED_OK
+#define SLIPGUARD_ERR_REQUEST_NONFINITE SLIPGUARD_SCHED_ERR_REQUEST_NONFINITE
+#define SLIPGUARD_ERR_REQUEST_RANGE SLIPGUARD_SCHED_ERR_REQUEST_RANGE
+#define SLIPGUARD_ERR_SCHEDULE_RANGE SLIPGUARD_SCHED_ERR_SCHEDULE_RANGE
+#define SLIPGUARD_DT SLIPGUARD_FA_DT
+typedef slipguard_fa_info ecu_info;
+#else
 #include "slipguard_filter.h"
+typedef slipguard_info ecu_info;
+#endif
 
 
 #define NFIELDS 8
@@ -44,6 +63,10 @@ int main(int argc, char **argv) {
   FILE *in, *out;
   char line[512];
   long ticks = 0, bad = 0, malformed = 0, lineno = 0;
+#ifdef ECU_FRICTION_AWARE
+  slipguard_fa_state state;
+  (void)slipguard_fa_init(&state, SLIPGUARD_FA_MU0); /* from the vehicle file's mu */
+#endif
   if (argc != 3) {
     fprintf(stderr, "usage: ecu_loop drive.csv commands.csv\n");
     return 2;
@@ -58,7 +81,7 @@ int main(int argc, char **argv) {
   while (fgets(line, sizeof line, in)) {
     double t, x[SLIPGUARD_NX], u_des[SLIPGUARD_NU], u[SLIPGUARD_NU], delta_cmd, tau_cmd;
     double v[NFIELDS];
-    slipguard_info info;
+    ecu_info info;
     int status, k;
     const size_t len = strlen(line);
     ++lineno;
@@ -85,9 +108,13 @@ int main(int argc, char **argv) {
     t = v[0];
     for (k = 0; k < SLIPGUARD_NX; ++k) x[k] = v[1 + k];
     for (k = 0; k < SLIPGUARD_NU; ++k) u_des[k] = v[1 + SLIPGUARD_NX + k];
+#ifdef ECU_FRICTION_AWARE
+    status = slipguard_fa_step(&state, x, u_des, ticks + 1, u, &info);
+#else
     status = slipguard_filter_step(x, u_des, u, &info);
+#endif
     if (status == SLIPGUARD_OK || status == SLIPGUARD_ERR_REQUEST_NONFINITE ||
-        status == SLIPGUARD_ERR_REQUEST_RANGE) {
+        status == SLIPGUARD_ERR_REQUEST_RANGE || status == SLIPGUARD_ERR_SCHEDULE_RANGE) {
       delta_cmd = x[3] + u[0] * SLIPGUARD_DT; /* filtered: safe to command; DT from the header */
       tau_cmd = x[4] + u[1] * SLIPGUARD_DT;
     } else {

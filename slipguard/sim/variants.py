@@ -65,3 +65,13 @@ def rollout_variant(stages: int, folder: Path, eps_delta: float | None = None) -
     keys = {"stages": stages} | ({} if eps_delta is None else {"eps_delta": eps_delta})
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys)
     return str(path)
+
+
+def hold_variant(release: float, folder: Path) -> str:
+    """A copy of the default vehicle file whose friction-aware build holds the blend at
+    ``release`` 1/s ([backup] hold_release; 1/dt = 200 is no hold, the stateless law), with its
+    scheduled and friction-aware builds, for weighing the hold; returns its path."""
+    tag = f"h{int(round(release * 100)):06d}"
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 hold_release=release, scheduled=True, friction_aware=True)
+    return str(path)

@@ -9,8 +9,10 @@
  * the extremes of long), with re-inits at random mu0. After every step: the status is the documented one (tests/c/fuzz_est_body.h), a skipped
  * call left the state untouched, the state is finite, mu_hat in [MU_MIN, MU_MAX], P symmetric to
  * rounding and positive definite (a Cholesky factorisation succeeds), every output finite; the
- * friction-aware step equals the scheduled filter called at its mu_used, mu_used in [MU_FLOOR,
- * SCHED_MU_HI], its info finite (active 0, 1, or the backup's ACTIVE_RECOVERY).
+ * friction-aware step equals the scheduled filter called at its mu_used (the look-ahead
+ * families: filter_step_floor at the hold's floor, recomputed here from the documented rule,
+ * and never a smaller blend than filter_step's), mu_used in [MU_FLOOR, SCHED_MU_HI], its info
+ * finite (active 0, 1, or the backup's ACTIVE_RECOVERY).
  * Usage: fuzz_est N SEED [N_FA]: N steps of the estimators; the friction-aware filter on the
  * first N_FA of them (default N; the look-ahead family's step costs ~100x the one-step filter's:
  * make ctest gives it N / 10).
@@ -141,6 +143,43 @@ static double draw_mu0(void) {
   }
 }
 
+#ifndef FUZZ_BOUNDED
+/* The look-ahead families hold the blend (docs/design.md, "Intervention law"). The harness's
+ * own copy of the documented rule, kept beside the filter's state: the floor on this call's
+ * blend is the last filtered call's blend less HOLD_STEP per period (HOLD_QUIET_STEP if the
+ * barrier was inactive at that call), 0 after init, after an unfiltered call, on a tick that
+ * does not advance, and once HOLD_QUIET periods have passed since the barrier was last active;
+ * so the friction-aware step must equal the scheduled filter's filter_step_floor at that floor. */
+static struct { int started; long tick, active_tick; double blend; } hold;
+
+static void hold_reset(void) { hold.started = 0; }
+
+static double hold_floor(long tick) {
+  double lower;
+  if (!hold.started || tick <= hold.tick) return 0.0;
+  /* tick - active_tick >= HOLD_QUIET, without overflowing a long */
+  if ((unsigned long)tick - (unsigned long)hold.active_tick >= (unsigned long)FA_M(HOLD_QUIET))
+    return 0.0;
+  lower = hold.blend - (double)((unsigned long)tick - (unsigned long)hold.tick) *
+                           (hold.tick == hold.active_tick ? FA_M(HOLD_STEP) : FA_M(HOLD_QUIET_STEP));
+  return lower > 0.0 ? lower : 0.0;
+}
+
+static void hold_after(long tick, int status, double h, double blend) {
+  if (status != SC_M(OK) && status != SC_M(ERR_REQUEST_NONFINITE) &&
+      status != SC_M(ERR_REQUEST_RANGE) && status != SC_M(ERR_SCHEDULE_RANGE)) {
+    hold.started = 0;
+    return;
+  }
+  if (!hold.started || h < SC_M(BLEND_START)) hold.active_tick = tick;
+  hold.started = 1;
+  hold.tick = tick;
+  hold.blend = blend;
+}
+#else
+static void hold_reset(void) {}
+#endif
+
 static long fa_check(FA(state) *s, const double x[5], const double u_des[2], long tick,
                      long counts[16]) {
   double u_out[2], u_ref[2];
@@ -148,9 +187,25 @@ static long fa_check(FA(state) *s, const double x[5], const double u_des[2], lon
   SC(info) ref;
   int status, ref_status;
   long failed = 0;
+#ifndef FUZZ_BOUNDED
+  const double lower = hold_floor(tick);
+  SC(info) raw;
+  double u_raw[2];
+#endif
   status = FA(step)(s, x, u_des, tick, u_out, &info);
   if (status >= 0 && status < 16) ++counts[status];
+#ifndef FUZZ_BOUNDED
+  ref_status = SC(filter_step_floor)(x, u_des, info.mu_used, lower, u_ref, &ref);
+  hold_after(tick, ref_status, ref.h, ref.blend);
+  /* never less blend than the state asks, and the hold's floor honoured */
+  (void)SC(filter_step)(x, u_des, info.mu_used, u_raw, &raw);
+  if (memcmp(&info.blend, &ref.blend, sizeof ref.blend) != 0 || info.blend < raw.blend ||
+      (ref_status == SC_M(OK) && info.blend < lower) || info.blend < 0.0 || info.blend > 1.0)
+    failed += 1;
+  counts[13] += lower > raw.blend; /* the hold decided */
+#else
   ref_status = SC(filter_step)(x, u_des, info.mu_used, u_ref, &ref);
+#endif
   if (status != info.status || status != ref_status) failed += 1;
   if (memcmp(u_out, u_ref, sizeof u_out) != 0 || memcmp(&info.h, &ref.h, sizeof ref.h) != 0 ||
       memcmp(&info.slack, &ref.slack, sizeof ref.slack) != 0 ||
@@ -212,6 +267,7 @@ int main(int argc, char **argv) {
       EF(init)(&sf, (float)mu0);
 #endif
       FA(init)(&sa, mu0);
+      hold_reset();
       ++inits;
     }
     if (pick >= 2 && pick < 10) /* a new car somewhere in the range */
@@ -254,7 +310,8 @@ int main(int argc, char **argv) {
          cf[8], cf[9], inits);
   printf("statuses (friction-aware):   ");
   for (s = 0; s < 10; ++s) printf(" %s=%ld", SC(status_name)(s), cfa[s]);
-  printf("\nfriction-aware active / recovery: %ld / %ld", cfa[14], cfa[15]);
+  printf("\nfriction-aware active / recovery / the hold above the state's blend: %ld / %ld / "
+         "%ld", cfa[14], cfa[15], cfa[13]);
 #ifdef FUZZ_NO_F32
 #define ESTIMATORS "1 estimator"
 #else
