@@ -146,6 +146,7 @@ FA_DOC = """/* Friction-aware filter: the estimator (%(e)sstep) + the scheduled 
 
 def _fa_declarations(p: str, est: str, sched: str, held: bool) -> list[str]:
     hold_fields = ([f"  {p}real hold_blend;  /* the blend factor of the last filtered call */",
+                    f"  {p}real hold_raw;  /* its state's own (stateless) blend */",
                     "  long hold_tick;  /* its tick */",
                     "  long hold_active_tick;  /* the last tick with the barrier active "
                     "(h_b < BLEND_START) */",
@@ -180,12 +181,14 @@ def render_fa_header(spec: EstimatorSpec, p: str, est: str, sched: str, banner: 
         defs[-1:-1] = [
             "/* The hold on the blend factor (vehicle file, [backup] hold_release): while the "
             "barrier is", " * active the blend falls at most HOLD_STEP per period (1: no hold), "
-            "once it is inactive at", " * most HOLD_QUIET_STEP; after HOLD_QUIET inactive "
-            "periods the request passes. */",
+            "once it is inactive at", " * most HOLD_QUIET_STEP, and never stays more than "
+            "HOLD_BAND above the last call's own blend", " * ([backup] hold_band; 1: no band); "
+            "after HOLD_QUIET inactive periods the request passes. */",
             f"#define {P}HOLD_RELEASE {_lit(hold.release, False)}  /* 1/s */",
             f"#define {P}HOLD_QUIET {hold.quiet}  /* periods */",
             f"#define {P}HOLD_STEP {_lit(hold.step, False)}",
-            f"#define {P}HOLD_QUIET_STEP {_lit(hold.quiet_step, False)}"]
+            f"#define {P}HOLD_QUIET_STEP {_lit(hold.quiet_step, False)}",
+            f"#define {P}HOLD_BAND {_lit(hold.band, False)}"]
     inc = f'\n#include "{est}filter.h"\n#include "{sched}filter.h"\n'
     return _guarded(p, banner, FA_DOC % {"e": est, "s": sched},
                     _fa_declarations(p, est, sched, hold is not None) + [""] + defs, inc)
@@ -203,7 +206,7 @@ def render_fa_source(p: str, est: str, sched: str, banner: str, header: str,
     if held:
         pieces = dict(
             hold_fns=Template((TEMPLATES / "fa_hold.c.in").read_text()).substitute(**keys),
-            hold_init=("  s->hold_blend = 0.0;\n  s->hold_tick = 0;\n"
+            hold_init=("  s->hold_blend = 0.0;\n  s->hold_raw = 0.0;\n  s->hold_tick = 0;\n"
                        "  s->hold_active_tick = 0;\n  s->hold_started = 0;\n"),
             step_call=(f"    status = {sched}filter_step_floor(x, u_des, mu_used, "
                        f"{p}hold_floor(s, tick), u_out, &f);\n"
@@ -217,7 +220,7 @@ def render_fa_source(p: str, est: str, sched: str, banner: str, header: str,
 
 def fa_build_id(spec: EstimatorSpec, p: str, sched_build_id: str) -> str:
     hold = blend_hold(spec.config)
-    held = "" if hold is None else f" hold_release={hold.release!r}"
+    held = "" if hold is None else f" hold_release={hold.release!r} hold_band={hold.band!r}"
     return (f"{est_build_id(spec, p, False)}{held} "
             f"filter=[{sched_build_id}]").replace('"', "'")
 

@@ -27,8 +27,10 @@ static bmw320i_fa_real bmw320i_fa_mu_rule(const bmw320i_est_out *e) {
  * call's blend may not fall below. 0 on the first call after init, after a call whose request
  * was not filtered, on a tick that does not advance, and once the barrier has been inactive
  * (h_b >= BLEND_START) for HOLD_QUIET periods: then the request passes bit for bit. Else the
- * last blend less HOLD_STEP per period since the last call (HOLD_QUIET_STEP if the barrier was
- * inactive at it, which lets any blend reach 0 within HOLD_QUIET periods). */
+ * smaller of the last blend less HOLD_STEP per period since the last call (HOLD_QUIET_STEP if
+ * the barrier was inactive at it, which lets any blend reach 0 within HOLD_QUIET periods) and
+ * the last call's own (stateless) blend plus HOLD_BAND: the blend ignores a fall of the state's
+ * blend by less than the band, and follows a larger one at once. */
 static bmw320i_fa_real bmw320i_fa_hold_floor(const bmw320i_fa_state *s, long tick) {
   unsigned long gap, quiet;
   bmw320i_fa_real lower;
@@ -44,11 +46,15 @@ static bmw320i_fa_real bmw320i_fa_hold_floor(const bmw320i_fa_state *s, long tic
   lower = s->hold_blend - (s->hold_tick == s->hold_active_tick ? BMW320I_FA_HOLD_STEP
                                                                 : BMW320I_FA_HOLD_QUIET_STEP)
                               * (bmw320i_fa_real)gap;
+  if (lower > s->hold_raw + BMW320I_FA_HOLD_BAND) {
+    lower = s->hold_raw + BMW320I_FA_HOLD_BAND;
+  }
   return lower > 0.0 ? lower : 0.0;
 }
 
 /* After the step: keep the blend the filter applied, and when the barrier was active. */
 static void bmw320i_fa_hold_update(bmw320i_fa_state *s, long tick, int status, const bmw320i_sched_info *f) {
+  bmw320i_fa_real raw;
   if (status != BMW320I_SCHED_OK && status != BMW320I_SCHED_ERR_REQUEST_NONFINITE &&
       status != BMW320I_SCHED_ERR_REQUEST_RANGE && status != BMW320I_SCHED_ERR_SCHEDULE_RANGE) {
     s->hold_started = 0; /* not filtered: the next call starts from the stateless law */
@@ -58,6 +64,9 @@ static void bmw320i_fa_hold_update(bmw320i_fa_state *s, long tick, int status, c
     s->hold_active_tick = tick; /* (at the start: releases after HOLD_QUIET periods at most) */
   }
   s->hold_blend = f->blend;
+  /* the state's own blend, clip((BLEND_START - h_b) / BLEND_WIDTH, 0, 1), as the filter has it */
+  raw = (BMW320I_SCHED_BLEND_START - f->h) / BMW320I_SCHED_BLEND_WIDTH;
+  s->hold_raw = raw < 0.0 ? 0.0 : (raw > 1.0 ? 1.0 : raw);
   s->hold_tick = tick;
   s->hold_started = 1;
 }
@@ -67,6 +76,7 @@ int bmw320i_fa_init(bmw320i_fa_state *s, bmw320i_fa_real mu0) {
     return BMW320I_SCHED_ERR_NULL;
   }
   s->hold_blend = 0.0;
+  s->hold_raw = 0.0;
   s->hold_tick = 0;
   s->hold_active_tick = 0;
   s->hold_started = 0;

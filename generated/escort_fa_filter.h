@@ -22,6 +22,7 @@ typedef double escort_fa_real;  /* = escort_sched_real */
 typedef struct escort_fa_state {
   escort_est_state est;
   escort_fa_real hold_blend;  /* the blend factor of the last filtered call */
+  escort_fa_real hold_raw;  /* its state's own (stateless) blend */
   long hold_tick;  /* its tick */
   long hold_active_tick;  /* the last tick with the barrier active (h_b < BLEND_START) */
   int hold_started;  /* 0 after init or an unfiltered call: no hold */
@@ -58,12 +59,14 @@ const char *escort_fa_build_id(void);
 #define ESCORT_FA_MU0 1.0489  /* the vehicle file's mu: a new car's start (init's mu0) */
 /* The hold on the blend factor (vehicle file, [backup] hold_release): while the barrier is
  * active the blend falls at most HOLD_STEP per period (1: no hold), once it is inactive at
- * most HOLD_QUIET_STEP; after HOLD_QUIET inactive periods the request passes. */
-#define ESCORT_FA_HOLD_RELEASE 2.5  /* 1/s */
+ * most HOLD_QUIET_STEP, and never stays more than HOLD_BAND above the last call's own blend
+ * ([backup] hold_band; 1: no band); after HOLD_QUIET inactive periods the request passes. */
+#define ESCORT_FA_HOLD_RELEASE 0.0  /* 1/s */
 #define ESCORT_FA_HOLD_QUIET 20  /* periods */
-#define ESCORT_FA_HOLD_STEP 0.0125
+#define ESCORT_FA_HOLD_STEP 0.0
 #define ESCORT_FA_HOLD_QUIET_STEP 0.05263157894736842
-#define ESCORT_FA_BUILD_ID "ford-escort estimator prefix=escort_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=2.5 filter=[ford-escort inputs=9fc1f977ae1b7e56 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
+#define ESCORT_FA_HOLD_BAND 0.04
+#define ESCORT_FA_BUILD_ID "ford-escort estimator prefix=escort_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=0.0 hold_band=0.04 filter=[ford-escort inputs=9fc1f977ae1b7e56 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
 
 #ifdef __cplusplus
 }

@@ -22,8 +22,8 @@ same car, driver, noise, bias and latency:
 - ``sched-true``: ``ScheduledFilter()`` (the rollout at the host's mu) told the true friction at
   every tick (the drop at once); ``sched:MU`` (e.g. ``sched-0.24``): told a fixed friction MU;
 - ``friction-aware``: ``FrictionAwareFilter()`` (the rollout at mu_used), reset per run;
-  ``friction-aware-hold:R``: the same with ``[backup] hold_release = R`` (200 = 1/dt: no hold,
-  the stateless blend law);
+  ``friction-aware-hold:R`` (``:R:W``): the same with ``[backup] hold_release = R`` (and
+  ``hold_band = W``; 200 = 1/dt with no band: no hold, the stateless blend law);
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
 - ``torque:S``, ``friction-aware-torque:S``: the default vehicle file whose torque box tops at
   S of the rear friction limit (``[filter] tau_share``), fixed and friction-aware;
@@ -133,11 +133,13 @@ def car_filter(name: str, vehicle_file: str):
                                          source=path, law="switch", scheduled=True,
                                          friction_aware=True)
         elif name.startswith("friction-aware-hold:"):  # the file with another blend hold
-            release = float(name.split(":")[1])
-            tag = f"h{int(round(release * 100)):06d}"
+            release, *rest = (float(v) for v in name.split(":")[1:])
+            band = rest[0] if rest else 1.0
+            tag = f"h{int(round(release * 100)):06d}" + (
+                "" if band >= 1.0 else f"w{int(round(band * 1000)):04d}")
             path = write_vehicle_variant(margin_folder() / f"{path.stem}-{tag}.toml",
                                          load_vehicle_prefix(path) + tag + "_", source=path,
-                                         hold_release=release, scheduled=True,
+                                         hold_release=release, hold_band=band, scheduled=True,
                                          friction_aware=True)
             kind = "friction-aware"
         classes = {"fixed": SafetyFilter, "sched-true": ScheduledFilter,
@@ -210,8 +212,9 @@ def named_filter(name: str, vehicle_file: str | None = None):
                 path, envelope_path=envelope_path_for("marty"))
                 if name.startswith("friction-aware-") else campaign_filter(path))
         elif name.startswith("friction-aware-hold:"):
+            release, *band = (float(v) for v in name.split(":")[1:])
             _NAMED[name] = FrictionAwareFilter.from_config(
-                hold_variant(float(name.split(":")[1]), margin_folder()),
+                hold_variant(release, margin_folder(), *band),
                 envelope_path=envelope_path_for("marty"))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))

@@ -43,21 +43,24 @@ class Rule:
     """The hold as docs/design.md states it (one call per period, ticks 1, 2, ...)."""
 
     def __init__(self, hold):
-        self.h, self.started, self.tick, self.active_tick, self.blend = hold, False, 0, 0, 0.0
+        self.h, self.started, self.tick, self.active_tick = hold, False, 0, 0
+        self.blend = self.raw = 0.0
 
     def floor(self, tick: int) -> float:
         if not self.started or tick <= self.tick or tick - self.active_tick >= self.h.quiet:
             return 0.0
         per = self.h.step if self.tick == self.active_tick else self.h.quiet_step
-        return max(0.0, self.blend - per * (tick - self.tick))
+        return max(0.0, min(self.blend - per * (tick - self.tick), self.raw + self.h.band))
 
-    def after(self, tick: int, status, h_b: float, blend: float, start: float) -> None:
+    def after(self, tick: int, status, h_b: float, blend: float, start: float,
+              width: float) -> None:
         if status not in FILTERED:
             self.started = False
             return
         if not self.started or h_b < start:
             self.active_tick = tick
         self.started, self.tick, self.blend = True, tick, blend
+        self.raw = min(1.0, max(0.0, (start - h_b) / width))
 
 
 def test_the_hold_numbers(hold):
@@ -104,33 +107,46 @@ def test_each_step_is_the_scheduled_filter_at_the_rules_floor(fa, hold):
             assert info.blend >= floor
         decided += floor > raw.blend
         blended += info.blend > 0
-        rule.after(tick, ref.status, ref.h, ref.blend, start)
+        rule.after(tick, ref.status, ref.h, ref.blend, start, start - sched.backup["blend_end"])
     assert blended > 100 and decided > 20, (blended, decided)
 
 
 def test_request_passes_bit_for_bit_once_quiet(fa, hold):
+    """From the policy (a state deep beyond the set) to straight running: the blend falls by
+    the rule (the band, then the quiet release), is 0 by the 20th quiet period, and from then on
+    the request passes bit for bit."""
     sched = fa.scheduled
-    start = sched.backup["blend_start"]
+    start, end = sched.backup["blend_start"], sched.backup["blend_end"]
     deep = np.array([0.9, -0.75, 8.0, -0.2, 400.0])  # beyond the set: the policy
     calm = np.array([0.05, -0.02, 8.0, 0.0, 100.0])  # straight running: h_b >= start
     u_des = np.array([0.2, 500.0])
     fa.reset()
+    rule = Rule(hold)
+    tick = 0
     for _ in range(5):
+        tick += 1
         _, info = fa.step(deep, u_des)
+        rule.after(tick, info.status, info.h, info.blend, start, start - end)
     assert info.blend == 1.0  # exact: pass-through (the policy)
     blends = []
     for j in range(1, 30):
+        tick += 1
+        want = rule.floor(tick)
         u, info = fa.step(calm, u_des)
         raw_u, raw = sched.step(calm, u_des, info.mu_used)
         assert raw.h >= start and raw.blend == 0.0  # exact: pass-through
+        assert info.blend == pytest.approx(want, abs=1e-15)
+        rule.after(tick, info.status, info.h, info.blend, start, start - end)
         blends.append(info.blend)
         if j >= hold.quiet:
             np.testing.assert_array_equal(u, raw_u)  # exact: pass-through (the request)
             assert info.blend == 0.0 and info.active == 0  # exact: pass-through (released)
-    # the blend falls by the rule's steps, reaching 0 before the release (no jump)
+    # the band is on the last period's own blend (1 at the deep state, then 0): one period at
+    # 1 - step, then at most the band, then falling by at most the quiet step, reaching 0
+    # before the release (no jump there)
     assert blends[0] == pytest.approx(1.0 - hold.step, abs=1e-15)
-    steps = -np.diff(blends[:hold.quiet])
-    assert np.all(steps <= hold.quiet_step + 1e-15)
+    assert blends[1] == pytest.approx(min(blends[0] - hold.quiet_step, hold.band), abs=1e-15)
+    assert np.all(-np.diff(blends[1:hold.quiet]) <= hold.quiet_step + 1e-15)
     assert blends[hold.quiet - 1] == 0.0  # exact: structural-zero (clamped at 0)
 
 

@@ -380,11 +380,7 @@ def test_coverage_under_figure8_noise_20_seeds():
         cov, exc = cov + c, exc + e
         t10.append(time_to_track(log, trace, mu_true))
     assert len(SEEDS) == 20
-    # 90-98 % was the target; the friction-aware build's hold on the blend (a smoother closed
-    # loop, less of the recovery's chatter exciting the tires) covers 98.8 %: sigma a little
-    # wide, the conservative side (mu_used falls with sigma). The top is kept against an
-    # inflated sigma: 99 %.
-    assert 0.90 <= cov / exc <= 0.99, cov / exc
+    assert 0.90 <= cov / exc <= 0.98, cov / exc
     assert not np.isnan(t10).any()
 
 

@@ -22,7 +22,8 @@ _CHECKS = {k: _POS for k in ("horizon", "stages", "delta_rate", "tau_rate", "eps
                               "eps_delta", "eps_tau", "kappa", "terminal_level", "alpha")}
 MAX_STAGES = 200  # the C keeps per-stage values on the stack
 LAWS = ("blend", "switch")
-_POS_FINITE = (lambda v: v > 0.0 and math.isfinite(v), "must be a finite number > 0")
+_NONNEG_FINITE = (lambda v: v >= 0.0 and math.isfinite(v), "must be a finite number >= 0")
+_BAND = (lambda v: 0.0 < v <= 1.0, "must be in (0, 1]")
 
 
 def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -> BackupSettings:
@@ -49,10 +50,11 @@ def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -
         if not values["blend_end"] < values["blend_start"]:
             raise VehicleFileError(f"{path}: [backup] needs blend_end < blend_start (got "
                                    f"{values['blend_end']!r}, {values['blend_start']!r})")
-    if "hold_release" in section:
-        if law != "blend":
-            raise VehicleFileError(f"{path}: [backup] key 'hold_release' needs law = \"blend\"")
-        values.update(_checked(data, "backup", {"hold_release": _POS_FINITE}, path))
+    for key, check in (("hold_release", _NONNEG_FINITE), ("hold_band", _BAND)):
+        if key in section:
+            if law != "blend":
+                raise VehicleFileError(f"{path}: [backup] key {key!r} needs law = \"blend\"")
+            values.update(_checked(data, "backup", {key: check}, path))
     if scheduled or "mu_lo" in section or "mu_hi" in section:
         values.update(_checked(data, "backup", {"mu_lo": _POS, "mu_hi": _POS}, path))
         if not values["mu_lo"] < values["mu_hi"]:
@@ -90,6 +92,7 @@ class BlendHold:
     quiet: int  # periods
     step: float  # [-] per period
     quiet_step: float  # [-] per period
+    band: float = 1.0  # [-]: the blend stays at most this above the last period's own (1: none)
 
 
 def blend_hold(config: VehicleConfig) -> BlendHold | None:
@@ -104,5 +107,6 @@ def blend_hold(config: VehicleConfig) -> BlendHold | None:
     release = settings.hold_release if settings.hold_release is not None else 1.0 / dt
     # after the last active call one step of ``step``, then quiet - 1 of ``quiet_step``: any
     # blend <= 1 is at 0 by the time the hold is released, so the release is no jump
+    band = settings.hold_band if settings.hold_band is not None else 1.0
     return BlendHold(release=release, quiet=quiet, step=min(1.0, release * dt),
-                     quiet_step=min(1.0, max(release * dt, 1.0 / max(1, quiet - 1))))
+                     quiet_step=min(1.0, max(release * dt, 1.0 / max(1, quiet - 1))), band=band)

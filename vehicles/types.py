@@ -233,6 +233,9 @@ class BackupSettings:
     # the friction-aware build's hold on the blend (it owns a state): while the barrier is
     # active the blend factor falls at most this fast [1/s]; None: no hold (the stateless law)
     hold_release: float | None = None
+    # ... and never stays more than this above the state's own blend of the last period [-]
+    # (None: no band)
+    hold_band: float | None = None
     # the friction range of the scheduled build ([codegen] scheduled = true), whose rollout
     # runs at the host's mu: outside it mu is held at the edge and the status says so [-]
     mu_lo: float | None = None
@@ -250,7 +253,7 @@ class BackupSettings:
     def barrier_dict(self) -> dict:
         """The settings the barrier and its law depend on: all but the friction-aware build's
         hold on the blend, which its own build id names (the filters' build ids digest these)."""
-        return {k: v for k, v in asdict(self).items() if k != "hold_release"}
+        return {k: v for k, v in asdict(self).items() if k not in ("hold_release", "hold_band")}
 
 
 

@@ -67,11 +67,13 @@ def rollout_variant(stages: int, folder: Path, eps_delta: float | None = None) -
     return str(path)
 
 
-def hold_variant(release: float, folder: Path) -> str:
+def hold_variant(release: float, folder: Path, band: float = 1.0) -> str:
     """A copy of the default vehicle file whose friction-aware build holds the blend at
-    ``release`` 1/s ([backup] hold_release; 1/dt = 200 is no hold, the stateless law), with its
-    scheduled and friction-aware builds, for weighing the hold; returns its path."""
-    tag = f"h{int(round(release * 100)):06d}"
+    ``release`` 1/s and ``band`` ([backup] hold_release, hold_band; release 1/dt = 200 with band
+    1 is no hold, the stateless law), with its scheduled and friction-aware builds, for weighing
+    the hold; returns its path."""
+    tag = f"h{int(round(release * 100)):06d}" + ("" if band >= 1.0 else f"w{int(round(band * 1000)):04d}")
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 hold_release=release, scheduled=True, friction_aware=True)
+                                 hold_release=release, hold_band=band, scheduled=True,
+                                 friction_aware=True)
     return str(path)

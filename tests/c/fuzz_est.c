@@ -147,10 +147,10 @@ static double draw_mu0(void) {
 /* The look-ahead families hold the blend (docs/design.md, "Intervention law"). The harness's
  * own copy of the documented rule, kept beside the filter's state: the floor on this call's
  * blend is the last filtered call's blend less HOLD_STEP per period (HOLD_QUIET_STEP if the
- * barrier was inactive at that call), 0 after init, after an unfiltered call, on a tick that
+ * barrier was inactive at that call), at most HOLD_BAND above that call's own blend, 0 after init, after an unfiltered call, on a tick that
  * does not advance, and once HOLD_QUIET periods have passed since the barrier was last active;
  * so the friction-aware step must equal the scheduled filter's filter_step_floor at that floor. */
-static struct { int started; long tick, active_tick; double blend; } hold;
+static struct { int started; long tick, active_tick; double blend, raw; } hold;
 
 static void hold_reset(void) { hold.started = 0; }
 
@@ -162,6 +162,7 @@ static double hold_floor(long tick) {
     return 0.0;
   lower = hold.blend - (double)((unsigned long)tick - (unsigned long)hold.tick) *
                            (hold.tick == hold.active_tick ? FA_M(HOLD_STEP) : FA_M(HOLD_QUIET_STEP));
+  if (lower > hold.raw + FA_M(HOLD_BAND)) lower = hold.raw + FA_M(HOLD_BAND);
   return lower > 0.0 ? lower : 0.0;
 }
 
@@ -175,6 +176,8 @@ static void hold_after(long tick, int status, double h, double blend) {
   hold.started = 1;
   hold.tick = tick;
   hold.blend = blend;
+  hold.raw = (SC_M(BLEND_START) - h) / SC_M(BLEND_WIDTH); /* the state's own blend */
+  hold.raw = hold.raw < 0.0 ? 0.0 : (hold.raw > 1.0 ? 1.0 : hold.raw);
 }
 #else
 static void hold_reset(void) {}
