@@ -182,8 +182,8 @@ def stack_usage(prefix: str) -> dict[str, int]:
 
 
 # Functions filter_step may call, in any nesting; those gcc inlined do not appear at all.
-_STEP_CALLEES = ("check_state", "sanitize_request", "eval_terms", "solve_qp", "qp_phi", "clip",
-                 "clear_info")
+_STEP_CALLEES = ("step_impl", "check_state", "sanitize_request", "eval_terms", "solve_qp",
+                 "qp_phi", "clip", "clear_info")
 
 
 def step_stack_bound(prefix: str) -> tuple[int, dict[str, int]]:
