@@ -223,9 +223,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("replay", help="filter a logged drive (columns: see slipguard.replay)")
     rep.add_argument("log", type=Path)
     rep.add_argument("--out", type=Path)
-    rep.add_argument("--filter", choices=BUILDS, default=BUILDS[0],
-                     help="which build of the vehicle file's filter (default: %(default)s; "
-                     "friction-aware: stepped row by row from a reset, one tick per row)")
+    rep.add_argument("--filter", choices=BUILDS, default="fixed",
+                     help="which build of the vehicle file's filter (default: %(default)s, "
+                     "stateless; friction-aware: stepped row by row from a reset, one tick per "
+                     "row, as examples/ecu's ecu_loop_fa)")
     rep.set_defaults(run=cmd_replay)
     camp = sub.add_parser("campaign", help="robustness campaign under plant mismatch")
     camp.add_argument("--episodes", type=int, default=1000)

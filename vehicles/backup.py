@@ -50,10 +50,10 @@ def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -
         if not values["blend_end"] < values["blend_start"]:
             raise VehicleFileError(f"{path}: [backup] needs blend_end < blend_start (got "
                                    f"{values['blend_end']!r}, {values['blend_start']!r})")
+    # the friction-aware build's hold on the blend: checked under every law (a copy of a
+    # file with law = "switch" keeps them), read only by the blend law's (blend_hold)
     for key, check in (("hold_release", _NONNEG_FINITE), ("hold_band", _BAND)):
         if key in section:
-            if law != "blend":
-                raise VehicleFileError(f"{path}: [backup] key {key!r} needs law = \"blend\"")
             values.update(_checked(data, "backup", {key: check}, path))
     if scheduled or "mu_lo" in section or "mu_hi" in section:
         values.update(_checked(data, "backup", {"mu_lo": _POS, "mu_hi": _POS}, path))
