@@ -74,6 +74,10 @@ class ScheduledFilter(SafetyFilter):
         xa, ua = _vector(x, NX, "x"), _vector(u_des, NU, "u_des")
         fb = self._ffi.from_buffer
         self._step(fb("double[]", xa), fb("double[]", ua), float(mu), self._out_c, self._info_c)
+        return self._answer()
+
+    def _answer(self) -> tuple[np.ndarray, StepInfo]:
+        """The output and StepInfo of the last C call, from the instance's buffers."""
         h, lfh, lf2h, lglfh, slack, active, clipped, status, blend, sched = (
             self._info_buf.item())
         return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
@@ -93,11 +97,7 @@ class ScheduledFilter(SafetyFilter):
         fb = self._ffi.from_buffer
         self._c.function("filter_step_floor")(fb("double[]", xa), fb("double[]", ua), float(mu),
                                               float(blend_floor), self._out_c, self._info_c)
-        h, lfh, lf2h, lglfh, slack, active, clipped, status, blend, sched = (
-            self._info_buf.item())
-        return self._out_buf.copy(), StepInfo(h, lfh, lf2h, lglfh, slack, active,
-                                              clipped == 1, _STATUS[status], blend,
-                                              _STATUS[sched])
+        return self._answer()
 
     def step_batch(self, X, U, mu) -> tuple[np.ndarray, np.ndarray]:
         """N requests in one C loop; mu a scalar or (N,) estimates. ``info`` has the fields of

@@ -15,7 +15,7 @@ from string import Template
 import casadi as ca
 
 from ..symbolic.estimator import EstimatorSpec
-from ..vehicles.backup import blend_hold
+from ..vehicles.backup import BlendHold
 from .emit import c_literal, emit_function
 from .status import EST_STATUS_CODES, STATUS_CODES
 from .text import TEMPLATES
@@ -166,10 +166,9 @@ def _fa_declarations(p: str, est: str, sched: str, held: bool) -> list[str]:
 
 
 def render_fa_header(spec: EstimatorSpec, p: str, est: str, sched: str, banner: str,
-                     build_id: str) -> str:
+                     build_id: str, hold: BlendHold | None) -> str:
     P = p.upper()
     t = spec.tuning
-    hold = blend_hold(spec.config)
     defs = [f"#define {P}K_SIGMA {_lit(t.k_sigma, False)}",
             f"#define {P}SIGMA_OK {_lit(t.sigma_ok, False)}",
             f"#define {P}MU_FLOOR {_lit(t.mu_floor, False)}",
@@ -218,8 +217,8 @@ def render_fa_source(p: str, est: str, sched: str, banner: str, header: str,
         banner=banner, header=header, **keys, **pieces)
 
 
-def fa_build_id(spec: EstimatorSpec, p: str, sched_build_id: str) -> str:
-    hold = blend_hold(spec.config)
+def fa_build_id(spec: EstimatorSpec, p: str, sched_build_id: str,
+                hold: BlendHold | None) -> str:
     held = "" if hold is None else f" hold_release={hold.release!r} hold_band={hold.band!r}"
     return (f"{est_build_id(spec, p, False)}{held} "
             f"filter=[{sched_build_id}]").replace('"', "'")

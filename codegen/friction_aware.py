@@ -40,11 +40,11 @@ def generate_friction_aware(config: VehicleConfig, out_dir: Path,
     p, est, sched = config.prefix + "fa_", config.prefix + "est_", config.prefix + "sched_"
     h, c, cdef, rec = paths(f"{p}filter")
     b = banner(display_path, "friction-aware filter, double")
-    bid = er.fa_build_id(spec, p, sched_record["build_id"])
-    h.write_text(er.render_fa_header(spec, p, est, sched, b, bid))
-    held = blend_hold(config) is not None
-    c.write_text(er.render_fa_source(p, est, sched, b, h.name, held))
-    cdef.write_text(er.render_fa_cdef(p, est, sched, held))
+    hold = blend_hold(config)  # None: the scheduled filter has no blend to hold
+    bid = er.fa_build_id(spec, p, sched_record["build_id"], hold)
+    h.write_text(er.render_fa_header(spec, p, est, sched, b, bid, hold))
+    c.write_text(er.render_fa_source(p, est, sched, b, h.name, hold is not None))
+    cdef.write_text(er.render_fa_cdef(p, est, sched, hold is not None))
     rec.write_text(er.render_fa_record(spec, p, est, sched, sched_record["vehicle_file"], bid,
                                        sched_record))
     written.append((h, c, cdef, rec))

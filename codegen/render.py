@@ -225,30 +225,26 @@ def blend_law(spec: FilterSpec) -> bool:
     return spec.config.variant == "backup" and spec.backup.law == "blend"
 
 
-def _floor_fields(spec: FilterSpec, build: Build) -> dict[str, str]:
+def _floor_fields(spec: FilterSpec, build: Build, mu: dict[str, str]) -> dict[str, str]:
     """Template pieces for the blend law's floor on the blend factor (empty for other laws):
-    the step's extra argument, its check, the argument to solve_qp, filter_step's 0 and the
-    public filter_step_floor."""
+    the step's extra argument, its local and check, the argument to solve_qp, filter_step's 0
+    and the public filter_step_floor (``mu``: the build's ``_mu_fields``)."""
     p, P = build.prefix, build.prefix.upper()
-    mu_param = f", {p}real mu" if build.scheduled else ""
-    mu_call = ", mu" if build.scheduled else ""
     if not blend_law(spec):
-        return dict(floor_param="", floor_check="", floor_arg="", floor_zero="", floor_fn="",
-                    mu_call=mu_call)
+        return dict(floor_param="", floor_decl="", floor_check="", floor_arg="", floor_zero="",
+                    floor_fn="")
     fn = (f"\nint {p}filter_step_floor(const {p}real x[{P}NX], const {p}real u_des[{P}NU]"
-          f"{mu_param},\n                          {p}real blend_floor, {p}real u_out[{P}NU], "
-          f"{p}info *info) {{\n  return {p}step_impl(x, u_des{mu_call}, blend_floor, u_out, "
-          f"info);\n}}\n")
+          f"{mu['mu_param']},\n                          {p}real blend_floor, "
+          f"{p}real u_out[{P}NU], {p}info *info) {{\n  return {p}step_impl(x, u_des"
+          f"{mu['mu_call']}, blend_floor, u_out, info);\n}}\n")
     check = (f"\n  floor_used = blend_floor;\n"
              f"  if (!(floor_used >= {P}ZERO && floor_used <= {P}ONE)) {{ /* also a NaN */\n"
              f"    floor_used = {P}ZERO;\n"
              f"    if (request_status == {P}OK) {{\n"
              f"      request_status = {P}ERR_REQUEST_RANGE;\n    }}\n  }}")
-    return dict(floor_param=f", {p}real blend_floor", floor_check=check,
-                floor_arg=", floor_used", floor_zero=f", {P}ZERO", floor_fn=fn,
-                mu_call=mu_call)
-
-
+    return dict(floor_param=f", {p}real blend_floor", floor_decl=f"\n  {p}real floor_used;",
+                floor_check=check, floor_arg=", floor_used", floor_zero=f", {P}ZERO",
+                floor_fn=fn)
 
 
 def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
@@ -257,6 +253,7 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
     What each slot of filter.c.in becomes in a scheduled build (fixed builds: nothing, and
     ``mu_result`` = OK, ``tau_hi_expr`` = TAU_HI or ZERO):
       mu_param        ", real mu" after x in terms/dynamics/filter_step
+      mu_call         ", mu": filter_step passing it on to step_impl
       mu_decl         the locals mu_used[1] and mu_status
       mu_prepare      mu_status = check_mu(x, mu, mu_used)  (templates/sched_mu.c.in)
       mu_args         ", mu_used" to the emitted term functions
@@ -269,12 +266,13 @@ def _mu_fields(build: Build, has_box: bool) -> dict[str, str]:
     """
     p, P = build.prefix, build.prefix.upper()
     if not build.scheduled:
-        return dict(mu_param="", mu_decl="", mu_prepare="", mu_args="", mu_result=f"{P}OK",
+        return dict(mu_param="", mu_call="", mu_decl="", mu_prepare="", mu_args="",
+                    mu_result=f"{P}OK",
                     mu_merge="", mu_store="", mu_store_in="", mu_null="", mu_batch_param="", mu_batch_null="",
                     mu_batch_arg="", mu_check="",
                     tau_hi_expr=f"{P}TAU_HI" if has_box else f"{P}ZERO")
     return dict(
-        mu_param=f", {p}real mu", mu_decl=f"\n  {p}real mu_used[1];\n  int mu_status;",
+        mu_param=f", {p}real mu", mu_call=", mu", mu_decl=f"\n  {p}real mu_used[1];\n  int mu_status;",
         mu_prepare=f"\n  mu_status = {p}check_mu(x, mu, mu_used);", mu_args=", mu_used",
         mu_result="mu_status",
         # the schedule's status only where no other check failed; always in its own field
@@ -366,6 +364,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
     else:
         qp = Template((TEMPLATES / f"qp_{cfg.variant}.c.in").read_text()).substitute(p=p, P=P)
     gains = cfg.gains
+    mu = _mu_fields(build, cfg.variant != "paper")
     sfx = "f" if single else ""
     cases = "\n".join(f"    case {P}{name}: return \"{name}\";" for name, _, _ in STATUS_CODES)
     return Template((TEMPLATES / "filter.c.in").read_text()).substitute(
@@ -375,9 +374,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
         w_tau=lit(gains.w_tau), w_eps=lit(gains.w_eps),
         variant_defines=_variant_defines(spec, build),
         term_functions=_constant_defines(constants, build) + terms + "\n" + dynamics,
-        qp_solver=qp, status_cases=cases, floor_decl=(f"\n  {real} floor_used;"
-                                                      if blend_law(spec) else ""),
-        **_mu_fields(build, cfg.variant != "paper"), **_floor_fields(spec, build))
+        qp_solver=qp, status_cases=cases, **mu, **_floor_fields(spec, build, mu))
 
 
 def render_record(spec: FilterSpec, build: Build) -> str:

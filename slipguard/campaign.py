@@ -121,8 +121,8 @@ def car_filter(name: str, vehicle_file: str):
     file (``from_config``: its envelope fitted into the cache when not committed) once per
     process: the look-ahead default's fixed, scheduled and friction-aware builds, the switch
     law's beside them (a copy of the file with ``[backup] law = "switch"``), and the
-    friction-aware build with another blend hold (``friction-aware-hold:R``: ``[backup]
-    hold_release = R``; 200 = 1/dt is no hold)."""
+    friction-aware build with another blend hold (``friction-aware-hold:R[:W]``,
+    ``sim.variants.hold_variant``)."""
     key = (vehicle_file, name)
     if key not in _NAMED:
         path = Path(vehicle_file)
@@ -133,20 +133,13 @@ def car_filter(name: str, vehicle_file: str):
                                          source=path, law="switch", scheduled=True,
                                          friction_aware=True)
         elif name.startswith("friction-aware-hold:"):  # the file with another blend hold
-            release, *rest = (float(v) for v in name.split(":")[1:])
-            band = rest[0] if rest else 1.0
-            tag = f"h{int(round(release * 100)):06d}" + (
-                "" if band >= 1.0 else f"w{int(round(band * 1000)):04d}")
-            path = write_vehicle_variant(margin_folder() / f"{path.stem}-{tag}.toml",
-                                         load_vehicle_prefix(path) + tag + "_", source=path,
-                                         hold_release=release, hold_band=band, scheduled=True,
-                                         friction_aware=True)
+            path = hold_variant(name, margin_folder(), path, load_vehicle_prefix(path))
             kind = "friction-aware"
         classes = {"fixed": SafetyFilter, "sched-true": ScheduledFilter,
                    "friction-aware": FrictionAwareFilter}
         if kind not in classes:
             raise ValueError(f"unknown filter {name!r} for {vehicle_file}: one of "
-                             f"{', '.join(CAR_FILTERS)}, friction-aware-hold:R")
+                             f"{', '.join(CAR_FILTERS)}, friction-aware-hold:R[:W]")
         _NAMED[key] = classes[kind].from_config(path)
     return _NAMED[key]
 
@@ -212,10 +205,8 @@ def named_filter(name: str, vehicle_file: str | None = None):
                 path, envelope_path=envelope_path_for("marty"))
                 if name.startswith("friction-aware-") else campaign_filter(path))
         elif name.startswith("friction-aware-hold:"):
-            release, *band = (float(v) for v in name.split(":")[1:])
             _NAMED[name] = FrictionAwareFilter.from_config(
-                hold_variant(release, margin_folder(), *band),
-                envelope_path=envelope_path_for("marty"))
+                hold_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
@@ -225,7 +216,7 @@ def named_filter(name: str, vehicle_file: str | None = None):
                             else FrictionAwareFilter.bounded())
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N, "
-                             "torque:S, friction-aware-torque:S, friction-aware-hold:R, "
+                             "torque:S, friction-aware-torque:S, friction-aware-hold:R[:W], "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

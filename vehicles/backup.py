@@ -14,7 +14,8 @@ from .errors import VehicleFileError
 from .fields import _checked, _section
 from .types import BackupSettings, VehicleConfig
 
-__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "blend_hold", "MAX_STAGES", "load_backup_settings", "parse_backup"]
+__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "MAX_STAGES",
+           "blend_hold", "load_backup_settings", "parse_backup"]
 
 
 _POS = (lambda v: v > 0.0, "must be > 0")
@@ -84,9 +85,10 @@ HOLD_QUIET_SECONDS = 0.1
 class BlendHold:
     """The friction-aware build's hold on the blend factor, per control period: while the
     barrier is active the blend falls at most ``step``, once it is inactive at most
-    ``quiet_step`` (so that any blend reaches 0 within ``quiet`` periods), and after ``quiet``
-    inactive periods the hold is released (the request passes bit for bit). No hold (``[backup] hold_release`` absent):
-    release = 1/dt, both steps 1."""
+    ``quiet_step`` (so that any blend reaches 0 within ``quiet`` periods), never more than
+    ``band`` above the last period's own blend, and after ``quiet`` inactive periods the hold
+    is released (the request passes bit for bit). Keys absent: release = 1/dt, both steps 1,
+    band 1 (no hold)."""
 
     release: float  # 1/s
     quiet: int  # periods

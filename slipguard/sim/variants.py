@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..vehicles.config import load_vehicle, write_vehicle_variant
+from ..vehicles.paths import DEFAULT_VEHICLE
 
 
 def margin_folder() -> Path:
@@ -67,13 +68,18 @@ def rollout_variant(stages: int, folder: Path, eps_delta: float | None = None) -
     return str(path)
 
 
-def hold_variant(release: float, folder: Path, band: float = 1.0) -> str:
-    """A copy of the default vehicle file whose friction-aware build holds the blend at
-    ``release`` 1/s and ``band`` ([backup] hold_release, hold_band; release 1/dt = 200 with band
-    1 is no hold, the stateless law), with its scheduled and friction-aware builds, for weighing
-    the hold; returns its path."""
-    tag = f"h{int(round(release * 100)):06d}" + ("" if band >= 1.0 else f"w{int(round(band * 1000)):04d}")
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 hold_release=release, hold_band=band, scheduled=True,
-                                 friction_aware=True)
+def hold_variant(name: str, folder: Path, source: Path = DEFAULT_VEHICLE,
+                 prefix: str = "slipguard_") -> str:
+    """A copy of the vehicle file ``source`` (C prefix ``prefix``) whose friction-aware build
+    holds the blend as the campaign name ``friction-aware-hold:R[:W]`` says ([backup]
+    hold_release = R 1/s, hold_band = W, default 1: no band; R = 1/dt = 200 with no band is no
+    hold, the stateless law), with its scheduled and friction-aware builds, for weighing the
+    hold; returns its path."""
+    release, *rest = (float(v) for v in name.split(":")[1:])
+    band = rest[0] if rest else 1.0
+    tag = f"h{int(round(release * 100)):06d}" + (
+        "" if band >= 1.0 else f"w{int(round(band * 1000)):04d}")
+    path = write_vehicle_variant(folder / f"{Path(source).stem}-{tag}.toml", f"{prefix}{tag}_",
+                                 source=Path(source), hold_release=release, hold_band=band,
+                                 scheduled=True, friction_aware=True)
     return str(path)
