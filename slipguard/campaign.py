@@ -27,8 +27,9 @@ same car, driver, noise, bias and latency:
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
 - ``torque:S``, ``friction-aware-torque:S``: the default vehicle file whose torque box tops at
   S of the rear friction limit (``[filter] tau_share``), fixed and friction-aware;
-- ``stages:N`` (``stages:N:EPS``): the default vehicle file whose rollout takes N RK4 stages
-  (and ``[backup] eps_delta = EPS``), for weighing a cheaper rollout;
+- ``stages:N[:ED[:ER[:ET]]]``, ``friction-aware-stages:...``: the default vehicle file whose
+  rollout takes N RK4 stages (and ``[backup] eps_delta = ED``, ``eps_r = ER``, ``eps_tau =
+  ET``), fixed and friction-aware, for weighing a cheaper rollout;
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
 - ``one-step``, ``one-step-sched-true``, ``one-step-sched-MU``, ``one-step-friction-aware``: the
@@ -196,9 +197,10 @@ def named_filter(name: str, vehicle_file: str | None = None):
             start, end = (float(v) for v in name[6:].split(":"))
             _NAMED[name] = campaign_filter(blend_variant(start, end, margin_folder()))
         elif name.startswith("stages:"):
-            n, *eps = name[7:].split(":")
-            _NAMED[name] = campaign_filter(rollout_variant(int(n), margin_folder(),
-                                                           float(eps[0]) if eps else None))
+            _NAMED[name] = campaign_filter(rollout_variant(name, margin_folder()))
+        elif name.startswith("friction-aware-stages:"):
+            _NAMED[name] = FrictionAwareFilter.from_config(
+                rollout_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
         elif name.startswith(("torque:", "friction-aware-torque:")):
             path = torque_share_variant(float(name.split(":")[1]), margin_folder())
             _NAMED[name] = (FrictionAwareFilter.from_config(
@@ -215,8 +217,9 @@ def named_filter(name: str, vehicle_file: str | None = None):
             _NAMED[name] = (FrictionAwareFilter() if family == "default"
                             else FrictionAwareFilter.bounded())
         else:
-            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N, "
-                             "torque:S, friction-aware-torque:S, friction-aware-hold:R[:W], "
+            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N[:ED[:ER[:ET]]], "
+                             "friction-aware-stages:..., torque:S, friction-aware-torque:S, "
+                             "friction-aware-hold:R[:W], "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

@@ -51,8 +51,7 @@ FIGURE8_TUNING_SEEDS = range(1, 5)
 
 
 def _variant_path(name: str) -> str:
-    n, *eps = name[len("stages:"):].split(":")
-    return rollout_variant(int(n), margin_folder(), float(eps[0]) if eps else None)
+    return rollout_variant(name, margin_folder())
 
 
 def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:

@@ -3,10 +3,11 @@
 The recovery policy (the MPRE's, paper section III-B) steers toward -delta_max sgn(r) at the
 steering rate limit and takes the torque to zero at the torque rate limit. Smoothed so that the
 rollout is differentiable:
-    delta_dot_b = R_delta s((-delta_max s(r / eps_r) - delta) / eps_delta),
-    tau_dot_b   = R_tau s(-tau / eps_tau),        s(z) = z / sqrt(1 + z^2).
+    delta_dot_b = R_delta s((-delta_max s_p(r / eps_r) - delta) / eps_delta),
+    tau_dot_b   = R_tau s(-tau / eps_tau),        s(z) = z / sqrt(1 + z^2),
+s_p(z) = z / (1 + z^p)^(1/p) with p = [backup] sign_power (s_2 = s).
 The closed loop x_dot = F(x) = f(x) + g pi(x) is autonomous; one RK4 step of T/N is the stage
-map Phi, the rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
+map Phi (taken in the body-frame velocity (vx, vy) instead of (beta, V): ``stage_map``), the rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
     h_b(x) = -(1/kappa) ln( sum_(k<N) exp(-kappa h(x_k)) + exp(-kappa h_T(x_N)) ),
     h = (d - d_margin) - q(beta, r),   h_T = terminal_level - q(beta, r),
 q the ellipse's quadratic form, is a soft-min: h_b <= min <= h_b + ln(N + 1)/kappa, so
@@ -30,6 +31,7 @@ unrolled in CasADi, for the tests only.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -39,7 +41,7 @@ from ..vehicles.backup import BackupSettings, load_backup_settings
 from ..vehicles.config import VehicleConfig
 from .barrier import ellipse_barrier
 from .interface import NX
-from .model import drift_dynamics, input_matrix, state_symbol
+from .model import body_frame_dynamics, drift_dynamics, input_matrix, state_symbol
 from .spec import FilterSpec, build_spec
 
 
@@ -49,9 +51,22 @@ def smooth_sign(z):
     return z / ca.sqrt(1 + z * z)
 
 
+def power_sign(z, power: int):
+    """z / (1 + z^p)^(1/p) for p = ``power``, a power of two (z^p by squarings, the root by
+    square roots): a smooth sgn with slope 1 at 0 that saturates sooner as p grows
+    (``smooth_sign`` is p = 2). 1 - |s_p(z)| is about 1/(p |z|^p) for large |z|."""
+    zp, w = z * z, 2
+    while w < power:
+        zp, w = zp * zp, 2 * w
+    root, w = 1 + zp, 1
+    while w < power:
+        root, w = ca.sqrt(root), 2 * w
+    return z / root
+
+
 def backup_policy(x, config: VehicleConfig, s: BackupSettings, mu=None):
     """(delta_dot, tau_dot) of the smoothed recovery policy at x."""
-    target = -config.envelope.delta_max * smooth_sign(x[0] / s.eps_r)
+    target = -config.envelope.delta_max * power_sign(x[0] / s.eps_r, s.sign_power)
     delta_dot = s.delta_rate * smooth_sign((target - x[3]) / s.eps_delta)
     tau_dot = s.tau_rate * smooth_sign(-x[4] / s.eps_tau)
     return ca.vertcat(delta_dot, tau_dot)
@@ -62,8 +77,75 @@ def closed_loop(x, config: VehicleConfig, s: BackupSettings, mu=None):
     return drift_dynamics(x, config.vehicle, mu) + input_matrix() @ backup_policy(x, config, s)
 
 
+# The steering angle's increment to a stage's inner points is at most T/N delta_rate (the
+# policy's rate is delta_rate |s(.)| < delta_rate): ``turned``'s series takes as many terms as
+# keep its truncation below TURN_TRUNCATION at that bound, up to MAX_TURN [rad].
+MAX_TURN = 1.0
+TURN_TRUNCATION = 1e-17
+
+
+def turn_terms(bound: float) -> int:
+    """How many terms of sin's and of cos's Taylor series ``turned`` takes for increments up to
+    ``bound`` [rad]: the fewest n with bound^(2n)/(2n)! and bound^(2n+1)/(2n+1)! (the first
+    terms left out of cos and sin) below TURN_TRUNCATION. 6 for the default's 0.15 rad."""
+    if not 0.0 < bound <= MAX_TURN:
+        raise ValueError(f"the rollout's step turns delta by up to {bound:g} rad a stage; the "
+                         f"series in stage_map is written for up to {MAX_TURN} rad")
+    n = 1
+    while bound ** (2 * n) / math.factorial(2 * n) >= TURN_TRUNCATION:
+        n += 1
+    return n
+
+
+def turned(sin_a, cos_a, step, terms: int):
+    """(sin, cos) of a + step [rad] from those of a, by the sum formulas and ``terms`` terms
+    of the Taylor series of step's sine and cosine (``turn_terms``: their truncation is below
+    1e-17, under the roundings). One libm call per stage for delta instead of four."""
+    z = step * step
+    sin_step, cos_step = 1, 1  # Horner from the highest term down
+    for k in range(terms - 1, 0, -1):
+        sin_step = 1 - z / ((2 * k) * (2 * k + 1)) * sin_step
+        cos_step = 1 - z / ((2 * k - 1) * (2 * k)) * cos_step
+    sin_step = step * sin_step
+    return sin_a * cos_step + cos_a * sin_step, cos_a * cos_step - sin_a * sin_step
+
+
+def _body_closed_loop(z, sin_delta, cos_delta, config: VehicleConfig, s: BackupSettings, mu):
+    """The closed loop in the body frame: z = [r, vx, vy, delta, tau] -> z_dot."""
+    return ca.vertcat(body_frame_dynamics(z, sin_delta, cos_delta, config.vehicle, mu),
+                      backup_policy(z, config, s))  # the policy reads r, delta, tau: z[0, 3, 4]
+
+
 def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
-    """One RK4 step of T/N of the closed loop: Phi(x)."""
+    """One RK4 step of T/N of the closed loop: Phi(x). The step integrates the body-frame form
+    (``model.body_frame_dynamics``: the CG's velocity (vx, vy) = V (cos beta, sin beta) instead
+    of (beta, V)), which needs no sine or cosine of beta and no division by V at its four
+    points; delta's sine and cosine at the inner points are turned from the stage's own
+    (``turned``). The stage starts and ends in x's coordinates: beta = atan2(vy, vx), V =
+    |(vx, vy)|. Per stage: two sincos and an atan2 where the (beta, V) form took eight sincos,
+    for the same accuracy (the same flow, discretised in other coordinates:
+    ``reference_stage_map``; tests/test_backup.py measures both against a 1 ms rollout).
+    beta comes back in (-pi, pi]: a rollout whose sideslip turns past pi (a car spinning
+    round) is wrapped there, far below the barrier's zero."""
+    h = s.step
+    n = turn_terms(h * s.delta_rate)
+    sin_b, cos_b, sin_d, cos_d = ca.sin(x[1]), ca.cos(x[1]), ca.sin(x[3]), ca.cos(x[3])
+    z = ca.vertcat(x[0], x[2] * cos_b, x[2] * sin_b, x[3], x[4])
+    k1 = _body_closed_loop(z, sin_d, cos_d, config, s, mu)
+    k2 = _body_closed_loop(z + h / 2 * k1, *turned(sin_d, cos_d, h / 2 * k1[3], n), config, s,
+                           mu)
+    k3 = _body_closed_loop(z + h / 2 * k2, *turned(sin_d, cos_d, h / 2 * k2[3], n), config, s,
+                           mu)
+    k4 = _body_closed_loop(z + h * k3, *turned(sin_d, cos_d, h * k3[3], n), config, s, mu)
+    zn = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.vertcat(zn[0], ca.atan2(zn[2], zn[1]), ca.sqrt(zn[1] ** 2 + zn[2] ** 2), zn[3],
+                      zn[4])
+
+
+def reference_stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """One RK4 step of T/N of the closed loop in (beta, V) itself, libm's sines and cosines at
+    each point: the rollout before ``stage_map``'s body frame (tests and docs/benchmark.md
+    compare the two)."""
     h = s.step
     k1 = closed_loop(x, config, s, mu)
     k2 = closed_loop(x + h / 2 * k1, config, s, mu)
@@ -72,13 +154,16 @@ def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def rollout_error(config: VehicleConfig, states, fine_step: float = 1e-3) -> float:
+def rollout_error(config: VehicleConfig, states, fine_step: float = 1e-3,
+                  stage=None) -> float:
     """The rollout's accuracy: the worst |(r, beta)| difference, at the rollout's points over
-    the horizon, between its RK4 stages and the same policy on the same model integrated by RK4
-    at ``fine_step`` [s], from each of ``states`` (rows of x) [rad/s, rad]."""
+    the horizon, between its RK4 stages (``stage``: ``stage_map`` unless given) and the same
+    policy on the same model integrated by RK4 at ``fine_step`` [s] in (beta, V), from each of
+    ``states`` (rows of x) [rad/s, rad]."""
     s = config.backup
     x = state_symbol()
-    coarse = ca.Function("coarse", [x], [stage_map(x, config, s)]).mapaccum(s.stages)
+    stage = stage_map if stage is None else stage
+    coarse = ca.Function("coarse", [x], [stage(x, config, s)]).mapaccum(s.stages)
     F = ca.Function("F", [x], [closed_loop(x, config, s)])
     h = fine_step
     k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
@@ -141,14 +226,16 @@ def soft_min(values, kappa: float):
     return m - ca.log(ca.sum1(ca.exp(-kappa * (values - m)))) / kappa
 
 
-def rollout_barrier(x, config: VehicleConfig, s: BackupSettings, mu=None):
-    """h_b(x), the rollout unrolled symbolically (tests and the Python reference only)."""
+def rollout_barrier(x, config: VehicleConfig, s: BackupSettings, mu=None, stage=None):
+    """h_b(x), the rollout unrolled symbolically (tests and the Python reference only;
+    ``stage``: ``stage_map`` unless given)."""
     d_filter = config.ellipse.d - config.d_margin
+    stage = stage_map if stage is None else stage
     values = []
     xk = x
     for _ in range(s.stages):
         values.append(d_filter - _quad(xk, config))
-        xk = stage_map(xk, config, s, mu)
+        xk = stage(xk, config, s, mu)
     values.append(s.terminal_level - _quad(xk, config))
     return soft_min(ca.vertcat(*values), s.kappa), xk
 

@@ -108,9 +108,30 @@ def wheel_velocities(r: SXLike, V: SXLike, sin_beta: SXLike, cos_beta: SXLike,
                      lr: SXLike) -> tuple[tuple, tuple]:
     """((v_fwd, v_lat) front, (v_fwd, v_lat) rear) [m/s]: each axle's velocity in its wheel's
     frame (the front one turned by delta). tan of ``slip_angles``' angle is v_lat / v_fwd."""
-    vx, vy_f, vy_r = V * cos_beta, V * sin_beta + lf * r, V * sin_beta - lr * r
+    return body_wheel_velocities(r, V * cos_beta, V * sin_beta, sin_delta, cos_delta, lf, lr)
+
+
+def body_wheel_velocities(r: SXLike, vx: SXLike, vy: SXLike, sin_delta: SXLike,
+                          cos_delta: SXLike, lf: SXLike, lr: SXLike) -> tuple[tuple, tuple]:
+    """``wheel_velocities`` from the CG's velocity in the body frame (vx forward, vy left)
+    [m/s]."""
+    vy_f, vy_r = vy + lf * r, vy - lr * r
     front = (vx * cos_delta + vy_f * sin_delta, vy_f * cos_delta - vx * sin_delta)
     return front, (vx, vy_r)
+
+
+def axle_forces(front: tuple, rear: tuple, tau: SXLike, vehicle: Vehicle,
+                mu: SXLike) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(Fx_r, Fy_f, Fy_r) [N]: the rear drive force and both lateral tire forces at the
+    wheels' velocities (``wheel_velocities``), rear torque tau [N m], friction mu."""
+    # Rear drive force clamped at the friction limit: above it the wheel spins, the force
+    # stays at mu Fz,r and Fy,max stays real (gamma < 1 keeps it above ~10 % of mu Fz,r).
+    Fz_r = vehicle.Fz_r
+    Fx_r = ca.fmin(ca.fmax(tau / vehicle.rw, -mu * Fz_r), mu * Fz_r)
+    Fy_max_r = ca.sqrt((mu * Fz_r) ** 2 - vehicle.gamma * Fx_r**2)
+    Fy_f = lateral_force_of_velocity(*front, mu * vehicle.Fz_f, vehicle.Cf)  # Fx,f = 0
+    Fy_r = lateral_force_of_velocity(*rear, Fy_max_r, vehicle.Cr)
+    return Fx_r, Fy_f, Fy_r
 
 
 def body_dynamics(r: SXLike, V: SXLike, angles: Angles, Fx_r: SXLike, Fy_f: SXLike,
@@ -135,17 +156,29 @@ def drift_dynamics(x: ca.SX, vehicle: Vehicle, mu: SXLike | None = None) -> ca.S
     sin_beta, cos_beta, sin_delta, cos_delta = ca.sin(beta), ca.cos(beta), ca.sin(delta), \
         ca.cos(delta)
     front, rear = wheel_velocities(r, V, sin_beta, cos_beta, sin_delta, cos_delta, lf, lr)
-    # Rear drive force clamped at the friction limit: above it the wheel spins, the force
-    # stays at mu Fz,r and Fy,max stays real (gamma < 1 keeps it above ~10 % of mu Fz,r).
-    Fz_r = vehicle.Fz_r
-    Fx_r = ca.fmin(ca.fmax(tau / vehicle.rw, -mu * Fz_r), mu * Fz_r)
-    Fy_max_r = ca.sqrt((mu * Fz_r) ** 2 - vehicle.gamma * Fx_r**2)
-    Fy_f = lateral_force_of_velocity(*front, mu * vehicle.Fz_f, vehicle.Cf)  # Fx,f = 0
-    Fy_r = lateral_force_of_velocity(*rear, Fy_max_r, vehicle.Cr)
+    Fx_r, Fy_f, Fy_r = axle_forces(front, rear, tau, vehicle, mu)
     angles = model_angles(sin_beta, cos_beta, sin_delta, cos_delta)
     r_dot, beta_dot, V_dot = body_dynamics(r, V, angles, Fx_r, Fy_f, Fy_r, vehicle.m,
                                            vehicle.Iz, lf, lr)
     return ca.vertcat(r_dot, beta_dot, V_dot, 0, 0)
+
+
+def body_frame_dynamics(z: ca.SX, sin_delta: SXLike, cos_delta: SXLike, vehicle: Vehicle,
+                        mu: SXLike | None = None) -> ca.SX:
+    """(r_dot, vx_dot, vy_dot) [rad/s^2, m/s^2] of the same model in the body frame: z = [r,
+    vx, vy, delta, tau], vx = V cos beta and vy = V sin beta the CG's velocity along and across
+    the body [m/s], with delta's sine and cosine given. The same forces as ``drift_dynamics``
+    (Newton's law in the rotating frame: vx_dot = Fx/m + r vy, vy_dot = Fy/m - r vx), with no
+    sine or cosine of beta and no division by V: the rollout integrates this form
+    (symbolic/backup.py)."""
+    r, vx, vy, tau = z[0], z[1], z[2], z[4]
+    mu = vehicle.mu if mu is None else mu
+    front, rear = body_wheel_velocities(r, vx, vy, sin_delta, cos_delta, vehicle.lf, vehicle.lr)
+    Fx_r, Fy_f, Fy_r = axle_forces(front, rear, tau, vehicle, mu)
+    r_dot = (vehicle.lf * Fy_f * cos_delta - vehicle.lr * Fy_r) / vehicle.Iz
+    vx_dot = (Fx_r - Fy_f * sin_delta) / vehicle.m + r * vy
+    vy_dot = (Fy_f * cos_delta + Fy_r) / vehicle.m - r * vx
+    return ca.vertcat(r_dot, vx_dot, vy_dot)
 
 
 def input_matrix() -> ca.SX:

@@ -13,6 +13,7 @@ from conftest import random_states
 from slipguard import FrictionAwareFilter, SafetyFilter, ScheduledFilter, Status
 from slipguard.codegen.status import ACTIVE_RECOVERY
 from slipguard.sim.metrics import crossing_endpoints, path_jump
+from slipguard.sim.policy import power_sign
 from slipguard.bench import gentle_states
 from slipguard.symbolic.backup import closed_loop, policy_function, rollout_error, unrolled_terms
 from slipguard.symbolic.model import state_symbol
@@ -219,7 +220,7 @@ def test_terminal_set_keeps_the_policy_inside_the_filters_ellipse(path):
         for th in np.linspace(0.0, 2 * np.pi, 24, endpoint=False):
             d = np.array([np.cos(th), np.sin(th)])
             beta, r = np.sqrt(s.terminal_level / (d @ e.matrix @ d)) * d
-            target = -config.envelope.delta_max * (r / s.eps_r) / np.sqrt(1 + (r / s.eps_r) ** 2)
+            target = -config.envelope.delta_max * power_sign(r / s.eps_r, s.sign_power)
             tr = np.array(roll([r, beta, V, target, 0.0]))
             moving = tr[2] > config.limits.v_min
             q = e.a * tr[1] ** 2 + e.b * tr[1] * tr[0] + e.c * tr[0] ** 2

@@ -178,3 +178,8 @@ def test_backup_settings_are_read_with_the_file_and_checked_on_load(tmp_path):
         load_vehicle(_write(tmp_path, _replace("stages", "2.5")), envelope_path=env)
     with pytest.raises(VehicleFileError, match=r"\[backup\] key 'law'"):
         load_vehicle(_write(tmp_path, _replace("law", '"jump"')), envelope_path=env)
+    for bad in ("3", "8.5", "true", "32"):  # the countersteer sign's power: 2, 4, 8 or 16
+        with pytest.raises(VehicleFileError, match=r"\[backup\] key 'sign_power'"):
+            load_vehicle(_write(tmp_path, _replace("sign_power", bad)), envelope_path=env)
+    assert load_vehicle(_write(tmp_path, _replace("sign_power", "16.0")),
+                        envelope_path=env).backup.sign_power == 16

@@ -224,6 +224,10 @@ class BackupSettings:
     kappa: float  # soft-min sharpness: min h - ln(N + 1) / kappa <= h_b <= min h [1/-]
     terminal_level: float  # the rollout must end in {q(beta, r) <= terminal_level} [-]
     alpha: float  # class-K gain of L_f h_b + L_g h_b u + alpha h_b >= 0 [1/s]
+    # the countersteer direction's smooth sign s_p(r / eps_r), s_p(z) = z / (1 + z^p)^(1/p): p = 2
+    # is s above; a larger power (4, 8, 16) keeps the slope 1/eps_r at r = 0 and saturates
+    # sooner [-]
+    sign_power: int = 2
     # the intervention law: "blend" slides the request toward the policy as h_b falls from
     # blend_start to blend_end (templates/qp_blend.c.in); "switch" projects the request onto
     # the rate condition above and commands the policy where that fails (qp_backup.c.in)

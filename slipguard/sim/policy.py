@@ -4,8 +4,9 @@ The same formula the filter's rollout uses (vehicle file, ``[backup]``), written
 independently of the generated C so the intervention metrics can measure every filter (the
 paper's and the one-step filter have no policy of their own) against the command a full
 recovery would give, and so tests can check the C's recovery output against it:
-    delta_dot_b = R_delta s((-delta_max s(r / eps_r) - delta) / eps_delta),
+    delta_dot_b = R_delta s((-delta_max s_p(r / eps_r) - delta) / eps_delta),
     tau_dot_b   = R_tau s(-tau / eps_tau),        s(z) = z / sqrt(1 + z^2),
+s_p(z) = z / (1 + z^p)^(1/p), p = [backup] sign_power,
 then kept in the actuator box of one control period (as the filter keeps it).
 """
 from __future__ import annotations
@@ -23,12 +24,19 @@ def smooth_sign(z):
     return z / np.sqrt(1.0 + z * z)
 
 
+def power_sign(z, power: int = 2):
+    """z / (1 + |z|^p)^(1/p) (``smooth_sign`` at p = 2)."""
+    z = np.asarray(z, float)
+    return z / (1.0 + np.abs(z) ** power) ** (1.0 / power)
+
+
 @dataclass(frozen=True)
 class RecoveryPolicy:
     """The smoothed recovery policy of a vehicle file's ``[backup]`` settings and its box.
 
     delta_rate [rad/s], tau_rate [N m/s], eps_r [rad/s], eps_delta [rad], eps_tau [N m],
-    delta_max [rad], tau_lo, tau_hi [N m], dt [s] (the control period of the box).
+    delta_max [rad], tau_lo, tau_hi [N m], dt [s] (the control period of the box),
+    sign_power [-] (the countersteer direction's s_p).
     """
 
     delta_rate: float
@@ -40,6 +48,7 @@ class RecoveryPolicy:
     tau_lo: float
     tau_hi: float
     dt: float
+    sign_power: int = 2
 
     @classmethod
     def of(cls, f) -> "RecoveryPolicy":
@@ -48,13 +57,14 @@ class RecoveryPolicy:
         if b is None or box is None:
             raise ValueError(f"{f!r} has no recovery policy (not a look-ahead filter)")
         return cls(b["delta_rate"], b["tau_rate"], b["eps_r"], b["eps_delta"], b["eps_tau"],
-                   box["delta_max"], box["tau_lo"], box["tau_hi"], f.dt)
+                   box["delta_max"], box["tau_lo"], box["tau_hi"], f.dt,
+                   int(b.get("sign_power", 2)))
 
     def __call__(self, x) -> np.ndarray:
         """u_b at x: (..., 5) states -> (..., 2) rates [rad/s, N m/s], inside the box."""
         x = np.asarray(x, float)
         r, delta, tau = x[..., 0], x[..., 3], x[..., 4]
-        target = -self.delta_max * smooth_sign(r / self.eps_r)
+        target = -self.delta_max * power_sign(r / self.eps_r, self.sign_power)
         u = np.stack([self.delta_rate * smooth_sign((target - delta) / self.eps_delta),
                       self.tau_rate * smooth_sign(-tau / self.eps_tau)], axis=-1)
         lo = np.stack([(-self.delta_max - delta) / self.dt, (self.tau_lo - tau) / self.dt], -1)

@@ -58,13 +58,27 @@ def torque_share_variant(share: float, folder: Path) -> str:
     return str(path)
 
 
-def rollout_variant(stages: int, folder: Path, eps_delta: float | None = None) -> str:
-    """A copy of the default vehicle file whose 1.5 s rollout takes ``stages`` RK4 steps (and,
-    if given, another steering-loop smoothing ``eps_delta``), the double build only, for
-    weighing a cheaper rollout against the closed loop; returns its path."""
-    tag = f"n{stages:03d}" + ("" if eps_delta is None else f"e{int(round(eps_delta * 100)):03d}")
-    keys = {"stages": stages} | ({} if eps_delta is None else {"eps_delta": eps_delta})
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys)
+def rollout_variant(name: str, folder: Path) -> str:
+    """A copy of the default vehicle file for the campaign name ``stages:N[:ED[:ER[:ET[:P]]]]``
+    (or ``friction-aware-stages:...``): its 1.5 s rollout takes N RK4 steps, with the policy's
+    smoothing ``[backup] eps_delta`` = ED [rad], ``eps_r`` = ER [rad/s], ``eps_tau`` = ET
+    [N m] and ``sign_power`` = P where given, for weighing a cheaper rollout against the closed loop; the double
+    build only, or with its scheduled and friction-aware builds for the friction-aware name.
+    Returns its path."""
+    friction_aware = name.startswith("friction-aware-")
+    n, *eps = name.split(":")[1:]
+    if len(eps) > 4:
+        raise ValueError(f"{name!r}: stages:N[:EPS_DELTA[:EPS_R[:EPS_TAU[:SIGN_POWER]]]]")
+    keys = {"stages": int(n)} | dict(zip(("eps_delta", "eps_r", "eps_tau", "sign_power"),
+                                         (float(v) for v in eps)))
+    tag = f"n{int(n):03d}" + "".join(
+        f"{letter}{int(round(keys[key] * scale)):03d}" for letter, key, scale in
+        (("e", "eps_delta", 100), ("r", "eps_r", 100), ("t", "eps_tau", 1),
+         ("p", "sign_power", 1)) if key in keys)
+    tag += "fa" if friction_aware else ""
+    extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys,
+                                 **extra)
     return str(path)
 
 

@@ -1,0 +1,119 @@
+"""The rollout's body frame (symbolic/backup.py ``stage_map``): its RK4 steps integrate the
+model in the CG's body-frame velocity (vx, vy) = V (cos beta, sin beta) instead of (beta, V),
+with delta's sines and cosines turned by a series inside each step.
+
+- ``model.body_frame_dynamics`` is ``drift_dynamics`` in those coordinates (the chain rule
+  vx_dot = V_dot cos beta - V beta_dot sin beta, vy_dot = V_dot sin beta + V beta_dot cos beta)
+  over states covering both tire branches on both axles, wheels rolling backward, |beta| up to
+  pi: the same function by other roundings, to 1e-10 relative plus 1e-10 of each unit.
+- ``turned`` against libm's sine and cosine of the sum, over |step| up to MAX_TURN: within
+  its truncation (below 1e-17 by ``turn_terms``) plus roundings (a few units in the last
+  place), at the default's bound, stages:15's and MAX_TURN.
+- The rollout against the (beta, V) one (``reference_stage_map``, the rollout before the body
+  frame): both against the same 1 ms RK4 rollout (a discretisation in other coordinates, so
+  the errors differ, but not by much), and h_b's change between the two, bounded at what was
+  measured (docs/benchmark.md quotes both).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import dataclasses
+import numpy as np
+import pytest
+
+from slipguard.bench import bench_states
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.sim.policy import power_sign as numpy_power_sign
+from slipguard.symbolic.backup import (MAX_TURN, power_sign, reference_stage_map, rollout_barrier,
+                                       rollout_error, smooth_sign, stage_map, turn_terms,
+                                       turned)
+from slipguard.symbolic.model import body_frame_dynamics, drift_dynamics, state_symbol
+from slipguard.vehicles.config import load_vehicle
+from test_slip_rewrite import states
+
+RTOL = 1e-10
+
+
+def test_body_frame_dynamics_is_the_model_in_other_coordinates():
+    vehicle = load_vehicle().vehicle
+    x, mu = state_symbol(), ca.SX.sym("mu")
+    r, beta, V, delta, tau = (x[i] for i in range(5))
+    z = ca.vertcat(r, V * ca.cos(beta), V * ca.sin(beta), delta, tau)
+    f = drift_dynamics(x, vehicle, mu=mu)
+    chain = ca.vertcat(f[0], f[2] * ca.cos(beta) - V * f[1] * ca.sin(beta),
+                       f[2] * ca.sin(beta) + V * f[1] * ca.cos(beta))
+    body = body_frame_dynamics(z, ca.sin(delta), ca.cos(delta), vehicle, mu)
+    fun = ca.Function("forms", [x, mu], [body, chain])
+    X, mus = states(20000, 5)
+    worst = 0.0
+    for xk, m in zip(X, mus):
+        got, want = (np.array(v).ravel() for v in fun(xk, m))
+        assert np.all(np.abs(got - want) <= RTOL * (np.abs(want) + 1.0))
+        worst = max(worst, float(np.max(np.abs(got - want) / (np.abs(want) + 1.0))))
+    print(f"body frame against the chain rule: worst {worst:.2g} relative")
+
+
+@pytest.mark.parametrize("bound", [0.15, 0.3, MAX_TURN])
+def test_turned_is_the_sine_and_cosine_of_the_sum(bound):
+    rng = np.random.default_rng(6)
+    a = rng.uniform(-4.0, 4.0, 200_000)
+    step = rng.uniform(-bound, bound, a.size)
+    s, c = turned(np.sin(a), np.cos(a), step, turn_terms(bound))
+    err = max(np.abs(s - np.sin(a + step)).max(), np.abs(c - np.cos(a + step)).max())
+    print(f"turned against libm, |step| <= {bound}: {turn_terms(bound)} terms, worst {err:.2g}")
+    assert err < 1e-15  # the truncation is below 1e-17, the rest the sum formula's roundings
+    assert turn_terms(0.15) == 6 and turn_terms(0.3) == 7  # the default's, stages:15's
+
+
+def test_a_step_that_turns_delta_past_the_series_range_is_refused():
+    config = load_vehicle()
+    s = dataclasses.replace(config.backup, stages=4)  # 0.375 s: up to 1.1 rad a step
+    with pytest.raises(ValueError, match="turns delta"):
+        stage_map(state_symbol(), config, s)
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_vehicle()
+
+
+def test_the_body_frame_rollout_is_as_accurate_as_the_sideslip_one(config):
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(-1.2, 1.2, 24), rng.uniform(-0.9, 0.9, 24),
+                         rng.uniform(3.0, 14.0, 24), rng.uniform(-0.71, 0.71, 24),
+                         rng.uniform(0.0, 850.0, 24)])
+    body = rollout_error(config, X)
+    side = rollout_error(config, X, stage=reference_stage_map)
+    print(f"rollout error (r, beta) vs 1 ms RK4: body frame {body:.4g}, (beta, V) {side:.4g}")
+    assert body < 0.05 and abs(body - side) <= 0.1 * side
+
+
+def test_the_barrier_moves_little_between_the_two_rollouts(config):
+    """h_b of the body-frame rollout against the (beta, V) one at the bench states (both
+    unrolled in CasADi, the file's friction): the change a discretisation in other coordinates
+    makes, bounded at about twice what was measured."""
+    x = state_symbol()
+    s = config.backup
+    hb = ca.Function("hb", [x], [rollout_barrier(x, config, s)[0],
+                                 rollout_barrier(x, config, s, stage=reference_stage_map)[0]])
+    X, _ = bench_states(SafetyFilter(), 400)
+    diff = np.array([np.subtract(*[float(v) for v in hb(xk)]) for xk in X])
+    print(f"h_b body frame - (beta, V): median |.| {np.median(np.abs(diff)):.2g}, worst "
+          f"{np.abs(diff).max():.2g}")
+    assert np.abs(diff).max() < 2e-4 and np.median(np.abs(diff)) < 1e-6  # 9.3e-5, 5.8e-8
+
+
+@pytest.mark.parametrize("power", [2, 4, 8, 16])
+def test_the_countersteer_signs_power_against_numpy(power):
+    """``power_sign`` (CasADi: squarings and square roots) against the numpy policy's
+    z / (1 + |z|^p)^(1/p), which the intervention metrics use; p = 2 is ``smooth_sign``
+    itself, the same expression (the default's generated C does not change with the key)."""
+    z = ca.SX.sym("z")
+    fun = ca.Function("s", [z], [power_sign(z, power)])
+    grid = np.sort(np.concatenate([np.linspace(-6.0, 6.0, 2001), [-50.0, 1e-9, 50.0]]))
+    got = np.array([float(fun(v)) for v in grid])
+    np.testing.assert_allclose(got, numpy_power_sign(grid, power), rtol=1e-14, atol=1e-15)
+    assert np.all(np.abs(got) <= 1) and np.all(np.diff(got) >= 0)  # a sign: odd, monotonic
+    assert np.all(np.diff(got[np.abs(grid) < 1]) > 0)
+    if power == 2:
+        assert ca.is_equal(ca.simplify(power_sign(z, 2)), ca.simplify(smooth_sign(z)), 10)
