@@ -1,10 +1,11 @@
-"""``python -m studies.cheaper_rollout [stages:N[:EPS_DELTA] ...]``: what a cheaper rollout of the
-look-ahead barrier costs and gives back, on tuning data only. ``--modes``: why the RK4 step
+"""``python -m studies.cheaper_rollout [stages:N[:ED[:ER[:ET[:P]]]] ...]``: what a cheaper rollout
+of the look-ahead barrier costs and gives back, on tuning data only. ``--modes``: why the RK4 step
 cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on them), and the
 committed barrier's smoothness on gentle states by speed.
 
 Each variant is the default vehicle file with ``[backup] stages = N`` (the 1.5 s horizon kept,
-so the RK4 step grows to 1.5/N s) and, if given, another steering-loop smoothing ``eps_delta``
+so the RK4 step grows to 1.5/N s) and, where given, the policy's other smoothings ``eps_delta``
+= ED, ``eps_r`` = ER, ``eps_tau`` = ET and ``sign_power`` = P
 (``slipguard.sim.variants.rollout_variant``; the campaign's filter names are the same). For
 the committed default and each variant it prints:
 

@@ -9,7 +9,9 @@ The filter's model evaluates the tire on each axle's velocity in its wheel's fra
 angle's tangent as a ratio, the sines and cosines of beta and delta once): no atan2 or tan
 (``wheel_velocities``, ``lateral_force_of_velocity``). The simulated car keeps the slip angles
 themselves (``slip_angles``, ``lateral_force``, ``reference_angles``): the reference the
-rewrite is checked against (tests/test_slip_rewrite.py).
+rewrite is checked against (tests/test_slip_rewrite.py). ``body_frame_dynamics`` is the same
+model in the CG's body-frame velocity (vx, vy), which the look-ahead rollout integrates
+(tests/test_body_frame.py checks it against the chain rule of this form).
 """
 from __future__ import annotations
 
