@@ -277,6 +277,13 @@ H_DIVERGED = -1.0
 # across platforms the double ones are compared at this tolerance (seen: <= ~1e-10 relative,
 # statuses equal; the float ones keep their files' 1e-5, seen: bit-identical)
 RTOL_STATEFUL = 1e-8
+# ... but the published cars' friction-aware builds at this: the cars' rollouts have
+# ill-conditioned derivatives on a share of drift states (the Ford Escort's: a 1e-12 relative
+# change of the state moves L_f h_b by more than 1e-6 relative on 23-44 of 300 random drift
+# states at mu 0.3-1.0, with the body-frame stages as with the (beta, V) ones before them;
+# MARTY's on none), and the EKF's last-bit difference lands on one now and then (seen: the
+# Escort's row 96, V 7.7 m/s, h_b 0.38, L_f h_b 9.6e-8 relative, commands and integers equal)
+RTOL_CAR_STATEFUL = 1e-6
 # The published cars' fixed look-ahead builds: their golden rows from below V_SLOW (a rollout
 # that slow is outside RK4's stability for its steering modes, docs/limitations.md, and its
 # derivatives are ill-conditioned: seen, 2 of the Escort's 333 rows, at 2.2 and 2.4 m/s, with
@@ -306,7 +313,7 @@ def golden_rule_args(name: str) -> tuple:
     """The golden program's RTOL [H_BELOW [V_BELOW]] for build ``name`` on ARM against the
     files written on x86-64, from its record (generated/NAME.json; the simulated cars have
     none: the files' own rule): the double stateful builds (estimators, friction-aware filters)
-    at RTOL_STATEFUL; the look-ahead scheduled builds by the default's -gen rule (RTOL_BACKUP,
+    at RTOL_STATEFUL, the published cars' friction-aware look-ahead builds at RTOL_CAR_STATEFUL; the look-ahead scheduled builds by the default's -gen rule (RTOL_BACKUP,
     commands and integers only where h < H_DIVERGED); the published cars' fixed look-ahead
     builds (vehicles/cars/) by CAR_FIXED_RULE; every other build by its file's rule."""
     path = CHECKOUT / "generated" / f"{name}.json"
@@ -314,7 +321,11 @@ def golden_rule_args(name: str) -> tuple:
         return ()
     rec = json.loads(path.read_text())
     if rec.get("kind") in ("estimator", "friction_aware"):
-        return (RTOL_STATEFUL,) if rec["real"] == "double" else ()
+        if rec["real"] != "double":
+            return ()
+        car_look_ahead = (rec["kind"] == "friction_aware" and rec.get("variant") == "backup"
+                          and rec["vehicle_file"].startswith("vehicles/cars/"))
+        return (RTOL_CAR_STATEFUL if car_look_ahead else RTOL_STATEFUL,)
     if rec.get("variant") != "backup" or rec["real"] != "double":
         return ()
     if rec["scheduled"]:
