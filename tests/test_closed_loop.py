@@ -209,7 +209,7 @@ def test_measured_steer_beyond_the_stop_is_answered(default_filter):
 # the evidence is docs/results.md's held-out 10000-10019 (python -m slipguard.sim.compare
 # --switch --seeds 10000-10019): 0 of 20 spun (0-16 %), all five transitions on 19 of 20.
 FIGURE8_SEEDS = (1, 2, 3)
-FIGURE8_PASSES = 2  # at least 2 of the 3 make all five transitions (all 3 do today)
+FIGURE8_PASSES = 2  # at least 2 of the 3 make all five transitions (2 do today; seed 1 six)
 
 
 @pytest.fixture(scope="module")
