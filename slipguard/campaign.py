@@ -217,7 +217,8 @@ def named_filter(name: str, vehicle_file: str | None = None):
             _NAMED[name] = (FrictionAwareFilter() if family == "default"
                             else FrictionAwareFilter.bounded())
         else:
-            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, stages:N[:ED[:ER[:ET]]], "
+            raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
+                             "stages:N[:ED[:ER[:ET[:P]]]], "
                              "friction-aware-stages:..., torque:S, friction-aware-torque:S, "
                              "friction-aware-hold:R[:W], "
                              "fixed-switch, friction-aware-switch, sched-true, "

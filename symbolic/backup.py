@@ -7,7 +7,8 @@ rollout is differentiable:
     tau_dot_b   = R_tau s(-tau / eps_tau),        s(z) = z / sqrt(1 + z^2),
 s_p(z) = z / (1 + z^p)^(1/p) with p = [backup] sign_power (s_2 = s).
 The closed loop x_dot = F(x) = f(x) + g pi(x) is autonomous; one RK4 step of T/N is the stage
-map Phi (taken in the body-frame velocity (vx, vy) instead of (beta, V): ``stage_map``), the rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
+map Phi (taken in the body-frame velocity (vx, vy) instead of (beta, V): ``stage_map``), the
+rollout x_0 = x, x_(k+1) = Phi(x_k). The barrier
     h_b(x) = -(1/kappa) ln( sum_(k<N) exp(-kappa h(x_k)) + exp(-kappa h_T(x_N)) ),
     h = (d - d_margin) - q(beta, r),   h_T = terminal_level - q(beta, r),
 q the ellipse's quadratic form, is a soft-min: h_b <= min <= h_b + ln(N + 1)/kappa, so
@@ -142,16 +143,21 @@ def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
                       zn[4])
 
 
+def rk4_step(F, x, h):
+    """x + one classical RK4 step of h [s] of x_dot = F(x) (F a CasADi Function or a callable
+    on SX)."""
+    k1 = F(x)
+    k2 = F(x + h / 2 * k1)
+    k3 = F(x + h / 2 * k2)
+    k4 = F(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def reference_stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
     """One RK4 step of T/N of the closed loop in (beta, V) itself, libm's sines and cosines at
     each point: the rollout before ``stage_map``'s body frame (tests and docs/benchmark.md
     compare the two)."""
-    h = s.step
-    k1 = closed_loop(x, config, s, mu)
-    k2 = closed_loop(x + h / 2 * k1, config, s, mu)
-    k3 = closed_loop(x + h / 2 * k2, config, s, mu)
-    k4 = closed_loop(x + h * k3, config, s, mu)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return rk4_step(lambda y: closed_loop(y, config, s, mu), x, s.step)
 
 
 def rollout_error(config: VehicleConfig, states, fine_step: float = 1e-3,
@@ -165,11 +171,8 @@ def rollout_error(config: VehicleConfig, states, fine_step: float = 1e-3,
     stage = stage_map if stage is None else stage
     coarse = ca.Function("coarse", [x], [stage(x, config, s)]).mapaccum(s.stages)
     F = ca.Function("F", [x], [closed_loop(x, config, s)])
-    h = fine_step
-    k1 = F(x); k2 = F(x + h / 2 * k1); k3 = F(x + h / 2 * k2); k4 = F(x + h * k3)  # noqa: E702
-    per = round(s.step / h)
-    fine = ca.Function("fine", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).mapaccum(
-        s.stages * per)
+    per = round(s.step / fine_step)
+    fine = ca.Function("fine", [x], [rk4_step(F, x, fine_step)]).mapaccum(s.stages * per)
     return max(float(np.abs(np.array(coarse(x0))[:2] - np.array(fine(x0))[:2, per - 1::per])
                      .max()) for x0 in states)
 

@@ -14,8 +14,8 @@ from .errors import VehicleFileError
 from .fields import _checked, _section
 from .types import BackupSettings, VehicleConfig
 
-__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "MAX_STAGES", "SIGN_POWERS",
-           "blend_hold", "load_backup_settings", "parse_backup"]
+__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "MAX_STAGES",
+           "SIGN_POWERS", "blend_hold", "load_backup_settings", "parse_backup"]
 
 
 _POS = (lambda v: v > 0.0, "must be > 0")

@@ -313,7 +313,8 @@ def golden_rule_args(name: str) -> tuple:
     """The golden program's RTOL [H_BELOW [V_BELOW]] for build ``name`` on ARM against the
     files written on x86-64, from its record (generated/NAME.json; the simulated cars have
     none: the files' own rule): the double stateful builds (estimators, friction-aware filters)
-    at RTOL_STATEFUL, the published cars' friction-aware look-ahead builds at RTOL_CAR_STATEFUL; the look-ahead scheduled builds by the default's -gen rule (RTOL_BACKUP,
+    at RTOL_STATEFUL, the published cars' friction-aware look-ahead builds at
+    RTOL_CAR_STATEFUL; the look-ahead scheduled builds by the default's -gen rule (RTOL_BACKUP,
     commands and integers only where h < H_DIVERGED); the published cars' fixed look-ahead
     builds (vehicles/cars/) by CAR_FIXED_RULE; every other build by its file's rule."""
     path = CHECKOUT / "generated" / f"{name}.json"

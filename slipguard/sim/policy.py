@@ -25,7 +25,9 @@ def smooth_sign(z):
 
 
 def power_sign(z, power: int = 2):
-    """z / (1 + |z|^p)^(1/p) (``smooth_sign`` at p = 2)."""
+    """z / (1 + |z|^p)^(1/p); ``smooth_sign`` itself at p = 2."""
+    if power == 2:
+        return smooth_sign(z)
     z = np.asarray(z, float)
     return z / (1.0 + np.abs(z) ** power) ** (1.0 / power)
 

@@ -62,9 +62,9 @@ def rollout_variant(name: str, folder: Path) -> str:
     """A copy of the default vehicle file for the campaign name ``stages:N[:ED[:ER[:ET[:P]]]]``
     (or ``friction-aware-stages:...``): its 1.5 s rollout takes N RK4 steps, with the policy's
     smoothing ``[backup] eps_delta`` = ED [rad], ``eps_r`` = ER [rad/s], ``eps_tau`` = ET
-    [N m] and ``sign_power`` = P where given, for weighing a cheaper rollout against the closed loop; the double
-    build only, or with its scheduled and friction-aware builds for the friction-aware name.
-    Returns its path."""
+    [N m] and ``sign_power`` = P where given, for weighing a cheaper rollout against the closed
+    loop; the double build only, or with its scheduled and friction-aware builds for the
+    friction-aware name. Returns its path."""
     friction_aware = name.startswith("friction-aware-")
     n, *eps = name.split(":")[1:]
     if len(eps) > 4:
