@@ -11,7 +11,9 @@ compare figures from one run only.
 
 Then the agreement of the default-settings Clarabel answer (and of the C closed form) with the
 reference, and the deterministic costs of every build: callgrind instructions per step over the
-same valid states and over the C fuzz harness's corpus (bad inputs included), and the stack.
+same valid states and over the C fuzz harness's corpus (bad inputs included), and the stack;
+where the ARM toolchains and qemu-arm are installed (``make cross`` installs them), the
+default's builds' instructions per step on a Cortex-M7 beside x86's (``slipguard.costs_arm``).
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 from . import costs
+from . import costs_arm
 from .bindings.filter import SafetyFilter
 from .bindings.scheduled import ScheduledFilter
 from .codegen.status import ACTIVE_RECOVERY
@@ -226,7 +229,7 @@ def agreement(f, X, U, u_c, slack_c, active) -> tuple[list[tuple], np.ndarray]:
 
 
 def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
-        seed: int = 7, progress: bool = False) -> dict[str, float]:
+        seed: int = 7, progress: bool = False, m7: int = 100) -> dict[str, float]:
     """Time everything once and print it (``progress``: a bar over the rounds and the builds'
     counts); returns the medians in ns."""
     f, sched, bounded = SafetyFilter(), ScheduledFilter(), SafetyFilter.bounded()
@@ -286,14 +289,17 @@ def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         if note:
             print(f"  {name}: {note}")
 
-    print_costs(X, U, fuzz, progress=progress)
+    counted = print_costs(X, U, fuzz, progress=progress)
+    if m7:
+        print_m7_counts(X[:m7], U[:m7], counted)
     print(f"(bench: {time.perf_counter() - t_start:.0f} s after setup)")
     return medians
 
 
-def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> None:
+def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> dict:
     """Instructions per step (callgrind) over the states and over the fuzz corpus, and stack per
-    call, of each generated build."""
+    call, of each generated build; returns the counts by build (``costs.step_counts``'s, on the
+    states and on the corpus)."""
     prefixes = sorted(p.name.removesuffix("filter.c") for p in GENERATED_DIR.glob("*filter.c"))
     corpus = costs.fuzz_corpus(fuzz, fuzz_seed) if fuzz else None
 
@@ -352,6 +358,41 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> 
     print("(goals: the one-step filters <= 3000 instructions per step, the look-ahead "
           "<= 250 000; worst within 1.5x of the median over valid states; the friction-aware "
           "step <= 2x the scheduled one)")
+    return counted
+
+
+M7_BUILDS = ("slipguard_", "slipguard_f32_", "slipguard_sched_", "slipguard_fa_",
+             "slipguard_bounded_")
+
+
+def print_m7_counts(X, U, counted: dict, builds=M7_BUILDS) -> None:
+    """The builds' instructions per step on a Cortex-M7 (``costs_arm``, under qemu-arm) on the
+    rows of (X, U), beside x86's on the same rows (``counted``, from ``print_costs``, whose
+    states begin with these rows)."""
+    print()
+    missing = costs_arm.missing_tools()
+    if missing:
+        _say(f"Cortex-M7 instructions per step: not counted, {', '.join(missing)} missing "
+             f"(make cross installs the Debian toolchains and qemu-user)")
+        return
+    _say(f"instructions per step on a Cortex-M7 (Thumb-2, FPv5: -mcpu=cortex-m7, the double "
+         f"builds with fpv5-d16 and the float one with fpv5-sp-d16, newlib's libm), counted "
+         f"under qemu-arm one instruction at a time, on the first {len(X)} of the states, beside "
+         f"x86's (callgrind, glibc's libm) on the same states; the statuses agree with x86's:")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        arm = dict(zip(builds, pool.map(lambda p: costs_arm.m7_step_counts(p, X, U), builds)))
+    print(f"{'build':<18}{'M7: median':>12}{'worst':>9}{'x86: median':>13}{'M7 / x86':>10}")
+    for prefix in builds:
+        (m7_counts, m7_status), host = arm[prefix], counted[prefix][0]
+        if host is None:
+            continue
+        x86, x86_status = host[0][:len(X)], host[1][:len(X)]
+        if not np.array_equal(m7_status, x86_status):
+            raise RuntimeError(f"{prefix}: the M7 build's statuses differ from x86's on "
+                               f"{int(np.sum(m7_status != x86_status))} of {len(X)} states")
+        med, med_x86 = float(np.median(m7_counts)), float(np.median(x86))
+        print(f"{prefix:<18}{med:>12.0f}{m7_counts.max():>9}{med_x86:>13.0f}"
+              f"{med / med_x86:>10.2f}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -364,8 +405,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fuzz", type=int, default=50_000,
                         help="fuzz-corpus inputs to count instructions over (0: none; make "
                              "ctest fuzzes 100000, about 1.5 min more here)")
+    parser.add_argument("--m7-states", type=int, default=100,
+                        help="states to count the Cortex-M7 instructions on under qemu-arm "
+                             "(0: none; about 1 s a state for the look-ahead builds)")
     args = parser.parse_args(argv)
-    run(args.states, args.rounds, args.c_passes, args.fuzz, progress=True)
+    run(args.states, args.rounds, args.c_passes, args.fuzz, progress=True, m7=args.m7_states)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import struct
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ECU = Path(__file__).resolve().parents[1] / "examples" / "ecu"
@@ -113,6 +114,49 @@ def test_qemu_arm_matches_x86_64(build):
                          r"bit-identical \(all\)", text)
     assert "bounded_f32 vs bounded on ARM, -gen-valid 100000 (docs/verification.md's class): ok" in text
     assert f"f32 vs filter on ARM, -gen-valid {ac.N_VALID_BACKUP} (docs/verification.md's class): ok" in text
+
+
+PROBE_C = r"""
+__attribute__((noinline)) void probe(int n) {
+  __asm__ volatile("1: subs %0, %0, #1\n\t nop\n\t bne 1b" : "+r"(n) :: "cc");
+}
+int main(void) { probe(10); probe(1000); return 0; }
+"""
+
+
+@needs_tools
+def test_m7_counting_counts_a_loop_of_known_length_exactly(tmp_path):
+    """The Cortex-M7 counting method (``slipguard.costs_arm``) on a loop of 3 instructions run
+    n times and the return: 3 n + 1 instructions, to the instruction."""
+    from slipguard import costs_arm
+    if costs_arm.missing_tools():
+        pytest.skip(f"{costs_arm.missing_tools()} missing")
+    src, obj, exe = tmp_path / "probe.c", tmp_path / "probe.o", tmp_path / "probe"
+    src.write_text(PROBE_C)
+    subprocess.run([costs_arm.XCC, *costs_arm.M7_FLAGS, "-mfpu=fpv5-d16", "-c", str(src),
+                    "-o", str(obj)], check=True)
+    subprocess.run([costs_arm.LCC, "-static", "-Wl,--no-warn-mismatch", str(obj), "-o",
+                    str(exe)], check=True, capture_output=True)
+    counts, _ = costs_arm.traced_counts(exe, [], "probe")
+    assert counts == [3 * 10 + 1, 3 * 1000 + 1]
+
+
+@needs_tools
+def test_m7_step_counts_give_the_hosts_statuses():
+    """The default's and the one-step filter's builds compiled for the Cortex-M7 with newlib's
+    libm return the statuses the Python extension returns, and their counts lie in the range
+    the builds cost on x86 (the look-ahead 50 000-250 000 instructions, the one-step < 3000)."""
+    from slipguard import SafetyFilter, costs_arm
+    from slipguard.bench import bench_states
+    if costs_arm.missing_tools():
+        pytest.skip(f"{costs_arm.missing_tools()} missing")
+    for prefix, f, bounds in (("slipguard_", SafetyFilter(), (50_000, 250_000)),
+                              ("slipguard_bounded_", SafetyFilter.bounded(), (200, 3000))):
+        X, U = bench_states(f, 6)
+        counts, status = costs_arm.m7_step_counts(prefix, X, U)
+        _, info = f.step_batch(X, U)
+        assert np.array_equal(status, np.asarray(info["status"], dtype=int)), prefix
+        assert np.all((counts > bounds[0]) & (counts < bounds[1])), (prefix, counts)
 
 
 # ---- the comparison rules themselves (no toolchain needed) --------------------------------
