@@ -14,11 +14,14 @@ from .text import TEMPLATES
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:
-    """The stage, adjoint, point and policy functions (CasADi's) and the rollout loop
+    """The entry, stage, adjoint, point and policy functions (CasADi's) and the rollout loop
     ``<prefix>eval_terms``."""
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
+    entry = emit_function(spec.entry, f"{p}backup_entry", real, single, names)
+    entry_adjoint = emit_function(spec.entry_adjoint, f"{p}backup_entry_adjoint", real, single,
+                                  names)
     stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
     adjoint = emit_function(spec.adjoint, f"{p}backup_stage_adjoint", real, single, names)
     point = emit_function(spec.point, f"{p}backup_point", real, single, names)
@@ -32,7 +35,7 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
         horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", **mu)
-    return "\n".join((stage, adjoint, point, policy, loop))
+    return "\n".join((entry, entry_adjoint, stage, adjoint, point, policy, loop))
 
 
 def backup_qp(spec, build) -> str:

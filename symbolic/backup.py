@@ -21,13 +21,18 @@ Where the filter cannot keep that (h_b < 0 already, or no input in the actuator 
 the constraint) it applies the policy itself, the command h_b was computed for: the
 look-ahead (backup-set) filter's own fallback. So codegen also gets the policy as a Function.
 
-What crosses to codegen: a stage Function x -> Phi(x), its adjoint (x, lam) -> dPhi/dx(x)^T lam
-(CasADi's reverse mode of one stage), and a point Function x -> (h, grad h, h_T, grad h_T). The
+What crosses to codegen, in the body-frame coordinates z = [r, vx, vy, delta, tau] that the C
+carries from stage to stage (``body_state``; the same rollout as ``stage_map``'s in x up to
+rounding, with beta's sincos once at the start instead of in every stage): an entry Function
+x -> z_0 and its adjoint (x, lam) -> dz_0/dx^T lam, a stage Function z -> z_next
+(``body_stage``), its adjoint (z, lam) -> dz_next/dz^T lam (CasADi's reverse mode of one
+stage), and a point Function z -> (h, grad h, h_T, grad h_T) (beta = atan2(vy, vx) there). The
 C template (codegen/templates/backup.c.in) rolls out forward, keeping the points, then sweeps
-back once: lam_N = w_N grad h_T(x_N), lam_k = w_k grad h(x_k) + dPhi/dx(x_k)^T lam_(k+1), with
-w_k the soft-min's weights, so lam_0 = dh_b/dx_0 (h_b is a scalar: one reverse sweep gives the
-whole gradient, where a forward sensitivity carries one column per direction), and L_f h_b =
-lam_0 . f(x_0), L_g h_b = lam_0's delta and tau entries. ``unrolled_terms`` is the same barrier
+back once: lam_N = w_N grad h_T(z_N), lam_k = w_k grad h(z_k) + dz_(k+1)/dz_k^T lam_(k+1),
+with w_k the soft-min's weights, so dz_0/dx^T lam_0 = dh_b/dx_0 (h_b is a scalar: one reverse
+sweep gives the whole gradient, where a forward sensitivity carries one column per
+direction), and L_f h_b = dh_b/dx_0 . f(x_0), L_g h_b = its delta and tau entries.
+``unrolled_terms`` is the same barrier
 unrolled in CasADi, for the tests only.
 """
 from __future__ import annotations
@@ -117,30 +122,48 @@ def _body_closed_loop(z, sin_delta, cos_delta, config: VehicleConfig, s: BackupS
                       backup_policy(z, config, s))  # the policy reads r, delta, tau: z[0, 3, 4]
 
 
-def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
-    """One RK4 step of T/N of the closed loop: Phi(x). The step integrates the body-frame form
-    (``model.body_frame_dynamics``: the CG's velocity (vx, vy) = V (cos beta, sin beta) instead
-    of (beta, V)), which needs no sine or cosine of beta and no division by V at its four
-    points; delta's sine and cosine at the inner points are turned from the stage's own
-    (``turned``). The stage starts and ends in x's coordinates: beta = atan2(vy, vx), V =
-    |(vx, vy)|. Per stage: two sincos and an atan2 where the (beta, V) form took eight sincos,
-    for the same accuracy (the same flow, discretised in other coordinates:
-    ``reference_stage_map``; tests/test_backup.py measures both against a 1 ms rollout).
-    beta comes back in (-pi, pi]: a rollout whose sideslip turns past pi (a car spinning
-    round) is wrapped there, far below the barrier's zero."""
+def body_state(x):
+    """x = [r, beta, V, delta, tau] -> z = [r, vx, vy, delta, tau], the CG's velocity in the
+    body frame, (vx, vy) = V (cos beta, sin beta) [m/s]: the coordinates the rollout carries."""
+    return ca.vertcat(x[0], x[2] * ca.cos(x[1]), x[2] * ca.sin(x[1]), x[3], x[4])
+
+
+def state_of_body(z):
+    """z = [r, vx, vy, delta, tau] -> x = [r, beta, V, delta, tau]: beta = atan2(vy, vx) in
+    (-pi, pi], V = |(vx, vy)|."""
+    return ca.vertcat(z[0], ca.atan2(z[2], z[1]), ca.sqrt(z[1] ** 2 + z[2] ** 2), z[3], z[4])
+
+
+def body_stage(z, config: VehicleConfig, s: BackupSettings, mu=None):
+    """One RK4 step of T/N of the closed loop in the body frame, z -> z_next (z as
+    ``body_state``'s): ``model.body_frame_dynamics`` needs no sine or cosine of beta and no
+    division by V at the four points; delta's sine and cosine at the inner points are turned
+    from the stage's own (``turned``): one sincos of delta per stage. The C rollout carries z
+    from stage to stage (codegen/templates/backup.c.in), so beta's sincos is taken once, at
+    the rollout's start (``body_state``), and its atan2 only where h needs beta (the point
+    function)."""
     h = s.step
     n = turn_terms(h * s.delta_rate)
-    sin_b, cos_b, sin_d, cos_d = ca.sin(x[1]), ca.cos(x[1]), ca.sin(x[3]), ca.cos(x[3])
-    z = ca.vertcat(x[0], x[2] * cos_b, x[2] * sin_b, x[3], x[4])
+    sin_d, cos_d = ca.sin(z[3]), ca.cos(z[3])
     k1 = _body_closed_loop(z, sin_d, cos_d, config, s, mu)
     k2 = _body_closed_loop(z + h / 2 * k1, *turned(sin_d, cos_d, h / 2 * k1[3], n), config, s,
                            mu)
     k3 = _body_closed_loop(z + h / 2 * k2, *turned(sin_d, cos_d, h / 2 * k2[3], n), config, s,
                            mu)
     k4 = _body_closed_loop(z + h * k3, *turned(sin_d, cos_d, h * k3[3], n), config, s, mu)
-    zn = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.vertcat(zn[0], ca.atan2(zn[2], zn[1]), ca.sqrt(zn[1] ** 2 + zn[2] ** 2), zn[3],
-                      zn[4])
+    return z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
+    """One RK4 step of T/N of the closed loop in x's coordinates: Phi(x), the body-frame
+    stage (``body_stage``) between ``body_state`` and ``state_of_body``. The same flow as
+    ``reference_stage_map``'s (beta, V) stage, discretised in other coordinates, for the same
+    accuracy (tests/test_backup.py measures both against a 1 ms rollout). The C carries z
+    between stages instead, which is this map's composition up to rounding (``rollout_barrier``
+    and ``unrolled_terms``, the tests' independent AD, take this one). beta comes back in
+    (-pi, pi]: a rollout whose sideslip turns past pi (a car spinning round) is wrapped there,
+    far below the barrier's zero."""
+    return state_of_body(body_stage(body_state(x), config, s, mu))
 
 
 def rk4_step(F, x, h):
@@ -188,31 +211,39 @@ class BackupSpec(FilterSpec):
     """A FilterSpec with the rollout's stage, adjoint and point Functions and its settings."""
 
     backup: BackupSettings | None = None
-    stage: ca.Function | None = None  # x[5] -> Phi(x)[5]
-    adjoint: ca.Function | None = None  # (x[5], lam[5]) -> dPhi/dx(x)^T lam [5]
-    point: ca.Function | None = None  # x[5] -> [h, grad h (5), h_T, grad h_T (5)]
+    entry: ca.Function | None = None  # x[5] -> z_0[5], the body-frame coordinates
+    entry_adjoint: ca.Function | None = None  # (x[5], lam[5]) -> dz_0/dx^T lam [5]
+    stage: ca.Function | None = None  # z[5] -> z_next[5], one stage in z
+    adjoint: ca.Function | None = None  # (z[5], lam[5]) -> dz_next/dz^T lam [5]
+    point: ca.Function | None = None  # z[5] -> [h, grad_z h (5), h_T, grad_z h_T (5)]
     policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
 
 def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None):
-    """(stage, adjoint, point) CasADi Functions of the rollout (see the module's doc). With a
-    symbol ``mu`` the stage and its adjoint take it as their last input: the rollout's model at
-    that friction (the scheduled build's; h and h_T keep the vehicle file's ellipse)."""
-    x, lam = state_symbol(), ca.SX.sym("lam", NX)
-    xn = stage_map(x, config, s, mu)
+    """The rollout's CasADi Functions, in the body-frame coordinates z the C carries (see the
+    module's doc): (entry, entry_adjoint, stage, adjoint, point). With a symbol ``mu`` the
+    stage and its adjoint take it as their last input: the rollout's model at that friction
+    (the scheduled build's; h and h_T keep the vehicle file's ellipse)."""
+    x, z, lam = state_symbol(), ca.SX.sym("z", NX), ca.SX.sym("lam", NX)
     opts = {"cse": True}
+    z0 = body_state(x)
+    entry = ca.Function("entry", [x], [ca.densify(z0)], ["x"], ["z"], opts)
+    entry_adjoint = ca.Function("entry_adjoint", [x, lam],
+                                [ca.densify(ca.jtimes(z0, x, lam, True))], ["x", "lam"],
+                                ["lam_x"], opts)
+    zn = body_stage(z, config, s, mu)
     extra, extra_names = ([], []) if mu is None else ([mu], ["mu"])
-    stage = ca.Function("stage", [x, *extra], [ca.densify(xn)], ["x", *extra_names],
-                        ["x_next"], opts)
-    adjoint = ca.Function("stage_adjoint", [x, lam, *extra],
-                          [ca.densify(ca.jtimes(xn, x, lam, True))],
-                          ["x", "lam", *extra_names], ["lam_prev"], opts)
-    q = _quad(x, config)
+    stage = ca.Function("stage", [z, *extra], [ca.densify(zn)], ["z", *extra_names],
+                        ["z_next"], opts)
+    adjoint = ca.Function("stage_adjoint", [z, lam, *extra],
+                          [ca.densify(ca.jtimes(zn, z, lam, True))],
+                          ["z", "lam", *extra_names], ["lam_prev"], opts)
+    q = _quad(state_of_body(z), config)  # h and h_T need beta: one atan2 per point
     h = (config.ellipse.d - config.d_margin) - q
     h_t = s.terminal_level - q
-    out = ca.vertcat(h, ca.jacobian(h, x).T, h_t, ca.jacobian(h_t, x).T)
-    point = ca.Function("point", [x], [ca.densify(out)], ["x"], ["p"], opts)
-    return stage, adjoint, point
+    out = ca.vertcat(h, ca.jacobian(h, z).T, h_t, ca.jacobian(h_t, z).T)
+    point = ca.Function("point", [z], [ca.densify(out)], ["z"], ["p"], opts)
+    return entry, entry_adjoint, stage, adjoint, point
 
 
 def policy_function(config: VehicleConfig, s: BackupSettings) -> ca.Function:
@@ -277,7 +308,7 @@ def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupS
     s = load_backup_settings(config)
     base = build_spec(config)
     mu = ca.SX.sym("mu") if scheduled else None
-    stage, adjoint, point = stage_functions(config, s, mu)
+    entry, entry_adjoint, stage, adjoint, point = stage_functions(config, s, mu)
     dynamics, schedule = base.dynamics, None
     if scheduled:
         x = state_symbol()
@@ -286,5 +317,6 @@ def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupS
                                ["x", "mu"], ["f"], {"cse": True})
         schedule = {"range": backup_range(config, s)}
     return BackupSpec(config=config, terms=base.terms, dynamics=dynamics, lgh=base.lgh,
-                      schedule=schedule, backup=s, stage=stage, adjoint=adjoint, point=point,
+                      schedule=schedule, backup=s, entry=entry, entry_adjoint=entry_adjoint,
+                      stage=stage, adjoint=adjoint, point=point,
                       policy=policy_function(config, s))

@@ -9,6 +9,9 @@ with delta's sines and cosines turned by a series inside each step.
 - ``turned`` against libm's sine and cosine of the sum, over |step| up to MAX_TURN: within
   its truncation (below 1e-17 by ``turn_terms``) plus roundings (a few units in the last
   place), at the default's bound, stages:15's and MAX_TURN.
+- The rollout the C carries in z = (r, vx, vy, delta, tau) (``stage_functions``: entry, stage,
+  point) is ``stage_map``'s, which converts back to (beta, V) after every stage, up to rounding;
+  the entry's adjoint is the transposed Jacobian of (vx, vy) = V (cos beta, sin beta).
 - The rollout against the (beta, V) one (``reference_stage_map``, the rollout before the body
   frame): both against the same 1 ms RK4 rollout (a discretisation in other coordinates, so
   the errors differ, but not by much), and h_b's change between the two, bounded at what was
@@ -25,8 +28,8 @@ from slipguard.bench import bench_states
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.sim.policy import power_sign as numpy_power_sign
 from slipguard.symbolic.backup import (MAX_TURN, power_sign, reference_stage_map, rollout_barrier,
-                                       rollout_error, smooth_sign, stage_map, turn_terms,
-                                       turned)
+                                       rollout_error, smooth_sign, stage_functions, stage_map,
+                                       turn_terms, turned)
 from slipguard.symbolic.model import body_frame_dynamics, drift_dynamics, state_symbol
 from slipguard.vehicles.config import load_vehicle
 from test_slip_rewrite import states
@@ -101,6 +104,39 @@ def test_the_barrier_moves_little_between_the_two_rollouts(config):
     print(f"h_b body frame - (beta, V): median |.| {np.median(np.abs(diff)):.2g}, worst "
           f"{np.abs(diff).max():.2g}")
     assert np.abs(diff).max() < 2e-4 and np.median(np.abs(diff)) < 1e-6  # 9.3e-5, 5.8e-8
+
+
+def test_the_carried_rollout_is_the_converted_one_up_to_rounding(config):
+    """The C's rollout, carried in z from stage to stage (the entry, stage and point Functions
+    it is emitted from), against ``rollout_barrier`` (``stage_map``: back to (beta, V) after
+    each stage): the same values up to rounding, the soft-min and its points alike; and the
+    entry's adjoint against dz_0/dx written out."""
+    s = config.backup
+    entry, entry_adjoint, stage, _, point = stage_functions(config, s)
+    x = state_symbol()
+    hb = ca.Function("hb", [x], [rollout_barrier(x, config, s)[0]])
+    X, _ = bench_states(SafetyFilter(), 100)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for xk in X:
+        zk, values = np.array(entry(xk)).ravel(), []
+        for _ in range(s.stages):
+            values.append(float(point(zk)[0]))
+            zk = np.array(stage(zk)).ravel()
+        values.append(float(point(zk)[6]))
+        v = np.array(values)
+        carried = v.min() - np.log(np.exp(-s.kappa * (v - v.min())).sum()) / s.kappa
+        worst = max(worst, abs(carried - float(hb(xk))))
+        beta, speed = xk[1], xk[2]
+        lam = rng.normal(size=5)
+        jac = np.array([[1, 0, 0, 0, 0],
+                        [0, -speed * np.sin(beta), np.cos(beta), 0, 0],
+                        [0, speed * np.cos(beta), np.sin(beta), 0, 0],
+                        [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]], dtype=float)
+        np.testing.assert_allclose(np.array(entry_adjoint(xk, lam)).ravel(), jac.T @ lam,
+                                   rtol=1e-14, atol=1e-14 * (1 + speed))
+    print(f"h_b carried in z against converted each stage: worst {worst:.2g}")
+    assert worst < 1e-12
 
 
 @pytest.mark.parametrize("power", [2, 4, 8, 16])
