@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .bindings.build_ffi import COMPILE_ARGS
 from .costs import COUNT_C, build_record, build_sources, harness_defines, step_name, SCHED_MU
 from .vehicles.config import GENERATED_DIR
 
@@ -39,17 +40,22 @@ TOOLS = (XCC, LCC, QEMU)
 NEWLIB = Path("/usr/lib/arm-none-eabi/newlib/thumb")  # (Debian libnewlib-arm-none-eabi)
 # the build flags of the committed builds (bindings/build_ffi.py), for the M7 and its FPUs;
 # -fno-short-enums: the Linux harness's enum size (the bare-metal default is the short one)
-M7_FLAGS = ["-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-mcpu=cortex-m7",
-            "-mthumb", "-mfloat-abi=hard", "-fno-short-enums"]
+M7_FLAGS = ["-std=c99", *COMPILE_ARGS, "-mcpu=cortex-m7", "-mthumb", "-mfloat-abi=hard",
+            "-fno-short-enums"]
+# by the build's real type: its FPU and newlib's multilib folder for that FPU
 FPU = {"double": ("fpv5-d16", "v7e-m+dp"), "float": ("fpv5-sp-d16", "v7e-m+fp")}
 ERRNO_C = "#include <errno.h>\nint *__errno(void) { return &errno; }\n"
+
+
+def newlib_libm(multilib: str) -> Path:
+    """newlib's hard-float libm for one of FPU's multilib folders."""
+    return NEWLIB / multilib / "hard" / "libm.a"
 
 
 def missing_tools() -> list[str]:
     """The ARM tools (and newlib's M7 libm) that are not installed; [] when counting can run."""
     missing = [t for t in TOOLS if shutil.which(t) is None]
-    return missing + [str(NEWLIB / d / "hard" / "libm.a") for _, d in FPU.values()
-                      if not (NEWLIB / d / "hard" / "libm.a").is_file()]
+    return missing + [str(newlib_libm(d)) for _, d in FPU.values() if not newlib_libm(d).is_file()]
 
 
 def precision(prefix: str, folder: Path = GENERATED_DIR) -> str:
@@ -73,7 +79,7 @@ def m7_harness(prefix: str, exe: Path, folder: Path = GENERATED_DIR) -> Path:
     subprocess.run([LCC, "-std=c99", "-O2", "-static", "-mfloat-abi=hard", "-mfpu=vfpv3-d16",
                     "-Wl,--no-warn-mismatch", f"-I{folder}", *harness_defines(prefix, folder),
                     str(COUNT_C), str(errno_c), *objects,
-                    str(NEWLIB / libdir / "hard" / "libm.a"), "-lm", "-o", str(exe)],
+                    str(newlib_libm(libdir)), "-lm", "-o", str(exe)],
                    check=True, capture_output=True)
     return exe
 

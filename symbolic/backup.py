@@ -96,7 +96,7 @@ def turn_terms(bound: float) -> int:
     terms left out of cos and sin) below TURN_TRUNCATION. 6 for the default's 0.15 rad."""
     if not 0.0 < bound <= MAX_TURN:
         raise ValueError(f"the rollout's step turns delta by up to {bound:g} rad a stage; the "
-                         f"series in stage_map is written for up to {MAX_TURN} rad")
+                         f"series in body_stage is written for up to {MAX_TURN} rad")
     n = 1
     while bound ** (2 * n) / math.factorial(2 * n) >= TURN_TRUNCATION:
         n += 1
