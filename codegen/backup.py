@@ -14,8 +14,8 @@ from .text import TEMPLATES
 
 
 def backup_term_functions(spec, build, names: dict[float, str]) -> str:
-    """The entry, stage, adjoint, point and policy functions (CasADi's) and the rollout loop
-    ``<prefix>eval_terms``."""
+    """The entry, stage, adjoint, point, point gradient and policy functions (CasADi's) and
+    the rollout loop ``<prefix>eval_terms``."""
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
@@ -25,6 +25,8 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
     adjoint = emit_function(spec.adjoint, f"{p}backup_stage_adjoint", real, single, names)
     point = emit_function(spec.point, f"{p}backup_point", real, single, names)
+    point_gradient = emit_function(spec.point_gradient, f"{p}backup_point_gradient", real,
+                                   single, names)
     policy = emit_function(spec.policy, f"{p}backup_policy", real, single, names)
     mu = dict(mu_param="", mu_arg="", mu_doc="")
     if build.scheduled:  # the rollout's model (and f) at the host's friction, checked by check_mu
@@ -34,8 +36,10 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
                           "keep the vehicle file's ellipse."))
     loop = Template((TEMPLATES / "backup.c.in").read_text()).substitute(
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
-        horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", **mu)
-    return "\n".join((entry, entry_adjoint, stage, adjoint, point, policy, loop))
+        horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", m_atan2=f"atan2{sfx}",
+        **mu)
+    return "\n".join((entry, entry_adjoint, stage, adjoint, point, point_gradient, policy,
+                      loop))
 
 
 def backup_qp(spec, build) -> str:

@@ -29,7 +29,12 @@ _BINARY = {
     ca.OP_ADD: "{x}+{y}", ca.OP_SUB: "{x}-{y}", ca.OP_MUL: "{x}*{y}", ca.OP_DIV: "{x}/{y}",
     ca.OP_POW: "pow{f}({x},{y})", ca.OP_CONSTPOW: "pow{f}({x},{y})",
     ca.OP_ATAN2: "atan2{f}({x},{y})", ca.OP_HYPOT: "hypot{f}({x},{y})",
-    ca.OP_FMIN: "fmin{f}({x},{y})", ca.OP_FMAX: "fmax{f}({x},{y})",
+    # fmin and fmax written out, as glibc's compute them (the operand that is not NaN; on a
+    # tie, +0 against -0 among them, the first): gcc calls libm for fmin() at the build flags,
+    # about ten instructions a call where this is two or three, and the rollout clamps 240
+    # times a step
+    ca.OP_FMIN: "((isnan({y})||{x}<={y})?{x}:{y})",
+    ca.OP_FMAX: "((isnan({y})||{x}>={y})?{x}:{y})",
     ca.OP_FMOD: "fmod{f}({x},{y})", ca.OP_COPYSIGN: "copysign{f}({x},{y})",
     ca.OP_LT: "({x}<{y}?{one}:{zero})", ca.OP_LE: "({x}<={y}?{one}:{zero})",
     ca.OP_EQ: "({x}=={y}?{one}:{zero})", ca.OP_NE: "({x}!={y}?{one}:{zero})",

@@ -74,6 +74,8 @@ def generate(config: VehicleConfig, out_dir: Path, builds: list[Build] | None = 
     written = []
     for build in builds:
         spec = fixed_spec
+        if build.single and backup:  # its rollout's series at float's precision
+            spec = build_backup_spec(fixed, single=True)
         if build.scheduled:
             spec = (build_backup_spec(config, scheduled=True) if backup
                     else build_scheduled_spec(config, schedule, speed_channel))

@@ -107,8 +107,8 @@ static void bmw320i_est_eval_predict(const bmw320i_est_real *in0, const bmw320i_
   w43 = 0.344;
   w42 = w42/w43;
   w43 = (-w39);
-  w44 = fmax(w42,w43);
-  w45 = fmin(w44,w39);
+  w44 = ((isnan(w43)||w42>=w43)?w42:w43);
+  w45 = ((isnan(w39)||w44<=w39)?w44:w39);
   w46 = w45*w45;
   w46 = w41*w46;
   w40 = w40-w46;

@@ -101,9 +101,9 @@ static void escort_eval_dynamics(const escort_real *in0, escort_real *out0) {
   w17 = 0.344;
   w16 = w16/w17;
   w17 = (-4659.9680205642035);
-  w16 = fmax(w16,w17);
+  w16 = ((isnan(w17)||w16>=w17)?w16:w17);
   w17 = 4659.9680205642035;
-  w16 = fmin(w16,w17);
+  w16 = ((isnan(w17)||w16<=w17)?w16:w17);
   w17 = w16*w16;
   w13 = w13*w17;
   w15 = w15-w13;
@@ -276,9 +276,9 @@ static void escort_backup_stage(const escort_real *in0, escort_real *out0) {
   w23 = 0.344;
   w24 = w22/w23;
   w25 = (-4659.9680205642035);
-  w24 = fmax(w24,w25);
+  w24 = ((isnan(w25)||w24>=w25)?w24:w25);
   w26 = 4659.9680205642035;
-  w24 = fmin(w24,w26);
+  w24 = ((isnan(w26)||w24<=w26)?w24:w26);
   w27 = w24*w24;
   w27 = w21*w27;
   w27 = w20-w27;
@@ -445,8 +445,8 @@ static void escort_backup_stage(const escort_real *in0, escort_real *out0) {
   w61 = w56*w60;
   w61 = w22-w61;
   w62 = w61/w23;
-  w62 = fmax(w62,w25);
-  w62 = fmin(w62,w26);
+  w62 = ((isnan(w25)||w62>=w25)?w62:w25);
+  w62 = ((isnan(w26)||w62<=w26)?w62:w26);
   w63 = w62*w62;
   w63 = w21*w63;
   w63 = w20-w63;
@@ -592,8 +592,8 @@ static void escort_backup_stage(const escort_real *in0, escort_real *out0) {
   w56 = w56*w61;
   w56 = w22-w56;
   w27 = w56/w23;
-  w27 = fmax(w27,w25);
-  w27 = fmin(w27,w26);
+  w27 = ((isnan(w25)||w27>=w25)?w27:w25);
+  w27 = ((isnan(w26)||w27<=w26)?w27:w26);
   w51 = w27*w27;
   w51 = w21*w51;
   w51 = w20-w51;
@@ -742,8 +742,8 @@ static void escort_backup_stage(const escort_real *in0, escort_real *out0) {
   w53 = w53*w56;
   w53 = w22-w53;
   w23 = w53/w23;
-  w23 = fmax(w23,w25);
-  w23 = fmin(w23,w26);
+  w23 = ((isnan(w25)||w23>=w25)?w23:w25);
+  w23 = ((isnan(w26)||w23<=w26)?w23:w26);
   w26 = w23*w23;
   w21 = w21*w26;
   w20 = w20-w21;
@@ -918,9 +918,9 @@ static void escort_backup_stage_adjoint(const escort_real *in0, const escort_rea
   w36 = 0.344;
   w37 = w35/w36;
   w38 = (-4659.9680205642035);
-  w39 = fmax(w37,w38);
+  w39 = ((isnan(w38)||w37>=w38)?w37:w38);
   w40 = 4659.9680205642035;
-  w41 = fmin(w39,w40);
+  w41 = ((isnan(w40)||w39<=w40)?w39:w40);
   w42 = w41*w41;
   w42 = w34*w42;
   w42 = w33-w42;
@@ -1085,8 +1085,8 @@ static void escort_backup_stage_adjoint(const escort_real *in0, const escort_rea
   w120 = w115*w119;
   w120 = w35-w120;
   w121 = w120/w36;
-  w122 = fmax(w121,w38);
-  w123 = fmin(w122,w40);
+  w122 = ((isnan(w38)||w121>=w38)?w121:w38);
+  w123 = ((isnan(w40)||w122<=w40)?w122:w40);
   w124 = w123*w123;
   w124 = w34*w124;
   w124 = w33-w124;
@@ -1231,8 +1231,8 @@ static void escort_backup_stage_adjoint(const escort_real *in0, const escort_rea
   w180 = w115*w179;
   w180 = w35-w180;
   w181 = w180/w36;
-  w182 = fmax(w181,w38);
-  w183 = fmin(w182,w40);
+  w182 = ((isnan(w38)||w181>=w38)?w181:w38);
+  w183 = ((isnan(w40)||w182<=w40)?w182:w40);
   w184 = w183*w183;
   w184 = w34*w184;
   w184 = w33-w184;
@@ -1350,8 +1350,8 @@ static void escort_backup_stage_adjoint(const escort_real *in0, const escort_rea
   w212 = w209*w211;
   w35 = w35-w212;
   w36 = w35/w36;
-  w212 = fmax(w36,w38);
-  w213 = fmin(w212,w40);
+  w212 = ((isnan(w38)||w36>=w38)?w36:w38);
+  w213 = ((isnan(w40)||w212<=w40)?w212:w40);
   w214 = w213*w213;
   w214 = w34*w214;
   w33 = w33-w214;
@@ -2344,58 +2344,62 @@ static void escort_backup_stage_adjoint(const escort_real *in0, const escort_rea
   out0[4] = w35;
 }
 
-static void escort_backup_point(const escort_real *in0, escort_real *out0) {
-  escort_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+static void escort_backup_point(const escort_real *in0, const escort_real *in1, escort_real *out0) {
+  escort_real w0, w1, w2, w3, w4;
   w0 = ESCORT_ELLIPSE_D_FILTER;
   w1 = 1.0;
   w2 = ESCORT_ELLIPSE_A;
-  w3 = in0[2];
-  w4 = in0[1];
-  w5 = atan2(w3,w4);
-  w6 = w5*w5;
-  w2 = w2*w6;
-  w6 = ESCORT_ELLIPSE_B;
-  w7 = w6*w5;
-  w8 = in0[0];
-  w9 = w7*w8;
-  w2 = w2+w9;
-  w9 = ESCORT_ELLIPSE_C;
-  w10 = w8*w8;
-  w9 = w9*w10;
-  w2 = w2+w9;
+  w3 = in1[0];
+  w4 = w3*w3;
+  w2 = w2*w4;
+  w4 = ESCORT_ELLIPSE_B;
+  w4 = w4*w3;
+  w3 = in0[0];
+  w4 = w4*w3;
+  w2 = w2+w4;
+  w4 = ESCORT_ELLIPSE_C;
+  w3 = w3*w3;
+  w4 = w4*w3;
+  w2 = w2+w4;
   w2 = w1-w2;
   w1 = w1-w2;
   w0 = w0-w1;
   out0[0] = w0;
-  w0 = (-0.3894940770993285);
-  w0 = w0*w8;
-  w0 = w0-w7;
+  w0 = 0.5;
+  w0 = w0-w1;
   out0[1] = w0;
-  w7 = w3*w3;
-  w2 = w4*w4;
-  w7 = w7+w2;
-  w3 = w3/w7;
-  w2 = (-2.8114962664991747);
-  w2 = w2*w5;
-  w6 = w6*w8;
-  w2 = w2-w6;
-  w3 = w3*w2;
-  w3 = (-w3);
-  out0[2] = w3;
-  w4 = w4/w7;
-  w4 = w4*w2;
-  out0[3] = w4;
+}
+
+static void escort_backup_point_gradient(const escort_real *in0, const escort_real *in1, escort_real *out0) {
+  escort_real w0, w1, w2, w3, w4;
+  w0 = ESCORT_ELLIPSE_B;
+  w1 = in1[0];
+  w2 = w0*w1;
+  w3 = 0.3894940770993285;
+  w4 = in0[0];
+  w3 = w3*w4;
+  w2 = w2+w3;
+  w2 = (-w2);
+  out0[0] = w2;
+  w2 = 2.8114962664991747;
+  w2 = w2*w1;
+  w0 = w0*w4;
+  w2 = w2+w0;
+  w0 = in0[2];
+  w4 = in0[1];
+  w1 = w4*w4;
+  w3 = w0*w0;
+  w1 = w1+w3;
+  w0 = w0/w1;
+  w0 = w2*w0;
+  out0[1] = w0;
+  w4 = w4/w1;
+  w2 = w2*w4;
+  w2 = (-w2);
+  out0[2] = w2;
   w2 = 0.0;
+  out0[3] = w2;
   out0[4] = w2;
-  out0[5] = w2;
-  w7 = 0.5;
-  w7 = w7-w1;
-  out0[6] = w7;
-  out0[7] = w0;
-  out0[8] = w3;
-  out0[9] = w4;
-  out0[10] = w2;
-  out0[11] = w2;
 }
 
 static void escort_backup_policy(const escort_real *in0, escort_real *out0) {
@@ -2438,7 +2442,8 @@ static void escort_backup_policy(const escort_real *in0, escort_real *out0) {
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
  * of 0.05 s of the model under the smoothed recovery policy, ESCORT_BK_N stages (1.5 s),
- * every point kept (beta's sincos once here, its atan2 in the point function).
+ * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
+ * back).
  * Barrier: h_b = -(1/kappa) ln(sum_(k<N) exp(-kappa h(z_k)) + exp(-kappa h_T(z_N))), summed
  * after shifting by the smallest value m (no overflow): h_b = m - ln(sum_k w_k) / kappa with
  * w_k = exp(-kappa (v_k - m)), and m - ln(N + 1)/kappa <= h_b <= m.
@@ -2446,16 +2451,19 @@ static void escort_backup_policy(const escort_real *in0, escort_real *out0) {
  * sensitivity would carry one column per direction): lam_N = w_N grad h_T(z_N), lam_k =
  * w_k grad h(z_k) + dPhi/dz(z_k)^T lam_(k+1) (escort_backup_stage_adjoint, CasADi's reverse mode
  * of one stage), and dh_b/dx_0 = dz_0/dx_0^T lam_0 / sum_k w_k (escort_backup_entry_adjoint):
- * exact for the discrete rollout.
+ * exact for the discrete rollout. grad h = grad h_T (both a constant less the same quadratic
+ * form): escort_backup_point_gradient, on the way back. escort_backup_point gives the values (h,
+ * h_T) from z and the kept beta: on the way forward for m, and again on the way back for the
+ * weights, which are summed there (a few operations a point, where a second atan2 or a kept
+ * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
 #define ESCORT_BK_N 30
 #define ESCORT_BK_KAPPA 50.0
-#define ESCORT_BK_NP (2 * ESCORT_NX + 2)
 
 static void escort_eval_terms(const escort_real x[ESCORT_NX], escort_real t[ESCORT_NTERMS]) {
-  escort_real zs[(ESCORT_BK_N + 1) * ESCORT_NX], f0[ESCORT_NX], w[ESCORT_BK_N + 1], pt[ESCORT_BK_NP];
-  escort_real lam[ESCORT_NX], prev[ESCORT_NX], m, sum, lfh;
+  escort_real zs[(ESCORT_BK_N + 1) * ESCORT_NX], f0[ESCORT_NX], betas[ESCORT_BK_N + 1], pt[2], grad[ESCORT_NX];
+  escort_real lam[ESCORT_NX], prev[ESCORT_NX], v, wk, m = ESCORT_ZERO, sum, lfh;
   int k, i;
   escort_eval_dynamics(x, f0);
   escort_backup_entry(x, zs);
@@ -2463,29 +2471,30 @@ static void escort_eval_terms(const escort_real x[ESCORT_NX], escort_real t[ESCO
     escort_backup_stage(&zs[k * ESCORT_NX], &zs[(k + 1) * ESCORT_NX]);
   }
   for (k = 0; k <= ESCORT_BK_N; ++k) {  /* v_k: h on the stages, h_T on the last point */
-    escort_backup_point(&zs[k * ESCORT_NX], pt);
-    w[k] = (k < ESCORT_BK_N) ? pt[0] : pt[ESCORT_NX + 1];
-  }
-  m = w[0];
-  for (k = 1; k <= ESCORT_BK_N; ++k) {
-    if (w[k] < m) {
-      m = w[k];
+    betas[k] = atan2(zs[k * ESCORT_NX + 2], zs[k * ESCORT_NX + 1]);
+    escort_backup_point(&zs[k * ESCORT_NX], &betas[k], pt);
+    v = (k < ESCORT_BK_N) ? pt[0] : pt[1];
+    if (k == 0 || v < m) {
+      m = v;
     }
   }
-  sum = ESCORT_ZERO;
-  for (k = 0; k <= ESCORT_BK_N; ++k) {
-    w[k] = exp(-ESCORT_BK_KAPPA * (w[k] - m));
-    sum += w[k];
-  }
-  escort_backup_point(&zs[ESCORT_BK_N * ESCORT_NX], pt);
+  /* back: each point's weight w_k = exp(-kappa (v_k - m)) from its value again (cheap, with
+   * beta kept), summed on the way, and lam as above */
+  escort_backup_point(&zs[ESCORT_BK_N * ESCORT_NX], &betas[ESCORT_BK_N], pt);
+  wk = exp(-ESCORT_BK_KAPPA * (pt[1] - m));
+  sum = wk;
+  escort_backup_point_gradient(&zs[ESCORT_BK_N * ESCORT_NX], &betas[ESCORT_BK_N], grad);
   for (i = 0; i < ESCORT_NX; ++i) {
-    lam[i] = w[ESCORT_BK_N] * pt[ESCORT_NX + 2 + i];
+    lam[i] = wk * grad[i];
   }
   for (k = ESCORT_BK_N - 1; k >= 0; --k) {
     escort_backup_stage_adjoint(&zs[k * ESCORT_NX], lam, prev);
-    escort_backup_point(&zs[k * ESCORT_NX], pt);
+    escort_backup_point(&zs[k * ESCORT_NX], &betas[k], pt);
+    wk = exp(-ESCORT_BK_KAPPA * (pt[0] - m));
+    sum += wk;
+    escort_backup_point_gradient(&zs[k * ESCORT_NX], &betas[k], grad);
     for (i = 0; i < ESCORT_NX; ++i) {
-      lam[i] = prev[i] + w[k] * pt[1 + i];
+      lam[i] = prev[i] + wk * grad[i];
     }
   }
   escort_backup_entry_adjoint(x, lam, prev); /* lam_0 in x's coordinates: dz_0/dx_0^T lam_0 */

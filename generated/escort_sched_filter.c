@@ -114,8 +114,8 @@ static void escort_sched_eval_dynamics(const escort_sched_real *in0, const escor
   w19 = 0.344;
   w15 = w15/w19;
   w19 = (-w14);
-  w15 = fmax(w15,w19);
-  w15 = fmin(w15,w14);
+  w15 = ((isnan(w19)||w15>=w19)?w15:w19);
+  w15 = ((isnan(w14)||w15<=w14)?w15:w14);
   w14 = w15*w15;
   w17 = w17*w14;
   w13 = w13-w17;
@@ -300,8 +300,8 @@ static void escort_sched_backup_stage(const escort_sched_real *in0, const escort
   w25 = 0.344;
   w26 = w24/w25;
   w27 = (-w22);
-  w26 = fmax(w26,w27);
-  w26 = fmin(w26,w22);
+  w26 = ((isnan(w27)||w26>=w27)?w26:w27);
+  w26 = ((isnan(w22)||w26<=w22)?w26:w22);
   w28 = w26*w26;
   w28 = w23*w28;
   w28 = w12-w28;
@@ -468,8 +468,8 @@ static void escort_sched_backup_stage(const escort_sched_real *in0, const escort
   w61 = w56*w60;
   w61 = w24-w61;
   w62 = w61/w25;
-  w62 = fmax(w62,w27);
-  w62 = fmin(w62,w22);
+  w62 = ((isnan(w27)||w62>=w27)?w62:w27);
+  w62 = ((isnan(w22)||w62<=w22)?w62:w22);
   w63 = w62*w62;
   w63 = w23*w63;
   w63 = w12-w63;
@@ -616,8 +616,8 @@ static void escort_sched_backup_stage(const escort_sched_real *in0, const escort
   w56 = w56*w61;
   w56 = w24-w56;
   w28 = w56/w25;
-  w28 = fmax(w28,w27);
-  w28 = fmin(w28,w22);
+  w28 = ((isnan(w27)||w28>=w27)?w28:w27);
+  w28 = ((isnan(w22)||w28<=w22)?w28:w22);
   w51 = w28*w28;
   w51 = w23*w51;
   w51 = w12-w51;
@@ -767,8 +767,8 @@ static void escort_sched_backup_stage(const escort_sched_real *in0, const escort
   w53 = w53*w56;
   w53 = w24-w53;
   w25 = w53/w25;
-  w25 = fmax(w25,w27);
-  w25 = fmin(w25,w22);
+  w25 = ((isnan(w27)||w25>=w27)?w25:w27);
+  w25 = ((isnan(w22)||w25<=w22)?w25:w22);
   w22 = w25*w25;
   w23 = w23*w22;
   w12 = w12-w23;
@@ -956,8 +956,8 @@ static void escort_sched_backup_stage_adjoint(const escort_sched_real *in0, cons
   w38 = 0.344;
   w39 = w37/w38;
   w40 = (-w35);
-  w41 = fmax(w39,w40);
-  w42 = fmin(w41,w35);
+  w41 = ((isnan(w40)||w39>=w40)?w39:w40);
+  w42 = ((isnan(w35)||w41<=w35)?w41:w35);
   w43 = w42*w42;
   w43 = w36*w43;
   w43 = w20-w43;
@@ -1122,8 +1122,8 @@ static void escort_sched_backup_stage_adjoint(const escort_sched_real *in0, cons
   w120 = w115*w119;
   w120 = w37-w120;
   w121 = w120/w38;
-  w122 = fmax(w121,w40);
-  w123 = fmin(w122,w35);
+  w122 = ((isnan(w40)||w121>=w40)?w121:w40);
+  w123 = ((isnan(w35)||w122<=w35)?w122:w35);
   w124 = w123*w123;
   w124 = w36*w124;
   w124 = w20-w124;
@@ -1269,8 +1269,8 @@ static void escort_sched_backup_stage_adjoint(const escort_sched_real *in0, cons
   w180 = w115*w179;
   w180 = w37-w180;
   w181 = w180/w38;
-  w182 = fmax(w181,w40);
-  w183 = fmin(w182,w35);
+  w182 = ((isnan(w40)||w181>=w40)?w181:w40);
+  w183 = ((isnan(w35)||w182<=w35)?w182:w35);
   w184 = w183*w183;
   w184 = w36*w184;
   w184 = w20-w184;
@@ -1388,8 +1388,8 @@ static void escort_sched_backup_stage_adjoint(const escort_sched_real *in0, cons
   w212 = w209*w211;
   w37 = w37-w212;
   w38 = w37/w38;
-  w212 = fmax(w38,w40);
-  w213 = fmin(w212,w35);
+  w212 = ((isnan(w40)||w38>=w40)?w38:w40);
+  w213 = ((isnan(w35)||w212<=w35)?w212:w35);
   w214 = w213*w213;
   w214 = w36*w214;
   w20 = w20-w214;
@@ -2383,58 +2383,62 @@ static void escort_sched_backup_stage_adjoint(const escort_sched_real *in0, cons
   out0[4] = w37;
 }
 
-static void escort_sched_backup_point(const escort_sched_real *in0, escort_sched_real *out0) {
-  escort_sched_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+static void escort_sched_backup_point(const escort_sched_real *in0, const escort_sched_real *in1, escort_sched_real *out0) {
+  escort_sched_real w0, w1, w2, w3, w4;
   w0 = 0.65;
   w1 = 1.0;
   w2 = 1.4057481332495874;
-  w3 = in0[2];
-  w4 = in0[1];
-  w5 = atan2(w3,w4);
-  w6 = w5*w5;
-  w2 = w2*w6;
-  w6 = (-0.13926993760075435);
-  w7 = w6*w5;
-  w8 = in0[0];
-  w9 = w7*w8;
-  w2 = w2+w9;
-  w9 = 0.19474703854966424;
-  w10 = w8*w8;
-  w9 = w9*w10;
-  w2 = w2+w9;
+  w3 = in1[0];
+  w4 = w3*w3;
+  w2 = w2*w4;
+  w4 = (-0.13926993760075435);
+  w4 = w4*w3;
+  w3 = in0[0];
+  w4 = w4*w3;
+  w2 = w2+w4;
+  w4 = 0.19474703854966424;
+  w3 = w3*w3;
+  w4 = w4*w3;
+  w2 = w2+w4;
   w2 = w1-w2;
   w1 = w1-w2;
   w0 = w0-w1;
   out0[0] = w0;
-  w0 = (-0.3894940770993285);
-  w0 = w0*w8;
-  w0 = w0-w7;
+  w0 = 0.5;
+  w0 = w0-w1;
   out0[1] = w0;
-  w7 = w3*w3;
-  w2 = w4*w4;
-  w7 = w7+w2;
-  w3 = w3/w7;
-  w2 = (-2.8114962664991747);
-  w2 = w2*w5;
-  w6 = w6*w8;
-  w2 = w2-w6;
-  w3 = w3*w2;
-  w3 = (-w3);
-  out0[2] = w3;
-  w4 = w4/w7;
-  w4 = w4*w2;
-  out0[3] = w4;
+}
+
+static void escort_sched_backup_point_gradient(const escort_sched_real *in0, const escort_sched_real *in1, escort_sched_real *out0) {
+  escort_sched_real w0, w1, w2, w3, w4;
+  w0 = (-0.13926993760075435);
+  w1 = in1[0];
+  w2 = w0*w1;
+  w3 = 0.3894940770993285;
+  w4 = in0[0];
+  w3 = w3*w4;
+  w2 = w2+w3;
+  w2 = (-w2);
+  out0[0] = w2;
+  w2 = 2.8114962664991747;
+  w2 = w2*w1;
+  w0 = w0*w4;
+  w2 = w2+w0;
+  w0 = in0[2];
+  w4 = in0[1];
+  w1 = w4*w4;
+  w3 = w0*w0;
+  w1 = w1+w3;
+  w0 = w0/w1;
+  w0 = w2*w0;
+  out0[1] = w0;
+  w4 = w4/w1;
+  w2 = w2*w4;
+  w2 = (-w2);
+  out0[2] = w2;
   w2 = 0.0;
+  out0[3] = w2;
   out0[4] = w2;
-  out0[5] = w2;
-  w7 = 0.5;
-  w7 = w7-w1;
-  out0[6] = w7;
-  out0[7] = w0;
-  out0[8] = w3;
-  out0[9] = w4;
-  out0[10] = w2;
-  out0[11] = w2;
 }
 
 static void escort_sched_backup_policy(const escort_sched_real *in0, escort_sched_real *out0) {
@@ -2477,7 +2481,8 @@ static void escort_sched_backup_policy(const escort_sched_real *in0, escort_sche
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
  * of 0.05 s of the model under the smoothed recovery policy, ESCORT_SCHED_BK_N stages (1.5 s),
- * every point kept (beta's sincos once here, its atan2 in the point function).
+ * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
+ * back).
  * Scheduled build: the model of the rollout and of f runs at mu (check_mu's, held in
  * [SCHED_MU_LO, SCHED_MU_HI]); h and h_T keep the vehicle file's ellipse.
  * Barrier: h_b = -(1/kappa) ln(sum_(k<N) exp(-kappa h(z_k)) + exp(-kappa h_T(z_N))), summed
@@ -2487,16 +2492,19 @@ static void escort_sched_backup_policy(const escort_sched_real *in0, escort_sche
  * sensitivity would carry one column per direction): lam_N = w_N grad h_T(z_N), lam_k =
  * w_k grad h(z_k) + dPhi/dz(z_k)^T lam_(k+1) (escort_sched_backup_stage_adjoint, CasADi's reverse mode
  * of one stage), and dh_b/dx_0 = dz_0/dx_0^T lam_0 / sum_k w_k (escort_sched_backup_entry_adjoint):
- * exact for the discrete rollout.
+ * exact for the discrete rollout. grad h = grad h_T (both a constant less the same quadratic
+ * form): escort_sched_backup_point_gradient, on the way back. escort_sched_backup_point gives the values (h,
+ * h_T) from z and the kept beta: on the way forward for m, and again on the way back for the
+ * weights, which are summed there (a few operations a point, where a second atan2 or a kept
+ * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
 #define ESCORT_SCHED_BK_N 30
 #define ESCORT_SCHED_BK_KAPPA 50.0
-#define ESCORT_SCHED_BK_NP (2 * ESCORT_SCHED_NX + 2)
 
 static void escort_sched_eval_terms(const escort_sched_real x[ESCORT_SCHED_NX], const escort_sched_real mu[1], escort_sched_real t[ESCORT_SCHED_NTERMS]) {
-  escort_sched_real zs[(ESCORT_SCHED_BK_N + 1) * ESCORT_SCHED_NX], f0[ESCORT_SCHED_NX], w[ESCORT_SCHED_BK_N + 1], pt[ESCORT_SCHED_BK_NP];
-  escort_sched_real lam[ESCORT_SCHED_NX], prev[ESCORT_SCHED_NX], m, sum, lfh;
+  escort_sched_real zs[(ESCORT_SCHED_BK_N + 1) * ESCORT_SCHED_NX], f0[ESCORT_SCHED_NX], betas[ESCORT_SCHED_BK_N + 1], pt[2], grad[ESCORT_SCHED_NX];
+  escort_sched_real lam[ESCORT_SCHED_NX], prev[ESCORT_SCHED_NX], v, wk, m = ESCORT_SCHED_ZERO, sum, lfh;
   int k, i;
   escort_sched_eval_dynamics(x, mu, f0);
   escort_sched_backup_entry(x, zs);
@@ -2504,29 +2512,30 @@ static void escort_sched_eval_terms(const escort_sched_real x[ESCORT_SCHED_NX], 
     escort_sched_backup_stage(&zs[k * ESCORT_SCHED_NX], mu, &zs[(k + 1) * ESCORT_SCHED_NX]);
   }
   for (k = 0; k <= ESCORT_SCHED_BK_N; ++k) {  /* v_k: h on the stages, h_T on the last point */
-    escort_sched_backup_point(&zs[k * ESCORT_SCHED_NX], pt);
-    w[k] = (k < ESCORT_SCHED_BK_N) ? pt[0] : pt[ESCORT_SCHED_NX + 1];
-  }
-  m = w[0];
-  for (k = 1; k <= ESCORT_SCHED_BK_N; ++k) {
-    if (w[k] < m) {
-      m = w[k];
+    betas[k] = atan2(zs[k * ESCORT_SCHED_NX + 2], zs[k * ESCORT_SCHED_NX + 1]);
+    escort_sched_backup_point(&zs[k * ESCORT_SCHED_NX], &betas[k], pt);
+    v = (k < ESCORT_SCHED_BK_N) ? pt[0] : pt[1];
+    if (k == 0 || v < m) {
+      m = v;
     }
   }
-  sum = ESCORT_SCHED_ZERO;
-  for (k = 0; k <= ESCORT_SCHED_BK_N; ++k) {
-    w[k] = exp(-ESCORT_SCHED_BK_KAPPA * (w[k] - m));
-    sum += w[k];
-  }
-  escort_sched_backup_point(&zs[ESCORT_SCHED_BK_N * ESCORT_SCHED_NX], pt);
+  /* back: each point's weight w_k = exp(-kappa (v_k - m)) from its value again (cheap, with
+   * beta kept), summed on the way, and lam as above */
+  escort_sched_backup_point(&zs[ESCORT_SCHED_BK_N * ESCORT_SCHED_NX], &betas[ESCORT_SCHED_BK_N], pt);
+  wk = exp(-ESCORT_SCHED_BK_KAPPA * (pt[1] - m));
+  sum = wk;
+  escort_sched_backup_point_gradient(&zs[ESCORT_SCHED_BK_N * ESCORT_SCHED_NX], &betas[ESCORT_SCHED_BK_N], grad);
   for (i = 0; i < ESCORT_SCHED_NX; ++i) {
-    lam[i] = w[ESCORT_SCHED_BK_N] * pt[ESCORT_SCHED_NX + 2 + i];
+    lam[i] = wk * grad[i];
   }
   for (k = ESCORT_SCHED_BK_N - 1; k >= 0; --k) {
     escort_sched_backup_stage_adjoint(&zs[k * ESCORT_SCHED_NX], lam, mu, prev);
-    escort_sched_backup_point(&zs[k * ESCORT_SCHED_NX], pt);
+    escort_sched_backup_point(&zs[k * ESCORT_SCHED_NX], &betas[k], pt);
+    wk = exp(-ESCORT_SCHED_BK_KAPPA * (pt[0] - m));
+    sum += wk;
+    escort_sched_backup_point_gradient(&zs[k * ESCORT_SCHED_NX], &betas[k], grad);
     for (i = 0; i < ESCORT_SCHED_NX; ++i) {
-      lam[i] = prev[i] + w[k] * pt[1 + i];
+      lam[i] = prev[i] + wk * grad[i];
     }
   }
   escort_sched_backup_entry_adjoint(x, lam, prev); /* lam_0 in x's coordinates: dz_0/dx_0^T lam_0 */

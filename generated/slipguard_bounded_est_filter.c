@@ -107,8 +107,8 @@ static void slipguard_bounded_est_eval_predict(const slipguard_bounded_est_real 
   w43 = 0.3;
   w42 = w42/w43;
   w43 = (-w39);
-  w44 = fmax(w42,w43);
-  w45 = fmin(w44,w39);
+  w44 = ((isnan(w43)||w42>=w43)?w42:w43);
+  w45 = ((isnan(w39)||w44<=w39)?w44:w39);
   w46 = w45*w45;
   w46 = w41*w46;
   w40 = w40-w46;

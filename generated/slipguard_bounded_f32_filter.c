@@ -111,9 +111,9 @@ static void slipguard_bounded_f32_eval_terms(const slipguard_bounded_f32_real *i
   w29 = 0.30000001192092896f;
   w14 = w14/w29;
   w29 = (-2859.12451171875f);
-  w30 = fmaxf(w14,w29);
+  w30 = ((isnan(w29)||w14>=w29)?w14:w29);
   w31 = 2859.12451171875f;
-  w32 = fminf(w30,w31);
+  w32 = ((isnan(w31)||w30<=w31)?w30:w31);
   w33 = w32*w8;
   w28 = w28-w33;
   w33 = SLIPGUARD_BOUNDED_F32_LR;
@@ -463,9 +463,9 @@ static void slipguard_bounded_f32_eval_dynamics(const slipguard_bounded_f32_real
   w17 = 0.30000001192092896f;
   w16 = w16/w17;
   w17 = (-2859.12451171875f);
-  w16 = fmaxf(w16,w17);
+  w16 = ((isnan(w17)||w16>=w17)?w16:w17);
   w17 = 2859.12451171875f;
-  w16 = fminf(w16,w17);
+  w16 = ((isnan(w17)||w16<=w17)?w16:w17);
   w17 = w16*w16;
   w13 = w13*w17;
   w15 = w15-w13;

@@ -111,9 +111,9 @@ static void slipguard_bounded_eval_terms(const slipguard_bounded_real *in0, slip
   w29 = 0.3;
   w14 = w14/w29;
   w29 = (-2859.1244999999994);
-  w30 = fmax(w14,w29);
+  w30 = ((isnan(w29)||w14>=w29)?w14:w29);
   w31 = 2859.1244999999994;
-  w32 = fmin(w30,w31);
+  w32 = ((isnan(w31)||w30<=w31)?w30:w31);
   w33 = w32*w8;
   w28 = w28-w33;
   w33 = SLIPGUARD_BOUNDED_LR;
@@ -463,9 +463,9 @@ static void slipguard_bounded_eval_dynamics(const slipguard_bounded_real *in0, s
   w17 = 0.3;
   w16 = w16/w17;
   w17 = (-2859.1244999999994);
-  w16 = fmax(w16,w17);
+  w16 = ((isnan(w17)||w16>=w17)?w16:w17);
   w17 = 2859.1244999999994;
-  w16 = fmin(w16,w17);
+  w16 = ((isnan(w17)||w16<=w17)?w16:w17);
   w17 = w16*w16;
   w13 = w13*w17;
   w15 = w15-w13;

@@ -47,13 +47,13 @@ static void slipguard_bounded_sched_eval_terms(const slipguard_bounded_sched_rea
   w3 = 82.90140845070425;
   w4 = in1[0];
   w5 = 1.0;
-  w6 = fmin(w4,w5);
+  w6 = ((isnan(w5)||w4<=w5)?w4:w5);
   w7 = 0.2;
-  w6 = fmax(w6,w7);
+  w6 = ((isnan(w7)||w6>=w7)?w6:w7);
   w3 = w3*w6;
   w3 = sqrt(w3);
   w8 = 4.0;
-  w3 = fmax(w3,w8);
+  w3 = ((isnan(w8)||w3>=w8)?w3:w8);
   w8 = w2+w3;
   w3 = w2-w3;
   w9 = w3*w3;
@@ -215,8 +215,8 @@ static void slipguard_bounded_sched_eval_terms(const slipguard_bounded_sched_rea
   w38 = 9530.414999999999;
   w38 = w38*w4;
   w39 = (-w38);
-  w40 = fmax(w37,w39);
-  w41 = fmin(w40,w38);
+  w40 = ((isnan(w39)||w37>=w39)?w37:w39);
+  w41 = ((isnan(w38)||w40<=w38)?w40:w38);
   w42 = cos(w16);
   w43 = w41*w42;
   w44 = sin(w16);
@@ -829,8 +829,8 @@ static void slipguard_bounded_sched_eval_dynamics(const slipguard_bounded_sched_
   w19 = 0.3;
   w15 = w15/w19;
   w19 = (-w14);
-  w15 = fmax(w15,w19);
-  w15 = fmin(w15,w14);
+  w15 = ((isnan(w19)||w15>=w19)?w15:w19);
+  w15 = ((isnan(w14)||w15<=w14)?w15:w14);
   w14 = w15*w15;
   w17 = w17*w14;
   w13 = w13-w17;

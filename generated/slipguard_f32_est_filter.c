@@ -107,8 +107,8 @@ static void slipguard_f32_est_eval_predict(const slipguard_f32_est_real *in0, co
   w43 = 0.30000001192092896f;
   w42 = w42/w43;
   w43 = (-w39);
-  w44 = fmaxf(w42,w43);
-  w45 = fminf(w44,w39);
+  w44 = ((isnan(w43)||w42>=w43)?w42:w43);
+  w45 = ((isnan(w39)||w44<=w39)?w44:w39);
   w46 = w45*w45;
   w46 = w41*w46;
   w40 = w40-w46;

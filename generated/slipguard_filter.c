@@ -101,9 +101,9 @@ static void slipguard_eval_dynamics(const slipguard_real *in0, slipguard_real *o
   w17 = 0.3;
   w16 = w16/w17;
   w17 = (-2859.1244999999994);
-  w16 = fmax(w16,w17);
+  w16 = ((isnan(w17)||w16>=w17)?w16:w17);
   w17 = 2859.1244999999994;
-  w16 = fmin(w16,w17);
+  w16 = ((isnan(w17)||w16<=w17)?w16:w17);
   w17 = w16*w16;
   w13 = w13*w17;
   w15 = w15-w13;
@@ -276,9 +276,9 @@ static void slipguard_backup_stage(const slipguard_real *in0, slipguard_real *ou
   w23 = 0.3;
   w24 = w22/w23;
   w25 = (-2859.1244999999994);
-  w24 = fmax(w24,w25);
+  w24 = ((isnan(w25)||w24>=w25)?w24:w25);
   w26 = 2859.1244999999994;
-  w24 = fmin(w24,w26);
+  w24 = ((isnan(w26)||w24<=w26)?w24:w26);
   w27 = w24*w24;
   w27 = w21*w27;
   w27 = w20-w27;
@@ -444,8 +444,8 @@ static void slipguard_backup_stage(const slipguard_real *in0, slipguard_real *ou
   w60 = w55*w59;
   w60 = w22-w60;
   w61 = w60/w23;
-  w61 = fmax(w61,w25);
-  w61 = fmin(w61,w26);
+  w61 = ((isnan(w25)||w61>=w25)?w61:w25);
+  w61 = ((isnan(w26)||w61<=w26)?w61:w26);
   w62 = w61*w61;
   w62 = w21*w62;
   w62 = w20-w62;
@@ -591,8 +591,8 @@ static void slipguard_backup_stage(const slipguard_real *in0, slipguard_real *ou
   w55 = w55*w60;
   w55 = w22-w55;
   w27 = w55/w23;
-  w27 = fmax(w27,w25);
-  w27 = fmin(w27,w26);
+  w27 = ((isnan(w25)||w27>=w25)?w27:w25);
+  w27 = ((isnan(w26)||w27<=w26)?w27:w26);
   w50 = w27*w27;
   w50 = w21*w50;
   w50 = w20-w50;
@@ -741,8 +741,8 @@ static void slipguard_backup_stage(const slipguard_real *in0, slipguard_real *ou
   w52 = w52*w55;
   w52 = w22-w52;
   w4 = w52/w23;
-  w4 = fmax(w4,w25);
-  w4 = fmin(w4,w26);
+  w4 = ((isnan(w25)||w4>=w25)?w4:w25);
+  w4 = ((isnan(w26)||w4<=w26)?w4:w26);
   w26 = w4*w4;
   w21 = w21*w26;
   w20 = w20-w21;
@@ -917,9 +917,9 @@ static void slipguard_backup_stage_adjoint(const slipguard_real *in0, const slip
   w36 = 0.3;
   w37 = w35/w36;
   w38 = (-2859.1244999999994);
-  w39 = fmax(w37,w38);
+  w39 = ((isnan(w38)||w37>=w38)?w37:w38);
   w40 = 2859.1244999999994;
-  w41 = fmin(w39,w40);
+  w41 = ((isnan(w40)||w39<=w40)?w39:w40);
   w42 = w41*w41;
   w42 = w34*w42;
   w42 = w33-w42;
@@ -1083,8 +1083,8 @@ static void slipguard_backup_stage_adjoint(const slipguard_real *in0, const slip
   w119 = w114*w118;
   w119 = w35-w119;
   w120 = w119/w36;
-  w121 = fmax(w120,w38);
-  w122 = fmin(w121,w40);
+  w121 = ((isnan(w38)||w120>=w38)?w120:w38);
+  w122 = ((isnan(w40)||w121<=w40)?w121:w40);
   w123 = w122*w122;
   w123 = w34*w123;
   w123 = w33-w123;
@@ -1229,8 +1229,8 @@ static void slipguard_backup_stage_adjoint(const slipguard_real *in0, const slip
   w179 = w114*w178;
   w179 = w35-w179;
   w180 = w179/w36;
-  w181 = fmax(w180,w38);
-  w182 = fmin(w181,w40);
+  w181 = ((isnan(w38)||w180>=w38)?w180:w38);
+  w182 = ((isnan(w40)||w181<=w40)?w181:w40);
   w183 = w182*w182;
   w183 = w34*w183;
   w183 = w33-w183;
@@ -1348,8 +1348,8 @@ static void slipguard_backup_stage_adjoint(const slipguard_real *in0, const slip
   w212 = w209*w211;
   w35 = w35-w212;
   w36 = w35/w36;
-  w212 = fmax(w36,w38);
-  w213 = fmin(w212,w40);
+  w212 = ((isnan(w38)||w36>=w38)?w36:w38);
+  w213 = ((isnan(w40)||w212<=w40)?w212:w40);
   w214 = w213*w213;
   w214 = w34*w214;
   w33 = w33-w214;
@@ -2341,58 +2341,62 @@ static void slipguard_backup_stage_adjoint(const slipguard_real *in0, const slip
   out0[4] = w6;
 }
 
-static void slipguard_backup_point(const slipguard_real *in0, slipguard_real *out0) {
-  slipguard_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+static void slipguard_backup_point(const slipguard_real *in0, const slipguard_real *in1, slipguard_real *out0) {
+  slipguard_real w0, w1, w2, w3, w4;
   w0 = SLIPGUARD_ELLIPSE_D_FILTER;
   w1 = 1.0;
   w2 = SLIPGUARD_ELLIPSE_A;
-  w3 = in0[2];
-  w4 = in0[1];
-  w5 = atan2(w3,w4);
-  w6 = w5*w5;
-  w2 = w2*w6;
-  w6 = SLIPGUARD_ELLIPSE_B;
-  w7 = w6*w5;
-  w8 = in0[0];
-  w9 = w7*w8;
-  w2 = w2+w9;
-  w9 = SLIPGUARD_ELLIPSE_C;
-  w10 = w8*w8;
-  w9 = w9*w10;
-  w2 = w2+w9;
+  w3 = in1[0];
+  w4 = w3*w3;
+  w2 = w2*w4;
+  w4 = SLIPGUARD_ELLIPSE_B;
+  w4 = w4*w3;
+  w3 = in0[0];
+  w4 = w4*w3;
+  w2 = w2+w4;
+  w4 = SLIPGUARD_ELLIPSE_C;
+  w3 = w3*w3;
+  w4 = w4*w3;
+  w2 = w2+w4;
   w2 = w1-w2;
   w1 = w1-w2;
   w0 = w0-w1;
   out0[0] = w0;
-  w0 = (-1.6495749030288385);
-  w0 = w0*w8;
-  w0 = w0-w7;
+  w0 = 0.5;
+  w0 = w0-w1;
   out0[1] = w0;
-  w7 = w3*w3;
-  w2 = w4*w4;
-  w7 = w7+w2;
-  w3 = w3/w7;
-  w2 = (-4.014836192774599);
-  w2 = w2*w5;
-  w6 = w6*w8;
-  w2 = w2-w6;
-  w3 = w3*w2;
-  w3 = (-w3);
-  out0[2] = w3;
-  w4 = w4/w7;
-  w4 = w4*w2;
-  out0[3] = w4;
+}
+
+static void slipguard_backup_point_gradient(const slipguard_real *in0, const slipguard_real *in1, slipguard_real *out0) {
+  slipguard_real w0, w1, w2, w3, w4;
+  w0 = SLIPGUARD_ELLIPSE_B;
+  w1 = in1[0];
+  w2 = w0*w1;
+  w3 = 1.6495749030288385;
+  w4 = in0[0];
+  w3 = w3*w4;
+  w2 = w2+w3;
+  w2 = (-w2);
+  out0[0] = w2;
+  w2 = 4.014836192774599;
+  w2 = w2*w1;
+  w0 = w0*w4;
+  w2 = w2+w0;
+  w0 = in0[2];
+  w4 = in0[1];
+  w1 = w4*w4;
+  w3 = w0*w0;
+  w1 = w1+w3;
+  w0 = w0/w1;
+  w0 = w2*w0;
+  out0[1] = w0;
+  w4 = w4/w1;
+  w2 = w2*w4;
+  w2 = (-w2);
+  out0[2] = w2;
   w2 = 0.0;
+  out0[3] = w2;
   out0[4] = w2;
-  out0[5] = w2;
-  w7 = 0.5;
-  w7 = w7-w1;
-  out0[6] = w7;
-  out0[7] = w0;
-  out0[8] = w3;
-  out0[9] = w4;
-  out0[10] = w2;
-  out0[11] = w2;
 }
 
 static void slipguard_backup_policy(const slipguard_real *in0, slipguard_real *out0) {
@@ -2435,7 +2439,8 @@ static void slipguard_backup_policy(const slipguard_real *in0, slipguard_real *o
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
  * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_BK_N stages (1.5 s),
- * every point kept (beta's sincos once here, its atan2 in the point function).
+ * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
+ * back).
  * Barrier: h_b = -(1/kappa) ln(sum_(k<N) exp(-kappa h(z_k)) + exp(-kappa h_T(z_N))), summed
  * after shifting by the smallest value m (no overflow): h_b = m - ln(sum_k w_k) / kappa with
  * w_k = exp(-kappa (v_k - m)), and m - ln(N + 1)/kappa <= h_b <= m.
@@ -2443,16 +2448,19 @@ static void slipguard_backup_policy(const slipguard_real *in0, slipguard_real *o
  * sensitivity would carry one column per direction): lam_N = w_N grad h_T(z_N), lam_k =
  * w_k grad h(z_k) + dPhi/dz(z_k)^T lam_(k+1) (slipguard_backup_stage_adjoint, CasADi's reverse mode
  * of one stage), and dh_b/dx_0 = dz_0/dx_0^T lam_0 / sum_k w_k (slipguard_backup_entry_adjoint):
- * exact for the discrete rollout.
+ * exact for the discrete rollout. grad h = grad h_T (both a constant less the same quadratic
+ * form): slipguard_backup_point_gradient, on the way back. slipguard_backup_point gives the values (h,
+ * h_T) from z and the kept beta: on the way forward for m, and again on the way back for the
+ * weights, which are summed there (a few operations a point, where a second atan2 or a kept
+ * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
 #define SLIPGUARD_BK_N 30
 #define SLIPGUARD_BK_KAPPA 50.0
-#define SLIPGUARD_BK_NP (2 * SLIPGUARD_NX + 2)
 
 static void slipguard_eval_terms(const slipguard_real x[SLIPGUARD_NX], slipguard_real t[SLIPGUARD_NTERMS]) {
-  slipguard_real zs[(SLIPGUARD_BK_N + 1) * SLIPGUARD_NX], f0[SLIPGUARD_NX], w[SLIPGUARD_BK_N + 1], pt[SLIPGUARD_BK_NP];
-  slipguard_real lam[SLIPGUARD_NX], prev[SLIPGUARD_NX], m, sum, lfh;
+  slipguard_real zs[(SLIPGUARD_BK_N + 1) * SLIPGUARD_NX], f0[SLIPGUARD_NX], betas[SLIPGUARD_BK_N + 1], pt[2], grad[SLIPGUARD_NX];
+  slipguard_real lam[SLIPGUARD_NX], prev[SLIPGUARD_NX], v, wk, m = SLIPGUARD_ZERO, sum, lfh;
   int k, i;
   slipguard_eval_dynamics(x, f0);
   slipguard_backup_entry(x, zs);
@@ -2460,29 +2468,30 @@ static void slipguard_eval_terms(const slipguard_real x[SLIPGUARD_NX], slipguard
     slipguard_backup_stage(&zs[k * SLIPGUARD_NX], &zs[(k + 1) * SLIPGUARD_NX]);
   }
   for (k = 0; k <= SLIPGUARD_BK_N; ++k) {  /* v_k: h on the stages, h_T on the last point */
-    slipguard_backup_point(&zs[k * SLIPGUARD_NX], pt);
-    w[k] = (k < SLIPGUARD_BK_N) ? pt[0] : pt[SLIPGUARD_NX + 1];
-  }
-  m = w[0];
-  for (k = 1; k <= SLIPGUARD_BK_N; ++k) {
-    if (w[k] < m) {
-      m = w[k];
+    betas[k] = atan2(zs[k * SLIPGUARD_NX + 2], zs[k * SLIPGUARD_NX + 1]);
+    slipguard_backup_point(&zs[k * SLIPGUARD_NX], &betas[k], pt);
+    v = (k < SLIPGUARD_BK_N) ? pt[0] : pt[1];
+    if (k == 0 || v < m) {
+      m = v;
     }
   }
-  sum = SLIPGUARD_ZERO;
-  for (k = 0; k <= SLIPGUARD_BK_N; ++k) {
-    w[k] = exp(-SLIPGUARD_BK_KAPPA * (w[k] - m));
-    sum += w[k];
-  }
-  slipguard_backup_point(&zs[SLIPGUARD_BK_N * SLIPGUARD_NX], pt);
+  /* back: each point's weight w_k = exp(-kappa (v_k - m)) from its value again (cheap, with
+   * beta kept), summed on the way, and lam as above */
+  slipguard_backup_point(&zs[SLIPGUARD_BK_N * SLIPGUARD_NX], &betas[SLIPGUARD_BK_N], pt);
+  wk = exp(-SLIPGUARD_BK_KAPPA * (pt[1] - m));
+  sum = wk;
+  slipguard_backup_point_gradient(&zs[SLIPGUARD_BK_N * SLIPGUARD_NX], &betas[SLIPGUARD_BK_N], grad);
   for (i = 0; i < SLIPGUARD_NX; ++i) {
-    lam[i] = w[SLIPGUARD_BK_N] * pt[SLIPGUARD_NX + 2 + i];
+    lam[i] = wk * grad[i];
   }
   for (k = SLIPGUARD_BK_N - 1; k >= 0; --k) {
     slipguard_backup_stage_adjoint(&zs[k * SLIPGUARD_NX], lam, prev);
-    slipguard_backup_point(&zs[k * SLIPGUARD_NX], pt);
+    slipguard_backup_point(&zs[k * SLIPGUARD_NX], &betas[k], pt);
+    wk = exp(-SLIPGUARD_BK_KAPPA * (pt[0] - m));
+    sum += wk;
+    slipguard_backup_point_gradient(&zs[k * SLIPGUARD_NX], &betas[k], grad);
     for (i = 0; i < SLIPGUARD_NX; ++i) {
-      lam[i] = prev[i] + w[k] * pt[1 + i];
+      lam[i] = prev[i] + wk * grad[i];
     }
   }
   slipguard_backup_entry_adjoint(x, lam, prev); /* lam_0 in x's coordinates: dz_0/dx_0^T lam_0 */

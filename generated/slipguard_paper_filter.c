@@ -106,9 +106,9 @@ static void slipguard_paper_eval_terms(const slipguard_paper_real *in0, slipguar
   w29 = 0.3;
   w15 = w15/w29;
   w29 = (-2859.1244999999994);
-  w30 = fmax(w15,w29);
+  w30 = ((isnan(w29)||w15>=w29)?w15:w29);
   w31 = 2859.1244999999994;
-  w32 = fmin(w30,w31);
+  w32 = ((isnan(w31)||w30<=w31)?w30:w31);
   w33 = w32*w9;
   w28 = w28-w33;
   w33 = SLIPGUARD_PAPER_LR;
@@ -458,9 +458,9 @@ static void slipguard_paper_eval_dynamics(const slipguard_paper_real *in0, slipg
   w17 = 0.3;
   w16 = w16/w17;
   w17 = (-2859.1244999999994);
-  w16 = fmax(w16,w17);
+  w16 = ((isnan(w17)||w16>=w17)?w16:w17);
   w17 = 2859.1244999999994;
-  w16 = fmin(w16,w17);
+  w16 = ((isnan(w17)||w16<=w17)?w16:w17);
   w17 = w16*w16;
   w13 = w13*w17;
   w15 = w15-w13;

@@ -114,8 +114,8 @@ static void slipguard_sched_eval_dynamics(const slipguard_sched_real *in0, const
   w19 = 0.3;
   w15 = w15/w19;
   w19 = (-w14);
-  w15 = fmax(w15,w19);
-  w15 = fmin(w15,w14);
+  w15 = ((isnan(w19)||w15>=w19)?w15:w19);
+  w15 = ((isnan(w14)||w15<=w14)?w15:w14);
   w14 = w15*w15;
   w17 = w17*w14;
   w13 = w13-w17;
@@ -300,8 +300,8 @@ static void slipguard_sched_backup_stage(const slipguard_sched_real *in0, const 
   w25 = 0.3;
   w26 = w24/w25;
   w27 = (-w22);
-  w26 = fmax(w26,w27);
-  w26 = fmin(w26,w22);
+  w26 = ((isnan(w27)||w26>=w27)?w26:w27);
+  w26 = ((isnan(w22)||w26<=w22)?w26:w22);
   w28 = w26*w26;
   w28 = w23*w28;
   w28 = w12-w28;
@@ -467,8 +467,8 @@ static void slipguard_sched_backup_stage(const slipguard_sched_real *in0, const 
   w60 = w55*w59;
   w60 = w24-w60;
   w61 = w60/w25;
-  w61 = fmax(w61,w27);
-  w61 = fmin(w61,w22);
+  w61 = ((isnan(w27)||w61>=w27)?w61:w27);
+  w61 = ((isnan(w22)||w61<=w22)?w61:w22);
   w62 = w61*w61;
   w62 = w23*w62;
   w62 = w12-w62;
@@ -615,8 +615,8 @@ static void slipguard_sched_backup_stage(const slipguard_sched_real *in0, const 
   w55 = w55*w60;
   w55 = w24-w55;
   w28 = w55/w25;
-  w28 = fmax(w28,w27);
-  w28 = fmin(w28,w22);
+  w28 = ((isnan(w27)||w28>=w27)?w28:w27);
+  w28 = ((isnan(w22)||w28<=w22)?w28:w22);
   w50 = w28*w28;
   w50 = w23*w50;
   w50 = w12-w50;
@@ -766,8 +766,8 @@ static void slipguard_sched_backup_stage(const slipguard_sched_real *in0, const 
   w52 = w52*w55;
   w52 = w24-w52;
   w4 = w52/w25;
-  w4 = fmax(w4,w27);
-  w4 = fmin(w4,w22);
+  w4 = ((isnan(w27)||w4>=w27)?w4:w27);
+  w4 = ((isnan(w22)||w4<=w22)?w4:w22);
   w22 = w4*w4;
   w23 = w23*w22;
   w12 = w12-w23;
@@ -955,8 +955,8 @@ static void slipguard_sched_backup_stage_adjoint(const slipguard_sched_real *in0
   w38 = 0.3;
   w39 = w37/w38;
   w40 = (-w35);
-  w41 = fmax(w39,w40);
-  w42 = fmin(w41,w35);
+  w41 = ((isnan(w40)||w39>=w40)?w39:w40);
+  w42 = ((isnan(w35)||w41<=w35)?w41:w35);
   w43 = w42*w42;
   w43 = w36*w43;
   w43 = w20-w43;
@@ -1120,8 +1120,8 @@ static void slipguard_sched_backup_stage_adjoint(const slipguard_sched_real *in0
   w119 = w114*w118;
   w119 = w37-w119;
   w120 = w119/w38;
-  w121 = fmax(w120,w40);
-  w122 = fmin(w121,w35);
+  w121 = ((isnan(w40)||w120>=w40)?w120:w40);
+  w122 = ((isnan(w35)||w121<=w35)?w121:w35);
   w123 = w122*w122;
   w123 = w36*w123;
   w123 = w20-w123;
@@ -1267,8 +1267,8 @@ static void slipguard_sched_backup_stage_adjoint(const slipguard_sched_real *in0
   w179 = w114*w178;
   w179 = w37-w179;
   w180 = w179/w38;
-  w181 = fmax(w180,w40);
-  w182 = fmin(w181,w35);
+  w181 = ((isnan(w40)||w180>=w40)?w180:w40);
+  w182 = ((isnan(w35)||w181<=w35)?w181:w35);
   w183 = w182*w182;
   w183 = w36*w183;
   w183 = w20-w183;
@@ -1386,8 +1386,8 @@ static void slipguard_sched_backup_stage_adjoint(const slipguard_sched_real *in0
   w212 = w209*w211;
   w37 = w37-w212;
   w38 = w37/w38;
-  w212 = fmax(w38,w40);
-  w213 = fmin(w212,w35);
+  w212 = ((isnan(w40)||w38>=w40)?w38:w40);
+  w213 = ((isnan(w35)||w212<=w35)?w212:w35);
   w214 = w213*w213;
   w214 = w36*w214;
   w20 = w20-w214;
@@ -2380,58 +2380,62 @@ static void slipguard_sched_backup_stage_adjoint(const slipguard_sched_real *in0
   out0[4] = w6;
 }
 
-static void slipguard_sched_backup_point(const slipguard_sched_real *in0, slipguard_sched_real *out0) {
-  slipguard_sched_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+static void slipguard_sched_backup_point(const slipguard_sched_real *in0, const slipguard_sched_real *in1, slipguard_sched_real *out0) {
+  slipguard_sched_real w0, w1, w2, w3, w4;
   w0 = 0.65;
   w1 = 1.0;
   w2 = 2.0074180963872994;
-  w3 = in0[2];
-  w4 = in0[1];
-  w5 = atan2(w3,w4);
-  w6 = w5*w5;
-  w2 = w2*w6;
-  w6 = 0.6529995347785826;
-  w7 = w6*w5;
-  w8 = in0[0];
-  w9 = w7*w8;
-  w2 = w2+w9;
-  w9 = 0.8247874515144192;
-  w10 = w8*w8;
-  w9 = w9*w10;
-  w2 = w2+w9;
+  w3 = in1[0];
+  w4 = w3*w3;
+  w2 = w2*w4;
+  w4 = 0.6529995347785826;
+  w4 = w4*w3;
+  w3 = in0[0];
+  w4 = w4*w3;
+  w2 = w2+w4;
+  w4 = 0.8247874515144192;
+  w3 = w3*w3;
+  w4 = w4*w3;
+  w2 = w2+w4;
   w2 = w1-w2;
   w1 = w1-w2;
   w0 = w0-w1;
   out0[0] = w0;
-  w0 = (-1.6495749030288385);
-  w0 = w0*w8;
-  w0 = w0-w7;
+  w0 = 0.5;
+  w0 = w0-w1;
   out0[1] = w0;
-  w7 = w3*w3;
-  w2 = w4*w4;
-  w7 = w7+w2;
-  w3 = w3/w7;
-  w2 = (-4.014836192774599);
-  w2 = w2*w5;
-  w6 = w6*w8;
-  w2 = w2-w6;
-  w3 = w3*w2;
-  w3 = (-w3);
-  out0[2] = w3;
-  w4 = w4/w7;
-  w4 = w4*w2;
-  out0[3] = w4;
+}
+
+static void slipguard_sched_backup_point_gradient(const slipguard_sched_real *in0, const slipguard_sched_real *in1, slipguard_sched_real *out0) {
+  slipguard_sched_real w0, w1, w2, w3, w4;
+  w0 = 0.6529995347785826;
+  w1 = in1[0];
+  w2 = w0*w1;
+  w3 = 1.6495749030288385;
+  w4 = in0[0];
+  w3 = w3*w4;
+  w2 = w2+w3;
+  w2 = (-w2);
+  out0[0] = w2;
+  w2 = 4.014836192774599;
+  w2 = w2*w1;
+  w0 = w0*w4;
+  w2 = w2+w0;
+  w0 = in0[2];
+  w4 = in0[1];
+  w1 = w4*w4;
+  w3 = w0*w0;
+  w1 = w1+w3;
+  w0 = w0/w1;
+  w0 = w2*w0;
+  out0[1] = w0;
+  w4 = w4/w1;
+  w2 = w2*w4;
+  w2 = (-w2);
+  out0[2] = w2;
   w2 = 0.0;
+  out0[3] = w2;
   out0[4] = w2;
-  out0[5] = w2;
-  w7 = 0.5;
-  w7 = w7-w1;
-  out0[6] = w7;
-  out0[7] = w0;
-  out0[8] = w3;
-  out0[9] = w4;
-  out0[10] = w2;
-  out0[11] = w2;
 }
 
 static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipguard_sched_real *out0) {
@@ -2474,7 +2478,8 @@ static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipg
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
  * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_SCHED_BK_N stages (1.5 s),
- * every point kept (beta's sincos once here, its atan2 in the point function).
+ * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
+ * back).
  * Scheduled build: the model of the rollout and of f runs at mu (check_mu's, held in
  * [SCHED_MU_LO, SCHED_MU_HI]); h and h_T keep the vehicle file's ellipse.
  * Barrier: h_b = -(1/kappa) ln(sum_(k<N) exp(-kappa h(z_k)) + exp(-kappa h_T(z_N))), summed
@@ -2484,16 +2489,19 @@ static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipg
  * sensitivity would carry one column per direction): lam_N = w_N grad h_T(z_N), lam_k =
  * w_k grad h(z_k) + dPhi/dz(z_k)^T lam_(k+1) (slipguard_sched_backup_stage_adjoint, CasADi's reverse mode
  * of one stage), and dh_b/dx_0 = dz_0/dx_0^T lam_0 / sum_k w_k (slipguard_sched_backup_entry_adjoint):
- * exact for the discrete rollout.
+ * exact for the discrete rollout. grad h = grad h_T (both a constant less the same quadratic
+ * form): slipguard_sched_backup_point_gradient, on the way back. slipguard_sched_backup_point gives the values (h,
+ * h_T) from z and the kept beta: on the way forward for m, and again on the way back for the
+ * weights, which are summed there (a few operations a point, where a second atan2 or a kept
+ * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
 #define SLIPGUARD_SCHED_BK_N 30
 #define SLIPGUARD_SCHED_BK_KAPPA 50.0
-#define SLIPGUARD_SCHED_BK_NP (2 * SLIPGUARD_SCHED_NX + 2)
 
 static void slipguard_sched_eval_terms(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real mu[1], slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS]) {
-  slipguard_sched_real zs[(SLIPGUARD_SCHED_BK_N + 1) * SLIPGUARD_SCHED_NX], f0[SLIPGUARD_SCHED_NX], w[SLIPGUARD_SCHED_BK_N + 1], pt[SLIPGUARD_SCHED_BK_NP];
-  slipguard_sched_real lam[SLIPGUARD_SCHED_NX], prev[SLIPGUARD_SCHED_NX], m, sum, lfh;
+  slipguard_sched_real zs[(SLIPGUARD_SCHED_BK_N + 1) * SLIPGUARD_SCHED_NX], f0[SLIPGUARD_SCHED_NX], betas[SLIPGUARD_SCHED_BK_N + 1], pt[2], grad[SLIPGUARD_SCHED_NX];
+  slipguard_sched_real lam[SLIPGUARD_SCHED_NX], prev[SLIPGUARD_SCHED_NX], v, wk, m = SLIPGUARD_SCHED_ZERO, sum, lfh;
   int k, i;
   slipguard_sched_eval_dynamics(x, mu, f0);
   slipguard_sched_backup_entry(x, zs);
@@ -2501,29 +2509,30 @@ static void slipguard_sched_eval_terms(const slipguard_sched_real x[SLIPGUARD_SC
     slipguard_sched_backup_stage(&zs[k * SLIPGUARD_SCHED_NX], mu, &zs[(k + 1) * SLIPGUARD_SCHED_NX]);
   }
   for (k = 0; k <= SLIPGUARD_SCHED_BK_N; ++k) {  /* v_k: h on the stages, h_T on the last point */
-    slipguard_sched_backup_point(&zs[k * SLIPGUARD_SCHED_NX], pt);
-    w[k] = (k < SLIPGUARD_SCHED_BK_N) ? pt[0] : pt[SLIPGUARD_SCHED_NX + 1];
-  }
-  m = w[0];
-  for (k = 1; k <= SLIPGUARD_SCHED_BK_N; ++k) {
-    if (w[k] < m) {
-      m = w[k];
+    betas[k] = atan2(zs[k * SLIPGUARD_SCHED_NX + 2], zs[k * SLIPGUARD_SCHED_NX + 1]);
+    slipguard_sched_backup_point(&zs[k * SLIPGUARD_SCHED_NX], &betas[k], pt);
+    v = (k < SLIPGUARD_SCHED_BK_N) ? pt[0] : pt[1];
+    if (k == 0 || v < m) {
+      m = v;
     }
   }
-  sum = SLIPGUARD_SCHED_ZERO;
-  for (k = 0; k <= SLIPGUARD_SCHED_BK_N; ++k) {
-    w[k] = exp(-SLIPGUARD_SCHED_BK_KAPPA * (w[k] - m));
-    sum += w[k];
-  }
-  slipguard_sched_backup_point(&zs[SLIPGUARD_SCHED_BK_N * SLIPGUARD_SCHED_NX], pt);
+  /* back: each point's weight w_k = exp(-kappa (v_k - m)) from its value again (cheap, with
+   * beta kept), summed on the way, and lam as above */
+  slipguard_sched_backup_point(&zs[SLIPGUARD_SCHED_BK_N * SLIPGUARD_SCHED_NX], &betas[SLIPGUARD_SCHED_BK_N], pt);
+  wk = exp(-SLIPGUARD_SCHED_BK_KAPPA * (pt[1] - m));
+  sum = wk;
+  slipguard_sched_backup_point_gradient(&zs[SLIPGUARD_SCHED_BK_N * SLIPGUARD_SCHED_NX], &betas[SLIPGUARD_SCHED_BK_N], grad);
   for (i = 0; i < SLIPGUARD_SCHED_NX; ++i) {
-    lam[i] = w[SLIPGUARD_SCHED_BK_N] * pt[SLIPGUARD_SCHED_NX + 2 + i];
+    lam[i] = wk * grad[i];
   }
   for (k = SLIPGUARD_SCHED_BK_N - 1; k >= 0; --k) {
     slipguard_sched_backup_stage_adjoint(&zs[k * SLIPGUARD_SCHED_NX], lam, mu, prev);
-    slipguard_sched_backup_point(&zs[k * SLIPGUARD_SCHED_NX], pt);
+    slipguard_sched_backup_point(&zs[k * SLIPGUARD_SCHED_NX], &betas[k], pt);
+    wk = exp(-SLIPGUARD_SCHED_BK_KAPPA * (pt[0] - m));
+    sum += wk;
+    slipguard_sched_backup_point_gradient(&zs[k * SLIPGUARD_SCHED_NX], &betas[k], grad);
     for (i = 0; i < SLIPGUARD_SCHED_NX; ++i) {
-      lam[i] = prev[i] + w[k] * pt[1 + i];
+      lam[i] = prev[i] + wk * grad[i];
     }
   }
   slipguard_sched_backup_entry_adjoint(x, lam, prev); /* lam_0 in x's coordinates: dz_0/dx_0^T lam_0 */

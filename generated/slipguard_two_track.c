@@ -8,14 +8,14 @@ static void slipguard_two_track_commands(const double *in0, const double *in1, c
   w0 = in1[0];
   w1 = in2[17];
   w2 = (-w1);
-  w0 = fmax(w0,w2);
-  w0 = fmin(w0,w1);
+  w0 = ((isnan(w2)||w0>=w2)?w0:w2);
+  w0 = ((isnan(w1)||w0<=w1)?w0:w1);
   out0[0] = w0;
   w1 = in1[1];
   w2 = in2[18];
-  w1 = fmax(w1,w2);
+  w1 = ((isnan(w2)||w1>=w2)?w1:w2);
   w2 = in2[19];
-  w1 = fmin(w1,w2);
+  w1 = ((isnan(w2)||w1<=w2)?w1:w2);
   out0[1] = w1;
   w2 = in0[3];
   w0 = w0-w2;
@@ -98,7 +98,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w40 = w40/w10;
   w41 = w36-w40;
   w42 = 0.0;
-  w41 = fmax(w41,w42);
+  w41 = ((isnan(w42)||w41>=w42)?w41:w42);
   w41 = w25*w41;
   w43 = in3[26];
   w44 = in3[28];
@@ -166,7 +166,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w22 = sqrt(w22);
   w50 = w50/w22;
   w36 = w36+w40;
-  w36 = fmax(w36,w42);
+  w36 = ((isnan(w42)||w36>=w42)?w36:w42);
   w36 = w25*w36;
   w40 = w44*w22;
   w51 = atan(w40);
@@ -227,7 +227,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w38 = w38*w22;
   w38 = w38/w20;
   w54 = w34-w38;
-  w54 = fmax(w54,w42);
+  w54 = ((isnan(w42)||w54>=w42)?w54:w42);
   w54 = w25*w54;
   w55 = in3[5];
   w56 = in3[13];
@@ -277,7 +277,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w36 = sqrt(w36);
   w19 = w19/w36;
   w34 = w34+w38;
-  w34 = fmax(w34,w42);
+  w34 = ((isnan(w42)||w34>=w42)?w34:w42);
   w34 = w25*w34;
   w38 = w55*w36;
   w9 = atan(w38);
@@ -346,7 +346,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w59 = in1[0];
   w60 = w15-w59;
   w61 = (-0.000125);
-  w57 = fmax(w57,w17);
+  w57 = ((isnan(w17)||w57>=w17)?w57:w17);
   w62 = w61/w57;
   w62 = exp(w62);
   w62 = w60*w62;
@@ -362,8 +362,8 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w65 = in3[24];
   w66 = w36*w65;
   w67 = (-w66);
-  w62 = fmax(w62,w67);
-  w62 = fmin(w62,w66);
+  w62 = ((isnan(w67)||w62>=w67)?w62:w67);
+  w62 = ((isnan(w66)||w62<=w66)?w62:w66);
   w62 = w15+w62;
   w66 = cos(w62);
   w67 = w56*w66;
@@ -410,7 +410,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w77 = w76*w39;
   w77 = w77/w10;
   w78 = w74-w77;
-  w78 = fmax(w78,w42);
+  w78 = ((isnan(w42)||w78>=w42)?w78:w42);
   w78 = w25*w78;
   w79 = w44*w71;
   w80 = atan(w79);
@@ -465,7 +465,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w70 = sqrt(w70);
   w56 = w56/w70;
   w74 = w74+w77;
-  w74 = fmax(w74,w42);
+  w74 = ((isnan(w42)||w74>=w42)?w74:w42);
   w74 = w25*w74;
   w77 = w44*w70;
   w80 = atan(w77);
@@ -534,7 +534,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w76 = w76*w22;
   w76 = w76/w20;
   w70 = w73-w76;
-  w70 = fmax(w70,w42);
+  w70 = ((isnan(w42)||w70>=w42)?w70:w42);
   w70 = w25*w70;
   w87 = w55*w80;
   w88 = atan(w87);
@@ -582,7 +582,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w69 = sqrt(w69);
   w68 = w68/w69;
   w73 = w73+w76;
-  w73 = fmax(w73,w42);
+  w73 = ((isnan(w42)||w73>=w42)?w73:w42);
   w73 = w25*w73;
   w76 = w55*w69;
   w40 = atan(w76);
@@ -685,7 +685,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w89 = w88*w39;
   w89 = w89/w10;
   w90 = w87-w89;
-  w90 = fmax(w90,w42);
+  w90 = ((isnan(w42)||w90>=w42)?w90:w42);
   w90 = w25*w90;
   w91 = w44*w80;
   w92 = atan(w91);
@@ -740,7 +740,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w70 = sqrt(w70);
   w77 = w77/w70;
   w87 = w87+w89;
-  w87 = fmax(w87,w42);
+  w87 = ((isnan(w42)||w87>=w42)?w87:w42);
   w87 = w25*w87;
   w89 = w44*w70;
   w92 = atan(w89);
@@ -785,7 +785,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w26 = (w42<w92?1.0:0.0);
   w93 = in1[1];
   w94 = w81-w93;
-  w92 = fmax(w92,w17);
+  w92 = ((isnan(w17)||w92>=w17)?w92:w17);
   w61 = w61/w92;
   w61 = exp(w61);
   w61 = w94*w61;
@@ -823,7 +823,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w88 = w88*w22;
   w88 = w88/w20;
   w62 = w69-w88;
-  w62 = fmax(w62,w42);
+  w62 = ((isnan(w42)||w62>=w42)?w62:w42);
   w62 = w25*w62;
   w99 = w55*w87;
   w100 = atan(w99);
@@ -871,7 +871,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w40 = sqrt(w40);
   w76 = w76/w40;
   w69 = w69+w88;
-  w69 = fmax(w69,w42);
+  w69 = ((isnan(w42)||w69>=w42)?w69:w42);
   w69 = w25*w69;
   w88 = w55*w40;
   w18 = atan(w88);
@@ -946,8 +946,8 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w58 = w58-w15;
   w65 = w69*w65;
   w63 = (-w65);
-  w58 = fmax(w58,w63);
-  w58 = fmin(w58,w65);
+  w58 = ((isnan(w63)||w58>=w63)?w58:w63);
+  w58 = ((isnan(w65)||w58<=w65)?w58:w65);
   w15 = w15+w58;
   w58 = cos(w15);
   w65 = w89*w58;
@@ -993,7 +993,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w39 = w32*w39;
   w39 = w39/w10;
   w10 = w31-w39;
-  w10 = fmax(w10,w42);
+  w10 = ((isnan(w42)||w10>=w42)?w10:w42);
   w10 = w25*w10;
   w35 = w44*w57;
   w18 = atan(w35);
@@ -1048,7 +1048,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w60 = sqrt(w60);
   w89 = w89/w60;
   w31 = w31+w39;
-  w31 = fmax(w31,w42);
+  w31 = ((isnan(w42)||w31>=w42)?w31:w42);
   w31 = w25*w31;
   w39 = w44*w60;
   w18 = atan(w39);
@@ -1112,7 +1112,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w32 = w32*w22;
   w32 = w32/w20;
   w20 = w29-w32;
-  w20 = fmax(w20,w42);
+  w20 = ((isnan(w42)||w20>=w42)?w20:w42);
   w20 = w25*w20;
   w22 = w55*w59;
   w65 = atan(w22);
@@ -1160,7 +1160,7 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w12 = sqrt(w12);
   w63 = w63/w12;
   w29 = w29+w32;
-  w29 = fmax(w29,w42);
+  w29 = ((isnan(w42)||w29>=w42)?w29:w42);
   w25 = w25*w29;
   w55 = w55*w12;
   w29 = atan(w55);
@@ -1226,8 +1226,8 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   out0[2] = w6;
   w6 = in3[17];
   w16 = (-w6);
-  w15 = fmax(w15,w16);
-  w15 = fmin(w15,w6);
+  w15 = ((isnan(w16)||w15>=w16)?w15:w16);
+  w15 = ((isnan(w6)||w15<=w6)?w15:w6);
   out0[3] = w15;
   w88 = w88/w92;
   w88 = exp(w88);
@@ -1239,9 +1239,9 @@ static void slipguard_two_track_substep(const double *in0, const double *in1, co
   w95 = (w95!=0.0?w81:0.0);
   w26 = w26+w95;
   w95 = in3[18];
-  w95 = fmax(w26,w95);
+  w95 = ((isnan(w95)||w26>=w95)?w26:w95);
   w81 = in3[19];
-  w95 = fmin(w95,w81);
+  w95 = ((isnan(w81)||w95<=w81)?w95:w81);
   out0[4] = w95;
   w9 = (-w9);
   w9 = w9+w9;
@@ -1393,7 +1393,7 @@ static void slipguard_two_track_start_eval(const double *in0, const double *in1,
   w21 = w21/w22;
   w21 = w21/w6;
   w23 = 0.0;
-  w21 = fmax(w21,w23);
+  w21 = ((isnan(w23)||w21>=w23)?w21:w23);
   w21 = w15*w21;
   w24 = in1[29];
   w25 = in1[4];
@@ -1457,7 +1457,7 @@ static void slipguard_two_track_start_eval(const double *in0, const double *in1,
   w19 = w19*w1;
   w19 = w19/w22;
   w19 = w19/w6;
-  w19 = fmax(w19,w23);
+  w19 = ((isnan(w23)||w19>=w23)?w19:w23);
   w15 = w15*w19;
   w19 = in1[5];
   w23 = in1[13];

@@ -26,9 +26,10 @@ carries from stage to stage (``body_state``; the same rollout as ``stage_map``'s
 rounding, with beta's sincos once at the start instead of in every stage): an entry Function
 x -> z_0 and its adjoint (x, lam) -> dz_0/dx^T lam, a stage Function z -> z_next
 (``body_stage``), its adjoint (z, lam) -> dz_next/dz^T lam (CasADi's reverse mode of one
-stage), and a point Function z -> (h, grad h, h_T, grad h_T) (beta = atan2(vy, vx) there). The
-C template (codegen/templates/backup.c.in) rolls out forward, keeping the points, then sweeps
-back once: lam_N = w_N grad h_T(z_N), lam_k = w_k grad h(z_k) + dz_(k+1)/dz_k^T lam_(k+1),
+stage), a point Function (z, beta) -> (h, h_T), beta = atan2(vy, vx) taken by the C once per
+point and kept, and its gradient (z, beta) -> grad_z h = grad_z h_T. The C template
+(codegen/templates/backup.c.in) rolls out forward, keeping the points and their betas, then
+sweeps back once: lam_N = w_N grad h_T(z_N), lam_k = w_k grad h(z_k) + dz_(k+1)/dz_k^T lam_(k+1),
 with w_k the soft-min's weights, so dz_0/dx^T lam_0 = dh_b/dx_0 (h_b is a scalar: one reverse
 sweep gives the whole gradient, where a forward sensitivity carries one column per
 direction), and L_f h_b = dh_b/dx_0 . f(x_0), L_g h_b = its delta and tau entries.
@@ -85,20 +86,24 @@ def closed_loop(x, config: VehicleConfig, s: BackupSettings, mu=None):
 
 # The steering angle's increment to a stage's inner points is at most T/N delta_rate (the
 # policy's rate is delta_rate |s(.)| < delta_rate): ``turned``'s series takes as many terms as
-# keep its truncation below TURN_TRUNCATION at that bound, up to MAX_TURN [rad].
+# keep its truncation below TURN_TRUNCATION at that bound, up to MAX_TURN [rad]: a tenth of
+# double's unit roundoff (1.1e-16), and for the float build TURN_TRUNCATION_SINGLE, a tenth of
+# float's (6.0e-8), so that each precision takes the terms its roundings can see and no more.
 MAX_TURN = 1.0
 TURN_TRUNCATION = 1e-17
+TURN_TRUNCATION_SINGLE = 5e-9
 
 
-def turn_terms(bound: float) -> int:
+def turn_terms(bound: float, truncation: float = TURN_TRUNCATION) -> int:
     """How many terms of sin's and of cos's Taylor series ``turned`` takes for increments up to
     ``bound`` [rad]: the fewest n with bound^(2n)/(2n)! and bound^(2n+1)/(2n+1)! (the first
-    terms left out of cos and sin) below TURN_TRUNCATION. 6 for the default's 0.15 rad."""
+    terms left out of cos and sin) below ``truncation``. 6 for the default's 0.15 rad (4 at
+    TURN_TRUNCATION_SINGLE, the float build's)."""
     if not 0.0 < bound <= MAX_TURN:
         raise ValueError(f"the rollout's step turns delta by up to {bound:g} rad a stage; the "
                          f"series in body_stage is written for up to {MAX_TURN} rad")
     n = 1
-    while bound ** (2 * n) / math.factorial(2 * n) >= TURN_TRUNCATION:
+    while bound ** (2 * n) / math.factorial(2 * n) >= truncation:
         n += 1
     return n
 
@@ -134,16 +139,18 @@ def state_of_body(z):
     return ca.vertcat(z[0], ca.atan2(z[2], z[1]), ca.sqrt(z[1] ** 2 + z[2] ** 2), z[3], z[4])
 
 
-def body_stage(z, config: VehicleConfig, s: BackupSettings, mu=None):
+def body_stage(z, config: VehicleConfig, s: BackupSettings, mu=None,
+               truncation: float = TURN_TRUNCATION):
     """One RK4 step of T/N of the closed loop in the body frame, z -> z_next (z as
     ``body_state``'s): ``model.body_frame_dynamics`` needs no sine or cosine of beta and no
     division by V at the four points; delta's sine and cosine at the inner points are turned
     from the stage's own (``turned``): one sincos of delta per stage. The C rollout carries z
     from stage to stage (codegen/templates/backup.c.in), so beta's sincos is taken once, at
     the rollout's start (``body_state``), and its atan2 only where h needs beta (the point
-    function)."""
+    function). ``truncation``: the series' (``turn_terms``; the float build's is
+    TURN_TRUNCATION_SINGLE)."""
     h = s.step
-    n = turn_terms(h * s.delta_rate)
+    n = turn_terms(h * s.delta_rate, truncation)
     sin_d, cos_d = ca.sin(z[3]), ca.cos(z[3])
     k1 = _body_closed_loop(z, sin_d, cos_d, config, s, mu)
     k2 = _body_closed_loop(z + h / 2 * k1, *turned(sin_d, cos_d, h / 2 * k1[3], n), config, s,
@@ -215,15 +222,21 @@ class BackupSpec(FilterSpec):
     entry_adjoint: ca.Function | None = None  # (x[5], lam[5]) -> dz_0/dx^T lam [5]
     stage: ca.Function | None = None  # z[5] -> z_next[5], one stage in z
     adjoint: ca.Function | None = None  # (z[5], lam[5]) -> dz_next/dz^T lam [5]
-    point: ca.Function | None = None  # z[5] -> [h, grad_z h (5), h_T, grad_z h_T (5)]
+    point: ca.Function | None = None  # (z[5], beta = atan2(vy, vx)) -> [h, h_T]
+    # (z[5], beta) -> grad_z h (5), which is also grad_z h_T: both a constant less the same q
+    point_gradient: ca.Function | None = None
     policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
 
-def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None):
+def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None,
+                    single: bool = False):
     """The rollout's CasADi Functions, in the body-frame coordinates z the C carries (see the
-    module's doc): (entry, entry_adjoint, stage, adjoint, point). With a symbol ``mu`` the
-    stage and its adjoint take it as their last input: the rollout's model at that friction
-    (the scheduled build's; h and h_T keep the vehicle file's ellipse)."""
+    module's doc): (entry, entry_adjoint, stage, adjoint, point, point_gradient). With a symbol
+    ``mu`` the stage and its adjoint take it as their last input: the rollout's model at that
+    friction (the scheduled build's; h and h_T keep the vehicle file's ellipse). ``single``:
+    the float build's stage, whose series for delta stops at TURN_TRUNCATION_SINGLE.
+    The point's values and its gradient are two Functions because the C needs the values on
+    the way forward (for the soft-min's weights) and the gradient only on the way back."""
     x, z, lam = state_symbol(), ca.SX.sym("z", NX), ca.SX.sym("lam", NX)
     opts = {"cse": True}
     z0 = body_state(x)
@@ -231,19 +244,28 @@ def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None =
     entry_adjoint = ca.Function("entry_adjoint", [x, lam],
                                 [ca.densify(ca.jtimes(z0, x, lam, True))], ["x", "lam"],
                                 ["lam_x"], opts)
-    zn = body_stage(z, config, s, mu)
+    zn = body_stage(z, config, s, mu, TURN_TRUNCATION_SINGLE if single else TURN_TRUNCATION)
     extra, extra_names = ([], []) if mu is None else ([mu], ["mu"])
     stage = ca.Function("stage", [z, *extra], [ca.densify(zn)], ["z", *extra_names],
                         ["z_next"], opts)
     adjoint = ca.Function("stage_adjoint", [z, lam, *extra],
                           [ca.densify(ca.jtimes(zn, z, lam, True))],
                           ["z", "lam", *extra_names], ["lam_prev"], opts)
-    q = _quad(state_of_body(z), config)  # h and h_T need beta: one atan2 per point
+    # h and h_T read beta = atan2(vy, vx), which the C takes once per point and keeps (it
+    # passes it in): the point's Functions take (z, beta), and the gradient is the total one
+    # in z, through d beta / d(vx, vy) = (-vy, vx) / (vx^2 + vy^2)
+    beta = ca.SX.sym("beta")
+    q = _quad(ca.vertcat(z[0], beta), config)  # q(beta, r) reads r and beta only
     h = (config.ellipse.d - config.d_margin) - q
     h_t = s.terminal_level - q
-    out = ca.vertcat(h, ca.jacobian(h, z).T, h_t, ca.jacobian(h_t, z).T)
-    point = ca.Function("point", [z], [ca.densify(out)], ["z"], ["p"], opts)
-    return entry, entry_adjoint, stage, adjoint, point
+    speed_sq = z[1] ** 2 + z[2] ** 2
+    dbeta_dz = ca.vertcat(0, -z[2] / speed_sq, z[1] / speed_sq, 0, 0)
+    grad = ca.jacobian(h, z).T + ca.jacobian(h, beta) * dbeta_dz
+    point = ca.Function("point", [z, beta], [ca.densify(ca.vertcat(h, h_t))], ["z", "beta"],
+                        ["h"], opts)
+    point_gradient = ca.Function("point_gradient", [z, beta], [ca.densify(grad)],
+                                 ["z", "beta"], ["grad_h"], opts)
+    return entry, entry_adjoint, stage, adjoint, point, point_gradient
 
 
 def policy_function(config: VehicleConfig, s: BackupSettings) -> ca.Function:
@@ -299,16 +321,19 @@ def backup_range(config: VehicleConfig, s: BackupSettings) -> dict:
             "mu_hi": s.mu_hi}
 
 
-def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupSpec:
+def build_backup_spec(config: VehicleConfig, scheduled: bool = False,
+                      single: bool = False) -> BackupSpec:
     """The spec of a look-ahead filter: the plain model's dynamics (and the ellipse terms,
     for the record) plus the rollout's stage, adjoint, point and policy Functions.
     ``scheduled``: the build whose rollout and f take the host's friction mu (dynamics (x, mu),
     stage (x, mu), adjoint (x, lam, mu));
-    its ``schedule`` holds only the range (:func:`backup_range`)."""
+    its ``schedule`` holds only the range (:func:`backup_range`). ``single``: the float
+    build's (its stage's series for delta at float's precision, ``stage_functions``)."""
     s = load_backup_settings(config)
     base = build_spec(config)
     mu = ca.SX.sym("mu") if scheduled else None
-    entry, entry_adjoint, stage, adjoint, point = stage_functions(config, s, mu)
+    entry, entry_adjoint, stage, adjoint, point, point_gradient = stage_functions(
+        config, s, mu, single)
     dynamics, schedule = base.dynamics, None
     if scheduled:
         x = state_symbol()
@@ -319,4 +344,5 @@ def build_backup_spec(config: VehicleConfig, scheduled: bool = False) -> BackupS
     return BackupSpec(config=config, terms=base.terms, dynamics=dynamics, lgh=base.lgh,
                       schedule=schedule, backup=s, entry=entry, entry_adjoint=entry_adjoint,
                       stage=stage, adjoint=adjoint, point=point,
+                      point_gradient=point_gradient,
                       policy=policy_function(config, s))

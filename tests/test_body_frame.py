@@ -11,7 +11,10 @@ with delta's sines and cosines turned by a series inside each step.
   place), at the default's bound, stages:15's and MAX_TURN.
 - The rollout the C carries in z = (r, vx, vy, delta, tau) (``stage_functions``: entry, stage,
   point) is ``stage_map``'s, which converts back to (beta, V) after every stage, up to rounding;
-  the entry's adjoint is the transposed Jacobian of (vx, vy) = V (cos beta, sin beta).
+  the entry's adjoint is the transposed Jacobian of (vx, vy) = V (cos beta, sin beta); the
+  point's gradient function against differences of its values.
+- The float build's stage (fewer terms of delta's series, TURN_TRUNCATION_SINGLE) against the
+  double's, both in double: within 1e-11, invisible under float's roundings.
 - The rollout against the (beta, V) one (``reference_stage_map``, the rollout before the body
   frame): both against the same 1 ms RK4 rollout (a discretisation in other coordinates, so
   the errors differ, but not by much), and h_b's change between the two, bounded at what was
@@ -27,9 +30,10 @@ import pytest
 from slipguard.bench import bench_states
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.sim.policy import power_sign as numpy_power_sign
-from slipguard.symbolic.backup import (MAX_TURN, power_sign, reference_stage_map, rollout_barrier,
-                                       rollout_error, smooth_sign, stage_functions, stage_map,
-                                       turn_terms, turned)
+from slipguard.symbolic.backup import (MAX_TURN, TURN_TRUNCATION_SINGLE, power_sign,
+                                       reference_stage_map, rollout_barrier, rollout_error,
+                                       smooth_sign, stage_functions, stage_map, turn_terms,
+                                       turned)
 from slipguard.symbolic.model import body_frame_dynamics, drift_dynamics, state_symbol
 from slipguard.vehicles.config import load_vehicle
 from test_slip_rewrite import states
@@ -112,7 +116,7 @@ def test_the_carried_rollout_is_the_converted_one_up_to_rounding(config):
     each stage): the same values up to rounding, the soft-min and its points alike; and the
     entry's adjoint against dz_0/dx written out."""
     s = config.backup
-    entry, entry_adjoint, stage, _, point = stage_functions(config, s)
+    entry, entry_adjoint, stage, _, point, point_gradient = stage_functions(config, s)
     x = state_symbol()
     hb = ca.Function("hb", [x], [rollout_barrier(x, config, s)[0]])
     X, _ = bench_states(SafetyFilter(), 100)
@@ -121,9 +125,9 @@ def test_the_carried_rollout_is_the_converted_one_up_to_rounding(config):
     for xk in X:
         zk, values = np.array(entry(xk)).ravel(), []
         for _ in range(s.stages):
-            values.append(float(point(zk)[0]))
+            values.append(float(point(zk, np.arctan2(zk[2], zk[1]))[0]))
             zk = np.array(stage(zk)).ravel()
-        values.append(float(point(zk)[6]))
+        values.append(float(point(zk, np.arctan2(zk[2], zk[1]))[1]))
         v = np.array(values)
         carried = v.min() - np.log(np.exp(-s.kappa * (v - v.min())).sum()) / s.kappa
         worst = max(worst, abs(carried - float(hb(xk))))
@@ -135,8 +139,41 @@ def test_the_carried_rollout_is_the_converted_one_up_to_rounding(config):
                         [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]], dtype=float)
         np.testing.assert_allclose(np.array(entry_adjoint(xk, lam)).ravel(), jac.T @ lam,
                                    rtol=1e-14, atol=1e-14 * (1 + speed))
+        # the point's gradient (the backward sweep's, at the kept beta) against central
+        # differences of both of its values, beta taken again at each shifted point (h and
+        # h_T differ by a constant, so they share it)
+        def values(z):
+            return np.array(point(z, np.arctan2(z[2], z[1]))).ravel()
+        grad = np.array(point_gradient(zk, np.arctan2(zk[2], zk[1]))).ravel()
+        for i in range(5):
+            dz = np.zeros(5)
+            dz[i] = 1e-6 * (1 + abs(zk[i]))
+            fd = (values(zk + dz) - values(zk - dz)) / (2 * dz[i])
+            np.testing.assert_allclose(fd, [grad[i], grad[i]], rtol=1e-6, atol=1e-7)
     print(f"h_b carried in z against converted each stage: worst {worst:.2g}")
     assert worst < 1e-12
+
+
+def test_the_float_builds_stage_differs_from_the_doubles_by_its_series_alone(config):
+    """The float build's stage takes fewer terms of delta's series (TURN_TRUNCATION_SINGLE, a
+    tenth of float's unit roundoff): evaluated in double, it stays within 1e-11 of the
+    double build's stage on the bench's states rolled out (1.3e-13 measured), far under
+    float's 6e-8 roundings."""
+    s = config.backup
+    assert turn_terms(s.step * s.delta_rate, TURN_TRUNCATION_SINGLE) == 4
+    double = stage_functions(config, s)[2]
+    single = stage_functions(config, s, single=True)[2]
+    assert single.n_instructions() < double.n_instructions()
+    X, _ = bench_states(SafetyFilter(), 100)
+    entry, worst = stage_functions(config, s)[0], 0.0
+    for xk in X:
+        zk = np.array(entry(xk)).ravel()
+        for _ in range(s.stages):
+            a, b = np.array(double(zk)).ravel(), np.array(single(zk)).ravel()
+            worst = max(worst, float(np.max(np.abs(a - b) / (1 + np.abs(a)))))
+            zk = a
+    print(f"float build's stage against the double's, in double: worst {worst:.2g}")
+    assert worst < 1e-11
 
 
 @pytest.mark.parametrize("power", [2, 4, 8, 16])

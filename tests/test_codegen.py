@@ -153,3 +153,57 @@ def test_two_filters_link_into_one_program(tmp_path):
                      GENERATED_DIR / "slipguard_paper_filter.c"], tmp_path / "both",
                     [GENERATED_DIR])
     assert subprocess.run([str(exe)]).returncode == 0
+
+
+@pytest.mark.parametrize("single", [False, True])
+def test_emitted_fmin_fmax_are_libms_on_every_special_value(single, tmp_path):
+    """The emitter writes fmin and fmax out (codegen/emit.py: libm's call costs about ten
+    instructions, 240 a step in the rollout): the written-out form against libm's fmin/fmax
+    over every pair of special and ordinary values, NaN, +-0, +-Inf and subnormals among them:
+    the same value, sign of zero and NaN-ness (on a tie, +0 against -0, the first operand, as
+    glibc's fmin/fmax give it)."""
+    import casadi as ca
+    from slipguard.codegen.emit import emit_function
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    fn = ca.Function("mm", [x, y], [ca.vertcat(ca.fmin(x, y), ca.fmax(x, y))])
+    real, sfx = ("float", "f") if single else ("double", "")
+    body = emit_function(fn, "mm", real, single)
+    assert "fmin(" not in body and "fmax(" not in body and "fminf(" not in body
+    source = tmp_path / "mm.c"
+    source.write_text(f"""#include <math.h>
+#include <stdio.h>
+#include <string.h>
+{body}
+int main(void) {{
+  const {real} v[] = {{({real})NAN, ({real})0.0, -({real})0.0, ({real})INFINITY,
+                       -({real})INFINITY, ({real})1.5, -({real})2.25, ({real})1e-40,
+                       ({real})3.0, ({real})3.0}};
+  int bad = 0;
+  size_t i, j, n = sizeof v / sizeof v[0];
+  for (i = 0; i < n; ++i) {{
+    for (j = 0; j < n; ++j) {{
+      {real} in0[1], in1[1], out[2], lib[2];
+      in0[0] = v[i];
+      in1[0] = v[j];
+      mm(in0, in1, out);
+      lib[0] = fmin{sfx}(v[i], v[j]);
+      lib[1] = fmax{sfx}(v[i], v[j]);
+      int k, same = 1;
+      for (k = 0; k < 2; ++k) {{  /* the same bits, or both NaN (whatever their payload) */
+        if (memcmp(&out[k], &lib[k], sizeof out[k]) != 0 && !(isnan(out[k]) && isnan(lib[k]))) {{
+          same = 0;
+        }}
+      }}
+      if (!same) {{
+        printf("%zu %zu: %a %a against %a %a\\n", i, j, (double)out[0], (double)out[1],
+               (double)lib[0], (double)lib[1]);
+        bad = 1;
+      }}
+    }}
+  }}
+  return bad;
+}}
+""")
+    exe = compile_c([source], tmp_path / "mm", [], extra=["-Wno-unused-function"])
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout
