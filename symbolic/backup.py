@@ -236,7 +236,8 @@ def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None =
     friction (the scheduled build's; h and h_T keep the vehicle file's ellipse). ``single``:
     the float build's stage, whose series for delta stops at TURN_TRUNCATION_SINGLE.
     The point's values and its gradient are two Functions because the C needs the values on
-    the way forward (for the soft-min's weights) and the gradient only on the way back."""
+    both ways (the soft-min's minimum forward, its weights back) and the gradient only on the
+    way back."""
     x, z, lam = state_symbol(), ca.SX.sym("z", NX), ca.SX.sym("lam", NX)
     opts = {"cse": True}
     z0 = body_state(x)
@@ -253,13 +254,12 @@ def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None =
                           ["z", "lam", *extra_names], ["lam_prev"], opts)
     # h and h_T read beta = atan2(vy, vx), which the C takes once per point and keeps (it
     # passes it in): the point's Functions take (z, beta), and the gradient is the total one
-    # in z, through d beta / d(vx, vy) = (-vy, vx) / (vx^2 + vy^2)
+    # in z, through CasADi's d beta / dz (no atan2 in it)
     beta = ca.SX.sym("beta")
     q = _quad(ca.vertcat(z[0], beta), config)  # q(beta, r) reads r and beta only
     h = (config.ellipse.d - config.d_margin) - q
     h_t = s.terminal_level - q
-    speed_sq = z[1] ** 2 + z[2] ** 2
-    dbeta_dz = ca.vertcat(0, -z[2] / speed_sq, z[1] / speed_sq, 0, 0)
+    dbeta_dz = ca.jacobian(state_of_body(z)[1], z).T
     grad = ca.jacobian(h, z).T + ca.jacobian(h, beta) * dbeta_dz
     point = ca.Function("point", [z, beta], [ca.densify(ca.vertcat(h, h_t))], ["z", "beta"],
                         ["h"], opts)

@@ -161,11 +161,11 @@ def test_the_float_builds_stage_differs_from_the_doubles_by_its_series_alone(con
     float's 6e-8 roundings."""
     s = config.backup
     assert turn_terms(s.step * s.delta_rate, TURN_TRUNCATION_SINGLE) == 4
-    double = stage_functions(config, s)[2]
+    entry, _, double, *_ = stage_functions(config, s)
     single = stage_functions(config, s, single=True)[2]
     assert single.n_instructions() < double.n_instructions()
     X, _ = bench_states(SafetyFilter(), 100)
-    entry, worst = stage_functions(config, s)[0], 0.0
+    worst = 0.0
     for xk in X:
         zk = np.array(entry(xk)).ravel()
         for _ in range(s.stages):
