@@ -19,15 +19,16 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
-    entry = emit_function(spec.entry, f"{p}backup_entry", real, single, names)
-    entry_adjoint = emit_function(spec.entry_adjoint, f"{p}backup_entry_adjoint", real, single,
-                                  names)
-    stage = emit_function(spec.stage, f"{p}backup_stage", real, single, names)
-    adjoint = emit_function(spec.adjoint, f"{p}backup_stage_adjoint", real, single, names)
-    point = emit_function(spec.point, f"{p}backup_point", real, single, names)
-    point_gradient = emit_function(spec.point_gradient, f"{p}backup_point_gradient", real,
-                                   single, names)
-    policy = emit_function(spec.policy, f"{p}backup_policy", real, single, names)
+    def emit(fn, name):  # the rollout is the step's time: divisions by constants folded
+        return emit_function(fn, f"{p}{name}", real, single, names, reciprocals=True)
+
+    entry = emit(spec.entry, "backup_entry")
+    entry_adjoint = emit(spec.entry_adjoint, "backup_entry_adjoint")
+    stage = emit(spec.stage, "backup_stage")
+    adjoint = emit(spec.adjoint, "backup_stage_adjoint")
+    point = emit(spec.point, "backup_point")
+    point_gradient = emit(spec.point_gradient, "backup_point_gradient")
+    policy = emit(spec.policy, "backup_policy")
     mu = dict(mu_param="", mu_arg="", mu_doc="")
     if build.scheduled:  # the rollout's model (and f) at the host's friction, checked by check_mu
         mu = dict(mu_param=f", const {real} mu[1]", mu_arg=", mu",

@@ -4,11 +4,20 @@ CasADi's own CodeGenerator leaves parameters unused (``iw``, ``w``, ``mem``), ke
 literals and math in a float build, and names helpers without our prefix. Walking the
 instruction list ourselves gives code that passes ``-Wall -Wextra -Werror -pedantic
 -Wconversion -Wdouble-promotion``, a true single-precision variant, and nothing but one
-``static`` function per term set. The arithmetic is CasADi's, operation for operation.
+``static`` function per term set. The arithmetic is CasADi's, operation for operation, unless
+the caller asks for ``reciprocals`` (the look-ahead rollout's functions, codegen/backup.py):
+then a division by a constant is written as a multiplication by the constant's reciprocal,
+which the compiler folds. A division takes over a dozen cycles on
+current x86 cores and tens on a Cortex-M7's double FPU, where a multiplication takes a few
+and is pipelined; the model divides by its mass, inertia and tire scales and the rollout's
+series by factorials: 121 of a look-ahead stage's 249 divisions (with its adjoint) are by a
+constant. Callgrind counts both as one instruction, so this shows in time, not counts. x * (1/c) is within an ulp and a half of x / c (the reciprocal's rounding and the
+product's), and the same bits where c is a power of two (tests/test_codegen.py).
 """
 from __future__ import annotations
 
 import math
+import sys
 
 import casadi as ca
 import numpy as np
@@ -55,13 +64,78 @@ def c_literal(value: float, single: bool) -> str:
     return f"({text})" if text.startswith("-") else text
 
 
+def _reciprocal_is_safe(value: float, single: bool) -> bool:
+    """Whether x / value may be written x * (1 / value): value and its reciprocal both finite,
+    nonzero and normal in the build's precision (a subnormal divisor's reciprocal overflows,
+    a huge one's loses its precision)."""
+    if single:
+        tiny = float(np.finfo(np.float32).tiny)
+        value = float(np.float32(value))
+        with np.errstate(over="ignore", divide="ignore"):
+            inverse = float(np.float32(1.0) / np.float32(value)) if value != 0.0 else math.inf
+    else:
+        tiny = sys.float_info.min
+        inverse = 1.0 / value if value != 0.0 and abs(value) >= tiny else math.inf
+    return (math.isfinite(value) and abs(value) >= tiny and math.isfinite(inverse)
+            and abs(inverse) >= tiny)
+
+
+def _reads_and_writes(fn: ca.Function, k: int) -> tuple[list[int], list[int]]:
+    """The work variables instruction k reads and writes (an input's and an output's other
+    indices are the argument's and its nonzero's, not work variables)."""
+    op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+    if op == ca.OP_INPUT:
+        return [], [outs[0]]
+    if op == ca.OP_OUTPUT:
+        return [ins[0]], []
+    if op == ca.OP_CONST:
+        return [], [outs[0]]
+    return list(ins), [outs[0]]
+
+
+def _reciprocal_plan(fn: ca.Function, single: bool) -> tuple[dict[int, int], set[int]]:
+    """Which divisions of ``fn`` divide by a constant (``_reciprocal_is_safe``): {division's
+    instruction: the constant's instruction}; and the constant instructions that nothing else
+    reads, which are left out (a dead store is MISRA's dead code and gcc's set-but-unused)."""
+    holder: dict[int, int] = {}  # work variable -> the constant instruction it holds now
+    folded: dict[int, int] = {}
+    read: set[int] = set()
+    constants = []
+    for k in range(fn.n_instructions()):
+        op = fn.instruction_id(k)
+        reads, writes = _reads_and_writes(fn, k)
+        if op == ca.OP_DIV and reads[1] in holder:
+            folded[k] = holder[reads[1]]
+            reads = reads[:1]
+        read.update(holder[w] for w in reads if w in holder)
+        for w in writes:
+            holder.pop(w, None)
+        if op == ca.OP_CONST:
+            constants.append(k)
+            if _reciprocal_is_safe(fn.instruction_constant(k), single):
+                holder[writes[0]] = k
+    return folded, {k for k in constants if k not in read and k in folded.values()}
+
+
+def _constant_text(value: float, single: bool, constant_names: dict[float, str]) -> str:
+    """A constant as the C writes it: its name where it has one, else its exact literal."""
+    return constant_names.get(value) or c_literal(value, single)
+
+
 def emit_function(fn: ca.Function, name: str, real: str, single: bool,
-                  constant_names: dict[float, str] | None = None) -> str:
+                  constant_names: dict[float, str] | None = None,
+                  reciprocals: bool = False) -> str:
     """C source of ``static void name(const real *in0, ..., real *out0, ...)``.
 
     Every input and output of ``fn`` must be dense; inputs are read, outputs fully written.
     A constant whose value is a key of ``constant_names`` is written as that name (a macro the caller
     defines with the same literal), so the C says ``lf`` where it means lf.
+    ``reciprocals``: a division by a constant (a work variable last set by a constant) is
+    written ``x*(1.0/c)``, the reciprocal folded at compile time (the module's doc). Asked for
+    by the rollout's functions only, where the step's time is: the one-step, paper and
+    estimator builds and the simulated cars keep CasADi's divisions (the one-step float
+    build's worst state against its double build, a cancellation at 2.3 m/s, moved from 1.0 %
+    to 3.4 % of its floor with them, past the 2 % its test states).
     """
     constant_names = constant_names or {}
     for i in range(fn.n_out()):
@@ -74,21 +148,27 @@ def emit_function(fn: ca.Function, name: str, real: str, single: bool,
     zero, one = c_literal(0.0, single), c_literal(1.0, single)
     args = [f"const {real} *in{i}" for i in range(fn.n_in())]
     args += [f"{real} *out{i}" for i in range(fn.n_out())]
-    lines = [f"static void {name}({', '.join(args)}) {{"]
-    n_work = fn.sz_w()
-    if n_work:
-        names = ", ".join(f"w{k}" for k in range(n_work))
-        lines.append(f"  {real} {names};")
+    lines = []
+    folded, unread = _reciprocal_plan(fn, single) if reciprocals else ({}, set())
+    work: set[int] = set()  # the work variables the body uses (declared below)
     for k in range(fn.n_instructions()):
         op = fn.instruction_id(k)
         ins, outs = fn.instruction_input(k), fn.instruction_output(k)
-        if op == ca.OP_INPUT:
+        if k in unread:  # a constant only ever read as a folded divisor
+            continue
+        reads, writes = _reads_and_writes(fn, k)
+        work.update(reads[:1] if k in folded else reads)
+        work.update(writes)
+        if k in folded:
+            text = _constant_text(fn.instruction_constant(folded[k]), single, constant_names)
+            lines.append(f"  w{outs[0]} = w{ins[0]}*({one}/{text});")
+        elif op == ca.OP_INPUT:
             lines.append(f"  w{outs[0]} = in{ins[0]}[{ins[1]}];")
         elif op == ca.OP_OUTPUT:
             lines.append(f"  out{outs[0]}[{outs[1]}] = w{ins[0]};")
         elif op == ca.OP_CONST:
-            value = fn.instruction_constant(k)
-            lines.append(f"  w{outs[0]} = {constant_names.get(value) or c_literal(value, single)};")
+            text = _constant_text(fn.instruction_constant(k), single, constant_names)
+            lines.append(f"  w{outs[0]} = {text};")
         elif op in _UNARY:
             expr = _UNARY[op].format(x=f"w{ins[0]}", f=sfx, zero=zero, one=one)
             lines.append(f"  w{outs[0]} = {expr};")
@@ -97,5 +177,7 @@ def emit_function(fn: ca.Function, name: str, real: str, single: bool,
             lines.append(f"  w{outs[0]} = {expr};")
         else:
             raise NotImplementedError(f"{fn.name()}: CasADi operation {op} has no C spelling")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+    head = [f"static void {name}({', '.join(args)}) {{"]
+    if work:
+        head.append(f"  {real} {', '.join(f'w{k}' for k in sorted(work))};")
+    return "\n".join(head + lines + ["}"]) + "\n"

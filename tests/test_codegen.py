@@ -207,3 +207,70 @@ int main(void) {{
     exe = compile_c([source], tmp_path / "mm", [], extra=["-Wno-unused-function"])
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout
+
+
+@pytest.mark.parametrize("single", [False, True])
+def test_a_division_by_a_constant_is_a_multiplication_within_an_ulp(single, tmp_path):
+    """The emitter writes x / c for a constant c as x * (1 / c), folded by the compiler, where
+    asked (codegen/emit.py, ``reciprocals``: the look-ahead rollout's functions): against the true division (the divisor read from a
+    volatile, so nothing is folded) over ordinary and special x (NaN, +-0, +-Inf, subnormals,
+    values near overflow), the result is at most one unit in the last place away, the same
+    bits where c is a power of two, NaN where the division gives NaN; a divisor whose
+    reciprocal is not normal (a subnormal one) stays a division; the constant's name is
+    kept; and the emitted function compiles under the strict flags (no constant left unread,
+    no variable unused)."""
+    import casadi as ca
+    from slipguard.codegen.emit import emit_function
+    x = ca.SX.sym("x")
+    subnormal = 1e-40 if single else 1e-310
+    divisors = [3.0, 0.3, -7.0, 1.0 / 3.0, 2000.0, 2.0, 0.25, -4.0, subnormal, 3.0e37]
+    fn = ca.Function("dv", [x], [ca.vertcat(*[x / c for c in divisors])])
+    real, sfx, big = ("float", "f", "FLT_MAX") if single else ("double", "", "DBL_MAX")
+    bits, bits_max = ("int32_t", "INT32_MAX") if single else ("int64_t", "INT64_MAX")
+    body = emit_function(fn, "dv", real, single, {2000.0: "MASS"}, reciprocals=True)
+    plain = emit_function(fn, "dv_plain", real, single, {2000.0: "MASS"})  # CasADi's, as is
+    assert body.count("/w") == 1 and plain.count("/w") == len(divisors)  # the subnormal one
+    assert "/MASS)" in body
+    source = tmp_path / "dv.c"
+    source.write_text(f"""#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#define MASS 2000.0{sfx}
+{body}
+static int64_t ordered({real} v) {{  /* the value's place among all {real}s (+0 = -0) */
+  {bits} b;
+  memcpy(&b, &v, sizeof b);
+  return b < 0 ? -(int64_t)(b & {bits_max}) : (int64_t)b;
+}}
+int main(void) {{
+  static volatile {real} divisor[] = {{{", ".join(f"({real}){c!r}" for c in divisors)}}};
+  const {real} xs[] = {{({real})NAN, ({real})0.0, -({real})0.0, ({real})INFINITY,
+                        -({real})INFINITY, ({real})1e-42, -({real})3e-39, {big} / 3,
+                        -{big}, ({real})1.0, ({real})0.1, ({real})-123.456, ({real})7.0,
+                        ({real})2859.1245, ({real})1e30, ({real})6.02e-20}};
+  size_t i, j, n = sizeof xs / sizeof xs[0], m = sizeof divisor / sizeof divisor[0];
+  int bad = 0;
+  for (i = 0; i < n; ++i) {{
+    {real} in[1], out[{len(divisors)}];
+    in[0] = xs[i];
+    dv(in, out);
+    for (j = 0; j < m; ++j) {{
+      const {real} d = divisor[j], want = xs[i] / d;
+      int e;
+      const int power_of_two = fabs{sfx}(frexp{sfx}(d, &e)) == ({real})0.5;
+      const int64_t apart = ordered(out[j]) - ordered(want);
+      if (isnan(want) ? !isnan(out[j]) : (power_of_two ? apart != 0 : (apart > 1 || apart < -1))) {{
+        printf("x %a / %a: %a against %a\\n", (double)xs[i], (double)d, (double)out[j],
+               (double)want);
+        bad = 1;
+      }}
+    }}
+  }}
+  return bad;
+}}
+""")
+    exe = compile_c([source], tmp_path / "dv", [], extra=["-Wno-unused-function"])
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout
