@@ -274,3 +274,33 @@ int main(void) {{
     exe = compile_c([source], tmp_path / "dv", [], extra=["-Wno-unused-function"])
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout
+
+
+@pytest.mark.parametrize("prefix", ["slipguard_", "slipguard_f32_", "slipguard_sched_"])
+def test_the_committed_rollout_divides_by_no_constant(prefix):
+    """The committed look-ahead builds' rollout functions (codegen/backup.py asks for
+    ``reciprocals``) hold no division whose divisor was last set to a constant (a literal or
+    a named one), and do hold the multiplications that replaced them; the one-step build's
+    terms keep CasADi's divisions (its float build's agreement with its double build is
+    stated for them)."""
+    def divisions_by_constants(body: str) -> tuple[int, int]:
+        held, by_constant, folded = {}, 0, body.count("*(1.0/") + body.count("*(1.0f/")
+        for line in body.splitlines():
+            match = re.match(r"\s*(w\d+) = (.*);$", line)
+            if not match:
+                continue
+            target, expr = match.groups()
+            division = re.fullmatch(r"w\d+/(w\d+)", expr)
+            if division and held.get(division.group(1)):
+                by_constant += 1
+            held[target] = bool(re.fullmatch(r"\(?-?[0-9][0-9.e+-]*f?\)?|[A-Z][A-Z0-9_]*", expr))
+        return by_constant, folded
+
+    source = (GENERATED_DIR / f"{prefix}filter.c").read_text()
+    for name in ("backup_stage", "backup_stage_adjoint", "backup_policy"):
+        body = re.search(rf"static void {prefix}{name}\(.*?\n}}\n", source, re.S).group(0)
+        by_constant, folded = divisions_by_constants(body)
+        assert by_constant == 0 and folded > 0, (name, by_constant, folded)
+    one_step = (GENERATED_DIR / "slipguard_bounded_filter.c").read_text()
+    terms = re.search(r"static void slipguard_bounded_eval_terms\(.*?\n}\n", one_step, re.S)
+    assert divisions_by_constants(terms.group(0))[0] > 0
