@@ -7,12 +7,13 @@ instruction list ourselves gives code that passes ``-Wall -Wextra -Werror -pedan
 ``static`` function per term set. The arithmetic is CasADi's, operation for operation, unless
 the caller asks for ``reciprocals`` (the look-ahead rollout's functions, codegen/backup.py):
 then a division by a constant is written as a multiplication by the constant's reciprocal,
-which the compiler folds. A division takes over a dozen cycles on
-current x86 cores and tens on a Cortex-M7's double FPU, where a multiplication takes a few
-and is pipelined; the model divides by its mass, inertia and tire scales and the rollout's
-series by factorials: 121 of a look-ahead stage's 249 divisions (with its adjoint) are by a
-constant. Callgrind counts both as one instruction, so this shows in time, not counts. x * (1/c) is within an ulp and a half of x / c (the reciprocal's rounding and the
-product's), and the same bits where c is a power of two (tests/test_codegen.py).
+which the compiler folds. A division takes over a dozen cycles on current x86 cores and tens
+on a Cortex-M7's double FPU, where a multiplication takes a few and is pipelined; the model
+divides by its mass, inertia and tire scales and the rollout's series by factorials: 121 of
+a look-ahead stage's 249 divisions (with its adjoint) are by a constant. Callgrind counts
+both as one instruction, so this shows in time, not in counts. x * (1/c) is within one unit
+in the last place of x / c, and the same bits where c is a power of two
+(tests/test_codegen.py).
 """
 from __future__ import annotations
 
