@@ -79,12 +79,15 @@ def gentle_states(n: int, seed: int) -> np.ndarray:
 class CLoop:
     """``tests/c/bench_step.c`` built for ``prefix`` and kept running on the states: each
     ``round(passes)`` returns the mean ns per call over ``passes`` timed passes (after one
-    untimed pass), so C rounds interleave with the Python ones."""
+    untimed pass), so C rounds interleave with the Python ones. ``folder``: the generated
+    files to build it from (another checkout's, to time two versions in one program:
+    ``studies.time_builds``)."""
 
-    def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_"):
+    def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_",
+                 folder: Path = costs.GENERATED_DIR):
         self._tmp = tempfile.TemporaryDirectory()
         exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
-        costs.harness(BENCH_C, prefix, exe)
+        costs.harness(BENCH_C, prefix, exe, folder)
         np.column_stack([X, U]).astype(np.float64).tofile(data)
         self._proc = subprocess.Popen([str(exe), str(data)], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, text=True, bufsize=1)

@@ -118,6 +118,20 @@ def test_c_loop_answers_per_round(default_filter):
     assert all(np.isfinite(v) and v > 0 for v in figures)
 
 
+def test_two_versions_of_the_generated_files_time_in_one_program(tmp_path, capsys):
+    """``studies.time_builds``: a copy of the generated files beside the committed ones, each
+    build timed per round; a float build is refused (bench_step.c passes doubles)."""
+    from studies.time_builds import main, time_builds
+    copy = tmp_path / "generated"
+    shutil.copytree(GENERATED_DIR, copy)
+    times = time_builds([GENERATED_DIR, copy], ["slipguard_bounded_"], states=20, rounds=3)
+    assert set(times) == {(GENERATED_DIR, "slipguard_bounded_"), (copy, "slipguard_bounded_")}
+    assert all(len(t) == 3 and np.all(np.isfinite(t)) and np.all(t > 0) for t in times.values())
+    with pytest.raises(SystemExit):
+        main([str(GENERATED_DIR), "--prefixes", "slipguard_f32_"])
+    assert "float build" in capsys.readouterr().err
+
+
 @needs_valgrind
 @pytest.mark.slow
 def test_small_run_prints_every_line(capsys):
