@@ -19,16 +19,9 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
     p, P, s = build.prefix, build.prefix.upper(), spec.backup
     real, single = f"{p}real", build.single
     sfx = "f" if single else ""
-    def emit(fn, name):  # the rollout is the step's time: divisions by constants folded
-        return emit_function(fn, f"{p}{name}", real, single, names, reciprocals=True)
-
-    entry = emit(spec.entry, "backup_entry")
-    entry_adjoint = emit(spec.entry_adjoint, "backup_entry_adjoint")
-    stage = emit(spec.stage, "backup_stage")
-    adjoint = emit(spec.adjoint, "backup_stage_adjoint")
-    point = emit(spec.point, "backup_point")
-    point_gradient = emit(spec.point_gradient, "backup_point_gradient")
-    policy = emit(spec.policy, "backup_policy")
+    # the rollout is the step's time: its divisions by constants are folded (emit.py)
+    functions = [emit_function(fn, f"{p}{name}", real, single, names, reciprocals=True)
+                 for name, fn in spec.rollout_functions().items()]
     mu = dict(mu_param="", mu_arg="", mu_doc="")
     if build.scheduled:  # the rollout's model (and f) at the host's friction, checked by check_mu
         mu = dict(mu_param=f", const {real} mu[1]", mu_arg=", mu",
@@ -39,8 +32,7 @@ def backup_term_functions(spec, build, names: dict[float, str]) -> str:
         p=p, P=P, stages=s.stages, kappa=build.lit(s.kappa), step=repr(s.step),
         horizon=repr(s.horizon), m_exp=f"exp{sfx}", m_log=f"log{sfx}", m_atan2=f"atan2{sfx}",
         **mu)
-    return "\n".join((entry, entry_adjoint, stage, adjoint, point, point_gradient, policy,
-                      loop))
+    return "\n".join((*functions, loop))
 
 
 def backup_qp(spec, build) -> str:

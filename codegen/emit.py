@@ -18,7 +18,6 @@ in the last place of x / c, and the same bits where c is a power of two
 from __future__ import annotations
 
 import math
-import sys
 
 import casadi as ca
 import numpy as np
@@ -69,16 +68,11 @@ def _reciprocal_is_safe(value: float, single: bool) -> bool:
     """Whether x / value may be written x * (1 / value): value and its reciprocal both finite,
     nonzero and normal in the build's precision (a subnormal divisor's reciprocal overflows,
     a huge one's loses its precision)."""
-    if single:
-        tiny = float(np.finfo(np.float32).tiny)
-        value = float(np.float32(value))
-        with np.errstate(over="ignore", divide="ignore"):
-            inverse = float(np.float32(1.0) / np.float32(value)) if value != 0.0 else math.inf
-    else:
-        tiny = sys.float_info.min
-        inverse = 1.0 / value if value != 0.0 and abs(value) >= tiny else math.inf
-    return (math.isfinite(value) and abs(value) >= tiny and math.isfinite(inverse)
-            and abs(inverse) >= tiny)
+    real = np.float32 if single else np.float64
+    tiny, divisor = np.finfo(real).tiny, real(value)
+    with np.errstate(all="ignore"):
+        inverse = real(1.0) / divisor
+    return bool(all(np.isfinite(v) and abs(v) >= tiny for v in (divisor, inverse)))
 
 
 def _reads_and_writes(fn: ca.Function, k: int) -> tuple[list[int], list[int]]:

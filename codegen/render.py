@@ -350,8 +350,7 @@ def render_source(spec: FilterSpec, build: Build, banner: str, header_name: str)
 
     used = _constants_used(spec.terms) | _constants_used(spec.dynamics)
     if cfg.variant == "backup":  # the rollout's functions (codegen/backup.py)
-        used = {c for fn in (spec.entry, spec.entry_adjoint, spec.stage, spec.adjoint,
-                             spec.point, spec.point_gradient, spec.policy, spec.dynamics)
+        used = {c for fn in (*spec.rollout_functions().values(), spec.dynamics)
                 for c in _constants_used(fn)}
     constants = [c for c in _named_constants(spec, build) if c[1] in used]
     names = {value: name for name, value, _ in constants}

@@ -81,10 +81,14 @@ class CLoop:
     ``round(passes)`` returns the mean ns per call over ``passes`` timed passes (after one
     untimed pass), so C rounds interleave with the Python ones. ``folder``: the generated
     files to build it from (another checkout's, to time two versions in one program:
-    ``studies.time_builds``)."""
+    ``studies.time_builds``). A float build is refused: bench_step.c passes double states,
+    which a float build would read as other numbers."""
 
     def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_",
                  folder: Path = costs.GENERATED_DIR):
+        if costs.precision(prefix, folder) == "float":
+            raise ValueError(f"{prefix} in {folder} is a float build: tests/c/bench_step.c "
+                             f"passes double states, so it times double builds only")
         self._tmp = tempfile.TemporaryDirectory()
         exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
         costs.harness(BENCH_C, prefix, exe, folder)

@@ -43,6 +43,11 @@ def build_record(prefix: str, folder: Path = GENERATED_DIR) -> dict:
     return json.loads((folder / f"{prefix}filter.json").read_text())
 
 
+def precision(prefix: str, folder: Path = GENERATED_DIR) -> str:
+    """"float" or "double": the build's real type (its record's "real")."""
+    return "float" if build_record(prefix, folder).get("real") == "float" else "double"
+
+
 def step_name(prefix: str, folder: Path = GENERATED_DIR) -> str:
     """The per-period function of a build: ``<prefix>step`` for the stateful builds."""
     stateful = build_record(prefix, folder).get("kind") in ("estimator", "friction_aware")

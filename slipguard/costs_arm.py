@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .bindings.build_ffi import COMPILE_ARGS
-from .costs import COUNT_C, build_record, build_sources, harness_defines, step_name, SCHED_MU
+from .costs import COUNT_C, build_sources, harness_defines, precision, step_name, SCHED_MU
 from .vehicles.config import GENERATED_DIR
 
 XCC = "arm-none-eabi-gcc"  # the bare-metal compiler of the filter (Debian gcc-arm-none-eabi)
@@ -56,11 +56,6 @@ def missing_tools() -> list[str]:
     """The ARM tools (and newlib's M7 libm) that are not installed; [] when counting can run."""
     missing = [t for t in TOOLS if shutil.which(t) is None]
     return missing + [str(newlib_libm(d)) for _, d in FPU.values() if not newlib_libm(d).is_file()]
-
-
-def precision(prefix: str, folder: Path = GENERATED_DIR) -> str:
-    """"float" or "double": the build's real type (its record's "real")."""
-    return "float" if build_record(prefix, folder).get("real") == "float" else "double"
 
 
 def m7_harness(prefix: str, exe: Path, folder: Path = GENERATED_DIR) -> Path:

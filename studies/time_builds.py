@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from slipguard.bench import CLoop, bench_states
-from slipguard.costs import build_record
 from slipguard.bindings.filter import SafetyFilter
 
 
@@ -28,12 +27,14 @@ def time_builds(folders: list[Path], prefixes: list[str], states: int, rounds: i
     """ns per call of each (folder, prefix), one figure per round (the mean over ``passes``
     timed passes over the ``states`` bench states, after an untimed one)."""
     X, U = bench_states(SafetyFilter(), states)
-    loops = {(folder, prefix): CLoop(X, U, prefix, folder)
-             for folder in folders for prefix in prefixes}
-    times = {key: [] for key in loops}
-    order = list(loops)
+    loops: dict[tuple[Path, str], CLoop] = {}
     rng = np.random.default_rng(seed)
     try:
+        for folder in folders:
+            for prefix in prefixes:
+                loops[(folder, prefix)] = CLoop(X, U, prefix, folder)
+        times = {key: [] for key in loops}
+        order = list(loops)
         for _ in range(rounds):
             for i in rng.permutation(len(order)):
                 times[order[i]].append(loops[order[i]].round(passes))
@@ -52,12 +53,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rounds", type=int, default=201)
     args = parser.parse_args(argv)
     prefixes = args.prefixes.split(",")
-    for folder in args.folders:
-        for prefix in prefixes:
-            if build_record(prefix, folder).get("real") == "float":
-                parser.error(f"{prefix} in {folder} is a float build: tests/c/bench_step.c "
-                             f"passes double states, so it times double builds only")
-    times = time_builds(args.folders, prefixes, args.states, args.rounds)
+    try:
+        times = time_builds(args.folders, prefixes, args.states, args.rounds)
+    except ValueError as refused:  # a float build (bench.CLoop says why)
+        parser.error(str(refused))
     print(f"C step, {args.states} bench states, {args.rounds} rounds interleaved: median of the "
           f"rounds' mean per call (p25-p75), against the first folder's")
     for prefix in prefixes:

@@ -227,6 +227,15 @@ class BackupSpec(FilterSpec):
     point_gradient: ca.Function | None = None
     policy: ca.Function | None = None  # x[5] -> (delta_dot, tau_dot) of the recovery policy
 
+    def rollout_functions(self) -> dict[str, ca.Function]:
+        """The rollout's Functions by the name codegen gives them after the build's prefix,
+        in the order it emits them (codegen/backup.py; codegen/render.py reads their
+        constants)."""
+        return {"backup_entry": self.entry, "backup_entry_adjoint": self.entry_adjoint,
+                "backup_stage": self.stage, "backup_stage_adjoint": self.adjoint,
+                "backup_point": self.point, "backup_point_gradient": self.point_gradient,
+                "backup_policy": self.policy}
+
 
 def stage_functions(config: VehicleConfig, s: BackupSettings, mu: ca.SX | None = None,
                     single: bool = False):
