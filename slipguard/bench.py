@@ -18,6 +18,7 @@ default's builds' instructions per step on a Cortex-M7 beside x86's (``slipguard
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import subprocess
 import tempfile
@@ -47,6 +48,7 @@ CLARABEL_DEFAULT = "Clarabel, default settings"
 FA_LINE = "friction-aware C step"
 CLARABEL_TIGHT = f"Clarabel, tol {TOLERANCE:.0e} (reference)"
 FIXED_LINE, SCHED_LINE = "C step (C loop)", f"scheduled C step (mu {SCHED_MU})"
+F32_LINE = "float build C step"  # the fixed build in single precision (f32_), fed floats
 # the one-step filter's builds (vehicles/marty-bounded.toml), beside the default's
 BOUNDED_LINES = ("one-step C step", f"one-step scheduled (mu {SCHED_MU})",
                  "one-step friction-aware")
@@ -79,27 +81,27 @@ def gentle_states(n: int, seed: int) -> np.ndarray:
 class CLoop:
     """``tests/c/bench_step.c`` built for ``prefix`` and kept running on the states: each
     ``round(passes)`` returns the mean ns per call over ``passes`` timed passes (after one
-    untimed pass), so C rounds interleave with the Python ones. ``folder``: the generated
-    files to build it from (another checkout's, to time two versions in one program:
-    ``studies.time_builds``). A float build is refused: bench_step.c passes double states,
-    which a float build would read as other numbers."""
+    untimed pass), so C rounds interleave with the Python ones; ``checksum`` is then the sum
+    of |steering rate| that untimed pass commanded, in rad/s. A float build is called with the states
+    as floats, converted once before any timing. ``folder``: the generated files to build it
+    from (another checkout's, to time two versions in one program: ``studies.time_builds``)."""
 
     def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_",
                  folder: Path = costs.GENERATED_DIR):
-        if costs.precision(prefix, folder) == "float":
-            raise ValueError(f"{prefix} in {folder} is a float build: tests/c/bench_step.c "
-                             f"passes double states, so it times double builds only")
         self._tmp = tempfile.TemporaryDirectory()
         exe, data = Path(self._tmp.name) / "bench_step", Path(self._tmp.name) / "states.bin"
         costs.harness(BENCH_C, prefix, exe, folder)
         np.column_stack([X, U]).astype(np.float64).tofile(data)
         self._proc = subprocess.Popen([str(exe), str(data)], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, text=True, bufsize=1)
+        self.checksum = math.nan
 
     def round(self, passes: int) -> float:
         self._proc.stdin.write(f"{passes}\n")
         self._proc.stdin.flush()
-        return float(self._proc.stdout.readline())
+        ns, checksum = self._proc.stdout.readline().split()
+        self.checksum = float(checksum)
+        return float(ns)
 
     def close(self) -> None:
         self._proc.stdin.close()
@@ -162,9 +164,10 @@ def time_all(f, X, U, rounds: int, c_passes: int, seed: int = 0,
     rows = list(zip(X, U))
     p = f.prefix
     loops = {"fixed": CLoop(X, U, p), "sched": CLoop(X, U, p + "sched_"),
-             "fa": CLoop(X, U, p + "fa_")}
+             "fa": CLoop(X, U, p + "fa_"), "f32": CLoop(X, U, p + "f32_")}
     lines = {
         FIXED_LINE: lambda: loops["fixed"].round(c_passes),
+        F32_LINE: lambda: loops["f32"].round(c_passes),
         SCHED_LINE: lambda: loops["sched"].round(c_passes),
         FA_LINE: lambda: loops["fa"].round(c_passes),
         "f.step (Python)": lambda: python_step_round(f, rows),
@@ -278,6 +281,8 @@ def run(n: int = 2000, rounds: int = 61, c_passes: int = 10, fuzz: int = 50_000,
         print(f"{label}: scheduled / fixed C step {medians[sched_line] / medians[fixed_line]:.2f}"
               f" (target <= 1.5); friction-aware / scheduled C step "
               f"{medians[fa_line] / medians[sched_line]:.2f} (target <= 2)")
+    print(f"{f.variant}: float / double C step {medians[F32_LINE] / medians[FIXED_LINE]:.3f} "
+          f"(target <= 0.85; the instructions' ratio is below)")
     print(f"(friction-aware: estimator + scheduled filter, stateful, initialised once at mu0 = "
           f"{SCHED_MU}, one tick per call; the paper reports 38.7-40 us mean per solve; the "
           f"card's bound: 50 us)")
@@ -351,7 +356,10 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> 
             _say(f"  {prefix} fuzz statuses: {_status_summary(bad[1], codes)}")
     for family in ("slipguard_", "slipguard_bounded_"):
         fixed, sched = counted.get(family), counted.get(family + "sched_")
-        fa = counted.get(family + "fa_")
+        fa, single = counted.get(family + "fa_"), counted.get(family + "f32_")
+        if fixed and single and None not in (fixed[0], single[0]):
+            print(f"{family}: float / double instructions (medians over the states) "
+                  f"{np.median(single[0][0]) / np.median(fixed[0][0]):.3f} (target <= 0.85)")
         if not (fixed and sched and fa) or None in (fixed[0], sched[0], fa[0]):
             continue
         print(f"{family}: scheduled / fixed instructions (medians over the states) "

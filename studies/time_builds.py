@@ -53,10 +53,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rounds", type=int, default=201)
     args = parser.parse_args(argv)
     prefixes = args.prefixes.split(",")
-    try:
-        times = time_builds(args.folders, prefixes, args.states, args.rounds)
-    except ValueError as refused:  # a float build (bench.CLoop says why)
-        parser.error(str(refused))
+    times = time_builds(args.folders, prefixes, args.states, args.rounds)
     print(f"C step, {args.states} bench states, {args.rounds} rounds interleaved: median of the "
           f"rounds' mean per call (p25-p75), against the first folder's")
     for prefix in prefixes:

@@ -109,27 +109,36 @@ def test_default_settings_answer_is_close_to_the_reference(name, default_filter,
 
 
 def test_c_loop_answers_per_round(default_filter):
+    """Each round a time and the untimed pass's sum of |steering rate|: the double build's as
+    the extension computes it on the same states (the same C), the float build's, fed floats,
+    close to it (a build that read the doubles as floats would filter other states)."""
     X, U = bench.bench_states(default_filter, 50)
-    loop = bench.CLoop(X, U)
-    try:
-        figures = [loop.round(2) for _ in range(3)]
-    finally:
-        loop.close()
-    assert all(np.isfinite(v) and v > 0 for v in figures)
+    expected = np.abs(default_filter.step_batch(X, U)[0][:, 0]).sum()
+    assert expected > 1.0  # the states command steering, so the sum can tell them apart
+    for prefix, rel in (("slipguard_", 1e-12), ("slipguard_f32_", 1e-6)):
+        loop = bench.CLoop(X, U, prefix)
+        try:
+            figures = [loop.round(2) for _ in range(3)]
+            checksum = loop.checksum
+        finally:
+            loop.close()
+        assert all(np.isfinite(v) and v > 0 for v in figures)
+        assert abs(checksum - expected) <= rel * expected, (prefix, checksum, expected)
 
 
 def test_two_versions_of_the_generated_files_time_in_one_program(tmp_path, capsys):
     """``studies.time_builds``: a copy of the generated files beside the committed ones, each
-    build timed per round; a float build is refused (bench_step.c passes doubles)."""
+    build timed per round, a float build among them."""
     from studies.time_builds import main, time_builds
     copy = tmp_path / "generated"
     shutil.copytree(GENERATED_DIR, copy)
-    times = time_builds([GENERATED_DIR, copy], ["slipguard_bounded_"], states=20, rounds=3)
-    assert set(times) == {(GENERATED_DIR, "slipguard_bounded_"), (copy, "slipguard_bounded_")}
+    builds = ["slipguard_bounded_", "slipguard_bounded_f32_"]
+    times = time_builds([GENERATED_DIR, copy], builds, states=20, rounds=3)
+    assert set(times) == {(folder, b) for folder in (GENERATED_DIR, copy) for b in builds}
     assert all(len(t) == 3 and np.all(np.isfinite(t)) and np.all(t > 0) for t in times.values())
-    with pytest.raises(SystemExit):
-        main([str(GENERATED_DIR), "--prefixes", "slipguard_f32_"])
-    assert "float build" in capsys.readouterr().err
+    main([str(GENERATED_DIR), "--prefixes", "slipguard_bounded_f32_", "--states", "10",
+          "--rounds", "3"])
+    assert "slipguard_bounded_f32_" in capsys.readouterr().out
 
 
 @needs_valgrind
