@@ -149,7 +149,8 @@ def test_small_run_prints_every_line(capsys):
     # the default (backup) family's lines and the one-step family's beside them
     assert set(medians) == {"C step (C loop)", f"scheduled C step (mu {bench.SCHED_MU})",
                             "f.step (Python)", "f.step_batch per row", bench.CLARABEL_DEFAULT,
-                            bench.CLARABEL_TIGHT, bench.FA_LINE, "one-step C step",
+                            bench.CLARABEL_TIGHT, bench.FA_LINE, bench.F32_LINE,
+                            "one-step C step",
                             f"one-step scheduled (mu {bench.SCHED_MU})",
                             "one-step friction-aware", "Clarabel, default, one-step QP"}
     for prefix in ("slipguard_", "slipguard_f32_", "slipguard_paper_", "slipguard_sched_",
@@ -157,3 +158,7 @@ def test_small_run_prints_every_line(capsys):
                    "slipguard_bounded_fa_"):
         assert re.search(rf"^{prefix}\s+\d+", out, re.M), prefix
     assert "first 200 inputs of the C fuzz harness" in out
+    # the float build against the double one, in time and in instructions
+    assert re.search(r"^backup: float / double C step \d\.\d{3} \(target <= 0\.85", out, re.M)
+    assert re.search(r"^slipguard_: float / double instructions .* \d\.\d{3} \(target", out,
+                     re.M)
