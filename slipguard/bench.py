@@ -358,8 +358,9 @@ def print_costs(X, U, fuzz: int, fuzz_seed: int = 1, progress: bool = False) -> 
         fixed, sched = counted.get(family), counted.get(family + "sched_")
         fa, single = counted.get(family + "fa_"), counted.get(family + "f32_")
         if fixed and single and None not in (fixed[0], single[0]):
+            goal = " (target <= 0.85)" if family == "slipguard_" else ""  # the look-ahead's
             print(f"{family}: float / double instructions (medians over the states) "
-                  f"{np.median(single[0][0]) / np.median(fixed[0][0]):.3f} (target <= 0.85)")
+                  f"{np.median(single[0][0]) / np.median(fixed[0][0]):.3f}{goal}")
         if not (fixed and sched and fa) or None in (fixed[0], sched[0], fa[0]):
             continue
         print(f"{family}: scheduled / fixed instructions (medians over the states) "

@@ -60,7 +60,7 @@ import csv
 import json
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -92,6 +92,10 @@ REPORT_SEED = 10_000  # seeds below this are for tuning
 HELD_OUT_SEED = 20_000  # the seed make campaign reports (10 000-19 999 are spent)
 BIAS_MAX = (0.005, 0.02)  # |bias| on r [rad/s], beta [rad]
 LATENCY_TICKS = (1, 2)
+# what the filters measure: "noisy", the episode's noise, bias and latency; "clean", the same
+# episodes (the same draws of car, driver and start) with the true state at every tick, which
+# separates what the intervention answers to the car from what it answers to the sensors
+SENSORS = ("noisy", "clean")
 DROP_FRACTION = (0.10, 0.35)  # the road's friction falls by this fraction...
 DROP_TIME = (2.0, 5.0)  # ...at a time drawn in this range [s]
 # the car's friction over the filter's nominal one: label, [lo, hi) (the top bin holds 1.2)
@@ -287,6 +291,16 @@ def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:
     return Episode(set, index, x0, phases, plant, noise, bias, latency, ratio, t_drop, mu_after)
 
 
+def sensed(ep: Episode, sensors: str = "noisy") -> Episode:
+    """The episode as the filters measure it (``SENSORS``): as drawn, or with no noise, bias
+    or latency ("clean"; everything else the same draw)."""
+    if sensors not in SENSORS:
+        raise ValueError(f"sensors must be one of {SENSORS}, not {sensors!r}")
+    if sensors == "noisy":
+        return ep
+    return replace(ep, noise=SensorNoise((0.0,) * 5), bias=(0.0, 0.0, 0.0), latency=0)
+
+
 def episode_plant(vehicle, ep: Episode, kind: str = "single-track", car=None):
     """The car of an episode (``kind`` of ``sim.plants.PLANT_KINDS``; ``car`` the two-track
     car's numbers): a plant, or a function of time when the road's friction drops (the car
@@ -313,13 +327,14 @@ def _campaign_car(vehicle_file: str | None):
 
 def run_episode(seed: int, index: int, set: str = "constant",
                 filters: tuple[str, ...] = BASE_FILTERS, vehicle_file: str | None = None,
-                plant: str = "single-track") -> dict:
+                plant: str = "single-track", sensors: str = "noisy") -> dict:
     """Run episode (set, seed, index) by the oracle and each filter; a flat dict of results.
     ``vehicle_file``: another car (its filters and scaled asks; module doc); ``plant``: the
-    simulated car's kind (the same draws on either)."""
+    simulated car's kind (the same draws on either); ``sensors``: what the filters measure
+    (``sensed``)."""
     filters = tuple(canonical(name) for name in filters)
     f = _campaign_car(vehicle_file)
-    ep = draw_episode(f, seed, index, set)
+    ep = sensed(draw_episode(f, seed, index, set), sensors)
     vehicle = vehicle_of(f)  # the numbers its C was generated with
     e = Ellipse(*(f.ellipse[k] for k in "abcd"))
     kind = plant
@@ -356,11 +371,12 @@ def run_episode(seed: int, index: int, set: str = "constant",
 
 
 def episode_log(name: str, seed: int, index: int, set: str = "constant",
-                vehicle_file: str | None = None, plant: str = "single-track"):
+                vehicle_file: str | None = None, plant: str = "single-track",
+                sensors: str = "noisy"):
     """The closed-loop Log of filter ``name`` (``named_filter``'s) on episode (set, seed,
     index), as ``run_episode`` runs it (the same car, driver, noise, bias and latency)."""
     f = _campaign_car(vehicle_file)
-    ep = draw_episode(f, seed, index, set)
+    ep = sensed(draw_episode(f, seed, index, set), sensors)
     plant = episode_plant(vehicle_of(f), ep, plant, car_for(plant, f))
     filt, mode = named_filter(name, vehicle_file)
     if filt is not None and hasattr(filt, "reset"):
@@ -377,9 +393,12 @@ def episode_log(name: str, seed: int, index: int, set: str = "constant",
 def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  filters: tuple[str, ...] = BASE_FILTERS, executor: str = "serial",
                  workers: int = 2, progress: bool = False,
-                 vehicle_file: str | None = None, plant: str = "single-track") -> list[dict]:
+                 vehicle_file: str | None = None, plant: str = "single-track",
+                 sensors: str = "noisy") -> list[dict]:
     """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address;
-    ``plant`` the simulated car's kind."""
+    ``plant`` the simulated car's kind; ``sensors`` what the filters measure (``sensed``)."""
+    if sensors not in SENSORS:
+        raise ValueError(f"sensors must be one of {SENSORS}, not {sensors!r}")
     filters = tuple(canonical(name) for name in filters)
     car_for(plant, _campaign_car(vehicle_file))  # a bad kind or a missing section fails here
     _campaign_car(vehicle_file)
@@ -387,7 +406,8 @@ def run_campaign(n: int, seed: int = 0, set: str = "constant",
         # build (and cache, compile) in this process before workers start
         named_filter(name, vehicle_file)
     indices = list(range(n))
-    args = ([seed] * n, indices, [set] * n, [filters] * n, [vehicle_file] * n, [plant] * n)
+    args = ([seed] * n, indices, [set] * n, [filters] * n, [vehicle_file] * n, [plant] * n,
+            [sensors] * n)
     desc = f"campaign {set}"
     if executor == "serial":
         results = [run_episode(*a) for a in tqdm(list(zip(*args)), desc=desc,
@@ -578,9 +598,11 @@ def write_report(results: list[dict], out: Path, label: str) -> dict:
 
 def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str = "serial",
              workers: int = 2, out: Path | None = None, progress: bool = False,
-             vehicle_file: str | None = None, plant: str = "single-track") -> str:
+             vehicle_file: str | None = None, plant: str = "single-track",
+             sensors: str = "noisy") -> str:
     """Run each set (``episodes[set]`` episodes of ``seed``) by the oracle and the filters, on
-    the default car or ``vehicle_file``'s, simulated by the ``plant`` kind of car; write each set's episodes and the summary (JSON,
+    the default car or ``vehicle_file``'s, simulated by the ``plant`` kind of car, the filters
+    measuring by ``sensors`` (``sensed``); write each set's episodes and the summary (JSON,
     markdown) into ``out``; return the markdown: the table, the targets and the wall time."""
     import time  # the wall time of the whole run is part of the report
 
@@ -596,9 +618,9 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
         n = episodes[name]
         car = f" on {vehicle_file}" if vehicle_file else ""
         print(f"campaign {name}: {n} episodes, seed {seed}, filters {', '.join(filters)}{car}, "
-              f"{plant} plant, on {executor}", flush=True)
+              f"{plant} plant, {sensors} sensors, on {executor}", flush=True)
         results = run_campaign(n, seed, name, tuple(filters), executor, workers, progress,
-                               vehicle_file, plant)
+                               vehicle_file, plant, sensors)
         tables[name] = (write_report(results, out, f"campaign-{name}") if out is not None
                         else summary_table(results))
     wall = time.perf_counter() - t0
@@ -606,12 +628,12 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
             + targets_markdown(tables)
             + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}"
               + (f", vehicle {vehicle_file}" if vehicle_file else "") + f", {plant} plant, "
-              f"{executor} ({workers} workers): {wall:.0f} s wall time\n")
+              f"{sensors} sensors, {executor} ({workers} workers): {wall:.0f} s wall time\n")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "campaign-summary.json").write_text(json.dumps(
             {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall,
-             "vehicle_file": vehicle_file, "plant": plant},
+             "vehicle_file": vehicle_file, "plant": plant, "sensors": sensors},
             indent=1) + "\n")
         (out / "campaign-summary.md").write_text(text)
     return text

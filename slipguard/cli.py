@@ -104,9 +104,10 @@ def cmd_campaign(args) -> int:
     sets = campaign.SETS if args.set == "both" else (args.set,)
     text = campaign.run_sets(sets, {"constant": args.episodes, "drop": args.drop_episodes},
                              args.seed, filters, executor, args.workers, args.out, progress=True,
-                             vehicle_file=vehicle, plant=args.plant)
+                             vehicle_file=vehicle, plant=args.plant, sensors=args.sensors)
     print(text)
     if (vehicle is None and args.plant == "single-track" and len(sets) == 2
+            and args.sensors == "noisy"
             and set(headline.FILTERS) <= set(filters)):
         print("The headline table (README), instructions per step from callgrind on make "
               "bench's states:\n" + headline.from_summary(args.out))
@@ -249,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "vehicles/cars/bmw-320i.toml): its filters, the asks scaled to it; "
                       "filters: " + ", ".join(campaign.CAR_FILTERS) + " (the default list)")
     _plant_option(camp)
+    camp.add_argument("--sensors", choices=campaign.SENSORS, default="noisy",
+                      help="what the filters measure: the episode's noise, bias and latency "
+                      "(noisy), or the same episodes' true state (clean)")
     camp.set_defaults(run=cmd_campaign)
     env = sub.add_parser("envelope", help="MPRE and MPREl figure and ellipse of a vehicle")
     env.add_argument("--out", type=Path, default=Path("out/envelope"))

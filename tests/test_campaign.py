@@ -9,8 +9,9 @@ import pytest
 
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.campaign import (MU_RATIO_BINS, available_filters, canonical, named_filter,
-                                bin_of, campaign_filter, draw_episode, episode_plant,
-                                run_campaign, run_episode, summary_table, targets)
+                                bin_of, campaign_filter, draw_episode, episode_log,
+                                episode_plant, run_campaign, run_episode, sensed,
+                                summary_table, targets)
 from slipguard.cli import build_parser
 from slipguard.sim.loop import SPIN_BETA
 from slipguard.sim.oracle import oracle_run, oracle_saves
@@ -220,6 +221,30 @@ def test_sensor_path_in_the_campaign_loop(car):
     ref, _ = bare.step(np.concatenate([x[:3] + 0.01 + np.array([0.0, 0.02, 0.0]),
                                        (x + 0.02)[3:]]), np.array([0.0, 100.0]))
     assert u == pytest.approx(ref)
+
+
+def test_clean_sensors_are_the_same_episode_measured_exactly(car):
+    """``--sensors clean``: the same draw of car, driver and start, no noise, bias or latency;
+    the filter is handed the true state at every tick, and the noisy run differs."""
+    f, _ = car
+    ep = draw_episode(f, SEED, 3, "drop")
+    clean = sensed(ep, "clean")
+    assert (clean.x0, clean.phases, clean.plant, clean.t_drop, clean.mu_after) == (
+        ep.x0, ep.phases, ep.plant, ep.t_drop, ep.mu_after)  # exact: the same draw
+    assert (clean.bias, clean.latency, clean.noise.std) == ((0.0, 0.0, 0.0), 0, (0.0,) * 5)
+    assert sensed(ep, "noisy") is ep
+    with pytest.raises(ValueError, match="sensors"):
+        sensed(ep, "quiet")
+    # r, beta, V as the car has them (delta and tau are the host's commands, as in every run:
+    # actuator_state="command")
+    log = episode_log("fixed", SEED, 3, "drop", sensors="clean")
+    assert np.array_equal(log.x_meas[:, :3], log.x[:, :3])  # exact: nothing added
+    noisy = episode_log("fixed", SEED, 3, "drop")
+    assert not np.allclose(noisy.x_meas[:, :3], noisy.x[:, :3])
+    row = run_episode(SEED, 3, "drop", ("fixed",), sensors="clean")
+    assert (row["bias_r"], row["bias_beta"], row["latency"]) == (0.0, 0.0, 0)
+    args = build_parser().parse_args(["campaign", "--sensors", "clean"])
+    assert args.sensors == "clean"
 
 
 def test_cli_options_reach_the_campaign():
