@@ -48,7 +48,9 @@ friction-limit torque mu Fz,r r_w), and its filters are built from that file (``
 A spin is |beta| >= 1.2 rad; drift time is the time with |beta| >= 0.3 rad. Every filter's
 intervention (takeover, switches, command roughness, angle jitter, mean correction:
 ``sim.metrics``) is measured against the same yardstick, the default's recovery policy and QP
-weights. Seeds below 10 000
+weights. ``slipguard campaign --sensors clean`` runs the same episodes with the filters
+measuring the true state (no noise, bias or latency: ``sensed``), so the intervention that
+answers to the sensors shows apart from the one that answers to the car. Seeds below 10 000
 are for tuning; 10 000-19 999 have been reported on; the reported campaign (``make
 campaign``) uses seed 20 000.
 Episodes run serially, on a ``concurrent.futures`` process pool, or on a Dask cluster
