@@ -82,9 +82,10 @@ class CLoop:
     """``tests/c/bench_step.c`` built for ``prefix`` and kept running on the states: each
     ``round(passes)`` returns the mean ns per call over ``passes`` timed passes (after one
     untimed pass), so C rounds interleave with the Python ones; ``checksum`` is then the sum
-    of |steering rate| that untimed pass commanded, in rad/s. A float build is called with the states
-    as floats, converted once before any timing. ``folder``: the generated files to build it
-    from (another checkout's, to time two versions in one program: ``studies.time_builds``)."""
+    of |steering rate| that untimed pass commanded, in rad/s. A float build is called with the
+    states as floats, converted once before any timing. ``folder``: the generated files to
+    build it from (another checkout's, to time two versions in one program:
+    ``studies.time_builds``)."""
 
     def __init__(self, X: np.ndarray, U: np.ndarray, prefix: str = "slipguard_",
                  folder: Path = costs.GENERATED_DIR):

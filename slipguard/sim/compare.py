@@ -70,7 +70,7 @@ def families(switch: bool = False) -> list[Family]:
     return out
 
 
-def _variants(fam: Family, mu_told: float) -> list[tuple[str, object]]:
+def filter_variants(fam: Family, mu_told: float) -> list[tuple[str, object]]:
     """(label, filter usable as a fixed one) of a family, the scheduled build told mu_told;
     the friction-aware filter is reset as it is handed out."""
     out = [(fam.name, fam.fixed)]
@@ -104,7 +104,7 @@ def scenario_rows(fams: list[Family], progress: bool = False,
     for fam, T, name, clockwise in tqdm(cases, desc="paper scenarios", disable=not progress,
                                         leave=False):
         driver = TrackingDriver(T_steer=T, T_torque=T)
-        for label, filt in _variants(fam, 0.3):
+        for label, filt in filter_variants(fam, 0.3):
             _, s = run_scenario(filt, name, clockwise, driver=driver, plant=plant)
             s.update(filter=label, driver_T=T,
                      verdict=scenario_verdict(s, fam.fixed.envelope["v_ref"]))
@@ -117,7 +117,7 @@ def figure8_rows(fams: list[Family], seeds, progress: bool = False) -> list[dict
     rows = []
     for fam, seed in tqdm(list(itertools.product(fams, seeds)), desc="figure-8 seeds",
                           disable=not progress, leave=False):
-        for label, filt in _variants(fam, MismatchedCar().mu):
+        for label, filt in filter_variants(fam, MismatchedCar().mu):
             _, s = figure8_run(filt, seed)
             s.update(run=f"figure8-seed{seed}", filter=label, seed=seed,
                      verdict="spun" if s["spun_out"] else (

@@ -136,10 +136,11 @@ def _scenario_rows(f, g, fa, name: str, clockwise: bool) -> list[dict]:
     return rows
 
 
-def figure8_run(filt, seed: int) -> tuple[Log, dict]:
+def figure8_run(filt, seed: int, car: MismatchedCar = MismatchedCar()) -> tuple[Log, dict]:
     """The figure-8 emulation's filtered run with filt on noise seed ``seed``, and its summary
-    row (h against ``reference_h``; the handwheel by the filter's steering ratio)."""
-    log, _ = run_experiment(filt, seed=seed)
+    row (h against ``reference_h``; the handwheel by the filter's steering ratio). ``car``:
+    the emulated car (its sensor noise included)."""
+    log, _ = run_experiment(filt, car=car, seed=seed)
     row = summarize(log, reference_h(filt), filt.vehicle["steering_ratio"])
     row.update(run="figure8" if seed == 1 else f"figure8-seed{seed}", filter=method_of(filt.variant))
     return log, row

@@ -1,0 +1,77 @@
+"""``python -m studies.figure8_sensors [--seeds A-B]``: the figure-8 emulation with perfect
+sensors beside its noisy runs, for every filter ``sim.compare`` runs (the paper's, the
+one-step and the default look-ahead filters, each scheduled build told the car's 0.27, each
+friction-aware one reset).
+
+The emulated car is ``sim.experiment.MismatchedCar``; with clean sensors its noise is zero, so
+the run is the same on every seed and is run once. Prints per filter the clean run's verdict
+(spun, or the transitions made of five) and its intervention (``metrics.intervention_figures``:
+takeover, switches per 60 s, steering and torque roughness, as ``sim.compare``'s table), and,
+with ``--seeds``, the same figures pooled over those noise seeds (``sim.compare``'s figure-8
+column; the held-out seeds 10000-10019 take about 10 minutes). What the two columns separate:
+the intervention that answers to the drive from the one that answers to the sensors.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from slipguard.sim.compare import families, filter_variants
+from slipguard.sim.experiment import FIGURE8_TRANSITIONS, MismatchedCar
+from slipguard.sim.friction_aware import figure8_run
+from slipguard.sim.loop import SensorNoise
+from slipguard.sim.metrics import intervention_figures
+
+CLEAN_CAR = MismatchedCar(noise=SensorNoise((0.0,) * 5))
+
+
+def verdict(row: dict) -> str:
+    """"spun", or the transitions made of the script's five."""
+    return "spun" if row["spun_out"] else f"{row['transitions']} of {FIGURE8_TRANSITIONS}"
+
+
+def felt(rows: list[dict]) -> str:
+    """The runs' pooled intervention, as sim.compare prints it (roughness over unspun runs)."""
+    iv = intervention_figures([r["iv_sums"] for r in rows], [r["spun_out"] for r in rows])
+    rough = [iv["steer_roughness"], iv["torque_roughness"]]
+    shown = ", ".join(f"{v:.2f}×" if np.isfinite(v) else "–" for v in rough)
+    return f"{100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f}, {shown}"
+
+
+def seed_range(text: str) -> list[int]:
+    first, _, last = text.partition("-")
+    return list(range(int(first), int(last or first) + 1))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m studies.figure8_sensors",
+                                     description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="", help="noise seeds A-B to pool beside it")
+    parser.add_argument("--families", default="paper,one-step,look-ahead",
+                        help="sim.compare's families to run, comma-separated")
+    args = parser.parse_args(argv)
+    seeds = seed_range(args.seeds) if args.seeds else []
+    wanted = args.families.split(",")
+    t0 = time.perf_counter()
+    print("| filter | clean: verdict | clean: takeover, switches per 60 s, roughness steering, "
+          "torque |" + (f" noisy, seeds {args.seeds}: takeover, switches per 60 s, roughness "
+                        "steering, torque |" if seeds else ""))
+    print("|---|---|---|" + ("---|" if seeds else ""))
+    for fam in (f for f in families() if f.name in wanted):
+        labels = [label for label, _ in filter_variants(fam, CLEAN_CAR.mu)]
+        for k, label in enumerate(labels):
+            # filter_variants hands each run its filters afresh (the friction-aware one reset)
+            clean = figure8_run(filter_variants(fam, CLEAN_CAR.mu)[k][1], 1, CLEAN_CAR)[1]
+            cells = [label, verdict(clean), felt([clean])]
+            if seeds:
+                cells.append(felt([figure8_run(filter_variants(fam, CLEAN_CAR.mu)[k][1], seed)[1]
+                                   for seed in seeds]))
+            print("| " + " | ".join(cells) + " |", flush=True)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

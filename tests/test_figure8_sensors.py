@@ -1,0 +1,33 @@
+"""``studies.figure8_sensors``: the figure-8 emulation with perfect sensors is the same car and
+script with nothing added to what the filter measures, and the study prints a row per filter."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from slipguard.bindings.filter import SafetyFilter
+from slipguard.sim.experiment import MismatchedCar, run_experiment
+from studies.figure8_sensors import CLEAN_CAR, main
+
+
+def test_clean_car_is_the_mismatched_car_without_noise():
+    car = MismatchedCar()
+    assert (CLEAN_CAR.mu, CLEAN_CAR.h_cg, CLEAN_CAR.T_delta, CLEAN_CAR.T_tau,
+            CLEAN_CAR.tau_range) == (car.mu, car.h_cg, car.T_delta, car.T_tau, car.tau_range)
+    assert CLEAN_CAR.noise.std == (0.0,) * 5 and car.noise.std != (0.0,) * 5
+
+
+@pytest.mark.slow
+def test_clean_figure8_measures_the_true_state_and_the_study_prints_each_filter(capsys):
+    f = SafetyFilter()
+    clean, _ = run_experiment(f, car=CLEAN_CAR, seed=10000)
+    assert np.array_equal(clean.x_meas[:, :3], clean.x[:, :3])  # exact: nothing added
+    noisy, _ = run_experiment(f, seed=10000)
+    assert not np.allclose(noisy.x_meas[:, :3], noisy.x[:, :3])
+    main(["--families", "look-ahead"])
+    rows = [line for line in capsys.readouterr().out.splitlines()
+            if re.match(r"^\| look-ahead(-told|-fa)? \|", line)]
+    assert len(rows) == 3
+    assert all(re.search(r"\| (spun|\d of 5) \| \d+\.\d %, \d+, ", row) for row in rows)
