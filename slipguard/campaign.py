@@ -448,6 +448,10 @@ def _rate(k: int, n: int) -> dict:
             "wilson95": [lo, hi]}
 
 
+# a blend-law build and the same build with [backup] law = "switch" (the campaign's names)
+SWITCH_OF = {"fixed": "fixed-switch", "friction-aware": "friction-aware-switch"}
+
+
 def drift_reference(names) -> str:
     """The filter whose drift time the others are held against: the switch law
     (``fixed-switch``) when it ran, else the one-step filter (``one-step``) when it ran, else
@@ -486,6 +490,15 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
                                         if both else float("nan"))
         unspun = [r[f"{name}_drift_s"] for r in results if not r[f"{name}_spun"]]
         row["unspun_drift_s"] = float(np.mean(unspun)) if unspun else float("nan")
+        switch = SWITCH_OF.get(name)
+        if switch in names:  # the intervention issue's yardstick: its switch law, paired
+            both = [r for r in results if not r[f"{name}_spun"] and not r[f"{switch}_spun"]]
+            row["switch_drift"] = {
+                "reference": switch, "episodes": len(both),
+                "drift_s": float(np.mean([r[f"{name}_drift_s"] for r in both])) if both
+                else float("nan"),
+                "reference_drift_s": float(np.mean([r[f"{switch}_drift_s"] for r in both]))
+                if both else float("nan")}
         if f"{name}_iv_live_steps" in results[0]:
             row["intervention"] = intervention_figures(
                 [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
@@ -496,6 +509,10 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
 
 # the friction-aware filter's targets on the held-out episodes (docs/results.md, "Robustness campaign")
 TARGET_CONSTANT, TARGET_BIN, TARGET_DROP, TARGET_DRIFT = 0.02, 0.05, 0.05, 0.8
+# the intervention issue's campaign targets (docs/results.md, "Robustness campaign"): takeover
+# share, switches per second, steering roughness, and drift against the same build with the
+# switch law (the default when the issue was filed) on the episodes both keep
+TARGET_TAKEOVER, TARGET_SWITCHES, TARGET_ROUGHNESS, TARGET_DRIFT_VS_SWITCH = 0.02, 1.0, 3.0, 0.95
 
 
 def targets(tables: dict[str, dict]) -> dict:
@@ -523,6 +540,51 @@ def targets(tables: dict[str, dict]) -> dict:
             row["drop_saved"] = [f["saved"]["rate"], f["saved"]["rate"] <= TARGET_DROP]
         out[name] = row
     return out
+
+
+def intervention_targets(tables: dict[str, dict]) -> dict:
+    """Per set and filter (those with intervention figures, the driver's aside): the
+    intervention issue's campaign targets, met or not, with the numbers; the drift against
+    the switch law where that build ran beside it."""
+    out = {}
+    for set_name, t in tables.items():
+        for name, f in t["filters"].items():
+            iv = f.get("intervention")
+            if iv is None or name == "driver":
+                continue
+            row = {"takeover": [iv["takeover"], bool(iv["takeover"] <= TARGET_TAKEOVER)],
+                   "switches": [iv["switches_per_s"],
+                                bool(iv["switches_per_s"] <= TARGET_SWITCHES)],
+                   "steer_roughness": [iv["steer_roughness"],
+                                       bool(iv["steer_roughness"] <= TARGET_ROUGHNESS)]}
+            sw = f.get("switch_drift")
+            if sw and sw["reference_drift_s"] > 0:
+                ratio = sw["drift_s"] / sw["reference_drift_s"]
+                row["drift_vs_switch"] = [ratio, bool(ratio >= TARGET_DRIFT_VS_SWITCH)]
+            out.setdefault(set_name, {})[name] = row
+    return out
+
+
+def intervention_targets_markdown(tables: dict[str, dict]) -> str:
+    keys = ("takeover", "switches", "steer_roughness", "drift_vs_switch")
+    heads = (f"takeover ≤ {100 * TARGET_TAKEOVER:.0f} %", f"switches ≤ {TARGET_SWITCHES:g} /s",
+             f"steering roughness ≤ {TARGET_ROUGHNESS:g}×",
+             f"drift ≥ {100 * TARGET_DRIFT_VS_SWITCH:.0f} % of its switch law's")
+    lines = ["| set | filter | " + " | ".join(heads) + " |", "|---|---|" + "---|" * len(keys)]
+    for set_name, rows in intervention_targets(tables).items():
+        for name, row in rows.items():
+            cells = []
+            for k in keys:
+                if k not in row:
+                    cells.append("–")
+                    continue
+                value, ok = row[k]
+                shown = (f"{100 * value:.1f} %" if k == "takeover" else
+                         f"{value:.2f} /s" if k == "switches" else
+                         f"{value:.2f}×" if k == "steer_roughness" else f"{100 * value:.0f} %")
+                cells.append(f"{shown} {'met' if ok else 'missed'}")
+            lines.append(f"| {set_name} | {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _pct(c: dict) -> str:
@@ -627,14 +689,15 @@ def run_sets(sets, episodes: dict[str, int], seed: int, filters, executor: str =
                         else summary_table(results))
     wall = time.perf_counter() - t0
     text = (markdown(tables) + "\n\n" + intervention_markdown(tables) + "\n\n"
-            + targets_markdown(tables)
+            + targets_markdown(tables) + "\n\n" + intervention_targets_markdown(tables)
             + f"\n\n{' + '.join(f'{episodes[s]} {s}' for s in sets)} episodes, seed {seed}"
               + (f", vehicle {vehicle_file}" if vehicle_file else "") + f", {plant} plant, "
               f"{sensors} sensors, {executor} ({workers} workers): {wall:.0f} s wall time\n")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "campaign-summary.json").write_text(json.dumps(
-            {"tables": tables, "targets": targets(tables), "seed": seed, "wall_s": wall,
+            {"tables": tables, "targets": targets(tables),
+             "intervention_targets": intervention_targets(tables), "seed": seed, "wall_s": wall,
              "vehicle_file": vehicle_file, "plant": plant, "sensors": sensors},
             indent=1) + "\n")
         (out / "campaign-summary.md").write_text(text)

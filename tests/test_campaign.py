@@ -10,9 +10,11 @@ import pytest
 from slipguard.bindings.filter import SafetyFilter
 from slipguard.campaign import (MU_RATIO_BINS, available_filters, canonical, named_filter,
                                 bin_of, campaign_filter, draw_episode, episode_log,
-                                episode_plant, run_campaign, run_episode, sensed,
-                                summary_table, targets)
+                                episode_plant, intervention_targets,
+                                intervention_targets_markdown, run_campaign, run_episode,
+                                sensed, summary_table, targets)
 from slipguard.cli import build_parser
+from slipguard.sim.metrics import INTERVENTION_SUMS
 from slipguard.sim.loop import SPIN_BETA
 from slipguard.sim.oracle import oracle_run, oracle_saves
 from slipguard.sim.plant import PLANT_DT, Plant
@@ -72,6 +74,38 @@ def test_summary_counts(serial):
         assert sum(b["of"] for b in row["saved_by_mu_ratio"].values()) == saved  # exact: integer
         assert sum(b["spun"] for b in row["saved_by_mu_ratio"].values()) == row["saved"]["spun"]
     assert table["filters"]["driver"]["all"]["spun"] >= 1  # the random drivers are aggressive
+
+
+def _episode(k: int, spun: dict[str, bool], drift: dict[str, float], takeover: int) -> dict:
+    """A made-up episode row with the keys summary_table reads, 100 live steps per filter."""
+    row = {"index": k, "oracle_saved": True, "mu_ratio": 1.0}
+    for name in spun:
+        row.update({f"{name}_spun": spun[name], f"{name}_drift_s": drift[name]})
+        sums = {key: 0.0 for key in INTERVENTION_SUMS}
+        sums.update(live_steps=100, takeover_steps=takeover if name == "fixed" else 0,
+                    live_s=0.5)
+        row.update({f"{name}_iv_{key}": value for key, value in sums.items()})
+    return row
+
+
+def test_intervention_targets_pair_the_switch_law_on_the_episodes_both_keep():
+    """The intervention issue's targets as the campaign prints them: the takeover share and
+    the drift against the same build's switch law over the episodes neither spins."""
+    # (fixed spun, its switch law spun, fixed's drift s, the switch law's) per episode
+    draws = [(False, False, 2.0, 4.0), (False, True, 9.0, 0.0), (True, False, 0.0, 9.0),
+             (False, False, 4.0, 4.0)]
+    eps = [_episode(k, {"fixed": a, "fixed-switch": b}, {"fixed": da, "fixed-switch": db}, 1)
+           for k, (a, b, da, db) in enumerate(draws)]
+    table = summary_table(eps)
+    sw = table["filters"]["fixed"]["switch_drift"]
+    assert (sw["reference"], sw["episodes"]) == ("fixed-switch", 2)  # exact: episodes 0, 3
+    assert (sw["drift_s"], sw["reference_drift_s"]) == pytest.approx((3.0, 4.0), rel=1e-12)
+    rows = intervention_targets({"constant": table})["constant"]
+    assert rows["fixed"]["drift_vs_switch"] == [pytest.approx(0.75, rel=1e-12), False]
+    assert rows["fixed"]["takeover"] == [pytest.approx(0.01, rel=1e-12), True]  # 4 of 400
+    assert "drift_vs_switch" not in rows["fixed-switch"]  # it is the yardstick
+    text = intervention_targets_markdown({"constant": table})
+    assert "| constant | fixed | 1.0 % met |" in text and "75 % missed" in text
 
 
 @pytest.mark.slow
