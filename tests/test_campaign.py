@@ -101,8 +101,10 @@ def test_intervention_targets_pair_the_switch_law_on_the_episodes_both_keep():
     assert (sw["reference"], sw["episodes"]) == ("fixed-switch", 2)  # exact: episodes 0, 3
     assert (sw["drift_s"], sw["reference_drift_s"]) == pytest.approx((3.0, 4.0), rel=1e-12)
     rows = intervention_targets({"constant": table})["constant"]
-    assert rows["fixed"]["drift_vs_switch"] == [pytest.approx(0.75, rel=1e-12), False]
-    assert rows["fixed"]["takeover"] == [pytest.approx(0.01, rel=1e-12), True]  # 4 of 400
+    ratio, met = rows["fixed"]["drift_vs_switch"]
+    assert ratio == pytest.approx(0.75, rel=1e-12) and not met
+    share, met = rows["fixed"]["takeover"]
+    assert share == pytest.approx(0.01, rel=1e-12) and met  # 4 of 400 steps
     assert "drift_vs_switch" not in rows["fixed-switch"]  # it is the yardstick
     text = intervention_targets_markdown({"constant": table})
     assert "| constant | fixed | 1.0 % met |" in text and "75 % missed" in text
@@ -264,19 +266,21 @@ def test_clean_sensors_are_the_same_episode_measured_exactly(car):
     ep = draw_episode(f, SEED, 3, "drop")
     clean = sensed(ep, "clean")
     assert (clean.x0, clean.phases, clean.plant, clean.t_drop, clean.mu_after) == (
-        ep.x0, ep.phases, ep.plant, ep.t_drop, ep.mu_after)  # exact: the same draw
-    assert (clean.bias, clean.latency, clean.noise.std) == ((0.0, 0.0, 0.0), 0, (0.0,) * 5)
+        ep.x0, ep.phases, ep.plant, ep.t_drop, ep.mu_after)  # exact: pass-through (the draw)
+    assert (clean.bias, clean.latency, clean.noise.std) == (
+        (0.0, 0.0, 0.0), 0, (0.0,) * 5)  # exact: structural-zero (the clean constants)
     assert sensed(ep, "noisy") is ep
     with pytest.raises(ValueError, match="sensors"):
         sensed(ep, "quiet")
     # r, beta, V as the car has them (delta and tau are the host's commands, as in every run:
     # actuator_state="command")
     log = episode_log("fixed", SEED, 3, "drop", sensors="clean")
-    assert np.array_equal(log.x_meas[:, :3], log.x[:, :3])  # exact: nothing added
+    assert np.array_equal(log.x_meas[:, :3], log.x[:, :3])  # exact: pass-through (no noise)
     noisy = episode_log("fixed", SEED, 3, "drop")
     assert not np.allclose(noisy.x_meas[:, :3], noisy.x[:, :3])
     row = run_episode(SEED, 3, "drop", ("fixed",), sensors="clean")
-    assert (row["bias_r"], row["bias_beta"], row["latency"]) == (0.0, 0.0, 0)
+    assert (row["bias_r"], row["bias_beta"],
+            row["latency"]) == (0.0, 0.0, 0)  # exact: structural-zero
     args = build_parser().parse_args(["campaign", "--sensors", "clean"])
     assert args.sensors == "clean"
 

@@ -15,15 +15,17 @@ from studies.figure8_sensors import CLEAN_CAR, main
 def test_clean_car_is_the_mismatched_car_without_noise():
     car = MismatchedCar()
     assert (CLEAN_CAR.mu, CLEAN_CAR.h_cg, CLEAN_CAR.T_delta, CLEAN_CAR.T_tau,
-            CLEAN_CAR.tau_range) == (car.mu, car.h_cg, car.T_delta, car.T_tau, car.tau_range)
-    assert CLEAN_CAR.noise.std == (0.0,) * 5 and car.noise.std != (0.0,) * 5
+            CLEAN_CAR.tau_range) == (car.mu, car.h_cg, car.T_delta,  # exact: parsed
+                                     car.T_tau, car.tau_range)
+    assert CLEAN_CAR.noise.std == (0.0,) * 5  # exact: structural-zero (no noise)
+    assert car.noise.std != (0.0,) * 5  # exact: parsed (the figure-8's noise)
 
 
 @pytest.mark.slow
 def test_clean_figure8_measures_the_true_state_and_the_study_prints_each_filter(capsys):
     f = SafetyFilter()
     clean, _ = run_experiment(f, car=CLEAN_CAR, seed=10000)
-    assert np.array_equal(clean.x_meas[:, :3], clean.x[:, :3])  # exact: nothing added
+    assert np.array_equal(clean.x_meas[:, :3], clean.x[:, :3])  # exact: pass-through
     noisy, _ = run_experiment(f, seed=10000)
     assert not np.allclose(noisy.x_meas[:, :3], noisy.x[:, :3])
     main(["--families", "look-ahead"])
