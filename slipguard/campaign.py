@@ -25,6 +25,9 @@ same car, driver, noise, bias and latency:
   ``friction-aware-hold:R`` (``:R:W``): the same with ``[backup] hold_release = R`` (and
   ``hold_band = W``; 200 = 1/dt with no band: no hold, the stateless blend law);
 - ``blend:S:E``: the default vehicle file with ``[backup] blend_start = S``, ``blend_end = E``;
+- ``smoothed:TAU:BASE`` (BASE ``fixed`` or ``friction-aware``): that filter behind a host that
+  low-passes r, beta, V with time constant TAU s (``sim.sensors.Smoothed``), for weighing a
+  pre-filter's noise cut against its lag;
 - ``torque:S``, ``friction-aware-torque:S``: the default vehicle file whose torque box tops at
   S of the rear friction limit (``[filter] tau_share``), fixed and friction-aware;
 - ``stages:N[:ED[:ER[:ET]]]``, ``friction-aware-stages:...``: the default vehicle file whose
@@ -80,7 +83,7 @@ from .sim.oracle import oracle_run
 from .sim.plant import PLANT_DT
 from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
-from .sim.sensors import SensorPath
+from .sim.sensors import SensorPath, Smoothed
 from .sim.variants import (blend_variant, hold_variant, margin_folder, margin_variant,
                            rollout_variant, switch_variant, torque_share_variant)
 from .stats import wilson
@@ -215,6 +218,12 @@ def named_filter(name: str, vehicle_file: str | None = None):
         elif name.startswith("friction-aware-hold:"):
             _NAMED[name] = FrictionAwareFilter.from_config(
                 hold_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
+        elif name.startswith("smoothed:"):  # smoothed:TAU:BASE, BASE fixed or friction-aware
+            _, tau, base = name.split(":", 2)
+            if base not in ("fixed", "friction-aware"):
+                raise ValueError(f"{name!r}: smoothed:TAU:BASE takes fixed or friction-aware")
+            _NAMED[name] = Smoothed(named_filter(base)[0] if base == "fixed"
+                                    else FrictionAwareFilter(), float(tau))
         elif name.startswith("fixed:"):
             _NAMED[name] = campaign_filter(margin_variant(float(name[6:]), margin_folder()))
         elif rest == "sched-true" or rest.startswith(("sched-", "sched:")):
@@ -226,7 +235,7 @@ def named_filter(name: str, vehicle_file: str | None = None):
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
                              "stages:N[:ED[:ER[:ET[:P]]]], "
                              "friction-aware-stages:..., torque:S, friction-aware-torque:S, "
-                             "friction-aware-hold:R[:W], "
+                             "friction-aware-hold:R[:W], smoothed:TAU:BASE, "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "
                              "sched-true, sched-MU or friction-aware")

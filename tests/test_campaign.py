@@ -18,7 +18,7 @@ from slipguard.sim.metrics import INTERVENTION_SUMS
 from slipguard.sim.loop import SPIN_BETA
 from slipguard.sim.oracle import oracle_run, oracle_saves
 from slipguard.sim.plant import PLANT_DT, Plant
-from slipguard.sim.sensors import SensorPath
+from slipguard.sim.sensors import SensorPath, Smoothed
 from slipguard.stats import wilson
 from slipguard.symbolic.plant import PlantParams
 from slipguard.vehicles.config import load_vehicle
@@ -229,6 +229,36 @@ class _Recorder:
     def step(self, x, u_des, **kw):
         self.seen.append((np.array(x), kw))
         return np.asarray(u_des), None
+
+
+def test_smoothed_measurements_are_a_first_order_lag():
+    """``smoothed:TAU:BASE``: r, beta, V after x_hat += dt / (tau + dt) (x - x_hat), started at
+    the first measurement; delta, tau and the keywords as given; reset restarts; tau = 0
+    hands the measurement through."""
+    inner = _Recorder()
+    smooth = Smoothed(inner, 0.02)
+    gain = PLANT_DT / (0.02 + PLANT_DT)
+    meas = [np.array([0.1 * k, -0.02 * k, 7.0 + k, 0.01 * k, 50.0 * k]) for k in range(5)]
+    for m in meas:
+        smooth.step(m, np.zeros(2), mu=0.3)
+    want = meas[0][:3].copy()
+    for k, (seen, kw) in enumerate(inner.seen):
+        if k:
+            want = want + gain * (meas[k][:3] - want)
+        assert seen[:3] == pytest.approx(want, rel=1e-15, abs=1e-15)
+        assert np.array_equal(seen[3:], meas[k][3:]) and kw == {"mu": 0.3}  # exact: pass-through
+    smooth.reset()
+    smooth.step(meas[4], np.zeros(2))
+    assert np.array_equal(inner.seen[-1][0], meas[4])  # exact: pass-through (restarted)
+    through = _Recorder()
+    unsmoothed = Smoothed(through, 0.0)
+    for m in meas:
+        unsmoothed.step(m, np.zeros(2))
+    assert all(np.array_equal(a, m) for (a, _), m in zip(through.seen, meas))  # exact: pass-through
+    with pytest.raises(ValueError, match="tau"):
+        Smoothed(inner, -0.01)
+    with pytest.raises(ValueError, match="smoothed"):
+        named_filter("smoothed:0.02:one-step")
 
 
 @pytest.mark.parametrize("latency", [1, 2])

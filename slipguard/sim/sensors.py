@@ -40,3 +40,38 @@ class SensorPath:
         if self.record:
             self.seen.append(x)
         return self.filt.step(x, u_des, **kw)
+
+
+class Smoothed:
+    """A host that low-passes its measurements before the filter: each ``step(x, u_des, **kw)``
+    hands the inner filter r, beta, V after a first-order lag of time constant ``tau`` [s] at
+    the filter's period (x_hat += dt / (tau + dt) * (x - x_hat), started at the first
+    measurement), and delta, tau as given. ``reset`` restarts it (and the inner filter, if it
+    has a state). For weighing a pre-filter against the noise it removes and the lag it adds."""
+
+    def __init__(self, filt, tau: float):
+        if not tau >= 0.0:
+            raise ValueError(f"tau is a time constant >= 0 s, not {tau}")
+        self.filt, self.tau = filt, float(tau)
+        self.gain = filt.dt / (self.tau + filt.dt)
+        self._x_hat: np.ndarray | None = None
+
+    @property
+    def dt(self) -> float:
+        return self.filt.dt
+
+    def __getattr__(self, name):  # everything else (vehicle, limits, ...) is the inner filter's
+        return getattr(self.__dict__["filt"], name)
+
+    def reset(self) -> None:
+        self._x_hat = None
+        if hasattr(self.filt, "reset"):
+            self.filt.reset()
+
+    def step(self, x, u_des, **kw):
+        x = np.asarray(x, float)
+        if self._x_hat is None or not np.all(np.isfinite(self._x_hat)) or self.tau == 0.0:
+            self._x_hat = x[:3].copy()  # (tau = 0: the measurement itself, bit for bit)
+        else:
+            self._x_hat = self._x_hat + self.gain * (x[:3] - self._x_hat)
+        return self.filt.step(np.concatenate([self._x_hat, x[3:5]]), u_des, **kw)
