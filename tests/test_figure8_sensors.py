@@ -33,3 +33,12 @@ def test_clean_figure8_measures_the_true_state_and_the_study_prints_each_filter(
             if re.match(r"^\| look-ahead(-told|-fa)? \|", line)]
     assert len(rows) == 3
     assert all(re.search(r"\| (spun|\d of 5) \| \d+\.\d %, \d+, ", row) for row in rows)
+
+
+@pytest.mark.slow
+def test_the_study_behind_a_smoothing_host_on_a_noisy_seed(capsys):
+    main(["--families", "look-ahead", "--smooth", "0.02", "--seeds", "10000-10000"])
+    rows = [line for line in capsys.readouterr().out.splitlines()
+            if line.startswith("| look-ahead")]
+    assert len(rows) == 3 and all("(smoothed 0.02 s)" in row for row in rows)
+    assert all(re.search(r"\| [01] of 1, [01] spun; \d+\.\d %, \d+, ", row) for row in rows)
