@@ -580,20 +580,27 @@ def intervention_targets_markdown(tables: dict[str, dict]) -> str:
              f"steering roughness ≤ {TARGET_ROUGHNESS:g}×",
              f"drift ≥ {100 * TARGET_DRIFT_VS_SWITCH:.0f} % of its switch law's")
     lines = ["| set | filter | " + " | ".join(heads) + " |", "|---|---|" + "---|" * len(keys)]
+    shown = {"takeover": lambda v: f"{100 * v:.1f} %", "switches": lambda v: f"{v:.2f} /s",
+             "steer_roughness": lambda v: f"{v:.2f}×",
+             "drift_vs_switch": lambda v: f"{100 * v:.0f} %"}
     for set_name, rows in intervention_targets(tables).items():
         for name, row in rows.items():
-            cells = []
-            for k in keys:
-                if k not in row:
-                    cells.append("–")
-                    continue
-                value, ok = row[k]
-                shown = (f"{100 * value:.1f} %" if k == "takeover" else
-                         f"{value:.2f} /s" if k == "switches" else
-                         f"{value:.2f}×" if k == "steer_roughness" else f"{100 * value:.0f} %")
-                cells.append(f"{shown} {'met' if ok else 'missed'}")
-            lines.append(f"| {set_name} | {name} | " + " | ".join(cells) + " |")
+            lines.append(f"| {set_name} | {name} | " + " | ".join(_target_cells(row, keys, shown))
+                         + " |")
     return "\n".join(lines)
+
+
+def _target_cells(row: dict, keys, shown: dict) -> list[str]:
+    """A targets row's cells: each key's value as ``shown[key]`` writes it, and met or missed
+    ("–" where the row has no such target)."""
+    cells = []
+    for k in keys:
+        if k not in row:
+            cells.append("–")
+            continue
+        value, ok = row[k]
+        cells.append(f"{shown[k](value)} {'met' if ok else 'missed'}")
+    return cells
 
 
 def _pct(c: dict) -> str:
@@ -643,16 +650,10 @@ def targets_markdown(tables: dict[str, dict]) -> str:
     heads = ("constant ≤ 2 %", "worst bin ≤ 5 %", "drop ≤ 5 %", "driver alone spins most",
              f"drift ≥ 80 % of {next(iter(tables.values()))['drift_reference']}'s")
     lines = ["| filter | " + " | ".join(heads) + " |", "|---|" + "---|" * len(keys)]
+    shown = {k: (lambda v: f"{v:.2f}×") if k == "drift_vs_reference"
+             else (lambda v: f"{100 * v:.1f} %") for k in keys}
     for name, row in rows.items():
-        cells = []
-        for k in keys:
-            if k not in row:
-                cells.append("–")
-                continue
-            value, ok = row[k]
-            shown = f"{value:.2f}×" if k == "drift_vs_reference" else f"{100 * value:.1f} %"
-            cells.append(f"{shown} {'met' if ok else 'missed'}")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(_target_cells(row, keys, shown)) + " |")
     return "\n".join(lines)
 
 
