@@ -1,5 +1,6 @@
 """What a production filter's sensor path adds to the simulator's noise: a constant bias per
-episode and a few ticks of latency, applied to the measurement the filter sees."""
+episode and a few ticks of latency, applied to the measurement the filter sees (``SensorPath``);
+and a host that low-passes its measurements before the filter (``Smoothed``)."""
 from __future__ import annotations
 
 from collections import deque
@@ -61,7 +62,10 @@ class Smoothed:
         return self.filt.dt
 
     def __getattr__(self, name):  # everything else (vehicle, limits, ...) is the inner filter's
-        return getattr(self.__dict__["filt"], name)
+        filt = self.__dict__.get("filt")
+        if filt is None:  # (before __init__ has run, e.g. while unpickling)
+            raise AttributeError(name)
+        return getattr(filt, name)
 
     def reset(self) -> None:
         self._x_hat = None
