@@ -302,12 +302,16 @@ def draw_episode(f, seed: int, index: int, set: str = "constant") -> Episode:
     return Episode(set, index, x0, phases, plant, noise, bias, latency, ratio, t_drop, mu_after)
 
 
+def _checked_sensors(sensors: str) -> str:
+    if sensors not in SENSORS:
+        raise ValueError(f"sensors must be one of {SENSORS}, not {sensors!r}")
+    return sensors
+
+
 def sensed(ep: Episode, sensors: str = "noisy") -> Episode:
     """The episode as the filters measure it (``SENSORS``): as drawn, or with no noise, bias
     or latency ("clean"; everything else the same draw)."""
-    if sensors not in SENSORS:
-        raise ValueError(f"sensors must be one of {SENSORS}, not {sensors!r}")
-    if sensors == "noisy":
+    if _checked_sensors(sensors) == "noisy":
         return ep
     return replace(ep, noise=SensorNoise((0.0,) * 5), bias=(0.0, 0.0, 0.0), latency=0)
 
@@ -408,8 +412,7 @@ def run_campaign(n: int, seed: int = 0, set: str = "constant",
                  sensors: str = "noisy") -> list[dict]:
     """n episodes of one set; executor 'serial', 'process', or a Dask scheduler address;
     ``plant`` the simulated car's kind; ``sensors`` what the filters measure (``sensed``)."""
-    if sensors not in SENSORS:
-        raise ValueError(f"sensors must be one of {SENSORS}, not {sensors!r}")
+    _checked_sensors(sensors)  # before any worker starts
     filters = tuple(canonical(name) for name in filters)
     car_for(plant, _campaign_car(vehicle_file))  # a bad kind or a missing section fails here
     _campaign_car(vehicle_file)
@@ -471,6 +474,16 @@ def drift_reference(names) -> str:
     return "fixed"
 
 
+def _paired_drift(results: list[dict], name: str, other: str) -> tuple[int, float, float]:
+    """(episodes, name's mean drift s, other's) over the episodes neither filter spins (NaN
+    drifts where there are none)."""
+    both = [r for r in results if not r[f"{name}_spun"] and not r[f"{other}_spun"]]
+    if not both:
+        return 0, float("nan"), float("nan")
+    return (len(both), float(np.mean([r[f"{name}_drift_s"] for r in both])),
+            float(np.mean([r[f"{other}_drift_s"] for r in both])))
+
+
 def summary_table(results: list[dict], reference: str | None = None) -> dict:
     """Per filter: spins among the oracle-saved and among all episodes (Wilson intervals), by
     friction bin (oracle-saved), and the mean drift time over the episodes neither it nor the
@@ -489,25 +502,15 @@ def summary_table(results: list[dict], reference: str | None = None) -> dict:
             row["saved_by_mu_ratio"][label] = _rate(sum(r[f"{name}_spun"] for r in sel),
                                                     len(sel))
         if f"{reference}_spun" in results[0]:
-            both = [r for r in results
-                    if not r[f"{name}_spun"] and not r[f"{reference}_spun"]]
-            row["drift_episodes"] = len(both)
-            row["drift_s"] = (float(np.mean([r[f"{name}_drift_s"] for r in both]))
-                              if both else float("nan"))
-            row["reference_drift_s"] = (float(np.mean([r[f"{reference}_drift_s"]
-                                                       for r in both]))
-                                        if both else float("nan"))
+            row["drift_episodes"], row["drift_s"], row["reference_drift_s"] = _paired_drift(
+                results, name, reference)
         unspun = [r[f"{name}_drift_s"] for r in results if not r[f"{name}_spun"]]
         row["unspun_drift_s"] = float(np.mean(unspun)) if unspun else float("nan")
         switch = SWITCH_OF.get(name)
         if switch in names:  # the intervention issue's yardstick: its switch law, paired
-            both = [r for r in results if not r[f"{name}_spun"] and not r[f"{switch}_spun"]]
-            row["switch_drift"] = {
-                "reference": switch, "episodes": len(both),
-                "drift_s": float(np.mean([r[f"{name}_drift_s"] for r in both])) if both
-                else float("nan"),
-                "reference_drift_s": float(np.mean([r[f"{switch}_drift_s"] for r in both]))
-                if both else float("nan")}
+            episodes, drift, switch_drift = _paired_drift(results, name, switch)
+            row["switch_drift"] = {"reference": switch, "episodes": episodes,
+                                   "drift_s": drift, "reference_drift_s": switch_drift}
         if f"{name}_iv_live_steps" in results[0]:
             row["intervention"] = intervention_figures(
                 [{k: r[f"{name}_iv_{k}"] for k in INTERVENTION_SUMS} for r in results],
