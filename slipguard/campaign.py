@@ -76,7 +76,7 @@ from .bindings.library import committed
 from .bindings.friction_aware import FrictionAwareFilter
 from .bindings.scheduled import ScheduledFilter
 from .sim.driver import PAPER_DRIVER, phased_ask
-from .sim.loop import SPIN_BETA, SensorNoise, simulate
+from .sim.loop import NO_NOISE, SPIN_BETA, SensorNoise, simulate
 from .sim.metrics import DRIFT_BETA, INTERVENTION_SUMS, intervention_figures, intervention_sums
 from .sim.policy import RecoveryPolicy
 from .sim.oracle import oracle_run
@@ -313,7 +313,7 @@ def sensed(ep: Episode, sensors: str = "noisy") -> Episode:
     or latency ("clean"; everything else the same draw)."""
     if _checked_sensors(sensors) == "noisy":
         return ep
-    return replace(ep, noise=SensorNoise((0.0,) * 5), bias=(0.0, 0.0, 0.0), latency=0)
+    return replace(ep, noise=NO_NOISE, bias=(0.0, 0.0, 0.0), latency=0)
 
 
 def episode_plant(vehicle, ep: Episode, kind: str = "single-track", car=None):

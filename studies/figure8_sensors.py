@@ -20,14 +20,14 @@ import time
 
 import numpy as np
 
-from slipguard.sim.compare import families, filter_variants
+from slipguard.sim.compare import families, filter_variants, seed_range
 from slipguard.sim.experiment import FIGURE8_TRANSITIONS, MismatchedCar
 from slipguard.sim.friction_aware import figure8_run
-from slipguard.sim.loop import SensorNoise
+from slipguard.sim.loop import NO_NOISE
 from slipguard.sim.metrics import intervention_figures
 from slipguard.sim.sensors import Smoothed
 
-CLEAN_CAR = MismatchedCar(noise=SensorNoise((0.0,) * 5))
+CLEAN_CAR = MismatchedCar(noise=NO_NOISE)
 
 
 def verdict(row: dict) -> str:
@@ -41,11 +41,6 @@ def felt(rows: list[dict]) -> str:
     rough = [iv["steer_roughness"], iv["torque_roughness"]]
     shown = ", ".join(f"{v:.2f}×" if np.isfinite(v) else "–" for v in rough)
     return f"{100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f}, {shown}"
-
-
-def seed_range(text: str) -> list[int]:
-    first, _, last = text.partition("-")
-    return list(range(int(first), int(last or first) + 1))
 
 
 def main(argv: list[str] | None = None) -> None:

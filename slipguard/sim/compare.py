@@ -193,6 +193,12 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
     return lines
 
 
+def seed_range(text: str) -> list[int]:
+    """The seeds of "A-B" (both ends included), or of "A" alone."""
+    first, _, last = text.partition("-")
+    return list(range(int(first), int(last or first) + 1))
+
+
 def main(argv=None) -> None:
     """``python -m slipguard.sim.compare [--switch] [--seeds A-B]``: the table, printed
     (``--switch``: the switch law beside the default's blend law)."""
@@ -200,8 +206,8 @@ def main(argv=None) -> None:
     ap.add_argument("--switch", action="store_true")
     ap.add_argument("--seeds", default="10000-10009", help="figure-8 noise seeds, A-B")
     args = ap.parse_args(argv)
-    lo, hi = (int(v) for v in args.seeds.split("-"))
-    print("\n".join(summary_lines(compare(range(lo, hi + 1), args.switch, progress=True))))
+    print("\n".join(summary_lines(compare(seed_range(args.seeds), args.switch,
+                                           progress=True))))
 
 
 if __name__ == "__main__":

@@ -29,6 +29,9 @@ class SensorNoise:
     std: tuple[float, float, float, float, float] = (0.01, 0.005, 0.05, 0.002, 5.0)
 
 
+NO_NOISE = SensorNoise((0.0,) * 5)  # perfect sensors: the true state, every tick
+
+
 @dataclass
 class Log:
     """One run at the control rate (arrays of length n)."""
