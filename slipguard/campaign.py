@@ -33,6 +33,9 @@ same car, driver, noise, bias and latency:
 - ``stages:N[:ED[:ER[:ET]]]``, ``friction-aware-stages:...``: the default vehicle file whose
   rollout takes N RK4 stages (and ``[backup] eps_delta = ED``, ``eps_r = ER``, ``eps_tau =
   ET``), fixed and friction-aware, for weighing a cheaper rollout;
+- ``horizon:T:N``, ``friction-aware-horizon:T:N``: the default vehicle file whose rollout
+  looks T s ahead in N RK4 stages, fixed and friction-aware, for weighing the look-ahead's
+  length (and for running a previous default's beside today's);
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
 - ``one-step``, ``one-step-sched-true``, ``one-step-sched-MU``, ``one-step-friction-aware``: the
@@ -84,8 +87,9 @@ from .sim.plant import PLANT_DT
 from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath, Smoothed
-from .sim.variants import (blend_variant, hold_variant, margin_folder, margin_variant,
-                           rollout_variant, switch_variant, torque_share_variant)
+from .sim.variants import (blend_variant, hold_variant, horizon_variant, margin_folder,
+                           margin_variant, rollout_variant, switch_variant,
+                           torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
@@ -207,6 +211,11 @@ def named_filter(name: str, vehicle_file: str | None = None):
             _NAMED[name] = campaign_filter(blend_variant(start, end, margin_folder()))
         elif name.startswith("stages:"):
             _NAMED[name] = campaign_filter(rollout_variant(name, margin_folder()))
+        elif name.startswith("horizon:"):
+            _NAMED[name] = campaign_filter(horizon_variant(name, margin_folder()))
+        elif name.startswith("friction-aware-horizon:"):
+            _NAMED[name] = FrictionAwareFilter.from_config(
+                horizon_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
         elif name.startswith("friction-aware-stages:"):
             _NAMED[name] = FrictionAwareFilter.from_config(
                 rollout_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
@@ -234,7 +243,8 @@ def named_filter(name: str, vehicle_file: str | None = None):
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
                              "stages:N[:ED[:ER[:ET[:P]]]], "
-                             "friction-aware-stages:..., torque:S, friction-aware-torque:S, "
+                             "friction-aware-stages:..., horizon:T:N, friction-aware-horizon:T:N, "
+                             "torque:S, friction-aware-torque:S, "
                              "friction-aware-hold:R[:W], smoothed:TAU:BASE, "
                              "fixed-switch, friction-aware-switch, sched-true, "
                              "sched-MU, friction-aware, one-step, and one-step- before "

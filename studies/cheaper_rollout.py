@@ -1,13 +1,14 @@
-"""``python -m studies.cheaper_rollout [stages:N[:ED[:ER[:ET[:P]]]] ...]``: what a cheaper rollout
-of the look-ahead barrier costs and gives back, on tuning data only. ``--modes``: why the RK4 step
-cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on them), and the
-committed barrier's smoothness on gentle states by speed.
+"""``python -m studies.cheaper_rollout [stages:N[:ED[:ER[:ET[:P]]]] | horizon:T:N ...]``: what a
+cheaper rollout of the look-ahead barrier costs and gives back, on tuning data only. ``--modes``:
+why the RK4 step cannot simply grow (the rollout's fast closed-loop modes and RK4's gain on
+them), and the committed barrier's smoothness on gentle states by speed.
 
-Each variant is the default vehicle file with ``[backup] stages = N`` (the 1.5 s horizon kept,
-so the RK4 step grows to 1.5/N s) and, where given, the policy's other smoothings ``eps_delta``
-= ED, ``eps_r`` = ER, ``eps_tau`` = ET and ``sign_power`` = P
-(``slipguard.sim.variants.rollout_variant``; the campaign's filter names are the same). For
-the committed default and each variant it prints:
+Each ``stages:`` variant is the default vehicle file with ``[backup] stages = N`` (the file's
+horizon kept, so the RK4 step grows to horizon/N s) and, where given, the policy's other
+smoothings ``eps_delta`` = ED, ``eps_r`` = ER, ``eps_tau`` = ET and ``sign_power`` = P
+(``slipguard.sim.variants.rollout_variant``); each ``horizon:`` variant looks T s ahead in N
+stages (``horizon_variant``; ``horizon:1.5:30`` is the default before 2026-12-21). The campaign's
+filter names are the same. For the committed default and each variant it prints:
 
 - instructions per step: callgrind's median and worst over ``make bench``'s first 200 states,
   the variant's C generated into a temporary folder;
@@ -18,6 +19,10 @@ the committed default and each variant it prints:
   V 3-20 m/s, at the file's friction): how many keep L_f h_b within 1 % under a 1e-7
   relative change of the state (the default's test asks >= 99 %), and how many pass the zero
   request unchanged;
+- the barrier against the committed default's on 4000 random drift states (|r| <= 1.2 rad/s,
+  |beta| <= 0.9 rad, 3-14 m/s, the whole steering and torque range): how many each certifies
+  (h_b >= 0), and on those in the blend band (the default's h_b in [-0.2, 0.4]) how many the
+  variant puts more than 1e-3 lower and higher, and the largest change there;
 - the paper's 18 runs (three scenarios, both directions, driver T 0.05/0.1/0.2 s) and the
   figure-8 on its tuning noise seeds 1-4: failures, mean takeover and steering roughness.
 
@@ -41,17 +46,22 @@ from slipguard.campaign import named_filter
 from slipguard.codegen.generate import generate
 from slipguard.codegen.render import Build
 from slipguard.sim.compare import Family, figure8_rows, scenario_rows
-from slipguard.sim.variants import margin_folder, rollout_variant
+from slipguard.sim.variants import horizon_variant, margin_folder, rollout_variant
 from slipguard.symbolic.backup import closed_loop, rollout_error
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.config import envelope_path_for, load_vehicle
 
 COUNT_STATES = 200  # make bench's first states
 GENTLE_STATES = 600
+DRIFT_STATES = 4000
+BAND = (-0.2, 0.4)  # the default's h_b around its blend (0.2 to -0.1)
+DEFAULT_VARIANTS = ("horizon:1.5:30", "horizon:0.75:15", "horizon:0.5:10")
 FIGURE8_TUNING_SEEDS = range(1, 5)
 
 
 def _variant_path(name: str) -> str:
+    if name.startswith(("horizon:", "friction-aware-horizon:")):
+        return horizon_variant(name, margin_folder())
     return rollout_variant(name, margin_folder())
 
 
@@ -77,6 +87,28 @@ def gentle(f, states=None) -> tuple[int, int]:
         u, info = f.step(x, np.zeros(2))
         passes += (not info.active) and bool(np.all(u == 0.0))  # exact: pass-through
     return smooth, passes
+
+
+def drift_states(n: int = DRIFT_STATES, seed: int = 11) -> np.ndarray:
+    """States across the drift region and the actuator range, inside and outside the set."""
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
+                            rng.uniform(3.0, 14.0, n), rng.uniform(-0.71, 0.71, n),
+                            rng.uniform(0.0, 470.0, n)])
+
+
+def barrier_change(f, default, states) -> str:
+    """How ``f``'s h_b differs from ``default``'s on ``states`` (one line): how many each
+    certifies, and on the default's blend band how many are lower / higher by more than 1e-3
+    and the largest change there."""
+    h0 = np.array([default.terms(x)[0] for x in states])
+    h = np.array([f.terms(x)[0] for x in states])
+    band = (h0 >= BAND[0]) & (h0 <= BAND[1])
+    d = (h - h0)[band]
+    return (f"certified {int(np.sum(h >= 0))} (the default {int(np.sum(h0 >= 0))}) of "
+            f"{len(states)} drift states; in the default's band {BAND[0]:g}..{BAND[1]:g} "
+            f"({int(band.sum())}) lower by > 1e-3 on {int(np.sum(d < -1e-3))}, higher on "
+            f"{int(np.sum(d > 1e-3))}, largest change {np.abs(d).max():.3g}")
 
 
 def error_states(n: int = 40, seed: int = 3) -> np.ndarray:
@@ -114,17 +146,20 @@ def stiff_modes(speeds=(3.0, 7.0, 20.0), steps=(0.05, 0.075, 0.1)) -> list[str]:
 
 
 def speed_bands(bands=((1.0, 2.0), (2.0, 3.0), (3.0, 4.5), (4.5, 7.0)), n: int = 300,
-                seed: int = 5) -> list[str]:
-    """The committed default's barrier on gentle states (|r| <= 0.2 rad/s, |beta| <= 0.1 rad,
+                seed: int = 5, f=None) -> list[str]:
+    """The committed default's barrier (or ``f``'s) on gentle states (|r| <= 0.2 rad/s, |beta| <= 0.1 rad,
     |delta| <= 0.1 rad, 0-300 N m) in each speed band [m/s]: how many keep L_f h_b within 1 %
-    under a 1e-7 relative change, and how many pass the zero request. One line per band."""
-    f, rng, lines = SafetyFilter(), np.random.default_rng(seed), []
+    under a 1e-7 relative change, how many pass the zero request, and the worst and median
+    |L_g h_b| steering entry (the low-speed growth shows in it). One line per band."""
+    f, rng, lines = f or SafetyFilter(), np.random.default_rng(seed), []
     for lo, hi in bands:
         states = [np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(lo, hi),
                             rng.uniform(-0.1, 0.1), rng.uniform(0.0, 300.0)]) for _ in range(n)]
         smooth, passes = gentle(f, states)
+        steer = np.array([abs(f.terms(x)[3][0]) for x in states])
         lines.append(f"V {lo:g}-{hi:g} m/s: L_f h_b smooth on {smooth}/{n}, the zero request "
-                     f"passes on {passes}/{n}")
+                     f"passes on {passes}/{n}, |L_g h_b| steering entry worst {steer.max():.3g}, "
+                     f"median {np.median(steer):.2g}")
     return lines
 
 
@@ -132,14 +167,22 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m studies.cheaper_rollout",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("variants", nargs="*", default=["stages:20", "stages:15"])
+    parser.add_argument("variants", nargs="*",
+                        help=f"campaign names (default: {' '.join(DEFAULT_VARIANTS)})")
     parser.add_argument("--modes", action="store_true",
-                        help="print the rollout's fast modes and RK4's gain on them, and stop")
+                        help="print the rollout's fast modes and RK4's gain on them and the "
+                             "default's gentle states by speed (each named variant's too), "
+                             "and stop")
     args = parser.parse_args(argv)
     if args.modes:
         print("\n".join(stiff_modes() + speed_bands()))
+        for name in args.variants:
+            print("\n".join(f"{name}: {line}" for line in
+                            speed_bands(f=named_filter(name)[0])))
         return
     X, U = bench_states(SafetyFilter(), COUNT_STATES)
+    drift = drift_states()
+    args.variants = args.variants or list(DEFAULT_VARIANTS)
     fams = [Family("fixed", SafetyFilter())] + [Family(n, named_filter(n)[0])
                                                 for n in args.variants]
     scenarios, figure8 = scenario_rows(fams), figure8_rows(fams, FIGURE8_TUNING_SEEDS)
@@ -151,10 +194,12 @@ def main(argv: list[str] | None = None) -> None:
         failed = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in scenarios
                   if r["filter"] == fam.name and r["verdict"]]
         f8 = [r for r in figure8 if r["filter"] == fam.name]
+        change = ("" if fam.name == "fixed"
+                  else barrier_change(fam.fixed, fams[0].fixed, drift) + "; ")
         print(f"{fam.name}: {np.median(counts):.0f} instructions (worst {counts.max()}); rollout "
               f"error (r, beta) {rollout_error(config, error_states()):.3f}; gentle "
               f"states: L_f h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
-              f"{passes}/{GENTLE_STATES}; paper runs failed {len(failed)} of 18 {failed}; "
+              f"{passes}/{GENTLE_STATES}; {change}paper runs failed {len(failed)} of 18 {failed}; "
               f"figure-8 seeds 1-4 passed {sum(not r['verdict'] for r in f8)} of {len(f8)}, "
               f"takeover {100 * np.mean([r['takeover'] for r in f8]):.1f} %, steering "
               f"roughness {np.mean([r['steer_roughness'] for r in f8]):.1f}x", flush=True)

@@ -4,6 +4,8 @@ oracle, the friction drop, the sensor path's bias and latency, the friction bins
 say."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -337,3 +339,26 @@ def test_retired_names_are_read_as_the_one_step_filter():
     assert canonical("fixed-switch") == "fixed-switch" and canonical("paper") == "paper"
     assert named_filter("bounded")[0] is named_filter("one-step")[0]
     assert named_filter("bounded-sched-true") == named_filter("one-step-sched-true")
+
+
+def test_horizon_names_write_a_file_with_that_look_ahead(tmp_path):
+    """``horizon:T:N`` is the default vehicle file with a T s rollout in N stages and nothing
+    else changed (the previous default, ``horizon:1.5:30``, runs beside today's by it); its
+    friction-aware name adds the scheduled and friction-aware builds; a malformed name is
+    refused."""
+    from slipguard.sim.variants import horizon_variant
+    base = load_vehicle()
+    old = load_vehicle(horizon_variant("horizon:1.5:30", tmp_path), base.envelope_path)
+    assert (old.backup.horizon, old.backup.stages) == (1.5, 30)  # exact: parsed
+    assert old.backup.horizon != base.backup.horizon  # exact: parsed
+    assert {k: v for k, v in dataclasses.asdict(old.backup).items() if k not in ("horizon", "stages")} == {
+        k: v for k, v in dataclasses.asdict(base.backup).items() if k not in ("horizon", "stages")}  # exact: parsed
+    assert (old.vehicle, old.d_margin, old.d_margin_fixed) == (base.vehicle, base.d_margin,
+                                                               base.d_margin_fixed)  # exact: parsed
+    fa = load_vehicle(horizon_variant("friction-aware-horizon:0.75:15", tmp_path),
+                      base.envelope_path)
+    assert fa.friction_aware and fa.scheduled and fa.backup.stages == 15
+    assert old.prefix != fa.prefix != base.prefix
+    for bad in ("horizon:1.5", "horizon:1.5:30:2"):
+        with pytest.raises(ValueError, match="horizon:T:N"):
+            horizon_variant(bad, tmp_path)

@@ -60,7 +60,7 @@ def torque_share_variant(share: float, folder: Path) -> str:
 
 def rollout_variant(name: str, folder: Path) -> str:
     """A copy of the default vehicle file for the campaign name ``stages:N[:ED[:ER[:ET[:P]]]]``
-    (or ``friction-aware-stages:...``): its 1.5 s rollout takes N RK4 steps, with the policy's
+    (or ``friction-aware-stages:...``): its rollout (the file's horizon) takes N RK4 steps, with the policy's
     smoothing ``[backup] eps_delta`` = ED [rad], ``eps_r`` = ER [rad/s], ``eps_tau`` = ET
     [N m] and ``sign_power`` = P where given, for weighing a cheaper rollout against the closed
     loop; the double build only, or with its scheduled and friction-aware builds for the
@@ -79,6 +79,25 @@ def rollout_variant(name: str, folder: Path) -> str:
     extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
     path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys,
                                  **extra)
+    return str(path)
+
+
+def horizon_variant(name: str, folder: Path) -> str:
+    """A copy of the default vehicle file for the campaign name ``horizon:T:N`` (or
+    ``friction-aware-horizon:T:N``): its rollout looks ``[backup] horizon`` = T s ahead in
+    ``stages`` = N RK4 steps, the policy and everything else as the file has them, for weighing
+    the look-ahead's length against the closed loop (and for running a previous default beside
+    today's); the double build only, or with its scheduled and friction-aware builds for the
+    friction-aware name. Returns its path."""
+    friction_aware = name.startswith("friction-aware-")
+    parts = name.split(":")[1:]
+    if len(parts) != 2:
+        raise ValueError(f"{name!r}: horizon:T:N (T the look-ahead [s], N its RK4 stages)")
+    horizon, stages = float(parts[0]), int(parts[1])
+    tag = f"h{int(round(horizon * 1000)):04d}n{stages:03d}" + ("fa" if friction_aware else "")
+    extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
+                                 horizon=horizon, stages=stages, **extra)
     return str(path)
 
 
