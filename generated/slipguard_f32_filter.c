@@ -2280,7 +2280,7 @@ static void slipguard_f32_backup_policy(const slipguard_f32_real *in0, slipguard
 /* ---- The look-ahead (backup-set) barrier: the rollout of the recovery policy as a C loop. ----
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
- * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_F32_BK_N stages (1.5 s),
+ * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_F32_BK_N stages (1.0 s),
  * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
  * back).
  * Barrier: h_b = -(1/kappa) ln(sum_(k<N) exp(-kappa h(z_k)) + exp(-kappa h_T(z_N))), summed
@@ -2297,7 +2297,7 @@ static void slipguard_f32_backup_policy(const slipguard_f32_real *in0, slipguard
  * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
-#define SLIPGUARD_F32_BK_N 30
+#define SLIPGUARD_F32_BK_N 20
 #define SLIPGUARD_F32_BK_KAPPA 50.0f
 
 static void slipguard_f32_eval_terms(const slipguard_f32_real x[SLIPGUARD_F32_NX], slipguard_f32_real t[SLIPGUARD_F32_NTERMS]) {

@@ -2441,7 +2441,7 @@ static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipg
 /* ---- The look-ahead (backup-set) barrier: the rollout of the recovery policy as a C loop. ----
  * Rollout (symbolic/backup.py), carried in the body-frame coordinates z = [r, vx, vy, delta,
  * tau], (vx, vy) = V (cos beta, sin beta): z_0 = entry(x), z_(k+1) = Phi(z_k), one RK4 step
- * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_SCHED_BK_N stages (1.5 s),
+ * of 0.05 s of the model under the smoothed recovery policy, SLIPGUARD_SCHED_BK_N stages (1.0 s),
  * every point kept (beta's sincos once here; its atan2 once per point, kept for the way
  * back).
  * Scheduled build: the model of the rollout and of f runs at mu (check_mu's, held in
@@ -2460,7 +2460,7 @@ static void slipguard_sched_backup_policy(const slipguard_sched_real *in0, slipg
  * weight, 248 bytes more of stack in the double builds, would cost more).
  * terms = [h_b, L_f h_b = dh_b/dx_0 . f(x_0), 0 (no second derivative: relative degree one),
  * L_g h_b (2) = dh_b/d(delta, tau)]. */
-#define SLIPGUARD_SCHED_BK_N 30
+#define SLIPGUARD_SCHED_BK_N 20
 #define SLIPGUARD_SCHED_BK_KAPPA 50.0
 
 static void slipguard_sched_eval_terms(const slipguard_sched_real x[SLIPGUARD_SCHED_NX], const slipguard_sched_real mu[1], slipguard_sched_real t[SLIPGUARD_SCHED_NTERMS]) {

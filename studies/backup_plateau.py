@@ -4,7 +4,7 @@ The friction-aware filter's target: "every +-1-step neighbour of the chosen poin
 nominal scenarios too, on a grid whose steps are >= 25 % of each value". The default vehicle
 file's look-ahead filter has no ECBF poles (alpha0, alpha1 are unused); its numbers are the
 [backup] barrier's: the constraint gain alpha, the soft-min sharpness kappa, the rollout's
-horizon (30 stages kept, so the stage length moves with it), the terminal level, the policy's
+horizon (the stage count kept, so the stage length moves with it), the terminal level, the policy's
 steering-rate smoothing eps_delta, and [filter] d_margin. Each of the six is moved by -25 %
 and +25 % (12 neighbours); each point
 runs, as a copy of vehicles/marty.toml (``write_vehicle_variant``; the name kept, so the

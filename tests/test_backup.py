@@ -86,11 +86,11 @@ def test_gradient_matches_finite_differences(backup_filter):
 
 
 def test_rollout_error_against_the_filters_model(config):
-    """The 30-stage RK4 rollout (0.05 s steps) against the filter's model under the same policy
+    """The 20-stage RK4 rollout (0.05 s steps, 1.0 s) against the filter's model under the same policy
     integrated with RK4 at 1 ms: the stated error bound on (r, beta) along the horizon."""
     worst = rollout_error(config, _states(12, 3, None))
     print(f"rollout error (r, beta) vs 1 ms RK4: {worst:.3g}")
-    assert worst < 0.05  # measured 0.016 rad (docs/filter.md)
+    assert worst < 0.05  # measured 0.0075 rad (0.016 over the 1.5 s rollout before; docs/filter.md)
 
 
 def _box(f, x, mu=None):

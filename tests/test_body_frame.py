@@ -8,7 +8,7 @@ with delta's sines and cosines turned by a series inside each step.
   pi: the same function by other roundings, to 1e-10 relative plus 1e-10 of each unit.
 - ``turned`` against libm's sine and cosine of the sum, over |step| up to MAX_TURN: within
   its truncation (below 1e-17 by ``turn_terms``) plus roundings (a few units in the last
-  place), at the default's bound, stages:15's and MAX_TURN.
+  place), at the default's bound (a 0.05 s step), at 0.3 rad (a 0.1 s step) and at MAX_TURN.
 - The rollout the C carries in z = (r, vx, vy, delta, tau) (``stage_functions``: entry, stage,
   point) is ``stage_map``'s, which converts back to (beta, V) after every stage, up to rounding;
   the entry's adjoint is the transposed Jacobian of (vx, vy) = V (cos beta, sin beta); the
@@ -69,12 +69,12 @@ def test_turned_is_the_sine_and_cosine_of_the_sum(bound):
     err = max(np.abs(s - np.sin(a + step)).max(), np.abs(c - np.cos(a + step)).max())
     print(f"turned against libm, |step| <= {bound}: {turn_terms(bound)} terms, worst {err:.2g}")
     assert err < 1e-15  # the truncation is below 1e-17, the rest the sum formula's roundings
-    assert turn_terms(0.15) == 6 and turn_terms(0.3) == 7  # the default's, stages:15's
+    assert turn_terms(0.15) == 6 and turn_terms(0.3) == 7  # the default's 0.05 s, 0.1 s steps
 
 
 def test_a_step_that_turns_delta_past_the_series_range_is_refused():
     config = load_vehicle()
-    s = dataclasses.replace(config.backup, stages=4)  # 0.375 s: up to 1.1 rad a step
+    s = dataclasses.replace(config.backup, horizon=1.5, stages=4)  # 0.375 s: up to 1.1 rad a step
     with pytest.raises(ValueError, match="turns delta"):
         stage_map(state_symbol(), config, s)
 

@@ -166,13 +166,13 @@ def test_backup_settings_are_read_with_the_file_and_checked_on_load(tmp_path):
     from slipguard.vehicles.backup import load_backup_settings
 
     cfg = load_vehicle()
-    assert cfg.backup is not None and cfg.backup.stages == 30 and cfg.backup.law == "blend"
+    assert cfg.backup is not None and cfg.backup.stages == 20 and cfg.backup.law == "blend"
     assert load_backup_settings(cfg) is cfg.backup
     env = cfg.envelope_path
     path = _write(tmp_path, BASE)
     copy = load_vehicle(path, envelope_path=env)
     path.write_text(_replace("stages", "15"))
-    assert load_backup_settings(copy).stages == 30
+    assert load_backup_settings(copy).stages == 20
     assert load_vehicle(path, envelope_path=env).backup.stages == 15
     with pytest.raises(VehicleFileError, match=r"v\.toml.*\[backup\] key 'stages'"):
         load_vehicle(_write(tmp_path, _replace("stages", "2.5")), envelope_path=env)

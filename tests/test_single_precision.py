@@ -1,6 +1,6 @@
 """The float builds against their double builds over valid inputs: the one-step filter's
 (slipguard_bounded_f32_) within the stated bound everywhere, the default look-ahead filter's
-(slipguard_f32_, a 30-stage rollout with its sensitivities) within the same bound."""
+(slipguard_f32_, a 20-stage rollout with its sensitivities) within the same bound."""
 from __future__ import annotations
 
 import numpy as np
@@ -20,10 +20,10 @@ FLOOR = np.array([1e-3, 1.0])  # rad/s, N m/s
 WORST_BOUND = 0.02
 P999_BOUND = 1e-4
 
-# The backup float build (slipguard_f32_, a 30-stage rollout with its sensitivities) meets the
+# The backup float build (slipguard_f32_, a 20-stage rollout with its sensitivities) meets the
 # same bounds (measured on the 40 000 states below, seeds 5 and 17: every state decided alike
-# (pass / binding / recovery), worst relative |du| 0.43 %, 99.9 % below 1.7e-5, |h_f - h_d|
-# at most 3.0e-6 where h_d > -1). With a rollout steering loop too stiff for RK4 near r = 0
+# (pass / binding / recovery), worst relative |du| 0.43 %, 99.9 % below 2.2e-5, |h_f - h_d|
+# at most 1.4e-6 where h_d > -1; with the 1.5 s, 30-stage rollout before: 0.43 %, 1.7e-5, 3.0e-6). With a rollout steering loop too stiff for RK4 near r = 0
 # ([backup] eps_delta 0.1) 0.45 % of the states are decided differently, with answers up to
 # 1e3 times apart.
 BACKUP_H_ATOL = 1e-5  # |h_f - h_d| where h_d > -1

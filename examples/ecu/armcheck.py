@@ -68,7 +68,7 @@ def same(kind: str, host_path: str, arm_path: str, rtol: float,
          diverged_below: float | None = None) -> tuple[bool, str]:
     """The rule of ``armcheck.py same`` (module docstring). With ``diverged_below`` (vectors
     only): on a row whose host h is below it (the look-ahead method far outside its set, where the
-    30-stage rollout diverges and its h_b and Lie derivatives, up to 1e20, move by orders of
+    rollout diverges and its h_b and Lie derivatives, up to 1e20, move by orders of
     magnitude with a last-bit change) only the command (u_out) and the integers are held to
     the rule; such rows are counted in the text."""
     host, arm = read(host_path, kind), read(arm_path, kind)
@@ -264,7 +264,7 @@ def sizes_table(tools: str, dirs: list[str]) -> int:
 
 RTOL_DOUBLE = RTOL["double"]  # the golden vectors' double rule; seen: <= 4e-14 (x86-64 glibc's FMA paths)
 RTOL_FLOAT = RTOL["float"]    # the golden vectors' float rule; seen: bit-identical
-# The look-ahead method's scheduled build (its 30-stage rollout at the row's mu, mu beyond the
+# The look-ahead method's scheduled build (its rollout at the row's mu, mu beyond the
 # fitted range held at its edge) carries the host libm's last-bit differences further: seen on
 # -gen 20000, where h_b > -1 (in or near the set), 3.6e-12 (L_f h_b; relative, plus the
 # column's unit); further out the rollout diverges (h_b down to -1e3, its derivatives up to
