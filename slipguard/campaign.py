@@ -87,9 +87,8 @@ from .sim.plant import PLANT_DT
 from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath, Smoothed
-from .sim.variants import (blend_variant, hold_variant, horizon_variant, margin_folder,
-                           margin_variant, rollout_variant, switch_variant,
-                           torque_share_variant)
+from .sim.variants import (LOOK_AHEAD_NAMES, blend_variant, hold_variant, look_ahead_variant,
+                           margin_folder, margin_variant, switch_variant, torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
 from .vehicles.config import Ellipse, envelope_path_for, write_vehicle_variant
@@ -209,16 +208,11 @@ def named_filter(name: str, vehicle_file: str | None = None):
         elif name.startswith("blend:"):
             start, end = (float(v) for v in name[6:].split(":"))
             _NAMED[name] = campaign_filter(blend_variant(start, end, margin_folder()))
-        elif name.startswith("stages:"):
-            _NAMED[name] = campaign_filter(rollout_variant(name, margin_folder()))
-        elif name.startswith("horizon:"):
-            _NAMED[name] = campaign_filter(horizon_variant(name, margin_folder()))
-        elif name.startswith("friction-aware-horizon:"):
+        elif name.startswith(LOOK_AHEAD_NAMES):
+            _NAMED[name] = campaign_filter(look_ahead_variant(name, margin_folder()))
+        elif name.removeprefix("friction-aware-").startswith(LOOK_AHEAD_NAMES):
             _NAMED[name] = FrictionAwareFilter.from_config(
-                horizon_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
-        elif name.startswith("friction-aware-stages:"):
-            _NAMED[name] = FrictionAwareFilter.from_config(
-                rollout_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
+                look_ahead_variant(name, margin_folder()), envelope_path=envelope_path_for("marty"))
         elif name.startswith(("torque:", "friction-aware-torque:")):
             path = torque_share_variant(float(name.split(":")[1]), margin_folder())
             _NAMED[name] = (FrictionAwareFilter.from_config(

@@ -24,7 +24,8 @@ filter names are the same. For the committed default and each variant it prints:
   (h_b >= 0), and on those in the blend band (the default's h_b in [-0.2, 0.4]) how many the
   variant puts more than 1e-3 lower and higher, and the largest change there;
 - the paper's 18 runs (three scenarios, both directions, driver T 0.05/0.1/0.2 s) and the
-  figure-8 on its tuning noise seeds 1-4: failures, mean takeover and steering roughness.
+  figure-8 on its tuning noise seeds 1-4: failures, and the takeover, switches and steering
+  roughness pooled over the seeds as ``python -m slipguard.sim.compare`` pools them.
 
 The campaign's spins come from ``slipguard campaign --seed 2 --filters driver,fixed,stages:...``
 (a tuning seed); docs/benchmark.md quotes both.
@@ -45,8 +46,8 @@ from slipguard.bindings.filter import SafetyFilter
 from slipguard.campaign import named_filter
 from slipguard.codegen.generate import generate
 from slipguard.codegen.render import Build
-from slipguard.sim.compare import Family, figure8_rows, scenario_rows
-from slipguard.sim.variants import horizon_variant, margin_folder, rollout_variant
+from slipguard.sim.compare import Family, figure8_intervention, figure8_rows, scenario_rows
+from slipguard.sim.variants import look_ahead_variant, margin_folder
 from slipguard.symbolic.backup import closed_loop, rollout_error
 from slipguard.symbolic.model import state_symbol
 from slipguard.vehicles.config import envelope_path_for, load_vehicle
@@ -60,9 +61,7 @@ FIGURE8_TUNING_SEEDS = range(1, 5)
 
 
 def _variant_path(name: str) -> str:
-    if name.startswith(("horizon:", "friction-aware-horizon:")):
-        return horizon_variant(name, margin_folder())
-    return rollout_variant(name, margin_folder())
+    return look_ahead_variant(name, margin_folder())
 
 
 def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:
@@ -75,34 +74,41 @@ def instructions(name: str | None, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         return costs.step_counts(config.prefix, X, U, folder=Path(tmp))[0]
 
 
-def gentle(f, states=None) -> tuple[int, int]:
-    """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request)
-    on ``states`` (default: ``bench.gentle_states``), as tests/test_backup.py checks the
-    default."""
+def gentle(f, states=None) -> tuple[int, int, np.ndarray]:
+    """(states whose L_f h_b moves < 1 % under a 1e-7 change, states passing the zero request,
+    each state's |L_g h_b| steering entry) on ``states`` (default: ``bench.gentle_states``), as
+    tests/test_backup.py checks the default."""
     smooth = passes = 0
+    steer = []
     for x in gentle_states(GENTLE_STATES, 31) if states is None else states:
-        _, lfh, _, _ = f.terms(x)
+        _, lfh, _, lgh = f.terms(x)
         _, lfh2, _, _ = f.terms(x * (1 + 1e-7))
         smooth += abs(lfh - lfh2) <= 1e-2 * (1 + abs(lfh))
+        steer.append(abs(lgh[0]))
         u, info = f.step(x, np.zeros(2))
         passes += (not info.active) and bool(np.all(u == 0.0))  # exact: pass-through
-    return smooth, passes
+    return smooth, passes, np.array(steer)
 
 
-def drift_states(n: int = DRIFT_STATES, seed: int = 11) -> np.ndarray:
-    """States across the drift region and the actuator range, inside and outside the set."""
+def drift_states(n: int = DRIFT_STATES, seed: int = 11, tau_hi: float = 470.0) -> np.ndarray:
+    """States across the drift region (|r| <= 1.2 rad/s, |beta| <= 0.9 rad, 3-14 m/s, the
+    whole steering range, torque 0..tau_hi N m), inside and outside the set."""
     rng = np.random.default_rng(seed)
     return np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
                             rng.uniform(3.0, 14.0, n), rng.uniform(-0.71, 0.71, n),
-                            rng.uniform(0.0, 470.0, n)])
+                            rng.uniform(0.0, tau_hi, n)])
 
 
-def barrier_change(f, default, states) -> str:
-    """How ``f``'s h_b differs from ``default``'s on ``states`` (one line): how many each
-    certifies, and on the default's blend band how many are lower / higher by more than 1e-3
-    and the largest change there."""
-    h0 = np.array([default.terms(x)[0] for x in states])
-    h = np.array([f.terms(x)[0] for x in states])
+def barrier_values(f, states) -> np.ndarray:
+    """h_b of ``f`` on each state."""
+    return np.array([f.terms(x)[0] for x in states])
+
+
+def barrier_change(f, h0: np.ndarray, states) -> str:
+    """How ``f``'s h_b differs from the default's ``h0`` on ``states`` (one line): how many
+    each certifies, and on the default's blend band how many are lower / higher by more than
+    1e-3 and the largest change there."""
+    h = barrier_values(f, states)
     band = (h0 >= BAND[0]) & (h0 <= BAND[1])
     d = (h - h0)[band]
     return (f"certified {int(np.sum(h >= 0))} (the default {int(np.sum(h0 >= 0))}) of "
@@ -112,11 +118,9 @@ def barrier_change(f, default, states) -> str:
 
 
 def error_states(n: int = 40, seed: int = 3) -> np.ndarray:
-    """The states the rollout error is measured from: across the drift region."""
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.9, 0.9, n),
-                            rng.uniform(3.0, 14.0, n), rng.uniform(-0.71, 0.71, n),
-                            rng.uniform(0.0, 850.0, n)])
+    """The states the rollout error is measured from: across the drift region, torque up to
+    850 N m."""
+    return drift_states(n, seed, tau_hi=850.0)
 
 
 def rk4_gain(z: complex) -> float:
@@ -155,8 +159,7 @@ def speed_bands(bands=((1.0, 2.0), (2.0, 3.0), (3.0, 4.5), (4.5, 7.0)), n: int =
     for lo, hi in bands:
         states = [np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(lo, hi),
                             rng.uniform(-0.1, 0.1), rng.uniform(0.0, 300.0)]) for _ in range(n)]
-        smooth, passes = gentle(f, states)
-        steer = np.array([abs(f.terms(x)[3][0]) for x in states])
+        smooth, passes, steer = gentle(f, states)
         lines.append(f"V {lo:g}-{hi:g} m/s: L_f h_b smooth on {smooth}/{n}, the zero request "
                      f"passes on {passes}/{n}, |L_g h_b| steering entry worst {steer.max():.3g}, "
                      f"median {np.median(steer):.2g}")
@@ -182,6 +185,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     X, U = bench_states(SafetyFilter(), COUNT_STATES)
     drift = drift_states()
+    h0 = barrier_values(SafetyFilter(), drift)
     args.variants = args.variants or list(DEFAULT_VARIANTS)
     fams = [Family("fixed", SafetyFilter())] + [Family(n, named_filter(n)[0])
                                                 for n in args.variants]
@@ -190,19 +194,20 @@ def main(argv: list[str] | None = None) -> None:
         counts = instructions(None if fam.name == "fixed" else fam.name, X, U)
         config = load_vehicle(fam.fixed.vehicle_file if fam.name == "fixed"
                               else _variant_path(fam.name), envelope_path_for("marty"))
-        smooth, passes = gentle(fam.fixed)
+        smooth, passes, _ = gentle(fam.fixed)
         failed = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in scenarios
                   if r["filter"] == fam.name and r["verdict"]]
         f8 = [r for r in figure8 if r["filter"] == fam.name]
-        change = ("" if fam.name == "fixed"
-                  else barrier_change(fam.fixed, fams[0].fixed, drift) + "; ")
+        change = "" if fam.name == "fixed" else barrier_change(fam.fixed, h0, drift) + "; "
+        iv = figure8_intervention(f8)
         print(f"{fam.name}: {np.median(counts):.0f} instructions (worst {counts.max()}); rollout "
               f"error (r, beta) {rollout_error(config, error_states()):.3f}; gentle "
               f"states: L_f h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
               f"{passes}/{GENTLE_STATES}; {change}paper runs failed {len(failed)} of 18 {failed}; "
               f"figure-8 seeds 1-4 passed {sum(not r['verdict'] for r in f8)} of {len(f8)}, "
-              f"takeover {100 * np.mean([r['takeover'] for r in f8]):.1f} %, steering "
-              f"roughness {np.mean([r['steer_roughness'] for r in f8]):.1f}x", flush=True)
+              f"takeover {100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f} "
+              f"switches per 60 s, steering roughness {iv['steer_roughness']:.1f}x",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -160,6 +160,13 @@ def compare(seeds=range(10_000, 10_010), switch: bool = False,
             "figure8": figure8_rows(fams, seeds, progress), "drift": drift_rows(fams)}
 
 
+def figure8_intervention(rows: list[dict]) -> dict:
+    """One filter's figure-8 runs (``figure8_rows``'s) pooled as the campaign pools episodes
+    (``sim.metrics.intervention_figures``: takeover, switches per second, roughness over the
+    unspun runs)."""
+    return intervention_figures([r["iv_sums"] for r in rows], [r["spun_out"] for r in rows])
+
+
 def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
     """A markdown table: per filter, the paper's 18 runs (failed, each named), the figure-8 seeds
     (passed; the failed ones named with their verdict when at most 10), and the drift runs
@@ -181,7 +188,7 @@ def summary_lines(runs: dict[str, list[dict]]) -> list[str]:
             hit = [r for r in runs["drift"] if r["filter"] == name and r["run"] == run]
             cells.append("–" if not hit else (
                 "spun" if hit[0]["spun_out"] else f"no spin, min h {hit[0]['min_h']:.2f}"))
-        iv = intervention_figures([r["iv_sums"] for r in f8], [r["spun_out"] for r in f8])
+        iv = figure8_intervention(f8)
         rough = iv["steer_roughness"]  # nan when every seed spun: no unspun run to pool
         felt = (f"{100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f}, "
                 + (f"{rough:.1f}×" if np.isfinite(rough) else "– (every run spun)"))

@@ -75,11 +75,7 @@ def rollout_variant(name: str, folder: Path) -> str:
         f"{letter}{int(round(keys[key] * scale)):03d}" for letter, key, scale in
         (("e", "eps_delta", 100), ("r", "eps_r", 100), ("t", "eps_tau", 1),
          ("p", "sign_power", 1)) if key in keys)
-    tag += "fa" if friction_aware else ""
-    extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys,
-                                 **extra)
-    return str(path)
+    return _look_ahead_copy(folder, tag, friction_aware, keys)
 
 
 def horizon_variant(name: str, folder: Path) -> str:
@@ -94,11 +90,29 @@ def horizon_variant(name: str, folder: Path) -> str:
     if len(parts) != 2:
         raise ValueError(f"{name!r}: horizon:T:N (T the look-ahead [s], N its RK4 stages)")
     horizon, stages = float(parts[0]), int(parts[1])
-    tag = f"h{int(round(horizon * 1000)):04d}n{stages:03d}" + ("fa" if friction_aware else "")
+    return _look_ahead_copy(folder, f"h{int(round(horizon * 1000)):04d}n{stages:03d}",
+                            friction_aware, {"horizon": horizon, "stages": stages})
+
+
+def _look_ahead_copy(folder: Path, tag: str, friction_aware: bool, keys: dict) -> str:
+    """The default vehicle file with the rollout's ``keys`` set, named by ``tag``; the double
+    build only, or with its scheduled and friction-aware builds. Returns its path."""
+    tag += "fa" if friction_aware else ""
     extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_",
-                                 horizon=horizon, stages=stages, **extra)
+    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys,
+                                 **extra)
     return str(path)
+
+
+LOOK_AHEAD_NAMES = ("stages:", "horizon:")  # and each with friction-aware- before it
+
+
+def look_ahead_variant(name: str, folder: Path) -> str:
+    """The vehicle file of a look-ahead campaign name, ``stages:...`` (``rollout_variant``) or
+    ``horizon:...`` (``horizon_variant``), either with ``friction-aware-`` before it."""
+    if name.removeprefix("friction-aware-").startswith("horizon:"):
+        return horizon_variant(name, folder)
+    return rollout_variant(name, folder)
 
 
 def hold_variant(name: str, folder: Path, source: Path = DEFAULT_VEHICLE,
