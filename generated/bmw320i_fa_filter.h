@@ -66,7 +66,7 @@ const char *bmw320i_fa_build_id(void);
 #define BMW320I_FA_HOLD_STEP 0.1
 #define BMW320I_FA_HOLD_QUIET_STEP 0.1
 #define BMW320I_FA_HOLD_BAND 1.0
-#define BMW320I_FA_BUILD_ID "bmw-320i estimator prefix=bmw320i_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=20.0 hold_band=1.0 filter=[bmw-320i inputs=bf31b3c32ebe2819 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
+#define BMW320I_FA_BUILD_ID "bmw-320i estimator prefix=bmw320i_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=20.0 hold_band=1.0 filter=[bmw-320i inputs=aad5fdf87b3a85b6 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
 
 #ifdef __cplusplus
 }

@@ -10,7 +10,7 @@ extern "C" {
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
 /* Build identity (also returned by bmw320i_build_id()): an ECU can check at start-up
  * which car, safe-set inputs, gains and variant this filter was generated for. */
-#define BMW320I_BUILD_ID "bmw-320i inputs=bf31b3c32ebe2819 variant=backup real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.42 dt=0.005 generator=3 casadi=3.8.2"
+#define BMW320I_BUILD_ID "bmw-320i inputs=aad5fdf87b3a85b6 variant=backup real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.42 dt=0.005 generator=3 casadi=3.8.2"
 
 typedef double bmw320i_real;
 

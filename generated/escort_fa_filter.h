@@ -66,7 +66,7 @@ const char *escort_fa_build_id(void);
 #define ESCORT_FA_HOLD_STEP 0.0
 #define ESCORT_FA_HOLD_QUIET_STEP 0.05263157894736842
 #define ESCORT_FA_HOLD_BAND 0.04
-#define ESCORT_FA_BUILD_ID "ford-escort estimator prefix=escort_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=0.0 hold_band=0.04 filter=[ford-escort inputs=35555ffc9cedbf1d variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
+#define ESCORT_FA_BUILD_ID "ford-escort estimator prefix=escort_fa_ real=double dt=0.005 tuning={'excite_threshold': 0.15, 'jump_alpha': 0.2, 'jump_level': 1.0, 'k_sigma': 2.0, 'max_gap': 20, 'meas_std': [0.01, 0.005, 0.05], 'mu0_std': 0.25, 'mu_floor': 0.2, 'mu_jump_std': 0.15, 'mu_max': 1.2, 'mu_min': 0.1, 'mu_sigma_max': 1.0, 'mu_walk_std': 0.0003, 'mu_walk_std_idle': 0.01, 'p_floor': [1e-10, 1e-10, 1e-08, 1e-08], 'process_std': [0.0005, 0.0001, 0.0002], 'sigma_ok': 0.05} generator=1 casadi=3.8.2 hold_release=0.0 hold_band=0.04 filter=[ford-escort inputs=5078bd47281a48f9 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2]"
 
 #ifdef __cplusplus
 }

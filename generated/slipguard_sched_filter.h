@@ -10,7 +10,7 @@ extern "C" {
  * u = [delta_dot rad/s, tau_dot N m/s]. terms = [h, lfh, lf2h, lglfh_delta, lglfh_tau]. */
 /* Build identity (also returned by slipguard_sched_build_id()): an ECU can check at start-up
  * which car, safe-set inputs, gains and variant this filter was generated for. */
-#define SLIPGUARD_SCHED_BUILD_ID "marty inputs=299baee919bb5b61 variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
+#define SLIPGUARD_SCHED_BUILD_ID "marty inputs=b7e0106f242e8b6d variant=backup+scheduled real=double alpha0=0.5 alpha1=8.0 w_delta=1.0 w_tau=5e-07 w_eps=100000000.0 d_margin=0.35 dt=0.005 generator=3 casadi=3.8.2"
 
 typedef double slipguard_sched_real;
 

@@ -33,9 +33,10 @@ same car, driver, noise, bias and latency:
 - ``stages:N[:ED[:ER[:ET]]]``, ``friction-aware-stages:...``: the default vehicle file whose
   rollout takes N RK4 stages (and ``[backup] eps_delta = ED``, ``eps_r = ER``, ``eps_tau =
   ET``), fixed and friction-aware, for weighing a cheaper rollout;
-- ``horizon:T:N``, ``friction-aware-horizon:T:N``: the default vehicle file whose rollout
-  looks T s ahead in N RK4 stages, fixed and friction-aware, for weighing the look-ahead's
-  length (and for running a previous default's beside today's);
+- ``horizon:T:N[:METHOD]``, ``friction-aware-horizon:...``: the default vehicle file (with
+  ``--vehicle``, that car's) whose rollout looks T s ahead in N stages (of the integrator
+  METHOD, ``rk4`` or ``rk3``, where given), fixed and friction-aware, for weighing the
+  look-ahead's length and integrator (and for running a previous default's beside today's);
 - ``fixed-switch``, ``friction-aware-switch``: the same two with ``[backup] law = "switch"``
   (the projection onto the rate condition and the policy where it fails), side by side;
 - ``one-step``, ``one-step-sched-true``, ``one-step-sched-MU``, ``one-step-friction-aware``: the
@@ -87,7 +88,8 @@ from .sim.plant import PLANT_DT
 from .sim.plants import car_for, make_plant
 from .sim.scaling import ask_scales, vehicle_of
 from .sim.sensors import SensorPath, Smoothed
-from .sim.variants import (LOOK_AHEAD_NAMES, blend_variant, hold_variant, look_ahead_variant,
+from .sim.variants import (LOOK_AHEAD_NAMES, blend_variant, hold_variant, horizon_variant,
+                           look_ahead_variant,
                            margin_folder, margin_variant, switch_variant, torque_share_variant)
 from .stats import wilson
 from .symbolic.plant import PlantParams
@@ -133,9 +135,11 @@ def car_filter(name: str, vehicle_file: str):
     """Filter ``name`` (one of CAR_FILTERS but driver) of another vehicle file, built from that
     file (``from_config``: its envelope fitted into the cache when not committed) once per
     process: the look-ahead default's fixed, scheduled and friction-aware builds, the switch
-    law's beside them (a copy of the file with ``[backup] law = "switch"``), and the
+    law's beside them (a copy of the file with ``[backup] law = "switch"``), the
     friction-aware build with another blend hold (``friction-aware-hold:R[:W]``,
-    ``sim.variants.hold_variant``)."""
+    ``sim.variants.hold_variant``), and the fixed or friction-aware build with another
+    look-ahead (``horizon:T:N[:METHOD]``, ``friction-aware-horizon:...``,
+    ``sim.variants.horizon_variant``)."""
     key = (vehicle_file, name)
     if key not in _NAMED:
         path = Path(vehicle_file)
@@ -148,11 +152,15 @@ def car_filter(name: str, vehicle_file: str):
         elif name.startswith("friction-aware-hold:"):  # the file with another blend hold
             path = hold_variant(name, margin_folder(), path, load_vehicle_prefix(path))
             kind = "friction-aware"
+        elif name.removeprefix("friction-aware-").startswith("horizon:"):  # another look-ahead
+            path = Path(horizon_variant(name, margin_folder(), path, load_vehicle_prefix(path)))
+            kind = "friction-aware" if name.startswith("friction-aware-") else "fixed"
         classes = {"fixed": SafetyFilter, "sched-true": ScheduledFilter,
                    "friction-aware": FrictionAwareFilter}
         if kind not in classes:
             raise ValueError(f"unknown filter {name!r} for {vehicle_file}: one of "
-                             f"{', '.join(CAR_FILTERS)}, friction-aware-hold:R[:W]")
+                             f"{', '.join(CAR_FILTERS)}, friction-aware-hold:R[:W], "
+                             "horizon:T:N[:METHOD], friction-aware-horizon:T:N[:METHOD]")
         _NAMED[key] = classes[kind].from_config(path)
     return _NAMED[key]
 
@@ -537,12 +545,13 @@ def targets(tables: dict[str, dict]) -> dict:
     out = {}
     const, drop = tables.get("constant"), tables.get("drop")
     first = const or drop
-    driver_rate = (first["filters"]["driver"]["all"]["rate"]
-                   if "driver" in first["filters"] else float("nan"))
+    # without the driver in the run that target is not measured: no cell (the table's "–")
+    driver = first["filters"].get("driver")
     for name in first["filters"]:
         if name == "driver":
             continue
-        row = {"driver_spins_most": [driver_rate, bool(driver_rate > 0.5)]}
+        row = {} if driver is None else {
+            "driver_spins_most": [driver["all"]["rate"], bool(driver["all"]["rate"] > 0.5)]}
         if const:
             f = const["filters"][name]
             row["constant_saved"] = [f["saved"]["rate"], f["saved"]["rate"] <= TARGET_CONSTANT]

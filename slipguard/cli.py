@@ -242,15 +242,17 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--filters", help="comma list of driver, paper, one-step, fixed, "
                       "fixed-switch, friction-aware, friction-aware-switch, fixed:D_MARGIN, "
                       "blend:START:END, stages:N[:EPS_DELTA[:EPS_R[:EPS_TAU[:SIGN_POWER]]]], "
-                      "horizon:T:N (a T s look-ahead in N stages), friction-aware-stages:..., "
-                      "friction-aware-horizon:T:N, torque:SHARE, friction-aware-torque:SHARE, "
+                      "horizon:T:N[:METHOD] (a T s look-ahead in N stages of rk4 or rk3), "
+                      "friction-aware-stages:..., friction-aware-horizon:T:N[:METHOD], torque:SHARE, friction-aware-torque:SHARE, "
                       "friction-aware-hold:R[:W], smoothed:TAU:BASE, sched-true, sched-MU, and "
                       "one-step- before sched-true, sched-MU or friction-aware "
                       "(default: campaign.available_filters())")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.add_argument("--vehicle", type=Path, help="another car's vehicle file (e.g. "
                       "vehicles/cars/bmw-320i.toml): its filters, the asks scaled to it; "
-                      "filters: " + ", ".join(campaign.CAR_FILTERS) + " (the default list)")
+                      "filters: " + ", ".join(campaign.CAR_FILTERS) + " (the default list), "
+                      "friction-aware-hold:R[:W], horizon:T:N[:METHOD], "
+                      "friction-aware-horizon:T:N[:METHOD]")
     _plant_option(camp)
     camp.add_argument("--sensors", choices=campaign.SENSORS, default="noisy",
                       help="what the filters measure: the episode's noise, bias and latency "

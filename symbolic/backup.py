@@ -39,12 +39,13 @@ unrolled in CasADi, for the tests only.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..vehicles.backup import BackupSettings, load_backup_settings
+from ..vehicles.backup import INTEGRATORS, BackupSettings, load_backup_settings
 from ..vehicles.config import VehicleConfig
 from .barrier import ellipse_barrier
 from .interface import NX
@@ -141,24 +142,78 @@ def state_of_body(z):
 
 def body_stage(z, config: VehicleConfig, s: BackupSettings, mu=None,
                truncation: float = TURN_TRUNCATION):
-    """One RK4 step of T/N of the closed loop in the body frame, z -> z_next (z as
-    ``body_state``'s): ``model.body_frame_dynamics`` needs no sine or cosine of beta and no
-    division by V at the four points; delta's sine and cosine at the inner points are turned
-    from the stage's own (``turned``): one sincos of delta per stage. The C rollout carries z
-    from stage to stage (codegen/templates/backup.c.in), so beta's sincos is taken once, at
-    the rollout's start (``body_state``), and its atan2 only where h needs beta (the point
-    function). ``truncation``: the series' (``turn_terms``; the float build's is
+    """One step of T/N of the closed loop in the body frame by ``[backup] integrator``'s method
+    (``RK_METHODS``), z -> z_next (z as ``body_state``'s): ``model.body_frame_dynamics`` needs
+    no sine or cosine of beta and no division by V at the inner points; delta's sine and cosine
+    there are turned from the stage's own (``turned``): one sincos of delta per stage. The C
+    rollout carries z from stage to stage (codegen/templates/backup.c.in), so beta's sincos is
+    taken once, at the rollout's start (``body_state``), and its atan2 only where h needs beta
+    (the point function). ``truncation``: the series' (``turn_terms``; the float build's is
     TURN_TRUNCATION_SINGLE)."""
     h = s.step
     n = turn_terms(h * s.delta_rate, truncation)
     sin_d, cos_d = ca.sin(z[3]), ca.cos(z[3])
+
+    def at(increment):  # the closed loop at z + increment (delta's turned by its 4th entry)
+        return _body_closed_loop(z + increment, *turned(sin_d, cos_d, increment[3], n), config,
+                                 s, mu)
+
+    # [backup] integrator (INTEGRATORS): the classical RK4, or Ralston's RK3, the third-order
+    # three-evaluation method of least truncation error. Their stability polynomials reach
+    # -2.785 and -2.513 on the real axis (the steering loop's fast mode near r = 0 sets that
+    # need, docs/limitations.md); both move delta by at most h * delta_rate at every inner
+    # point (nonnegative coefficients of at most 1), the bound the series of ``turned`` takes.
     k1 = _body_closed_loop(z, sin_d, cos_d, config, s, mu)
+    if s.integrator == "rk3":  # Ralston's: c = (0, 1/2, 3/4), b = (2/9, 1/3, 4/9)
+        k2 = at(h / 2 * k1)
+        k3 = at(3 * h / 4 * k2)
+        return z + h / 9 * (2 * k1 + 3 * k2 + 4 * k3)
+    if s.integrator != "rk4":
+        raise ValueError(f"unknown integrator {s.integrator!r} (one of {INTEGRATORS})")
+    # (written out, not by at(): CasADi then keeps delta's increments as nodes of their own,
+    # and the emitted C and its roundings stay those the campaigns were run with)
     k2 = _body_closed_loop(z + h / 2 * k1, *turned(sin_d, cos_d, h / 2 * k1[3], n), config, s,
                            mu)
     k3 = _body_closed_loop(z + h / 2 * k2, *turned(sin_d, cos_d, h / 2 * k2[3], n), config, s,
                            mu)
     k4 = _body_closed_loop(z + h * k3, *turned(sin_d, cos_d, h * k3[3], n), config, s, mu)
     return z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+# The stability polynomials R(z) of the integrators, z = lambda h: one step multiplies the
+# linear mode e^(lambda t) by R(z). Every explicit three-stage third-order method has the same
+# (and every four-stage fourth-order one RK4's), so this is the whole family's.
+_STABILITY = {"rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24), "rk3": (1.0, 1.0, 1 / 2, 1 / 6)}
+
+
+def stability_gain(method: str, z: complex) -> float:
+    """|R(z)|, the integrator ``method``'s amplification of the mode e^(lambda t) over one step
+    of h, z = lambda h: above 1 the step makes the mode grow (RK4 reaches -2.785 on the real
+    axis and +-2.83i on the imaginary one, RK3 -2.513 and +-1.73i)."""
+    return abs(sum(c * z ** k for k, c in enumerate(_STABILITY[method])))
+
+
+STRAIGHT_SPEEDS = tuple(float(v) for v in np.linspace(4.5, 40.0, 40))  # [m/s]
+
+
+def straight_running_gain(config: VehicleConfig, s: BackupSettings | None = None,
+                          speeds=STRAIGHT_SPEEDS) -> float:
+    """The largest gain per stage (``stability_gain``: ``[backup] integrator`` at the file's
+    step) on the rollout's closed loop linearised at straight running (r = beta = delta = 0,
+    no torque) over ``speeds`` [m/s], V's own zero mode left out: above 1 a mode (the
+    steering-yaw pair, near 55 rad/s on MARTY) grows along the rollout, which then is not the
+    policy's trajectory and whose derivatives blow up in ordinary driving. From 4.5 m/s: below
+    about 4.3 m/s MARTY's own RK4 step lets the pair grow (docs/limitations.md)."""
+    s = load_backup_settings(config) if s is None else s
+    x = state_symbol()
+    jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, s), x)])
+    modes = np.concatenate([np.linalg.eigvals(np.array(jac([0.0, 0.0, v, 0.0, 0.0])))
+                            for v in speeds])
+    return max(stability_gain(s.integrator, s.step * lam) for lam in modes if abs(lam) > 1e-9)
+
+
+class RolloutStepWarning(UserWarning):
+    """The rollout's step lets a straight-running mode grow (``straight_running_gain`` > 1)."""
 
 
 def stage_map(x, config: VehicleConfig, s: BackupSettings, mu=None):
@@ -339,6 +394,13 @@ def build_backup_spec(config: VehicleConfig, scheduled: bool = False,
     its ``schedule`` holds only the range (:func:`backup_range`). ``single``: the float
     build's (its stage's series for delta at float's precision, ``stage_functions``)."""
     s = load_backup_settings(config)
+    gain = straight_running_gain(config, s)
+    if gain > 1.0:  # generated all the same: the studies weigh such steps on purpose
+        warnings.warn(f"{config.path}: the rollout's {s.integrator} step of {s.step:g} s lets "
+                      f"its straight-running modes grow {gain:.2f}x a stage (4.5-40 m/s): its "
+                      f"barrier's derivatives blow up in ordinary driving; take more [backup] "
+                      f"stages (docs/cars.md, \"The look-ahead\")", RolloutStepWarning,
+                      stacklevel=2)
     base = build_spec(config)
     mu = ca.SX.sym("mu") if scheduled else None
     entry, entry_adjoint, stage, adjoint, point, point_gradient = stage_functions(

@@ -93,6 +93,51 @@ def test_rollout_error_against_the_filters_model(config):
     assert worst < 0.05  # measured 0.0075 rad (0.016 over the 1.5 s rollout before; docs/filter.md)
 
 
+LOOK_AHEAD_FILES = [BACKUP_VEHICLE, *sorted((VEHICLES_DIR / "cars").glob("*.toml"))]
+
+
+@pytest.mark.parametrize("path", LOOK_AHEAD_FILES, ids=lambda p: p.stem)
+def test_the_rollouts_integrator_keeps_the_straight_running_modes_from_growing(path):
+    """Linearised at straight running (r = beta = delta = 0, no torque), the rollout's closed
+    loop has a lightly damped steering pair (near 55 rad/s on MARTY, 77 and 93 on the BMW and
+    the Escort). Each committed file's integrator at its step keeps every mode from growing,
+    from 4.5 m/s to 40 (below about 4.3 m/s MARTY's RK4 gain on the pair passes 1:
+    docs/limitations.md), and the committed C's steering sensitivity there is nearly 0 (a
+    growing pair shows in it: the cars' 0.05 s steps before 2026-12-21 gave up to 1e9, and RK3
+    at MARTY's step 797 at 10 m/s: docs/benchmark.md, "A cheaper integrator", where
+    ``python -m studies.cheaper_rollout --modes`` and ``--vehicle`` print both). On MARTY,
+    RK3 at the same step would let the pair grow: why the default integrates by RK4."""
+    import dataclasses
+    import warnings
+    from slipguard.campaign import car_filter
+    from slipguard.symbolic.backup import (RolloutStepWarning, build_backup_spec,
+                                           stability_gain, straight_running_gain)
+    config = load_vehicle(path)
+    s = config.backup
+    assert straight_running_gain(config) < 1.0  # measured 0.97 (MARTY, at 4.5 m/s), 0.87 (the cars)
+    x = state_symbol()
+    jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, s), x)])
+    f = SafetyFilter() if path == BACKUP_VEHICLE else car_filter("fixed", str(path))
+    for speed in (4.5, 7.0, 10.0, 20.0, 40.0):
+        modes = np.linalg.eigvals(np.array(jac([0.0, 0.0, speed, 0.0, 0.0])))
+        gains = [stability_gain(s.integrator, s.step * lam) for lam in modes]
+        assert max(gains) <= 1.0 + 1e-9, (speed, gains)  # the zero mode (V's own) has gain 1
+        pair = modes[np.argmax(np.abs(modes.imag))]
+        assert abs(pair.imag) > 50.0
+        if path == BACKUP_VEHICLE:
+            assert stability_gain("rk3", s.step * pair) > 1.8
+        steer = f.terms([0.0, 0.0, speed, 1e-9, 200.0])[3][0]
+        assert abs(steer) < 1e-6, (speed, steer)
+    # generating a file whose step lets the modes grow says so (and still generates: the
+    # studies weigh such steps): twice the step here, which no file passes
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RolloutStepWarning)
+        build_backup_spec(config)  # the file's own: no warning
+    longer = dataclasses.replace(config, backup=dataclasses.replace(s, horizon=2 * s.horizon))
+    with pytest.warns(RolloutStepWarning, match="grow"):
+        build_backup_spec(longer)
+
+
 def _box(f, x, mu=None):
     """The actuator box on (delta_dot, tau_dot) at x (qp_bounded.c.in's), from the record; for
     a scheduled build at friction mu its top is mu tau_per_mu."""

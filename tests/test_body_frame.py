@@ -190,3 +190,45 @@ def test_the_countersteer_signs_power_against_numpy(power):
     assert np.all(np.diff(got[np.abs(grid) < 1]) > 0)
     if power == 2:
         assert ca.is_equal(ca.simplify(power_sign(z, 2)), ca.simplify(smooth_sign(z)), 10)
+
+
+# Butcher tableaux (a, b) of the rollout's integrators, written out here from the literature
+# (classical RK4; Ralston 1962's third-order method), not from symbolic/backup.py
+TABLEAUX = {"rk4": ([[], [0.5], [0.0, 0.5], [0.0, 0.0, 1.0]], [1 / 6, 1 / 3, 1 / 3, 1 / 6]),
+            "rk3": ([[], [0.5], [0.0, 0.75]], [2 / 9, 1 / 3, 4 / 9])}
+
+
+@pytest.mark.parametrize("method", sorted(TABLEAUX))
+def test_each_integrators_stage_is_its_tableau(config, method):
+    """``body_stage`` under ``[backup] integrator = method`` is that method's explicit
+    Runge-Kutta step: against the tableau applied here to the body-frame closed loop, with
+    libm's sine and cosine of delta at every inner point where the stage turns them by a series
+    (so within the series' truncation, below 1e-17, plus roundings), on the bench's states
+    rolled out; and rk3 takes three evaluations of the closed loop where rk4 takes four."""
+    from slipguard.symbolic.backup import _body_closed_loop, body_stage
+    s = dataclasses.replace(config.backup, integrator=method)
+    z = ca.SX.sym("z", 5)
+    stage = ca.Function("stage", [z], [body_stage(z, config, s)])
+    loop = ca.Function("loop", [z], [_body_closed_loop(z, ca.sin(z[3]), ca.cos(z[3]), config,
+                                                       s, None)])
+    a, b = TABLEAUX[method]
+    entry = stage_functions(config, config.backup)[0]
+    X, _ = bench_states(SafetyFilter(), 40)
+    worst = 0.0
+    for xk in X:
+        zk = np.array(entry(xk)).ravel()
+        for _ in range(s.stages):
+            ks = []
+            for row in a:
+                ks.append(np.array(loop(zk + s.step * sum(
+                    (aij * kj for aij, kj in zip(row, ks)), np.zeros(5)))).ravel())
+            expected = zk + s.step * sum(bi * ki for bi, ki in zip(b, ks))
+            got = np.array(stage(zk)).ravel()
+            worst = max(worst, float(np.max(np.abs(got - expected) / (1 + np.abs(expected)))))
+            zk = got
+    print(f"{method} stage against its tableau: worst {worst:.2g}")
+    assert worst < 1e-12
+    if method == "rk3":
+        four = ca.Function("s4", [z], [body_stage(z, config, dataclasses.replace(
+            s, integrator="rk4"))])
+        assert stage.n_instructions() < 0.8 * four.n_instructions()

@@ -14,7 +14,7 @@ from slipguard.campaign import (MU_RATIO_BINS, available_filters, canonical, nam
                                 bin_of, campaign_filter, draw_episode, episode_log,
                                 episode_plant, intervention_targets,
                                 intervention_targets_markdown, run_campaign, run_episode,
-                                sensed, summary_table, targets)
+                                sensed, summary_table, targets, targets_markdown)
 from slipguard.cli import build_parser
 from slipguard.sim.metrics import INTERVENTION_SUMS
 from slipguard.sim.loop import SPIN_BETA
@@ -148,6 +148,10 @@ def test_bins_count_correctly():
     ok = targets({"constant": t})["fixed"]
     assert ok["constant_saved"][1] is False and ok["worst_bin"][0] == pytest.approx(0.5)
     assert ok["driver_spins_most"] == [1.0, True]  # exact: integer ratio
+    # a run without the driver has no such target: the targets table shows "–", not "nan"
+    alone = [{k: v for k, v in row.items() if not k.startswith("driver")} for row in rows]
+    assert "driver_spins_most" not in targets({"constant": summary_table(alone)})["fixed"]
+    assert "nan" not in targets_markdown({"constant": summary_table(alone)})
     # with the one-step filter in the run, it is the drift reference
     for row in rows:
         row.update({"one-step_spun": False, "one-step_drift_s": 2.0})
@@ -342,10 +346,10 @@ def test_retired_names_are_read_as_the_one_step_filter():
 
 
 def test_horizon_names_write_a_file_with_that_look_ahead(tmp_path):
-    """``horizon:T:N`` is the default vehicle file with a T s rollout in N stages and nothing
-    else changed (the previous default, ``horizon:1.5:30``, runs beside today's by it); its
-    friction-aware name adds the scheduled and friction-aware builds; a malformed name is
-    refused."""
+    """``horizon:T:N[:METHOD]`` is the default vehicle file with a T s rollout in N stages
+    (of the integrator METHOD where given) and nothing else changed (the previous default,
+    ``horizon:1.5:30``, runs beside today's by it); its friction-aware name adds the scheduled
+    and friction-aware builds; a malformed name is refused."""
     from slipguard.sim.variants import horizon_variant
     base = load_vehicle()
     old = load_vehicle(horizon_variant("horizon:1.5:30", tmp_path), base.envelope_path)
@@ -359,6 +363,12 @@ def test_horizon_names_write_a_file_with_that_look_ahead(tmp_path):
                       base.envelope_path)
     assert fa.friction_aware and fa.scheduled and fa.backup.stages == 15
     assert old.prefix != fa.prefix != base.prefix
-    for bad in ("horizon:1.5", "horizon:1.5:30:2"):
+    other = "rk3" if base.backup.integrator == "rk4" else "rk4"  # exact: parsed
+    method = load_vehicle(horizon_variant(f"horizon:1.0:20:{other}", tmp_path),
+                          base.envelope_path)
+    assert (method.backup.horizon, method.backup.stages, method.backup.integrator) == (
+        1.0, 20, other)  # exact: parsed
+    assert old.backup.integrator == base.backup.integrator  # exact: parsed (not given: the file's)
+    for bad in ("horizon:1.5", "horizon:1.5:30:2", "horizon:1.0:20:rk5", "horizon:1:2:rk3:x"):
         with pytest.raises(ValueError, match="horizon:T:N"):
             horizon_variant(bad, tmp_path)

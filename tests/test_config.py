@@ -183,3 +183,9 @@ def test_backup_settings_are_read_with_the_file_and_checked_on_load(tmp_path):
             load_vehicle(_write(tmp_path, _replace("sign_power", bad)), envelope_path=env)
     assert load_vehicle(_write(tmp_path, _replace("sign_power", "16.0")),
                         envelope_path=env).backup.sign_power == 16
+    for bad in ('"rk5"', '"RK3"', "3", "true"):  # the rollout's integrator: rk4 or rk3
+        with pytest.raises(VehicleFileError, match=r"\[backup\] key 'integrator'"):
+            load_vehicle(_write(tmp_path, _replace("integrator", bad)), envelope_path=env)
+    for method in ("rk4", "rk3"):
+        assert load_vehicle(_write(tmp_path, _replace("integrator", f'"{method}"')),
+                            envelope_path=env).backup.integrator == method  # exact: parsed

@@ -14,7 +14,7 @@ from .errors import VehicleFileError
 from .fields import _checked, _section
 from .types import BackupSettings, VehicleConfig
 
-__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "LAWS", "MAX_STAGES",
+__all__ = ["BackupSettings", "BlendHold", "HOLD_QUIET_SECONDS", "INTEGRATORS", "LAWS", "MAX_STAGES",
            "SIGN_POWERS", "blend_hold", "load_backup_settings", "parse_backup"]
 
 
@@ -23,6 +23,7 @@ _CHECKS = {k: _POS for k in ("horizon", "stages", "delta_rate", "tau_rate", "eps
                               "eps_delta", "eps_tau", "kappa", "terminal_level", "alpha")}
 MAX_STAGES = 200  # the C keeps per-stage values on the stack
 LAWS = ("blend", "switch")
+INTEGRATORS = ("rk4", "rk3")  # symbolic/backup.py, body_stage
 SIGN_POWERS = (2, 4, 8, 16)  # powers of two: the p-th root is log2(p) square roots
 _NONNEG_FINITE = (lambda v: v >= 0.0 and math.isfinite(v), "must be a finite number >= 0")
 _BAND = (lambda v: 0.0 < v <= 1.0, "must be in (0, 1]")
@@ -50,6 +51,11 @@ def parse_backup(data: dict[str, Any], path, scheduled: bool, d_filter: float) -
         raise VehicleFileError(f"{path}: [backup] key 'sign_power' must be one of "
                                f"{', '.join(map(str, SIGN_POWERS))} (got {power!r})")
     values["sign_power"] = int(power)
+    integrator = section.get("integrator", "rk4")
+    if integrator not in INTEGRATORS:
+        raise VehicleFileError(f"{path}: [backup] key 'integrator' must be one of "
+                               f"{', '.join(INTEGRATORS)} (got {integrator!r})")
+    values["integrator"] = integrator
     if law == "blend":
         finite = (math.isfinite, "must be a finite number")
         values.update(_checked(data, "backup", {"blend_start": finite, "blend_end": finite},

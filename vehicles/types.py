@@ -215,7 +215,7 @@ class BackupSettings:
     """The recovery policy, the rollout and the barrier built on it (units in the file)."""
 
     horizon: float  # rollout length T [s]
-    stages: int  # N fixed RK4 steps of T/N [-]
+    stages: int  # N fixed steps of T/N [-] of the integrator below
     delta_rate: float  # the policy's steering rate limit [rad/s]
     tau_rate: float  # the policy's torque rate limit [N m/s]
     eps_r: float  # sgn(r) ~ s(r / eps_r), s(z) = z / sqrt(1 + z^2) [rad/s]
@@ -228,6 +228,10 @@ class BackupSettings:
     # is s above; a larger power (4, 8, 16) keeps the slope 1/eps_r at r = 0 and saturates
     # sooner [-]
     sign_power: int = 2
+    # the rollout's integrator: "rk4" (classical, four model evaluations a stage) or "rk3"
+    # (Ralston's third-order method, three: the same stability region on the real axis within
+    # 10 %, docs/benchmark.md "A cheaper integrator")
+    integrator: str = "rk4"
     # the intervention law: "blend" slides the request toward the policy as h_b falls from
     # blend_start to blend_end (templates/qp_blend.c.in); "switch" projects the request onto
     # the rate condition above and commands the policy where that fails (qp_backup.c.in)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..vehicles.backup import INTEGRATORS
 from ..vehicles.config import load_vehicle, write_vehicle_variant
 from ..vehicles.paths import DEFAULT_VEHICLE
 
@@ -78,29 +79,37 @@ def rollout_variant(name: str, folder: Path) -> str:
     return _look_ahead_copy(folder, tag, friction_aware, keys)
 
 
-def horizon_variant(name: str, folder: Path) -> str:
-    """A copy of the default vehicle file for the campaign name ``horizon:T:N`` (or
-    ``friction-aware-horizon:T:N``): its rollout looks ``[backup] horizon`` = T s ahead in
-    ``stages`` = N RK4 steps, the policy and everything else as the file has them, for weighing
-    the look-ahead's length against the closed loop (and for running a previous default beside
-    today's); the double build only, or with its scheduled and friction-aware builds for the
+def horizon_variant(name: str, folder: Path, source: Path = DEFAULT_VEHICLE,
+                    prefix: str = "slipguard_") -> str:
+    """A copy of the vehicle file ``source`` (C prefix ``prefix``; the default vehicle's unless
+    given) for the campaign name ``horizon:T:N[:METHOD]`` (or ``friction-aware-horizon:...``):
+    its rollout looks ``[backup] horizon`` = T s ahead in ``stages`` = N steps of
+    ``integrator`` = METHOD (``INTEGRATORS``; the file's where not given), the policy and
+    everything else as the file has them, for weighing the look-ahead's length and its
+    integrator against the closed loop (and for running a previous setting beside today's);
+    the double build only, or with its scheduled and friction-aware builds for the
     friction-aware name. Returns its path."""
     friction_aware = name.startswith("friction-aware-")
     parts = name.split(":")[1:]
-    if len(parts) != 2:
-        raise ValueError(f"{name!r}: horizon:T:N (T the look-ahead [s], N its RK4 stages)")
+    if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] not in INTEGRATORS):
+        raise ValueError(f"{name!r}: horizon:T:N[:METHOD] (T the look-ahead [s], N its "
+                         f"stages, METHOD one of {', '.join(INTEGRATORS)})")
     horizon, stages = float(parts[0]), int(parts[1])
-    return _look_ahead_copy(folder, f"h{int(round(horizon * 1000)):04d}n{stages:03d}",
-                            friction_aware, {"horizon": horizon, "stages": stages})
+    keys = {"horizon": horizon, "stages": stages} | (
+        {"integrator": parts[2]} if len(parts) == 3 else {})
+    tag = f"h{int(round(horizon * 1000)):04d}n{stages:03d}" + "".join(parts[2:])
+    return _look_ahead_copy(folder, tag, friction_aware, keys, Path(source), prefix)
 
 
-def _look_ahead_copy(folder: Path, tag: str, friction_aware: bool, keys: dict) -> str:
-    """The default vehicle file with the rollout's ``keys`` set, named by ``tag``; the double
-    build only, or with its scheduled and friction-aware builds. Returns its path."""
+def _look_ahead_copy(folder: Path, tag: str, friction_aware: bool, keys: dict,
+                     source: Path = DEFAULT_VEHICLE, prefix: str = "slipguard_") -> str:
+    """The vehicle file ``source`` (C prefix ``prefix``) with the rollout's ``keys`` set, named
+    by ``tag`` (``marty-<tag>.toml``, ``slipguard_<tag>_`` for the default vehicle's); the
+    double build only, or with its scheduled and friction-aware builds. Returns its path."""
     tag += "fa" if friction_aware else ""
     extra = {"scheduled": True, "friction_aware": True} if friction_aware else {}
-    path = write_vehicle_variant(folder / f"marty-{tag}.toml", f"slipguard_{tag}_", **keys,
-                                 **extra)
+    path = write_vehicle_variant(folder / f"{source.stem}-{tag}.toml", f"{prefix}{tag}_",
+                                 source=source, **keys, **extra)
     return str(path)
 
 

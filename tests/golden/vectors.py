@@ -3,7 +3,7 @@
 ``.venv/bin/python tests/golden/vectors.py [NAME...]`` (re)writes ``tests/golden/<name>.csv``
 for every build in NAMES (each ``generated/<name>.c``; tests/test_golden.py checks that the list
 is the folder's): the default vehicle file's (vehicles/marty.toml, the look-ahead method: a barrier
-on a 30-stage rollout of a recovery policy, ~25 µs a step, so its files hold the same few hundred
+on a 20-stage rollout of a recovery policy, ~20 µs a step, so its files hold the same few hundred
 rows) and the one-step ECBF filter's (vehicles/marty-bounded.toml, prefix slipguard_bounded_),
 each as the fixed double build (<prefix>filter), its float twin (f32_), the scheduled build
 (sched_, at the row's mu), the friction estimator (est_, f32_est_) and the friction-aware filter
