@@ -245,7 +245,8 @@ def named_filter(name: str, vehicle_file: str | None = None):
         else:
             raise ValueError(f"unknown filter {name!r}: driver, paper, fixed, fixed:M, "
                              "stages:N[:ED[:ER[:ET[:P]]]], "
-                             "friction-aware-stages:..., horizon:T:N, friction-aware-horizon:T:N, "
+                             "friction-aware-stages:..., horizon:T:N[:METHOD], "
+                             "friction-aware-horizon:T:N[:METHOD], "
                              "torque:S, friction-aware-torque:S, "
                              "friction-aware-hold:R[:W], smoothed:TAU:BASE, "
                              "fixed-switch, friction-aware-switch, sched-true, "

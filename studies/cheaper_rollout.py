@@ -44,7 +44,6 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-import casadi as ca
 from pathlib import Path
 
 import numpy as np
@@ -57,9 +56,8 @@ from slipguard.codegen.generate import generate
 from slipguard.codegen.render import Build
 from slipguard.sim.compare import Family, figure8_intervention, figure8_rows, scenario_rows
 from slipguard.sim.variants import look_ahead_variant, margin_folder
-from slipguard.symbolic.backup import (closed_loop, rollout_error, stability_gain,
-                                       straight_running_gain)
-from slipguard.symbolic.model import state_symbol
+from slipguard.symbolic.backup import (rollout_error, stability_gain, straight_running_gain,
+                                       straight_running_modes)
 from slipguard.vehicles.backup import INTEGRATORS
 from slipguard.vehicles.config import envelope_path_for, load_vehicle
 
@@ -108,16 +106,24 @@ def car_rows(vehicle_file: str, names: list[str]) -> list[str]:
         f = base if name == "file" else car_filter(name, vehicle_file)
         config = load_vehicle(f.vehicle_file)
         counts = file_instructions(f.vehicle_file, X, U)
-        smooth, passes, _ = gentle(f)
         change = "" if name == "file" else "; " + barrier_change(f, h0, drift, "the file")
         lines.append(f"{name} ({config.backup.horizon:g} s, {config.backup.stages} stages, "
-                     f"{config.backup.integrator}): {np.median(counts):.0f} instructions (worst "
-                     f"{counts.max()}); gain per stage at straight running "
-                     f"{straight_running_gain(config):.2f}; {straight_running(f)}; rollout error (r, "
-                     f"beta) {rollout_error(config, error_states()):.3f}; gentle states: L_f "
-                     f"h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
-                     f"{passes}/{GENTLE_STATES}{change}")
+                     f"{config.backup.integrator}): {cost_and_accuracy(f, config, counts, True)}"
+                     f"{change}")
     return lines
+
+
+def cost_and_accuracy(f, config, counts: np.ndarray, straight: bool = False) -> str:
+    """The part of a variant's line every mode prints: instructions (median, worst), with
+    ``straight`` the rollout's gain per stage at straight running and its steering
+    sensitivity there, the rollout error against 1 ms, and the gentle states."""
+    smooth, passes, _ = gentle(f)
+    stability = (f"gain per stage at straight running {straight_running_gain(config):.2f}; "
+                 f"{straight_running(f)}; " if straight else "")
+    return (f"{np.median(counts):.0f} instructions (worst {counts.max()}); {stability}rollout "
+            f"error (r, beta) {rollout_error(config, error_states()):.3f}; gentle states: L_f "
+            f"h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
+            f"{passes}/{GENTLE_STATES}")
 
 
 def gentle(f, states=None) -> tuple[int, int, np.ndarray]:
@@ -178,11 +184,8 @@ def stiff_modes(speeds=(3.0, 7.0, 20.0), steps=(0.05, 0.075, 0.1)) -> list[str]:
     servo, tau_rate / eps_tau), and each integrator's gain on each at each step [s] (RK4, the
     default's, and RK3, ``stability_gain``). One line per speed."""
     config = load_vehicle(SafetyFilter().vehicle_file)
-    x = state_symbol()
-    jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, config.backup), x)])
     lines = []
-    for v in speeds:
-        lam = np.linalg.eigvals(np.array(jac([0.0, 0.0, v, 0.0, 0.0])))
+    for v, lam in zip(speeds, straight_running_modes(config, speeds=speeds)):
         pair = lam[np.argmax(np.abs(lam.imag))]
         real = min(lam[np.abs(lam.imag) < 1e-9].real)
         gains = "; ".join(
@@ -258,16 +261,13 @@ def main(argv: list[str] | None = None) -> None:
         counts = instructions(None if fam.name == "fixed" else fam.name, X, U)
         config = load_vehicle(fam.fixed.vehicle_file if fam.name == "fixed"
                               else _variant_path(fam.name), envelope_path_for("marty"))
-        smooth, passes, _ = gentle(fam.fixed)
         failed = [f"{r['run']} T={r['driver_T']:g} ({r['verdict']})" for r in scenarios
                   if r["filter"] == fam.name and r["verdict"]]
         f8 = [r for r in figure8 if r["filter"] == fam.name]
         change = "" if fam.name == "fixed" else barrier_change(fam.fixed, h0, drift) + "; "
         iv = figure8_intervention(f8)
-        print(f"{fam.name}: {np.median(counts):.0f} instructions (worst {counts.max()}); rollout "
-              f"error (r, beta) {rollout_error(config, error_states()):.3f}; gentle "
-              f"states: L_f h_b smooth on {smooth}/{GENTLE_STATES}, zero request passes on "
-              f"{passes}/{GENTLE_STATES}; {change}paper runs failed {len(failed)} of 18 {failed}; "
+        print(f"{fam.name}: {cost_and_accuracy(fam.fixed, config, counts)}; "
+              f"{change}paper runs failed {len(failed)} of 18 {failed}; "
               f"figure-8 seeds 1-4 passed {sum(not r['verdict'] for r in f8)} of {len(f8)}, "
               f"takeover {100 * iv['takeover']:.1f} %, {60 * iv['switches_per_s']:.0f} "
               f"switches per 60 s, steering roughness {iv['steer_roughness']:.1f}x",

@@ -143,7 +143,7 @@ def state_of_body(z):
 def body_stage(z, config: VehicleConfig, s: BackupSettings, mu=None,
                truncation: float = TURN_TRUNCATION):
     """One step of T/N of the closed loop in the body frame by ``[backup] integrator``'s method
-    (``RK_METHODS``), z -> z_next (z as ``body_state``'s): ``model.body_frame_dynamics`` needs
+    (``INTEGRATORS``), z -> z_next (z as ``body_state``'s): ``model.body_frame_dynamics`` needs
     no sine or cosine of beta and no division by V at the inner points; delta's sine and cosine
     there are turned from the stage's own (``turned``): one sincos of delta per stage. The C
     rollout carries z from stage to stage (codegen/templates/backup.c.in), so beta's sincos is
@@ -196,19 +196,27 @@ def stability_gain(method: str, z: complex) -> float:
 STRAIGHT_SPEEDS = tuple(float(v) for v in np.linspace(4.5, 40.0, 40))  # [m/s]
 
 
-def straight_running_gain(config: VehicleConfig, s: BackupSettings | None = None,
-                          speeds=STRAIGHT_SPEEDS) -> float:
-    """The largest gain per stage (``stability_gain``: ``[backup] integrator`` at the file's
-    step) on the rollout's closed loop linearised at straight running (r = beta = delta = 0,
-    no torque) over ``speeds`` [m/s], V's own zero mode left out: above 1 a mode (the
-    steering-yaw pair, near 55 rad/s on MARTY) grows along the rollout, which then is not the
-    policy's trajectory and whose derivatives blow up in ordinary driving. From 4.5 m/s: below
-    about 4.3 m/s MARTY's own RK4 step lets the pair grow (docs/limitations.md)."""
+def straight_running_modes(config: VehicleConfig, s: BackupSettings | None = None,
+                           speeds=STRAIGHT_SPEEDS) -> list[np.ndarray]:
+    """The eigenvalues [1/s] of the rollout's closed loop (the model under the smoothed
+    policy, ``closed_loop``) linearised at straight running (r = beta = delta = 0, no torque),
+    one array per speed of ``speeds`` [m/s]: the steering-yaw pair (the largest imaginary
+    part, near 55 rad/s on MARTY), the torque servo (-tau_rate / eps_tau), V's own zero mode."""
     s = load_backup_settings(config) if s is None else s
     x = state_symbol()
     jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, s), x)])
-    modes = np.concatenate([np.linalg.eigvals(np.array(jac([0.0, 0.0, v, 0.0, 0.0])))
-                            for v in speeds])
+    return [np.linalg.eigvals(np.array(jac([0.0, 0.0, v, 0.0, 0.0]))) for v in speeds]
+
+
+def straight_running_gain(config: VehicleConfig, s: BackupSettings | None = None,
+                          speeds=STRAIGHT_SPEEDS) -> float:
+    """The largest gain per stage (``stability_gain``: ``[backup] integrator`` at the file's
+    step) on ``straight_running_modes`` over ``speeds`` [m/s], V's own zero mode left out:
+    above 1 a mode (the steering-yaw pair) grows along the rollout, which then is not the
+    policy's trajectory and whose derivatives blow up in ordinary driving. From 4.5 m/s: below
+    about 4.3 m/s MARTY's own RK4 step lets the pair grow (docs/limitations.md)."""
+    s = load_backup_settings(config) if s is None else s
+    modes = np.concatenate(straight_running_modes(config, s, speeds))
     return max(stability_gain(s.integrator, s.step * lam) for lam in modes if abs(lam) > 1e-9)
 
 

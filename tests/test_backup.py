@@ -111,15 +111,14 @@ def test_the_rollouts_integrator_keeps_the_straight_running_modes_from_growing(p
     import warnings
     from slipguard.campaign import car_filter
     from slipguard.symbolic.backup import (RolloutStepWarning, build_backup_spec,
-                                           stability_gain, straight_running_gain)
+                                           stability_gain, straight_running_gain,
+                                           straight_running_modes)
     config = load_vehicle(path)
     s = config.backup
     assert straight_running_gain(config) < 1.0  # measured 0.97 (MARTY, at 4.5 m/s), 0.87 (the cars)
-    x = state_symbol()
-    jac = ca.Function("J", [x], [ca.jacobian(closed_loop(x, config, s), x)])
     f = SafetyFilter() if path == BACKUP_VEHICLE else car_filter("fixed", str(path))
-    for speed in (4.5, 7.0, 10.0, 20.0, 40.0):
-        modes = np.linalg.eigvals(np.array(jac([0.0, 0.0, speed, 0.0, 0.0])))
+    speeds = (4.5, 7.0, 10.0, 20.0, 40.0)
+    for speed, modes in zip(speeds, straight_running_modes(config, speeds=speeds)):
         gains = [stability_gain(s.integrator, s.step * lam) for lam in modes]
         assert max(gains) <= 1.0 + 1e-9, (speed, gains)  # the zero mode (V's own) has gain 1
         pair = modes[np.argmax(np.abs(modes.imag))]
