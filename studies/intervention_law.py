@@ -1,6 +1,6 @@
 """The intervention law's evidence: the blend law (the default) beside the switch law.
 
-    .venv/bin/python -m studies.intervention_law [--episodes N] [--seed S]
+    .venv/bin/python -m studies.intervention_law [--episodes N] [--seed S] [--cost]
 
 Prints, for both laws (the default filter and the same vehicle file with ``[backup] law =
 "switch"``):
@@ -11,7 +11,10 @@ Prints, for both laws (the default filter and the same vehicle file with ``[back
    change of the command when r, beta or V moves by one standard deviation of the sensor noise
    (``SensorNoise()``), over the ticks where the filter changes the request;
 3. the intervention figures of the same episodes run noise-free and with the campaign's noise,
-   bias and latency.
+   bias and latency;
+4. with ``--cost`` (only that): the instructions per step of both laws' C (callgrind, on 400
+   states drawn as ``make bench`` draws its own), the blend's less the switch law's, state by
+   state.
 Tuning seeds only (< 10 000).
 """
 from __future__ import annotations
@@ -20,8 +23,10 @@ import argparse
 
 import numpy as np
 
+from slipguard.bench import bench_states
 from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_episode,
                                 episode_plant)
+from slipguard.costs import step_counts
 from slipguard.sim.driver import phased_ask
 from slipguard.sim.loop import SPIN_BETA, SensorNoise, simulate
 from slipguard.sim.metrics import (crossing_endpoints, intervention_figures,
@@ -91,15 +96,35 @@ def figures(f, episodes: int, seed: int, noisy: bool) -> dict:
     return out
 
 
+def cost(blend, switch, n: int = 400) -> None:
+    """Instructions per step of the two laws' C on the same n states and requests (the
+    benchmark's draw): medians and the per-state difference. Needs valgrind."""
+    X, U = bench_states(blend, n)
+    counted = [step_counts(f.prefix, X, U, folder=f.source.parent) for f in (blend, switch)]
+    if counted[0] is None:
+        print("cost: valgrind not found")
+        return
+    (c_b, s_b), (c_s, s_s) = counted
+    ok = (s_b == 0) & (s_s == 0)
+    diff = c_b[ok] - c_s[ok]
+    print(f"cost over {ok.sum()} of {n} states: blend {np.median(c_b[ok]):.0f}, switch "
+          f"{np.median(c_s[ok]):.0f} instructions a step (medians); blend - switch: median "
+          f"{np.median(diff):+.0f}, range {diff.min():+d} to {diff.max():+d}")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--cost", action="store_true", help="only the two laws' instruction counts")
     args = ap.parse_args(argv)
     if args.seed >= 10_000:
         raise SystemExit("tuning seeds only (< 10000)")
     laws = {"blend (default)": campaign_filter(None),
             "switch": campaign_filter(switch_variant(margin_folder()))}
+    if args.cost:
+        cost(laws["blend (default)"], laws["switch"])
+        return
     for name, f in laws.items():
         coarse, fine, ratio = continuity(f, laws["blend (default)"])
         print(f"{name}: continuity, largest jump along 12 paths: {coarse:.4g} at 400 points, "

@@ -2,6 +2,8 @@
 
     .venv/bin/python -m studies.law_alternatives [--episodes N] [--seed S] [--sets constant,drop]
                                              [--plant single-track|two-track]
+                                             [--laws NAME,...] [--sensors both|noisy|clean]
+                                             [--held-out]
 
 Both wrap the default fixed filter (its C h_b, L_f h_b, L_g h_b and box) and change only the
 output:
@@ -22,7 +24,10 @@ Each is run on the campaign's episodes of a tuning seed (the campaign's draws, c
 sensor path), noise-free and with the campaign's noise, bias and latency; printed: spins,
 takeover, switches, steering and torque roughness, angle jitter, mean correction, drift time
 (|beta| >= 0.3 rad) against the default's on the episodes neither spins. Tuning seeds only
-(< 10 000): these are the evidence for a choice, not a report.
+(< 10 000): these are the evidence for a choice, not a report. ``--held-out`` lets a seed of
+20 000 or later check a candidate chosen on them out of sample (tune below 10 000, report at
+20 000 and later); ``--laws`` picks the laws (``default`` is always run: the others' drift is
+held against it).
 """
 from __future__ import annotations
 
@@ -181,14 +186,26 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=2)
     ap.add_argument("--sets", default="constant,drop")
     ap.add_argument("--plant", default="single-track", help="single-track or two-track")
+    ap.add_argument("--laws", default=None,
+                    help="comma-separated: projected, shaped:NAME (default: all of them)")
+    ap.add_argument("--sensors", default="both", choices=("both", "noisy", "clean"))
+    ap.add_argument("--held-out", action="store_true",
+                    help="check a chosen candidate on a seed >= 20000")
     args = ap.parse_args(argv)
-    if args.seed >= 10_000:
-        raise SystemExit("tuning seeds only (< 10000)")
+    if args.held_out != (args.seed >= 20_000) or 10_000 <= args.seed < 20_000:
+        raise SystemExit("tuning seeds (< 10000), or --held-out with a seed >= 20000")
     f = campaign_filter(None)
-    laws = {"default (blend)": f, "projected": Projected(f)}
+    laws = {"projected": Projected(f)}
     laws.update({f"shaped:{k}": Shaped(f, v) for k, v in SHAPES.items() if k != "default"})
+    if args.laws is not None:
+        unknown = {*args.laws.split(",")} - laws.keys()
+        if unknown:
+            raise SystemExit(f"unknown laws {sorted(unknown)}: {sorted(laws)}")
+        laws = {k: v for k, v in laws.items() if k in args.laws.split(",")}
+    laws = {"default (blend)": f, **laws}
+    noise = {"both": (False, True), "noisy": (True,), "clean": (False,)}[args.sensors]
     for set in args.sets.split(","):
-        for noisy in (False, True):
+        for noisy in noise:
             sensors = "the campaign's sensors" if noisy else "noise-free"
             print(f"{args.plant}, {set} set, {sensors} (seed {args.seed}, {args.episodes} "
                   "episodes):", flush=True)
@@ -197,9 +214,10 @@ def main(argv=None) -> None:
                 fig = base if law is f else run(law, args.episodes, args.seed, set, noisy, f,
                                                      args.plant)
                 print("  " + line(name, fig, base), flush=True)
-    p = laws["projected"]
-    print(f"projected: {p.projected} steps moved onto the rate condition, {p.infeasible} where "
-          f"no box input met it (the blend's output kept)")
+    if "projected" in laws:
+        p = laws["projected"]
+        print(f"projected: {p.projected} steps moved onto the rate condition, {p.infeasible} "
+              "where no box input met it (the blend's output kept)")
 
 
 if __name__ == "__main__":
