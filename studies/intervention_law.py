@@ -29,8 +29,9 @@ from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_e
 from slipguard.costs import step_counts
 from slipguard.sim.driver import phased_ask
 from slipguard.sim.loop import SPIN_BETA, SensorNoise, simulate
-from slipguard.sim.metrics import (crossing_endpoints, intervention_figures,
+from slipguard.sim.metrics import (DRIFT_BETA, crossing_endpoints, intervention_figures,
                                    intervention_sums, path_jump)
+from slipguard.sim.plants import car_for
 from slipguard.sim.policy import RecoveryPolicy
 from slipguard.sim.sensors import SensorPath
 from slipguard.sim.variants import margin_folder, switch_variant
@@ -77,22 +78,39 @@ def noise_gain(f, episodes: int, seed: int) -> dict:
             for j, name in enumerate(("r", "beta", "V"))}
 
 
-def figures(f, episodes: int, seed: int, noisy: bool) -> dict:
-    vehicle = load_vehicle(f.vehicle_file).vehicle
-    policy = RecoveryPolicy.of(campaign_filter(None))
-    weights = (f.gains["w_delta"], f.gains["w_tau"])
-    sums, spun = [], []
+def runs(f, episodes: int, seed: int, noisy: bool, set: str = "constant", judge=None,
+         plant: str = "single-track") -> dict:
+    """Filter f on episodes 0..episodes-1 of campaign ``seed``'s ``set``, as the campaign runs
+    them (drawn for ``judge``, the default f itself, so that several laws drive the same
+    episodes; the same car, driver, sensor path and noise seed), noise-free or with the
+    campaign's noise, bias and latency, on the simulated car of kind ``plant``: the intervention
+    figures (``sim.metrics.intervention_figures``; the yardstick the judge's recovery policy and
+    QP weights), and per episode ``spun`` and ``drift`` (time with |beta| >= DRIFT_BETA [s])."""
+    judge = f if judge is None else judge
+    vehicle = load_vehicle(judge.vehicle_file).vehicle
+    policy = RecoveryPolicy.of(judge)
+    weights = (judge.gains["w_delta"], judge.gains["w_tau"])
+    sums, spun, drift = [], [], []
     for i in range(episodes):
-        ep = draw_episode(f, seed, i)
+        ep = draw_episode(judge, seed, i, set)
         path = SensorPath(f, ep.bias if noisy else (0.0, 0.0, 0.0), ep.latency if noisy else 0)
-        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER,
-                       episode_plant(vehicle, ep), path, EPISODE_SECONDS,
-                       ep.noise if noisy else None, seed=seed * 1_000_003 + i,
+        noise_seed = seed * 1_000_003 + i if set == "constant" else [seed, i, 1]
+        car = episode_plant(vehicle, ep, plant, car_for(plant, judge))
+        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, car, path,
+                       EPISODE_SECONDS, ep.noise if noisy else None, seed=noise_seed,
                        actuator_state="command")
         sums.append(intervention_sums(log, policy, weights))
         spun.append(bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA))
+        drift.append(float(np.count_nonzero(np.abs(log.x[:, 1]) >= DRIFT_BETA) * f.dt))
     out = intervention_figures(sums, spun)
-    out["spun"] = sum(spun)
+    out.update(spun=spun, drift=drift)
+    return out
+
+
+def figures(f, episodes: int, seed: int, noisy: bool) -> dict:
+    """``runs`` on the constant set, its spins counted."""
+    out = runs(f, episodes, seed, noisy)
+    out["spun"] = sum(out["spun"])
     return out
 
 

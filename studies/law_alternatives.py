@@ -36,16 +36,11 @@ import types
 
 import numpy as np
 
-from slipguard.campaign import (DRIVER, EPISODE_SECONDS, campaign_filter, draw_episode,
-                                episode_plant)
-from slipguard.sim.driver import phased_ask
-from slipguard.sim.loop import SPIN_BETA, simulate
-from slipguard.sim.plants import car_for
-from slipguard.sim.metrics import DRIFT_BETA, intervention_figures, intervention_sums
-from slipguard.sim.policy import RecoveryPolicy
-from slipguard.sim.sensors import SensorPath
 from slipguard import Status
-from slipguard.vehicles.config import load_vehicle
+from slipguard.campaign import campaign_filter
+from slipguard.reference import qp_data
+from slipguard.sim.policy import RecoveryPolicy
+from studies.intervention_law import runs
 
 # (h_b, lambda) knots from the largest h_b down; "default" is the vehicle file's ramp
 SHAPES = {
@@ -54,14 +49,6 @@ SHAPES = {
     "early-weak": ((0.4, 0.0), (0.1, 0.45), (-0.1, 1.0)),
     "early-weak-later-knee": ((0.4, 0.0), (-0.05, 0.45), (-0.1, 1.0)),
 }
-
-
-def box(f, x) -> tuple[np.ndarray, np.ndarray]:
-    """The actuator box of one control period on (delta_dot, tau_dot) at x [rad/s, N m/s]."""
-    b, dt = f.input_bounds, f.dt
-    lo = np.array([(-b["delta_max"] - x[3]) / dt, (b["tau_lo"] - x[4]) / dt])
-    hi = np.array([(b["delta_max"] - x[3]) / dt, (b["tau_hi"] - x[4]) / dt])
-    return lo, hi
 
 
 def project(u0, g, c0, w, lo, hi) -> np.ndarray | None:
@@ -91,11 +78,11 @@ def project(u0, g, c0, w, lo, hi) -> np.ndarray | None:
 
 
 class Projected:
-    """The default's output projected onto the rate condition wherever the box allows."""
+    """The default's output projected onto the rate condition wherever the box allows (the
+    condition, its weights and the box as ``slipguard.reference.qp_data`` states them)."""
 
     def __init__(self, f):
-        self.f, self.alpha = f, f.backup["alpha"]
-        self.w = np.array([f.gains["w_delta"], f.gains["w_tau"]])
+        self.f = f
         self.projected = self.infeasible = 0
 
     def __getattr__(self, name):
@@ -105,12 +92,10 @@ class Projected:
         u, info = self.f.step(x, u_des, **kw)
         if info.status != Status.OK or info.recovery:
             return u, info
-        g = np.asarray(info.lglfh, float)
-        c0 = info.lfh + self.alpha * info.h
-        if c0 + g @ u >= 0.0:
+        A, b, w, _, lo, hi = qp_data(self.f, x, u_des)  # the condition b + A[:2] . u >= 0
+        if b + A[:2] @ u >= 0.0:
             return u, info
-        lo, hi = box(self.f, x)
-        out = project(u, g, c0, self.w, lo, hi)
+        out = project(u, A[:2], b, w[:2], lo, hi)
         if out is None:
             self.infeasible += 1
             return u, info
@@ -134,38 +119,13 @@ class Shaped:
         if info.status != Status.OK:
             return u, info
         lam = float(np.interp(info.h, self.h, self.lam))
-        lo, hi = box(self.f, x)
+        lo, hi = qp_data(self.f, x, u_des)[4:]
         req, pol = np.clip(u_des, lo, hi), np.clip(self.policy(x), lo, hi)
         out = pol if lam >= 1.0 else req + lam * (pol - req)
         fields = {k: getattr(info, k) for k in ("h", "lfh", "lglfh", "slack", "status")}
         fields.update(blend=lam, active=lam > 0.0, recovery=lam >= 1.0,
                       clipped=bool(lam == 0.0 and np.any(req != np.asarray(u_des))))
         return out, types.SimpleNamespace(**fields)
-
-
-def run(f, episodes: int, seed: int, set: str, noisy: bool, judge,
-        plant: str = "single-track") -> dict:
-    """Spins, intervention figures and per-episode drift of filter f on the campaign's episodes
-    (drawn for ``judge``, the default, so every law drives the same episodes) on the simulated
-    car of kind ``plant``."""
-    vehicle = load_vehicle(judge.vehicle_file).vehicle
-    policy = RecoveryPolicy.of(judge)
-    weights = (judge.gains["w_delta"], judge.gains["w_tau"])
-    sums, spun, drift = [], [], []
-    for i in range(episodes):
-        ep = draw_episode(judge, seed, i, set)
-        path = SensorPath(f, ep.bias if noisy else (0.0, 0.0, 0.0), ep.latency if noisy else 0)
-        noise_seed = seed * 1_000_003 + i if set == "constant" else [seed, i, 1]
-        car = episode_plant(vehicle, ep, plant, car_for(plant, judge))
-        log = simulate(np.array(ep.x0), phased_ask(ep.phases)[0], DRIVER, car, path,
-                       EPISODE_SECONDS, ep.noise if noisy else None, seed=noise_seed,
-                       actuator_state="command")
-        sums.append(intervention_sums(log, policy, weights))
-        spun.append(bool(log.stopped or np.max(np.abs(log.x[:, 1])) >= SPIN_BETA))
-        drift.append(float(np.count_nonzero(np.abs(log.x[:, 1]) >= DRIFT_BETA) * f.dt))
-    out = intervention_figures(sums, spun)
-    out.update(spun=spun, drift=drift)
-    return out
 
 
 def line(name: str, fig: dict, base: dict) -> str:
@@ -209,10 +169,10 @@ def main(argv=None) -> None:
             sensors = "the campaign's sensors" if noisy else "noise-free"
             print(f"{args.plant}, {set} set, {sensors} (seed {args.seed}, {args.episodes} "
                   "episodes):", flush=True)
-            base = run(f, args.episodes, args.seed, set, noisy, f, args.plant)
+            base = runs(f, args.episodes, args.seed, noisy, set, f, args.plant)
             for name, law in laws.items():
-                fig = base if law is f else run(law, args.episodes, args.seed, set, noisy, f,
-                                                     args.plant)
+                fig = base if law is f else runs(law, args.episodes, args.seed, noisy, set, f,
+                                                      args.plant)
                 print("  " + line(name, fig, base), flush=True)
     if "projected" in laws:
         p = laws["projected"]

@@ -9,7 +9,8 @@ from scipy import sparse
 
 from conftest import random_states
 from slipguard import SafetyFilter, Status
-from studies.law_alternatives import SHAPES, Shaped, box, project
+from slipguard.reference import qp_data
+from studies.law_alternatives import SHAPES, Shaped, project
 
 
 def _clarabel(u0, g, c0, w, lo, hi):
@@ -71,7 +72,7 @@ def test_shaped_law_with_the_default_knots_is_the_c_law():
         if info.status != Status.OK:
             continue
         v, mine = s.step(x, ud)
-        lo, hi = box(f, x)
+        lo, hi = qp_data(f, x, ud)[4:]
         # the same segment, lambda from the same h_b: equal to rounding over the segment
         assert np.all(np.abs(v - u) <= 1e-12 * (hi - lo)), (x, ud, v, u)
         assert mine.blend == pytest.approx(info.blend, abs=1e-12)
